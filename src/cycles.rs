@@ -1,0 +1,1 @@
+//! Drive cycles: reading and statistics.

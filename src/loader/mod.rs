@@ -1,0 +1,1 @@
+//! A general FMI 2.0 Co-Simulation importer.
