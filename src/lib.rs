@@ -13,3 +13,5 @@ pub mod demand;
 pub mod fmi2;
 pub mod loader;
 pub mod model;
+pub mod package;
+pub mod vehicle;

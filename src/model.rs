@@ -60,3 +60,45 @@ pub struct State {
     /// Speed (signed: negative when rolling back), m/s.
     pub v: f64,
 }
+
+// TEMPORARY placeholder so the FMI glue compiles while the exact integrator is written on the
+// `wip-physics` branch; replaced by that branch (not committed to main).
+pub struct Forces {
+    pub a: f64,
+    pub f_aero: f64,
+    pub f_roll: f64,
+    pub f_slope: f64,
+    pub f_brake: f64,
+}
+impl Params {
+    pub fn drag_k(&self) -> f64 {
+        0.5 * self.rho_a * self.c_d * self.a_f
+    }
+    pub fn check(&self) -> Result<(), String> {
+        if self.m > 0.0 {
+            Ok(())
+        } else {
+            Err("m must be > 0".into())
+        }
+    }
+}
+pub fn forces(p: &Params, u: &Inputs, v: f64) -> Forces {
+    let f_aero = p.drag_k() * v * v.abs();
+    let f_roll = p.cr * p.m * p.g * u.theta.cos() * v.signum();
+    let f_slope = p.m * p.g * u.theta.sin();
+    let f_brake = u.f_brake * v.signum();
+    Forces {
+        a: (u.f_traction - f_brake - f_slope - f_roll - f_aero) / p.m,
+        f_aero,
+        f_roll,
+        f_slope,
+        f_brake,
+    }
+}
+pub fn advance(p: &Params, u: &Inputs, s: State, h: f64) -> State {
+    let a = forces(p, u, s.v).a;
+    State {
+        x: s.x + s.v * h,
+        v: s.v + a * h,
+    }
+}

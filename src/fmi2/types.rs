@@ -2,7 +2,7 @@
 //! written by hand so that the FMU needs no bindgen/libclang. Shared by the exporter
 //! ([`crate::fmi2::export`]) and the importer ([`crate::loader`]), so both sides of the ABI are
 //! the same declarations.
-#![allow(non_camel_case_types)]
+#![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void};
 
@@ -180,8 +180,7 @@ pub type fmi2SetStringTYPE = unsafe extern "C" fn(
     usize,
     *const fmi2String,
 ) -> fmi2Status;
-pub type fmi2GetFMUstateTYPE =
-    unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
 pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
 pub type fmi2FreeFMUstateTYPE =
     unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;

@@ -1,0 +1,134 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  The single source of truth for the FMU's variables. build.rs reads this file and generates the
+  Rust variable table (value references, names, types, causality, variability, start values);
+  the build fails, naming the variable, when this file and the model binding disagree.
+  ScalarVariable positions (1-based) are used by ModelStructure below: keep them in step.
+-->
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="VehicleBody"
+  guid="{8c4e810f-3df3-4a00-8276-176fa3c9f001}"
+  description="Longitudinal body dynamics of a Proton Perdana (Eq. 1 to 4 and Table 1 of 'Simple model verification of Proton Perdana longitudinal dynamic using standard drive cycles'). Forces in, motion out; inputs held over a step and integrated exactly in closed form. Cr defaults to 0.013: the printed 0.31 gives a rolling resistance of 4.6 kN, more than the car's 2.5 kN peak traction, so the car could not move."
+  author="VehicleBody developers"
+  version="0.1.0"
+  license="MIT OR Apache-2.0"
+  generationTool="vehicle-body (Rust)"
+  variableNamingConvention="flat"
+  numberOfEventIndicators="0">
+
+  <CoSimulation
+    modelIdentifier="VehicleBody"
+    needsExecutionTool="false"
+    canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0"
+    canRunAsynchronuously="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
+
+  <UnitDefinitions>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="W"><BaseUnit kg="1" m="2" s="-3"/></Unit>
+    <Unit name="kg"><BaseUnit kg="1"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="m2"><BaseUnit m="2"/></Unit>
+    <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
+    <Unit name="rad"><BaseUnit rad="1"/></Unit>
+  </UnitDefinitions>
+
+  <LogCategories>
+    <Category name="logEvents" description="Stops, starts and roll-backs located inside a step; inputs beyond the measured limits"/>
+    <Category name="logStatusWarning" description="Calls that returned fmi2Warning"/>
+    <Category name="logStatusError" description="Calls that returned fmi2Error: what was refused and why"/>
+    <Category name="logStatusFatal" description="Calls that returned fmi2Fatal (an internal fault)"/>
+    <Category name="logCalls" description="Every FMI function call with its arguments"/>
+  </LogCategories>
+
+  <DefaultExperiment startTime="0" stopTime="60" stepSize="0.01"/>
+
+  <ModelVariables>
+    <!-- 1 --><ScalarVariable name="F_traction" valueReference="0" causality="input" variability="continuous" description="Traction force at the wheels (>= 0)">
+      <Real unit="N" start="0" min="0"/></ScalarVariable>
+    <!-- 2 --><ScalarVariable name="F_brake" valueReference="1" causality="input" variability="continuous" description="Brake force magnitude (>= 0); opposes motion, static friction at standstill">
+      <Real unit="N" start="0" min="0"/></ScalarVariable>
+    <!-- 3 --><ScalarVariable name="theta" valueReference="2" causality="input" variability="continuous" description="Road slope angle, positive uphill">
+      <Real unit="rad" start="0" min="-1.5707963267948966" max="1.5707963267948966"/></ScalarVariable>
+    <!-- 4 --><ScalarVariable name="m" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Vehicle mass (> 0)">
+      <Real unit="kg" start="1524" min="0"/></ScalarVariable>
+    <!-- 5 --><ScalarVariable name="g" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Gravitational acceleration">
+      <Real unit="m/s2" start="9.81" min="0"/></ScalarVariable>
+    <!-- 6 --><ScalarVariable name="Cr" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Rolling resistance coefficient (the paper prints 0.31, which cannot move the car; 0.013 is a normal tyre value)">
+      <Real start="0.013" min="0"/></ScalarVariable>
+    <!-- 7 --><ScalarVariable name="rho_a" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="Air density">
+      <Real unit="kg/m3" start="1.202" min="0"/></ScalarVariable>
+    <!-- 8 --><ScalarVariable name="A_f" valueReference="7" causality="parameter" variability="fixed" initial="exact" description="Frontal area">
+      <Real unit="m2" start="2.26" min="0"/></ScalarVariable>
+    <!-- 9 --><ScalarVariable name="C_d" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Drag coefficient">
+      <Real start="0.31" min="0"/></ScalarVariable>
+    <!-- 10 --><ScalarVariable name="v0" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Initial speed (negative: rolling backwards)">
+      <Real unit="m/s" start="0"/></ScalarVariable>
+    <!-- 11 --><ScalarVariable name="x0" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Initial position">
+      <Real unit="m" start="0"/></ScalarVariable>
+    <!-- 12 --><ScalarVariable name="F_traction_max" valueReference="11" causality="parameter" variability="tunable" initial="exact" description="Measured peak traction force (chassis dynamometer)">
+      <Real unit="N" start="2500" min="0"/></ScalarVariable>
+    <!-- 13 --><ScalarVariable name="F_brake_max" valueReference="12" causality="parameter" variability="tunable" initial="exact" description="Measured peak brake force (brake tester, 5850 N front + 1610 N rear)">
+      <Real unit="N" start="7460" min="0"/></ScalarVariable>
+    <!-- 14 --><ScalarVariable name="P_traction_max" valueReference="13" causality="parameter" variability="tunable" initial="exact" description="Measured peak wheel power (124 hp)">
+      <Real unit="W" start="92500" min="0"/></ScalarVariable>
+    <!-- 15 --><ScalarVariable name="clip_to_limits" valueReference="100" causality="parameter" variability="tunable" initial="exact" description="If true, the applied forces are clipped to the limits (traction to min(F_traction_max, P_traction_max/|v|) at the start of the step, brake to F_brake_max)">
+      <Boolean start="false"/></ScalarVariable>
+    <!-- 16 --><ScalarVariable name="v" valueReference="14" causality="output" variability="continuous" initial="calculated" description="Speed (negative when rolling backwards)">
+      <Real unit="m/s"/></ScalarVariable>
+    <!-- 17 --><ScalarVariable name="x" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Distance travelled">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 18 --><ScalarVariable name="a" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Acceleration for the current inputs (0 while held at standstill)">
+      <Real unit="m/s2"/></ScalarVariable>
+    <!-- 19 --><ScalarVariable name="F_aero" valueReference="17" causality="output" variability="continuous" initial="calculated" description="Aerodynamic drag, 1/2 rho_a C_d A_f v|v| (Eq. 4)">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 20 --><ScalarVariable name="F_roll" valueReference="18" causality="output" variability="continuous" initial="calculated" description="Rolling resistance, Cr m g cos(theta) while moving (Eq. 3)">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 21 --><ScalarVariable name="F_slope" valueReference="19" causality="output" variability="continuous" initial="calculated" description="Slope force, m g sin(theta) (Eq. 2)">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 22 --><ScalarVariable name="F_traction_applied" valueReference="20" causality="output" variability="continuous" initial="calculated" description="Traction force acting on the car (the input, clipped when clip_to_limits)">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 23 --><ScalarVariable name="F_brake_applied" valueReference="21" causality="output" variability="continuous" initial="calculated" description="Brake force magnitude acting on the car (the input, clipped when clip_to_limits)">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 24 --><ScalarVariable name="P_traction" valueReference="22" causality="output" variability="continuous" initial="calculated" description="Traction power at the wheels, F_traction_applied * v">
+      <Real unit="W"/></ScalarVariable>
+    <!-- 25 --><ScalarVariable name="limit_exceeded" valueReference="101" causality="output" variability="discrete" initial="calculated" description="True while an input exceeds F_traction_max, F_brake_max or P_traction_max">
+      <Boolean/></ScalarVariable>
+  </ModelVariables>
+
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="16" dependencies=""/>
+      <Unknown index="17" dependencies=""/>
+      <Unknown index="18" dependencies="1 2 3"/>
+      <Unknown index="19" dependencies=""/>
+      <Unknown index="20" dependencies="1 2 3"/>
+      <Unknown index="21" dependencies="3"/>
+      <Unknown index="22" dependencies="1"/>
+      <Unknown index="23" dependencies="2"/>
+      <Unknown index="24" dependencies="1"/>
+      <Unknown index="25" dependencies="1 2"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="16" dependencies="10"/>
+      <Unknown index="17" dependencies="11"/>
+      <Unknown index="18" dependencies="1 2 3 4 5 6 7 8 9 10"/>
+      <Unknown index="19" dependencies="7 8 9 10"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 10"/>
+      <Unknown index="21" dependencies="3 4 5"/>
+      <Unknown index="22" dependencies="1 10 12 14 15"/>
+      <Unknown index="23" dependencies="2 13 15"/>
+      <Unknown index="24" dependencies="1 10 12 14 15"/>
+      <Unknown index="25" dependencies="1 2 10 12 13 14"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

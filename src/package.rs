@@ -1,0 +1,222 @@
+//! Packaging: `modelDescription.xml`, the binaries and a short documentation page zipped into
+//! an `.fmu` laid out as the FMI 2.0 standard says (section 2.3).
+//!
+//! The archive is reproducible: entries in a fixed order, a fixed timestamp, deflate.
+
+use crate::fmi2::table::{Causality, Start, VarType};
+use crate::vehicle::{MODEL_DESCRIPTION_XML, MODEL_INFO};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A platform folder of an FMU and how its library is named there and by cargo.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Platform {
+    /// The FMI platform folder under `binaries/`.
+    pub folder: &'static str,
+    /// The Rust target triple that builds it.
+    pub target: &'static str,
+    /// The file name cargo gives the cdylib.
+    pub cargo_name: &'static str,
+    /// The file extension in the FMU (`<modelIdentifier>.<ext>`).
+    pub extension: &'static str,
+}
+
+pub const LINUX64: Platform = Platform {
+    folder: "linux64",
+    target: "x86_64-unknown-linux-gnu",
+    cargo_name: "libvehicle_body.so",
+    extension: "so",
+};
+
+pub const WIN64: Platform = Platform {
+    folder: "win64",
+    target: "x86_64-pc-windows-gnu",
+    cargo_name: "vehicle_body.dll",
+    extension: "dll",
+};
+
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error("cannot run cargo to build the {platform} library: {source}")]
+    Cargo {
+        platform: &'static str,
+        source: std::io::Error,
+    },
+    #[error("building the {platform} library failed ({status}); see the cargo output above")]
+    Build {
+        platform: &'static str,
+        status: std::process::ExitStatus,
+    },
+    #[error("the library {0} does not exist")]
+    MissingLibrary(PathBuf),
+    #[error("writing {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("writing {path}: {source}")]
+    Zip {
+        path: PathBuf,
+        source: zip::result::ZipError,
+    },
+}
+
+/// The crate's own directory (where `Cargo.toml` is).
+pub fn manifest_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The default output: `fmus/VehicleBody.fmu` in the crate.
+pub fn default_fmu_path() -> PathBuf {
+    manifest_dir()
+        .join("fmus")
+        .join(format!("{}.fmu", MODEL_INFO.model_identifier))
+}
+
+/// Builds the cdylib for `platform` in release mode with cargo and returns its path.
+pub fn build_library(platform: Platform) -> Result<PathBuf, PackageError> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let host = platform == LINUX64 && cfg!(all(target_os = "linux", target_arch = "x86_64"));
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(manifest_dir())
+        .args(["build", "--release", "--lib"]);
+    if !host {
+        cmd.args(["--target", platform.target]);
+    }
+    let status = cmd.status().map_err(|source| PackageError::Cargo {
+        platform: platform.folder,
+        source,
+    })?;
+    if !status.success() {
+        return Err(PackageError::Build {
+            platform: platform.folder,
+            status,
+        });
+    }
+    let target_dir = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| manifest_dir().join("target"));
+    let dir = if host {
+        target_dir.join("release")
+    } else {
+        target_dir.join(platform.target).join("release")
+    };
+    let lib = dir.join(platform.cargo_name);
+    if lib.exists() {
+        Ok(lib)
+    } else {
+        Err(PackageError::MissingLibrary(lib))
+    }
+}
+
+/// Writes the FMU at `out` with one binary per `(platform, library path)`.
+pub fn write_fmu(out: &Path, binaries: &[(Platform, PathBuf)]) -> Result<(), PackageError> {
+    let io = |source| PackageError::Io {
+        path: out.to_path_buf(),
+        source,
+    };
+    let zerr = |source| PackageError::Zip {
+        path: out.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    // Write next to the target and rename, so a reader never sees a half-written FMU.
+    let tmp = out.with_extension("fmu.partial");
+    let file = std::fs::File::create(&tmp).map_err(io)?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    zip.start_file("modelDescription.xml", options)
+        .map_err(zerr)?;
+    zip.write_all(MODEL_DESCRIPTION_XML.as_bytes())
+        .map_err(io)?;
+    for (platform, lib) in binaries {
+        let bytes = std::fs::read(lib).map_err(|source| PackageError::Io {
+            path: lib.clone(),
+            source,
+        })?;
+        let name = format!(
+            "binaries/{}/{}.{}",
+            platform.folder, MODEL_INFO.model_identifier, platform.extension
+        );
+        zip.start_file(name, options.unix_permissions(0o755))
+            .map_err(zerr)?;
+        zip.write_all(&bytes).map_err(io)?;
+    }
+    zip.start_file("documentation/index.html", options)
+        .map_err(zerr)?;
+    zip.write_all(documentation_html().as_bytes()).map_err(io)?;
+    zip.finish().map_err(zerr)?;
+    std::fs::rename(&tmp, out).map_err(io)?;
+    Ok(())
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// `documentation/index.html`: what the FMU is, and its variables, from the variable table.
+pub fn documentation_html() -> String {
+    let mut rows = String::new();
+    for v in MODEL_INFO.variables {
+        let start = match v.start {
+            Some(Start::Real(x)) => format!("{x}"),
+            Some(Start::Boolean(b)) => format!("{b}"),
+            None => String::new(),
+        };
+        let ty = match v.ty {
+            VarType::Real => v.unit.unwrap_or("1"),
+            other => other.name(),
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            html_escape(v.name),
+            v.value_reference,
+            v.causality.name(),
+            v.variability.name(),
+            html_escape(ty),
+            start
+        ));
+    }
+    let inputs = MODEL_INFO
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .map(|v| v.name)
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>VehicleBody FMU</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}td,th{{padding:0 .6em;text-align:left}}</style>
+</head><body>
+<h1>VehicleBody</h1>
+<p>The longitudinal body dynamics of a Proton Perdana, from the paper <em>Simple model verification of
+Proton Perdana longitudinal dynamic using standard drive cycles</em> (Eq. 1 to 4, Table 1), as an FMI 2.0
+Co-Simulation FMU. Inputs ({inputs}) are held constant over a communication step and the motion is
+integrated exactly, in closed form, at any step size:</p>
+<pre>m dv/dt = F_traction - F_brake - m g sin(theta) - Cr m g cos(theta) - 1/2 rho_a C_d A_f v|v|</pre>
+<p>Brake and rolling resistance oppose motion and act as static friction at standstill; braking never
+reverses the car; on a slope with too little brake the car rolls back.</p>
+<p><strong>Cr defaults to 0.013.</strong> The paper prints Cr = 0.31, which gives a rolling resistance of
+4.6 kN, more than the car's measured 2.5 kN peak traction: the car could not move.</p>
+<p>Measured limits (parameters): traction 2500 N, braking 7460 N, wheel power 92.5 kW. The output
+<code>limit_exceeded</code> says when an input exceeds them; <code>clip_to_limits</code> clips the
+applied forces to them.</p>
+<h2>Variables</h2>
+<table><tr><th>name</th><th>value reference</th><th>causality</th><th>variability</th><th>unit / type</th><th>start</th></tr>
+{rows}</table>
+<p>GUID <code>{guid}</code>.</p>
+</body></html>
+"#,
+        guid = MODEL_INFO.guid
+    )
+}
