@@ -11,7 +11,7 @@
 macro_rules! export_fmi2 {
     ($model:ty) => {
         #[allow(non_snake_case, clippy::missing_safety_doc)]
-        mod fmi2_exports {
+        pub mod fmi2_exports {
             use super::*;
             use std::ffi::{c_char, c_int};
             use $crate::fmi2::glue::{self as g, allowed};

@@ -142,6 +142,7 @@ impl Model for VehicleBody {
     }
 }
 
+// The 34 `extern "C"` functions, also callable in-process as `vehicle::fmi2_exports::*`.
 crate::export_fmi2!(VehicleBody);
 
 /// The start value of a Real variable as declared in the XML.
