@@ -3,6 +3,9 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use vehicle_body::cycles::Cycle;
+use vehicle_body::demand::{self, Limits};
+use vehicle_body::model::Params;
 use vehicle_body::package;
 
 #[derive(Parser)]
@@ -34,10 +37,13 @@ enum Command {
         #[arg(long, value_enum, default_value_t = PlatformArg::Linux64)]
         platform: PlatformArg,
     },
+    /// Package the FMU and verify the paper's force demand of the three drive cycles.
+    Verify,
 }
 
-fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
     match cli.command {
+        Command::Verify => verify(),
         Command::Package { out, platform } => {
             let platforms = match platform {
                 PlatformArg::Linux64 => vec![package::LINUX64],
@@ -51,14 +57,53 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             package::write_fmu(&out, &binaries)?;
             let folders: Vec<_> = binaries.iter().map(|(p, _)| p.folder).collect();
             println!("wrote {} ({})", out.display(), folders.join(", "));
-            Ok(())
+            Ok(true)
         }
     }
 }
 
+/// The demand table beside the paper's Table 2; `Ok(false)` when a verdict fails.
+fn verify() -> Result<bool, Box<dyn std::error::Error>> {
+    let fmu = package::default_fmu_path();
+    package::write_fmu(
+        &fmu,
+        &[(package::LINUX64, package::build_library(package::LINUX64)?)],
+    )?;
+    println!("packaged {}", fmu.display());
+    let params = Params::default();
+    let limits = Limits::default();
+    let mut all_pass = true;
+    println!(
+        "{:<12} {:>12} {:>12} {:>11} {:>14} {:>12}  verdict",
+        "cycle", "traction N", "brake N", "power kW", "paper trac. N", "paper brake N"
+    );
+    for cycle in Cycle::builtins() {
+        let s = demand::summarize(&cycle, &params, 0.0);
+        let verdict = limits.check(&s);
+        let paper = demand::paper_table2(cycle.name());
+        all_pass &= verdict.pass;
+        println!(
+            "{:<12} {:>12.1} {:>12.1} {:>11.2} {:>14} {:>12}  {}",
+            cycle.name(),
+            s.peak_traction_n,
+            s.peak_brake_n,
+            s.peak_power_w / 1e3,
+            paper.map_or("-".into(), |p| format!("{:.0}", p.max_traction_n)),
+            paper.map_or("-".into(), |p| format!("{:.0}", p.max_brake_n)),
+            if verdict.pass {
+                "pass".to_string()
+            } else {
+                format!("FAIL: {}", verdict.reasons.join("; "))
+            }
+        );
+    }
+    Ok(all_pass)
+}
+
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
