@@ -36,8 +36,160 @@ pub const WIN64: Platform = Platform {
     extension: "dll",
 };
 
+/// Every platform this crate knows how to build, in packaging order.
+pub const PLATFORMS: [Platform; 2] = [LINUX64, WIN64];
+
+/// The MinGW-w64 linker that `.cargo/config.toml` names for `x86_64-pc-windows-gnu` (and
+/// rustc's own default for that target); `CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER` overrides.
+pub const MINGW_LINKER: &str = "x86_64-w64-mingw32-gcc";
+
+impl Platform {
+    /// The platform of the running program, if it is one an FMU of ours can carry.
+    pub fn host() -> Option<Platform> {
+        if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
+            Some(LINUX64)
+        } else if cfg!(all(windows, target_arch = "x86_64", target_env = "gnu")) {
+            Some(WIN64)
+        } else {
+            None
+        }
+    }
+
+    /// Whether this is the platform cargo builds for without `--target`.
+    pub fn is_host(self) -> bool {
+        Platform::host() == Some(self)
+    }
+}
+
+/// One thing a platform's build needs that this machine lacks, and how to get it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Missing {
+    /// What is missing, e.g. "the Rust target x86_64-pc-windows-gnu".
+    pub what: String,
+    /// The command that installs it.
+    pub fix: String,
+}
+
+impl std::fmt::Display for Missing {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} (install: {})", self.what, self.fix)
+    }
+}
+
+/// The tools building `platform` needs that are not there; empty when it can be built.
+///
+/// Checked before cargo runs, so that a missing cross toolchain is named plainly instead of
+/// surfacing as a linker or `can't find crate for std` error deep in cargo's output.
+pub fn missing_tools(platform: Platform) -> Vec<Missing> {
+    if platform.is_host() {
+        return Vec::new();
+    }
+    let mut missing = Vec::new();
+    if !rust_target_installed(platform.target) {
+        missing.push(Missing {
+            what: format!("the Rust standard library for {}", platform.target),
+            fix: format!("rustup target add {}", platform.target),
+        });
+    }
+    if platform == WIN64 {
+        let linker = std::env::var("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER")
+            .unwrap_or_else(|_| MINGW_LINKER.into());
+        if find_program(&linker).is_none() {
+            missing.push(Missing {
+                what: format!("the MinGW-w64 linker {linker}"),
+                fix: "apt-get install gcc-mingw-w64-x86-64".into(),
+            });
+        }
+    }
+    missing
+}
+
+/// Whether rustc has the standard library for `target` (`rustup target add` installs it).
+fn rust_target_installed(target: &str) -> bool {
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let out = Command::new(rustc)
+        .args(["--print", "target-libdir", "--target", target])
+        .output();
+    let Ok(out) = out else { return false };
+    if !out.status.success() {
+        return false;
+    }
+    let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    std::fs::read_dir(dir)
+        .map(|entries| {
+            entries.flatten().any(|e| {
+                let name = e.file_name();
+                let name = name.to_string_lossy();
+                name.starts_with("libstd-") && name.ends_with(".rlib")
+            })
+        })
+        .unwrap_or(false)
+}
+
+/// `program` as found on `PATH` (or as given, when it is a path).
+fn find_program(program: &str) -> Option<PathBuf> {
+    let p = Path::new(program);
+    if p.components().count() > 1 {
+        return p.is_file().then(|| p.to_path_buf());
+    }
+    let exe_names: Vec<String> = if cfg!(windows) {
+        vec![format!("{program}.exe"), program.to_string()]
+    } else {
+        vec![program.to_string()]
+    };
+    std::env::split_paths(&std::env::var_os("PATH")?)
+        .flat_map(|dir| exe_names.iter().map(move |n| dir.join(n)))
+        .find(|c| c.is_file())
+}
+
+/// Refuses, naming every missing tool of every platform, unless all of `platforms` can be
+/// built. Call it before building any of them, so that `--platform all` fails at once.
+pub fn check_buildable(platforms: &[Platform]) -> Result<(), PackageError> {
+    let missing: Vec<(Platform, Vec<Missing>)> = platforms
+        .iter()
+        .map(|&p| (p, missing_tools(p)))
+        .filter(|(_, m)| !m.is_empty())
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let why = missing
+        .iter()
+        .map(|(p, m)| format!("{} cannot be built here: missing {}", p.folder, join(m)))
+        .collect::<Vec<_>>();
+    Err(PackageError::Toolchain(why.join("; ")))
+}
+
+/// `a`, `a and b`, `a, b and c`.
+fn join(items: &[Missing]) -> String {
+    let items: Vec<String> = items.iter().map(|m| m.to_string()).collect();
+    match items.split_last() {
+        None => String::new(),
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// The platforms that can be built here, and for each one that cannot, why not. For a default
+/// that packages every platform it can and says which it left out.
+pub fn buildable_platforms() -> (Vec<Platform>, Vec<(Platform, Vec<Missing>)>) {
+    let mut yes = Vec::new();
+    let mut no = Vec::new();
+    for p in PLATFORMS {
+        let m = missing_tools(p);
+        if m.is_empty() {
+            yes.push(p);
+        } else {
+            no.push((p, m));
+        }
+    }
+    (yes, no)
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum PackageError {
+    #[error("{0}")]
+    Toolchain(String),
     #[error("cannot run cargo to build the {platform} library: {source}")]
     Cargo {
         platform: &'static str,
@@ -76,8 +228,9 @@ pub fn default_fmu_path() -> PathBuf {
 
 /// Builds the cdylib for `platform` in release mode with cargo and returns its path.
 pub fn build_library(platform: Platform) -> Result<PathBuf, PackageError> {
+    check_buildable(&[platform])?;
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let host = platform == LINUX64 && cfg!(all(target_os = "linux", target_arch = "x86_64"));
+    let host = platform.is_host();
     let mut cmd = Command::new(cargo);
     cmd.current_dir(manifest_dir())
         .args(["build", "--release", "--lib"]);
