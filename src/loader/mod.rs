@@ -19,6 +19,7 @@
 //! - [`instance`]: the safe API of one instance ([`Instance`], [`FmuState`]).
 //! - [`logger`]: the callbacks given to the FMU; how the variadic logger works and its limits.
 //! - [`functions`]: the 34 resolved entry points, for raw conformance calls.
+//! - [`run`]: an fmusim-like simulation run ([`run::run_fmu`]).
 //!
 //! The C types are those of [`crate::fmi2::types`], shared with the exporter.
 
@@ -28,6 +29,7 @@ pub mod functions;
 pub mod instance;
 pub mod logger;
 pub mod model_description;
+pub mod run;
 
 pub use error::{Error, FmiError, LoadError, ModelDescriptionError};
 pub use fmu::Fmu;
