@@ -1112,3 +1112,23 @@ fn run_reports_bad_options_clearly() {
     let e = run(vec![], Some("time,u\n1,1\n0,1\n"));
     assert!(e.to_string().contains("before the previous row"), "{e}");
 }
+
+#[test]
+fn instantiated_only_once_per_process_is_enforced() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut e = entries(library());
+    e[0].1 = model_description_xml()
+        .replace(
+            "canSerializeFMUstate=\"true\"",
+            "canSerializeFMUstate=\"true\" canBeInstantiatedOnlyOncePerProcess=\"true\"",
+        )
+        .into_bytes();
+    let fmu = Fmu::open(zip_fmu(dir.path(), "once.fmu", &e)).unwrap();
+    let first = fmu.instantiate("first", false).unwrap();
+    assert!(matches!(
+        fmu.instantiate("second", false),
+        Err(Error::AlreadyInstantiated)
+    ));
+    drop(first);
+    fmu.instantiate("third", false).unwrap();
+}

@@ -331,6 +331,25 @@ mod tests {
     }
 
     #[test]
+    fn sink_is_bounded() {
+        let env = CallbackEnvironment::new();
+        for i in 0..LOG_CAPACITY + 5 {
+            env.push(LogMessage {
+                instance_name: String::new(),
+                status: fmi2Status::fmi2OK,
+                category: String::new(),
+                message: i.to_string(),
+            });
+        }
+        let m = env.messages();
+        assert_eq!(m.len(), LOG_CAPACITY);
+        assert_eq!(m[0].message, "5");
+        assert_eq!(env.next_seq(), (LOG_CAPACITY + 5) as u64);
+        assert_eq!(env.messages_since(0).len(), LOG_CAPACITY);
+        assert_eq!(env.messages_since(LOG_CAPACITY as u64 + 3).len(), 2);
+    }
+
+    #[test]
     fn allocator_roundtrip() {
         // SAFETY: use within bounds, free once.
         unsafe {
