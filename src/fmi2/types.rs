@@ -20,28 +20,32 @@ pub type fmi2Byte = c_char;
 pub const fmi2True: fmi2Boolean = 1;
 pub const fmi2False: fmi2Boolean = 0;
 
-/// `fmi2Status`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum fmi2Status {
-    fmi2OK = 0,
-    fmi2Warning = 1,
-    fmi2Discard = 2,
-    fmi2Error = 3,
-    fmi2Fatal = 4,
-    fmi2Pending = 5,
-}
+/// `fmi2Status`: a C `int`, not a Rust enum, so that a value outside 0..=5 returned by a foreign
+/// FMU (or passed to ours) is a value to check, not undefined behaviour. The constants are used
+/// like enum variants, also in patterns.
+#[repr(transparent)]
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct fmi2Status(pub c_int);
 
 impl fmi2Status {
+    pub const fmi2OK: fmi2Status = fmi2Status(0);
+    pub const fmi2Warning: fmi2Status = fmi2Status(1);
+    pub const fmi2Discard: fmi2Status = fmi2Status(2);
+    pub const fmi2Error: fmi2Status = fmi2Status(3);
+    pub const fmi2Fatal: fmi2Status = fmi2Status(4);
+    pub const fmi2Pending: fmi2Status = fmi2Status(5);
+
     /// The status from a raw C integer; anything out of range is treated as `fmi2Fatal`.
     pub fn from_raw(raw: c_int) -> fmi2Status {
-        match raw {
-            0 => fmi2Status::fmi2OK,
-            1 => fmi2Status::fmi2Warning,
-            2 => fmi2Status::fmi2Discard,
-            3 => fmi2Status::fmi2Error,
-            5 => fmi2Status::fmi2Pending,
-            _ => fmi2Status::fmi2Fatal,
+        fmi2Status(raw).normalized()
+    }
+
+    /// `self`, or `fmi2Fatal` when it is not one of the six statuses of the standard.
+    pub fn normalized(self) -> fmi2Status {
+        if (0..=5).contains(&self.0) {
+            self
+        } else {
+            fmi2Status::fmi2Fatal
         }
     }
 
@@ -54,6 +58,16 @@ impl fmi2Status {
             fmi2Status::fmi2Error => "fmi2Error",
             fmi2Status::fmi2Fatal => "fmi2Fatal",
             fmi2Status::fmi2Pending => "fmi2Pending",
+            _ => "(not an fmi2Status)",
+        }
+    }
+}
+
+impl std::fmt::Debug for fmi2Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.name() {
+            "(not an fmi2Status)" => write!(f, "fmi2Status({})", self.0),
+            name => f.write_str(name),
         }
     }
 }

@@ -239,7 +239,8 @@ impl Instance {
             return Err(Error::FatalEarlier);
         }
         let seq = self.env.next_seq();
-        let status = f(&core.lib.functions, core.component.as_ptr());
+        // An out-of-range status from a misbehaving FMU counts as fatal.
+        let status = f(&core.lib.functions, core.component.as_ptr()).normalized();
         if status == fmi2Status::fmi2Fatal {
             core.lib.fatal.store(true, Ordering::SeqCst);
         }
@@ -377,7 +378,8 @@ impl Instance {
                 vrs.len(),
                 ptrs.as_mut_ptr(),
             )
-        };
+        }
+        .normalized();
         match status {
             fmi2Status::fmi2OK | fmi2Status::fmi2Warning => {}
             s => {
@@ -635,7 +637,8 @@ impl Instance {
         // SAFETY: `p` is a valid out-pointer.
         let status = unsafe {
             (core.lib.functions.fmi2GetStringStatus)(core.component.as_ptr(), kind, &mut p)
-        };
+        }
+        .normalized();
         match status {
             fmi2Status::fmi2OK | fmi2Status::fmi2Warning => {}
             s => {
