@@ -12,7 +12,8 @@
 //! # The solution used
 //!
 //! Write `D = F_t - m g sin(theta)` (the driving force, signed), `R = F_b + Cr m g cos(theta)` (the
-//! magnitude of the forces that oppose motion) and `k = 1/2 rho_a C_d A_f`. While the car moves in
+//! magnitude of the forces that oppose motion; `cos` is taken as 0 beyond `|theta| = pi/2`, where
+//! the normal force would pull) and `k = 1/2 rho_a C_d A_f`. While the car moves in
 //! direction `sigma = sgn(v)`, its speed `u = |v|` and distance `y = |x - x0|` obey
 //!
 //! ```text
@@ -31,9 +32,9 @@
 //!   `y = ln(1 + beta (u0 t + a t²/2)) / beta`, exact for `f = 0` or `k = 0` and correct to
 //!   `O(tau²)` otherwise.
 //!
-//! The forms are chosen so that no term cancels catastrophically (see [`glide`]). At standstill
+//! The forms are chosen so that no term cancels catastrophically (details at `glide`). At standstill
 //! `R` acts as static friction: the car is held while `|D| <= R`. A car that decelerates to a stop
-//! inside a step stops exactly there ([`stop`]); the rest of the step starts from standstill. Since
+//! inside a step stops exactly there (`stop`); the rest of the step starts from standstill. Since
 //! the stop needs `sigma D < R`, a restart can only be in the opposite direction with `-sigma D >
 //! R`, and then it accelerates and never stops again within the step: a step has at most two
 //! moving segments, no loop, no root finding.
@@ -316,9 +317,12 @@ pub fn forces(p: &Params, u: &Inputs, v: f64) -> Forces {
 /// Exact state after holding `u` for `h >= 0` seconds, from `s`.
 ///
 /// Any step size gives the same result as many smaller steps (to rounding), so an FMI master may
-/// choose its communication step freely. Total: `h <= 0` (or NaN) returns `s` unchanged, and no
-/// finite input makes it panic or produce NaN. Does not compute the energy terms; see
-/// [`advance_with_energy`].
+/// choose its communication step freely. Total: `h <= 0` (or NaN) returns `s` unchanged, and it
+/// never panics. The result is finite whenever the exact one is representable; the tests check
+/// this over an envelope far beyond any car (m from 0.01 to 1e8 kg, forces to 1e10 N, |v| to
+/// 1e10 m/s, h from 1e-15 to 1e8 s, any slope). Only magnitudes near the f64 limits (1e±300),
+/// where the exact result itself overflows, give infinities and then NaN. Does not compute the
+/// energy terms; see [`advance_with_energy`].
 pub fn advance(p: &Params, u: &Inputs, s: State, h: f64) -> State {
     step::<false>(p, u, s, h).0
 }
@@ -1197,6 +1201,58 @@ mod tests {
         }
 
         proptest! {
+            /// The three textbook branches over random parameters, flat road, no brake:
+            /// tanh below and coth above the terminal speed, tan while braking.
+            #[test]
+            fn matches_the_textbook_branches(
+                m in 100.0..1e5f64,
+                k in 0.01..10.0f64,
+                f in 1.0..1e5f64,
+                ratio in 0.0..3.0f64,
+                tau in 1e-3..15.0f64,
+                drive in proptest::bool::ANY,
+            ) {
+                let w = (f / k).sqrt();
+                let (gamma, beta) = ((f * k).sqrt() / m, k / m);
+                let v0 = ratio * w;
+                let p = Params { m, g: 9.81, cr: 0.0, rho_a: 2.0 * k, a_f: 1.0, c_d: 1.0 };
+                let (v, x, t) = if drive {
+                    let t = tau / gamma;
+                    if ratio < 1.0 {
+                        let a0 = ratio.atanh();
+                        let phi = a0 + tau;
+                        // cosh phi - cosh a0 = 2 sinh((phi + a0)/2) sinh(tau/2)
+                        let d = 2.0 * (0.5 * (phi + a0)).sinh() * (0.5 * tau).sinh();
+                        (w * phi.tanh(), (d / a0.cosh()).ln_1p() / beta, t)
+                    } else if ratio > 1.0 {
+                        let a0 = (1.0 / ratio).atanh();
+                        let phi = a0 + tau;
+                        // sinh phi - sinh a0 = 2 cosh((phi + a0)/2) sinh(tau/2)
+                        let d = 2.0 * (0.5 * (phi + a0)).cosh() * (0.5 * tau).sinh();
+                        (w / phi.tanh(), (d / a0.sinh()).ln_1p() / beta, t)
+                    } else {
+                        (w, w * t, t)
+                    }
+                } else {
+                    // Braking: stay clear of the stop, where tan(small) loses relative accuracy.
+                    let a0 = ratio.atan();
+                    let tau = tau.min(0.9 * a0);
+                    let t = tau / gamma;
+                    let psi = a0 - tau;
+                    // cos psi - cos a0 = 2 sin((a0 + psi)/2) sin(tau/2)
+                    let d = 2.0 * (0.5 * (a0 + psi)).sin() * (0.5 * tau).sin();
+                    (w * psi.tan(), (d / a0.cos()).ln_1p() / beta, t)
+                };
+                prop_assume!(t > 0.0 && x > 0.0);
+                let u = Inputs { f_traction: if drive { f } else { 0.0 },
+                                 f_brake: if drive { 0.0 } else { f }, theta: 0.0 };
+                let s = advance(&p, &u, State { x: 0.0, v: v0 }, t);
+                prop_assert!(rel(s.v, v) < 1e-13, "v {} vs {v}", s.v);
+                prop_assert!(rel(s.x, x) < 1e-13, "x {} vs {x}", s.x);
+            }
+        }
+
+        proptest! {
             #[test]
             fn advance_composes(
                 p in params(),
@@ -1211,9 +1267,9 @@ mod tests {
                 let (parts, e2) = advance_with_energy(&p, &u, mid, h2);
                 let v_scale = whole.v.abs().max(mid.v.abs()).max(v0.abs());
                 let x_scale = whole.x.abs().max(mid.x.abs());
-                prop_assert!((whole.v - parts.v).abs() <= 1e-9 * v_scale,
+                prop_assert!((whole.v - parts.v).abs() <= 1e-11 * v_scale,
                     "v: {whole:?} vs {parts:?} (mid {mid:?})");
-                prop_assert!((whole.x - parts.x).abs() <= 1e-9 * x_scale,
+                prop_assert!((whole.x - parts.x).abs() <= 1e-11 * x_scale,
                     "x: {whole:?} vs {parts:?} (mid {mid:?})");
                 let mut sum = e1;
                 sum += e2;
@@ -1226,8 +1282,62 @@ mod tests {
                     (e_whole.aero, sum.aero),
                     (e_whole.potential, sum.potential),
                 ] {
-                    prop_assert!((a - b).abs() <= 1e-9 * e_scale, "{e_whole:?} vs {sum:?}");
+                    prop_assert!((a - b).abs() <= 1e-11 * e_scale, "{e_whole:?} vs {sum:?}");
                 }
+            }
+        }
+    }
+
+    /// Random inputs over a generous engineering envelope (log-uniform magnitudes, any slope):
+    /// everything stays finite, braking never reverses the car, and held cars stay put.
+    #[test]
+    fn random_extremes_stay_finite() {
+        let mut rng = Rng(12345);
+        let mut lg = |lo: f64, hi: f64, p_zero: f64| -> f64 {
+            if rng.next() < p_zero {
+                0.0
+            } else {
+                10f64.powf(lo + (hi - lo) * rng.next())
+            }
+        };
+        for _ in 0..200_000 {
+            let p = Params {
+                m: lg(-2.0, 8.0, 0.0),
+                g: lg(-1.0, 2.0, 0.1),
+                cr: lg(-6.0, 0.3, 0.1),
+                rho_a: lg(-8.0, 4.0, 0.1),
+                a_f: 1.0,
+                c_d: 1.0,
+            };
+            let theta = if lg(0.0, 1.0, 0.5) == 0.0 {
+                0.0
+            } else {
+                20.0 * (lg(-6.0, 0.0, 0.0) - 0.5)
+            };
+            let u = inputs(lg(-9.0, 10.0, 0.2), lg(-9.0, 10.0, 0.3), theta);
+            let sign = if lg(0.0, 1.0, 0.5) == 0.0 { -1.0 } else { 1.0 };
+            let s0 = State {
+                x: 0.0,
+                v: sign * lg(-300.0, 10.0, 0.2),
+            };
+            let h = lg(-15.0, 8.0, 0.0);
+            let (s, e) = advance_with_energy(&p, &u, s0, h);
+            let fr = forces(&p, &u, s0.v);
+            let all_finite = [s.x, s.v, e.traction, e.brake, e.roll, e.aero, e.potential]
+                .iter()
+                .chain(&[fr.a, fr.f_aero, fr.f_roll, fr.f_slope, fr.f_brake])
+                .all(|z| z.is_finite());
+            assert!(all_finite, "{p:?} {u:?} {s0:?} {h:e}: {s:?} {e:?} {fr:?}");
+            let d = u.f_traction - p.m * p.g * theta.sin();
+            let r = u.f_brake + p.cr * p.m * p.g * theta.cos().max(0.0);
+            if s.v * s0.v < 0.0 {
+                assert!(
+                    d.abs() > r && d * s.v > 0.0,
+                    "{p:?} {u:?} {s0:?} {h:e}: {s:?}"
+                );
+            }
+            if s0.v == 0.0 && d.abs() <= r {
+                assert_eq!(s, s0);
             }
         }
     }
