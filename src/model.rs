@@ -227,9 +227,9 @@ impl core::ops::AddAssign for Energy {
 struct Setup {
     /// Driving force `D = F_t - m g sin(theta)`, N, signed along `+x`.
     d: f64,
-    /// Slope force magnitude along uphill, `m g sin(theta)`, N (signed).
+    /// Gravity's pull down the road, `m g sin(theta)`, N: positive uphill, where it acts along `-x`.
     slope: f64,
-    /// Rolling resistance magnitude `Cr m g cos(theta)`, N, >= 0.
+    /// Rolling resistance magnitude `Cr m g max(cos(theta), 0)`, N, >= 0.
     roll: f64,
     /// Brake magnitude, N, >= 0.
     brake: f64,
@@ -431,7 +431,8 @@ const TAU_BIG: f64 = 2.0;
 /// rounding; `u` is clamped at 0 so that rounding can never reverse the car). Numerics:
 ///
 /// - every quantity is formed from terms of one sign, so there is no cancellation, except
-///   `u0 cos tau - w sin tau` just before a stop, whose absolute error stays ~1 ulp of `u0`;
+///   `u0 cos tau - w sin tau` just before a stop, whose absolute error stays ~1 ulp of `u0`, and
+///   `tau + ln(D)` for `tau >= 2`, where `ln(D) >= -ln 2` costs at most half a bit;
 /// - `y` goes through `ln_1p` of a quantity that is small when `t` is, so a step of 1e-12 s from
 ///   rest still gives `y = a t²/2` to full precision;
 /// - large `tau` never evaluates `cosh` or `sinh`: no overflow for `t` up to 1e6 s or beyond.
