@@ -19,7 +19,8 @@ def accel_from_rest(force, t):
     beta = K / M
     vt = math.sqrt(alpha / beta)
     w = math.sqrt(alpha * beta)
-    return vt * math.tanh(w * t), math.log(math.cosh(w * t)) / beta
+    # log(cosh z) = log1p(cosh z - 1) = log1p(2 sinh^2(z/2)): no cancellation for small z.
+    return vt * math.tanh(w * t), math.log1p(2.0 * math.sinh(w * t / 2.0) ** 2) / beta
 
 
 def test_fmpy_validate_reports_no_problems(fmu_path):
