@@ -39,11 +39,87 @@ enum Command {
     },
     /// Package the FMU and verify the paper's force demand of the three drive cycles.
     Verify,
+    /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
+    RunFmu {
+        /// The .fmu file.
+        fmu: PathBuf,
+        /// Start time (default: the DefaultExperiment's, else 0).
+        #[arg(long)]
+        start: Option<f64>,
+        /// Stop time (default: the DefaultExperiment's, else 1).
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Communication step (default: the DefaultExperiment's, else (stop - start) / 500).
+        #[arg(long)]
+        step: Option<f64>,
+        /// A start value, NAME=VALUE, parsed as the variable's type (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Input CSV: a `time` column, then one column per input, held constant between rows.
+        #[arg(long)]
+        input: Option<PathBuf>,
+        /// Output CSV: `time` and every output (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Turn the FMU's debug logging on and print its messages.
+        #[arg(long)]
+        log: bool,
+    },
+}
+
+/// `NAME=VALUE` for `--set`.
+fn parse_assignment(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((name, value)) if !name.trim().is_empty() => {
+            Ok((name.trim().to_string(), value.trim().to_string()))
+        }
+        _ => Err(format!("{s:?} is not NAME=VALUE")),
+    }
 }
 
 fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
     match cli.command {
         Command::Verify => verify(),
+        Command::RunFmu {
+            fmu,
+            start,
+            stop,
+            step,
+            set,
+            input,
+            out,
+            log,
+        } => {
+            let opts = vehicle_body::loader::run::RunOptions {
+                fmu,
+                start_time: start,
+                stop_time: stop,
+                step_size: step,
+                start_values: set,
+                input_csv: input,
+                output_csv: out.clone(),
+                logging_on: log,
+            };
+            let report = vehicle_body::loader::run::run_fmu(&opts)?;
+            for line in &report.log {
+                eprintln!("{line}");
+            }
+            if out.is_none() {
+                print!("{}", report.to_csv());
+            }
+            eprintln!(
+                "{}: {} steps of {} s from {} to {}{}",
+                report.model_name,
+                report.steps,
+                report.step_size,
+                report.start_time,
+                report.stop_time,
+                report.terminated_early.map_or(String::new(), |t| format!(
+                    " (the FMU ended the run at {t})"
+                ))
+            );
+            Ok(true)
+        }
         Command::Package { out, platform } => {
             let platforms = match platform {
                 PlatformArg::Linux64 => vec![package::LINUX64],

@@ -491,31 +491,39 @@ fn csv_name(s: &str) -> String {
 }
 
 /// Writes `time` + outputs: Reals in shortest round-trip form, Booleans as 1/0, Strings quoted.
-fn write_csv(path: &Path, report: &RunReport) -> Result<(), RunError> {
-    let mut out = String::from("time");
-    for name in &report.outputs {
-        out.push(',');
-        out.push_str(&csv_name(name));
-    }
-    out.push('\n');
-    for (t, row) in report.time.iter().zip(&report.rows) {
-        let _ = write!(out, "{t:?}");
-        for v in row {
+impl RunReport {
+    /// `time` and every output as CSV, one row per communication point; Reals in the shortest
+    /// form that reads back bit-exactly, Booleans as 0/1.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from("time");
+        for name in &self.outputs {
             out.push(',');
-            match v {
-                Value::Real(x) => {
-                    let _ = write!(out, "{x:?}");
-                }
-                Value::Integer(i) => {
-                    let _ = write!(out, "{i}");
-                }
-                Value::Boolean(b) => out.push(if *b { '1' } else { '0' }),
-                Value::String(s) => out.push_str(&csv_quote(s)),
-            }
+            out.push_str(&csv_name(name));
         }
         out.push('\n');
+        for (t, row) in self.time.iter().zip(&self.rows) {
+            let _ = write!(out, "{t:?}");
+            for v in row {
+                out.push(',');
+                match v {
+                    Value::Real(x) => {
+                        let _ = write!(out, "{x:?}");
+                    }
+                    Value::Integer(i) => {
+                        let _ = write!(out, "{i}");
+                    }
+                    Value::Boolean(b) => out.push(if *b { '1' } else { '0' }),
+                    Value::String(s) => out.push_str(&csv_quote(s)),
+                }
+            }
+            out.push('\n');
+        }
+        out
     }
-    std::fs::write(path, out).map_err(|source| RunError::Io {
+}
+
+fn write_csv(path: &Path, report: &RunReport) -> Result<(), RunError> {
+    std::fs::write(path, report.to_csv()).map_err(|source| RunError::Io {
         path: path.to_owned(),
         source,
     })

@@ -93,9 +93,9 @@ impl Model for VehicleBody {
         // The physics signs forces along +x; the outputs are the resistive forces of Eq. 2 to 4,
         // positive when they oppose forward motion (F_slope positive uphill).
         r[real::A] = f.a;
-        r[real::F_AERO] = -f.f_aero;
-        r[real::F_ROLL] = -f.f_roll;
-        r[real::F_SLOPE] = -f.f_slope;
+        r[real::F_AERO] = 0.0 - f.f_aero; // 0.0 - x: no -0.0 at standstill
+        r[real::F_ROLL] = 0.0 - f.f_roll;
+        r[real::F_SLOPE] = 0.0 - f.f_slope;
         r[real::F_TRACTION_APPLIED] = u.f_traction;
         r[real::F_BRAKE_APPLIED] = u.f_brake;
         r[real::P_TRACTION] = u.f_traction * v;
