@@ -1,0 +1,265 @@
+"""FMI mechanics through fmpy: variable communication steps, the FMI call log, the FMU's own log,
+FMU state save/restore and (de)serialization."""
+import math
+import re
+from ctypes import byref
+
+import numpy as np
+import pytest
+from fmpy import instantiate_fmu, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
+from fmpy.logging import addLoggerProxy
+
+import closed_form as cf
+import vehicle as V
+
+TOL = 1e-9  # FMU vs the Python closed form (see test_cycles.CLOSED_FORM_TOL)
+STATE_VARS = ["v", "x", "a", "F_aero", "F_roll", "F_slope", "F_traction_applied",
+              "F_brake_applied", "P_traction"]
+
+
+def random_inputs(seed, n):
+    """n steps of irregular length (1 ms to 2 s) with random forces and slopes, including
+    coasting, hard braking, standstill holds and roll-backs."""
+    rng = np.random.default_rng(seed)
+    h = np.exp(rng.uniform(math.log(1e-3), math.log(2.0), n))
+    ft = np.where(rng.random(n) < 0.6, rng.uniform(0, 2500, n), 0.0)
+    fb = np.where(rng.random(n) < 0.3, rng.uniform(0, 7460, n), 0.0)
+    theta = np.where(rng.random(n) < 0.4, rng.uniform(-0.12, 0.12, n), 0.0)
+    return h, ft, fb, theta
+
+
+def run_slave(fmu_dir, md, h, ft, fb, theta, substeps=1, **start):
+    """Step FMU2Slave through the inputs, each step optionally cut into equal substeps."""
+    out = []
+    with V.Slave(fmu_dir, md, start_values=start) as s:
+        t = 0.0
+        out.append(s.get("v", "x"))
+        for k in range(len(h)):
+            s.set(F_traction=ft[k], F_brake=fb[k], theta=theta[k])
+            for _ in range(substeps):
+                s.step(h[k] / substeps, t)
+                t += h[k] / substeps
+            out.append(s.get("v", "x"))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_irregular_steps_with_fmu2slave_follow_the_closed_form(fmu_dir, model_description, seed):
+    """300 irregular steps (1 ms to 2 s), random inputs held over each: the FMU lands where the
+    closed form does at every communication point."""
+    h, ft, fb, theta = random_inputs(seed, 300)
+    got = run_slave(fmu_dir, model_description, h, ft, fb, theta, v0=5.0)
+    x, v = 0.0, 5.0
+    ref = [(v, x)]
+    for k in range(len(h)):
+        x, v = cf.advance(V.TABLE1, ft[k], fb[k], theta[k], x, v, h[k])
+        ref.append((v, x))
+    ref = np.array(ref)
+    np.testing.assert_allclose(got[:, 0], ref[:, 0], rtol=TOL, atol=TOL, err_msg="v")
+    np.testing.assert_allclose(got[:, 1], ref[:, 1], rtol=TOL, atol=TOL, err_msg="x")
+    assert (ref[:, 0] < 0).any() and (ref[:, 0] == 0).any() and (ref[:, 0] > 0).any(), \
+        "the random run covers forward motion, standstill and rolling back"
+
+
+def test_cutting_steps_into_substeps_changes_nothing(fmu_dir, model_description):
+    """Each held-input step cut into 7 substeps: the same result up to round-off (1e-12)."""
+    h, ft, fb, theta = random_inputs(3, 200)
+    whole = run_slave(fmu_dir, model_description, h, ft, fb, theta, v0=5.0)
+    cut = run_slave(fmu_dir, model_description, h, ft, fb, theta, substeps=7, v0=5.0)
+    np.testing.assert_allclose(cut, whole, rtol=1e-12, atol=1e-12)
+
+
+def test_simulate_fmu_input_events_make_variable_steps(fmu_dir, model_description):
+    """Input changes at irregular times: fmpy ends a step at each (the FMU declares
+    canHandleVariableCommunicationStepSize) and the result follows the closed form."""
+    events = np.array([0.0, 0.37, 1.91, 2.5, 4.003, 5.5, 7.25, 9.0])
+    ft = np.array([2500.0, 1800.0, 0.0, 0.0, 1200.0, 0.0, 0.0])
+    fb = np.array([0.0, 0.0, 0.0, 6000.0, 0.0, 0.0, 300.0])
+    theta = np.array([0.0, 0.02, 0.0, 0.0, -0.03, 0.08, 0.08])
+    signal = V.hold(events, F_traction=ft, F_brake=fb, theta=theta)
+    calls = []
+    res = simulate_fmu(fmu_dir, model_description=model_description, stop_time=9.0,
+                       output_interval=1.0, input=signal, output=["v", "x"],
+                       start_values={"v0": 3.0}, fmi_call_logger=calls.append)
+    steps = [float(m.group(1)) for m in
+             (re.search(r"communicationStepSize=([^,]+),", c) for c in calls) if m]
+    assert len(set(np.round(steps, 12))) > 3, f"steps should vary, got {steps}"
+    t = res["time"]
+    for e in events[1:-1]:
+        assert np.isclose(t, e, rtol=0, atol=1e-12).any(), f"no communication point at {e}"
+
+    def held_inputs(t0):
+        i = int(np.searchsorted(events, t0 + 1e-12, side="right")) - 1
+        return ft[i], fb[i], theta[i]
+
+    xs, vs = cf.simulate(V.TABLE1, held_inputs, list(t), v0=3.0)
+    np.testing.assert_allclose(res["v"], vs, rtol=TOL, atol=TOL)
+    np.testing.assert_allclose(res["x"], xs, rtol=TOL, atol=TOL)
+
+
+CALL_RE = re.compile(r"^(fmi2\w+)\((.*)\)(?: -> (\S+))?$")
+# The call sequence of fmpy.simulation.simulateCS for an FMI 2.0 co-simulation FMU: instantiate,
+# setup, start values, initialization (inputs applied inside it), the first sample, then per
+# communication step: inputs, doStep, outputs; finally terminate and free.
+SEQUENCE_RE = re.compile(
+    r"^fmi2Instantiate fmi2SetupExperiment (fmi2Set(Real|Boolean) )*fmi2EnterInitializationMode "
+    r"(fmi2Set(Real|Boolean) )*fmi2ExitInitializationMode (fmi2Get(Real|Boolean) )+"
+    r"((fmi2Set(Real|Boolean) )*fmi2DoStep (fmi2Get(Real|Boolean) )+)+"
+    r"fmi2Terminate fmi2FreeInstance$")
+
+
+def test_fmi_call_log_is_the_documented_sequence_and_all_ok(fmu_dir, model_description):
+    """The FMI call log of simulate_fmu: the sequence fmpy documents for co-simulation, every
+    status OK, communication points contiguous from 0 to the stop time."""
+    cycle = V.read_cycle("hwfet")
+    d = V.demand(cycle)
+    calls = []
+    simulate_fmu(fmu_dir, model_description=model_description, stop_time=60.0,
+                 output_interval=0.5, input=V.open_loop_inputs(d),
+                 start_values={"Cr": 0.012, "clip_to_limits": True},
+                 output=["v", "x", "limit_exceeded"], fmi_call_logger=calls.append)
+    parsed = [CALL_RE.match(c) for c in calls]
+    assert all(parsed), [c for c, p in zip(calls, parsed) if not p]
+    names = [p.group(1) for p in parsed]
+    assert SEQUENCE_RE.match(" ".join(names)), names[:12]
+    for p, c in zip(parsed, calls):
+        if p.group(1) == "fmi2Instantiate":
+            assert p.group(3) not in (None, "0x0"), c
+        elif p.group(1) == "fmi2FreeInstance":
+            assert p.group(3) is None, c
+        else:
+            assert p.group(3) == "OK", c
+    points = [(float(re.search(r"currentCommunicationPoint=([^,]+)", c).group(1)),
+               float(re.search(r"communicationStepSize=([^,]+)", c).group(1)))
+              for c in calls if c.startswith("fmi2DoStep")]
+    assert len(points) == 120
+    assert points[0][0] == 0.0
+    for (t0, h0), (t1, _) in zip(points, points[1:]):
+        assert t1 == pytest.approx(t0 + h0, abs=1e-12)
+    assert points[-1][0] + points[-1][1] == pytest.approx(60.0, abs=1e-12)
+    assert any("vr=[100]" in c and c.startswith("fmi2SetBoolean") for c in calls), \
+        "clip_to_limits was set through fmi2SetBoolean"
+
+
+# fmpy's native logger proxy (fmpy/logging) keeps ONE process-wide pointer to the last Python
+# logger passed to simulate_fmu(logger=...), and every later instance's messages go through it,
+# also those of instances created with fmpy's default callbacks. Once simulate_fmu returns, the
+# ctypes wrapper of our logger is garbage and the next FMU message (say an fmi2Error) jumps into
+# freed memory: a segfault that looks like the FMU's. So point the proxy back at fmpy's own
+# printer, kept alive here for the life of the process.
+_PRINT_LOGGER = fmi2CallbackLoggerTYPE(printLogMessage)
+
+
+def _restore_fmpy_default_logger():
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _PRINT_LOGGER
+    addLoggerProxy(byref(callbacks))
+
+
+def test_fmu_log_messages_use_declared_categories(fmu_dir, model_description):
+    """With logging on, the FMU logs every call (logCalls) and the stop inside a step
+    (logEvents), always with a category from the model description and status OK."""
+    declared = {c.name for c in model_description.logCategories}
+    messages = []
+
+    def logger(component, instance, status, category, message):
+        messages.append((status, category.decode(), message.decode()))
+
+    try:
+        simulate_fmu(fmu_dir, model_description=model_description, stop_time=3.0,
+                     output_interval=1.0, start_values={"v0": 5.0, "F_brake": 7000.0},
+                     debug_logging=True, logger=logger, output=["v"])
+    finally:
+        _restore_fmpy_default_logger()
+    assert messages
+    assert {c for _, c, _ in messages} <= declared, messages
+    assert all(s == 0 for s, _, _ in messages), messages
+    assert any(c == "logCalls" and "fmi2DoStep" in m for _, c, m in messages)
+    assert any(c == "logEvents" for _, c, _ in messages), "the stop is an event"
+
+
+# --- FMU state ----------------------------------------------------------------------------------
+
+def _continue(slave, t0, h, n, ft, fb, theta):
+    """n steps of h from t0 with the inputs of step k; returns every output, bit for bit."""
+    rows = []
+    t = t0
+    for k in range(n):
+        slave.set(F_traction=ft[k], F_brake=fb[k], theta=theta[k])
+        slave.step(h, t)
+        t = t0 + (k + 1) * h
+        rows.append(tuple(slave.get(*STATE_VARS)) + tuple(slave.get_bool("limit_exceeded")))
+    return rows
+
+
+def test_get_and_set_fmu_state_replays_bit_exactly(fmu_dir, model_description):
+    """getFMUState at t = 20 s, run on, setFMUState, run the same again: identical outputs; the
+    state restores also the inputs and parameters set before it was taken."""
+    _, ft, fb, theta = random_inputs(4, 80)
+    with V.Slave(fmu_dir, model_description, start_values={"m": 1600.0, "v0": 8.0}) as s:
+        _continue(s, 0.0, 0.25, 80, ft, fb, theta)
+        state = s.fmu.getFMUState()
+        before = s.get(*STATE_VARS)
+        first = _continue(s, 20.0, 0.25, 80, ft[::-1], fb[::-1], theta[::-1])
+        s.fmu.setFMUState(state)
+        assert s.get(*STATE_VARS) == before
+        second = _continue(s, 20.0, 0.25, 80, ft[::-1], fb[::-1], theta[::-1])
+        s.fmu.freeFMUState(state)
+    assert first == second
+
+
+def test_serialized_state_restores_in_a_fresh_instance_bit_exactly(fmu_dir, model_description):
+    """serializeFMUState -> bytes -> deserializeFMUState in another instance: the run continues
+    identically; the bytes round-trip; a corrupted copy is refused and changes nothing."""
+    _, ft, fb, theta = random_inputs(5, 80)
+    with V.Slave(fmu_dir, model_description, start_values={"C_d": 0.35, "v0": 8.0},
+                 instance_name="a") as a:
+        _continue(a, 0.0, 0.25, 80, ft, fb, theta)
+        state = a.fmu.getFMUState()
+        blob = a.fmu.serializeFMUState(state)
+        a.fmu.freeFMUState(state)
+        expected = _continue(a, 20.0, 0.25, 80, ft[::-1], fb[::-1], theta[::-1])
+    assert isinstance(blob, bytes) and len(blob) > 0
+    with V.Slave(fmu_dir, model_description, instance_name="b") as b:
+        restored = b.fmu.deserializeFMUState(blob)
+        assert b.fmu.serializeFMUState(restored) == blob
+        corrupted = bytearray(blob)
+        corrupted[len(blob) // 2] ^= 0xFF
+        untouched = b.get(*STATE_VARS)
+        with pytest.raises(FMICallException):
+            b.fmu.deserializeFMUState(bytes(corrupted))
+        with pytest.raises(FMICallException):
+            b.fmu.deserializeFMUState(blob[:-1])
+        assert b.get(*STATE_VARS) == untouched
+        b.fmu.setFMUState(restored)
+        b.fmu.freeFMUState(restored)
+        got = _continue(b, 20.0, 0.25, 80, ft[::-1], fb[::-1], theta[::-1])
+    assert got == expected
+
+
+def test_simulate_fmu_resumes_from_a_serialized_state(fmu_dir, model_description):
+    """A simulate_fmu run to t = 10 s left open (terminate=False), its state serialized, and
+    simulate_fmu(fmu_state=bytes, start_time=10) in a new instance: the continuation is the
+    uninterrupted run, bit for bit (all communication points are binary fractions)."""
+    cycle = V.read_cycle("udds")
+    signal = V.open_loop_inputs(V.demand(cycle))
+    whole = simulate_fmu(fmu_dir, model_description=model_description, stop_time=40.0,
+                         output_interval=0.25, input=signal, output=STATE_VARS)
+    first = instantiate_fmu(fmu_dir, model_description)
+    simulate_fmu(fmu_dir, model_description=model_description, stop_time=10.0,
+                 output_interval=0.25, input=signal, output=STATE_VARS, fmu_instance=first,
+                 terminate=False, set_stop_time=False)
+    state = first.getFMUState()
+    blob = first.serializeFMUState(state)
+    first.freeFMUState(state)
+    first.terminate()
+    first.freeInstance()
+    resumed = simulate_fmu(fmu_dir, model_description=model_description, start_time=10.0,
+                           stop_time=40.0, output_interval=0.25, input=signal,
+                           output=STATE_VARS, fmu_state=blob)
+    tail = whole[whole["time"] >= 10.0]
+    assert len(tail) == len(resumed)
+    for name in ["time"] + STATE_VARS:
+        np.testing.assert_array_equal(resumed[name], tail[name], err_msg=name)
