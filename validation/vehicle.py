@@ -307,7 +307,10 @@ class ClosedLoop:
 
 def drive(unzipdir, model_description, cycle: Cycle, step: float = 0.1,
           body: Body = TABLE1, limits: Limits = LIMITS, start_values=None) -> ClosedLoop:
-    """Drive the FMU through a cycle with `Driver`, stepping `FMU2Slave` by `step`."""
+    """Drive the FMU through a cycle with `Driver`, stepping `FMU2Slave` by `step`.
+
+    The FMU's limit parameters are set to `limits`, so that its limit_exceeded flag judges the
+    same limits as the driver."""
     n = int(round(cycle.duration / step))
     if abs(n * step - cycle.duration) > 1e-9 * cycle.duration:
         raise ValueError(f"step {step} does not divide the cycle's {cycle.duration} s")
@@ -318,7 +321,9 @@ def drive(unzipdir, model_description, cycle: Cycle, step: float = 0.1,
     v = np.zeros(n + 1)
     ft, fb, p = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
     exceeded = np.zeros(n + 1, dtype=bool)
-    with Slave(unzipdir, model_description, start_values=start_values,
+    start = {"F_traction_max": limits.traction, "F_brake_max": limits.brake,
+             "P_traction_max": limits.power, **(start_values or {})}
+    with Slave(unzipdir, model_description, start_values=start,
                start_time=t[0], stop_time=t[-1]) as fmu:
         v[0] = fmu.get("v")[0]
         for k in range(n):
@@ -379,10 +384,11 @@ class Verdict:
     applied_brake: float
     applied_power: float
     limit_flagged: int
+    limits: Limits = LIMITS
 
     @property
     def failures(self) -> list[str]:
-        lim = LIMITS
+        lim = self.limits
         out = []
         if self.demand_traction > lim.traction:
             out.append(f"demand traction {self.demand_traction:.0f} N > {lim.traction:.0f} N")
@@ -407,11 +413,12 @@ class Verdict:
         return not self.failures
 
 
-def verdict(d: Demand, run: ClosedLoop) -> Verdict:
+def verdict(d: Demand, run: ClosedLoop, limits: Limits = LIMITS) -> Verdict:
     return Verdict(run.cycle.name, float(d.traction.max()), float(d.brake.max()),
                    float(d.power.max()), run.rms_error, run.max_error, run.epa_violations,
                    float(run.F_traction.max()), float(run.F_brake.max()),
-                   float(run.P_traction.max()), int(np.count_nonzero(run.limit_exceeded)))
+                   float(run.P_traction.max()), int(np.count_nonzero(run.limit_exceeded)),
+                   limits)
 
 
 TABLE_HEADER = (f"{'cycle':<12} {'Ft dem N':>9} {'Fb dem N':>9} {'P dem kW':>9} "
