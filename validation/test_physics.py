@@ -122,7 +122,11 @@ def test_constant_force_tends_to_the_terminal_speed(fmu_dir, model_description, 
     v_ref, vt = accelerating(start["v0"], alpha, beta, res["time"])
     assert vt == pytest.approx(math.sqrt((F - b.Cr * b.m * b.g) / b.k), rel=1e-15)
     np.testing.assert_allclose(res["v"], v_ref, rtol=TOL, atol=TOL)
-    assert res["v"][-1] == pytest.approx(vt, rel=1e-8)  # 600 s is > 10 time constants
+    # 1 - tanh(z) and coth(z) - 1 are both below 2 exp(-2 z) (1.0001 x for z > 5), z >= omega T:
+    # after 600 s the car is at the terminal speed to better than 1e-5.
+    gap = 2.0001 * vt * math.exp(-2.0 * math.sqrt(alpha * beta) * 600.0)
+    assert gap < 1e-5 * vt
+    assert abs(res["v"][-1] - vt) <= gap
     np.testing.assert_allclose(res["F_aero"], b.k * res["v"] ** 2, rtol=1e-12)
     # Forward motion: m a = F_t - F_b - F_slope - F_roll - F_aero (Eq. 1).
     m_a = (res["F_traction_applied"] - res["F_brake_applied"] - res["F_slope"]
