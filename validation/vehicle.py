@@ -434,29 +434,34 @@ def table_row(r: Verdict) -> str:
 
 
 def plot_cycle(d: Demand, run: ClosedLoop, path, limits: Limits = LIMITS) -> None:
-    """Speed (cycle vs FMU, with the EPA band) and forces (demand, applied, limits) to a PNG."""
+    """Speed (cycle vs FMU, EPA band), speed error, and forces (demand, applied, limits) to a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(11, 7))
+    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, sharex=True, figsize=(11, 8),
+                                        gridspec_kw={"height_ratios": [3, 1, 3]})
     lo, hi = epa_band(run.cycle, run.t)
-    ax1.fill_between(run.t, lo * 3.6, hi * 3.6, color="0.85", label="EPA tolerance")
+    ax1.fill_between(run.t, lo * 3.6, hi * 3.6, color="0.85", label="EPA tolerance (±2 mph, ±1 s)")
     ax1.plot(run.cycle.t, run.cycle.v * 3.6, "k-", lw=1.0, label="cycle")
     ax1.plot(run.t, run.v * 3.6, "C0--", lw=1.0, label=f"FMU, closed loop (h = {run.step} s)")
     ax1.set_ylabel("speed (km/h)")
     ax1.set_title(f"{run.cycle.name}: VehicleBody FMU driven through the cycle")
     ax1.legend(loc="upper right", fontsize=8)
-    ax2.step(d.t[:-1], d.force, where="post", color="0.5", lw=0.8, label="demand")
-    ax2.plot(run.t, run.F_traction - run.F_brake, "C0", lw=0.8, label="applied (FMU)")
-    ax2.axhline(limits.traction, color="C3", ls="--", lw=1.0,
+    ax2.plot(run.t, run.error, "C0", lw=0.6)
+    ax2.set_ylabel("v - cycle (m/s)")
+    ax3.step(d.t[:-1], d.force, where="post", color="0.6", lw=2.0, label="demand (Python)")
+    # The applied force recorded at t acted over the step that ends at t.
+    ax3.step(run.t, run.F_traction - run.F_brake, where="pre", color="C0", lw=0.7,
+             label="applied by the FMU (closed loop)")
+    ax3.axhline(limits.traction, color="C3", ls="--", lw=1.0,
                 label=f"traction limit {limits.traction:.0f} N")
-    ax2.axhline(-limits.brake, color="C1", ls="--", lw=1.0,
+    ax3.axhline(-limits.brake, color="C1", ls="--", lw=1.0,
                 label=f"brake limit {limits.brake:.0f} N")
-    ax2.set_ylabel("force (N), traction > 0, brake < 0")
-    ax2.set_xlabel("time (s)")
-    ax2.legend(loc="lower right", fontsize=8)
+    ax3.set_ylabel("force (N): traction > 0, brake < 0")
+    ax3.set_xlabel("time (s)")
+    ax3.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
