@@ -35,6 +35,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+#: How closely the FMU must agree with this reference (relative to max(1, |value|), in SI units):
+#: two implementations of the same exact solution in double precision, so only round-off
+#: separates them. Observed: below 1e-13 over whole drive cycles, random irregular steps, stops
+#: and roll-backs. 1e-11 leaves a factor 100 for the different arrangement of the formulas and
+#: round-off summed over thousands of steps, and is still nine orders of magnitude below an
+#: integration error (Euler at 0.1 s is off by ~1e-2 m/s).
+TOLERANCE = 1e-11
+
 
 @dataclass(frozen=True)
 class Body:

@@ -16,12 +16,8 @@ import vehicle as V
 
 CYCLES = list(V.CYCLES)
 
-#: FMU vs the Python closed form for the same held inputs: two implementations of the same
-#: exact solution, both in double precision, so they agree to round-off; 1e-9 (relative, and
-#: absolute in m/s and m) leaves room for the different arrangement of the formulas summed over
-#: up to 1800 steps, and is still eight orders of magnitude below any integration error (the
-#: Euler placeholder is off by ~1e-2 m/s).
-CLOSED_FORM_TOL = 1e-9
+#: FMU vs the Python closed form for the same held inputs (justified at cf.TOLERANCE).
+CLOSED_FORM_TOL = cf.TOLERANCE
 
 #: The same FMU run twice with different step sizes, or by two importers: the closed-form
 #: integration is step-size independent up to round-off.
@@ -120,7 +116,8 @@ def test_open_loop_equals_closed_form(open_loop, name):
     # "still moving" and "held": compare a where the reference is clearly moving or at rest.
     a_ref = np.array([cf.acceleration(b, ft[i], fb[i], 0.0, v_ref[i]) for i in range(len(v))])
     clear = moving | (v_ref == 0.0)
-    np.testing.assert_allclose(res["a"][clear], a_ref[clear], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(res["a"][clear], a_ref[clear], rtol=CLOSED_FORM_TOL,
+                               atol=CLOSED_FORM_TOL)
     assert not res["limit_exceeded"].any(), "the demand is within the limits on all cycles"
 
 

@@ -14,7 +14,7 @@ from fmpy.logging import addLoggerProxy
 import closed_form as cf
 import vehicle as V
 
-TOL = 1e-9  # FMU vs the Python closed form (see test_cycles.CLOSED_FORM_TOL)
+TOL = cf.TOLERANCE  # FMU vs closed form: round-off only (justified there)
 STATE_VARS = ["v", "x", "a", "F_aero", "F_roll", "F_slope", "F_traction_applied",
               "F_brake_applied", "P_traction"]
 

@@ -29,7 +29,7 @@ from fmpy import simulate_fmu
 import closed_form as cf
 import vehicle as V
 
-TOL = 1e-9  # FMU vs closed form: round-off only (see test_cycles.CLOSED_FORM_TOL)
+TOL = cf.TOLERANCE  # FMU vs closed form: round-off only (justified there)
 
 
 def body_with(**params) -> cf.Body:
