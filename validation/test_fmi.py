@@ -263,3 +263,82 @@ def test_simulate_fmu_resumes_from_a_serialized_state(fmu_dir, model_description
     assert len(tail) == len(resumed)
     for name in ["time"] + STATE_VARS:
         np.testing.assert_array_equal(resumed[name], tail[name], err_msg=name)
+
+
+# --- bad calls, feedthrough, reset, independent instances ----------------------------------------
+
+@pytest.mark.parametrize("call", [
+    dict(F_brake=-1.0), dict(F_traction=float("nan")), dict(F_traction=float("inf")),
+    dict(theta=2.0), dict(v=3.0), dict(m=100.0),
+    (-1.0, None), (0.0, None), (float("nan"), None), (1.0, 2.0), (1000.0, None),
+])
+def test_bad_calls_are_refused_and_change_nothing(fmu_dir, model_description, call):
+    """Values outside min/max, NaN/inf, setting an output or a fixed parameter after
+    initialization, bad step sizes, a step not starting at the current time or past the stop
+    time: fmi2Error (fmpy raises), the state unchanged, and the instance goes on."""
+    with V.Slave(fmu_dir, model_description, start_values={"v0": 10.0},
+                 stop_time=100.0) as s:
+        s.set(F_traction=1000.0)
+        s.step(1.0)
+        before = s.get(*STATE_VARS)
+        with pytest.raises(FMICallException):
+            if isinstance(call, dict):
+                s.set(**call)
+            else:
+                h, t = call
+                s.fmu.doStep(currentCommunicationPoint=s.time if t is None else t,
+                             communicationStepSize=h)
+        assert s.get(*STATE_VARS) == before
+        s.step(1.0)
+        x, v = cf.advance(V.TABLE1, 1000.0, 0.0, 0.0, 0.0, 10.0, 2.0)
+        assert s.get("v", "x") == pytest.approx([v, x], rel=TOL)
+
+
+def test_outputs_follow_inputs_set_between_steps(fmu_dir, model_description):
+    """a, F_slope, F_traction_applied and P_traction depend directly on the inputs (the
+    ModelStructure says so): fmi2GetReal after fmi2SetReal shows the new inputs at once."""
+    b = V.TABLE1
+    with V.Slave(fmu_dir, model_description, start_values={"v0": 10.0}) as s:
+        s.set(F_traction=1000.0, theta=0.1)
+        a, slope, ft, p = s.get("a", "F_slope", "F_traction_applied", "P_traction")
+        assert a == pytest.approx(cf.acceleration(b, 1000.0, 0.0, 0.1, 10.0), rel=TOL)
+        assert slope == pytest.approx(b.m * b.g * math.sin(0.1), rel=TOL)
+        assert (ft, p) == (1000.0, 10000.0)
+
+
+def test_reset_restarts_from_the_start_values(fmu_dir, model_description):
+    with V.Slave(fmu_dir, model_description, start_values={"v0": 10.0}) as s:
+        s.set(F_traction=2000.0)
+        s.step(5.0)
+        s.fmu.reset()
+        s.set(v0=10.0)
+        s.fmu.setupExperiment(startTime=0.0)
+        s.fmu.enterInitializationMode()
+        s.fmu.exitInitializationMode()
+        assert s.get("v", "x", "F_traction_applied") == [10.0, 0.0, 0.0]
+
+
+def test_instances_are_independent_also_on_threads(fmu_dir, model_description):
+    """Two instances with different parameters, interleaved in one thread and run on two
+    threads at once, give what each gives alone: no shared mutable state."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    _, ft, fb, theta = random_inputs(6, 400)
+    h = np.full(400, 0.05)
+    params = [dict(m=1200.0, v0=3.0), dict(C_d=0.5, v0=7.0)]
+    alone = [run_slave(fmu_dir, model_description, h, ft, fb, theta, **p) for p in params]
+    with ThreadPoolExecutor(2) as pool:
+        threaded = list(pool.map(
+            lambda p: run_slave(fmu_dir, model_description, h, ft, fb, theta, **p), params))
+    for a, t in zip(alone, threaded):
+        np.testing.assert_array_equal(a, t)
+    with V.Slave(fmu_dir, model_description, start_values=params[0], instance_name="p") as p, \
+            V.Slave(fmu_dir, model_description, start_values=params[1], instance_name="q") as q:
+        rows = [[p.get("v", "x")], [q.get("v", "x")]]
+        for k in range(400):
+            for s, out in zip((p, q), rows):
+                s.set(F_traction=ft[k], F_brake=fb[k], theta=theta[k])
+                s.step(h[k])
+                out.append(s.get("v", "x"))
+    for a, r in zip(alone, rows):
+        np.testing.assert_array_equal(a, np.array(r))
