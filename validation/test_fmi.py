@@ -71,6 +71,24 @@ def test_cutting_steps_into_substeps_changes_nothing(fmu_dir, model_description)
     np.testing.assert_allclose(cut, whole, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("h", [1e-9, 1e-6, 1e-4])
+@pytest.mark.parametrize("v0,F_t,F_b,theta", [(20.0, 1500.0, 0.0, 0.0), (20.0, 0.0, 3000.0, 0.0),
+                                              (0.0, 2000.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.05)])
+def test_tiny_steps_lose_no_accuracy(fmu_dir, model_description, h, v0, F_t, F_b, theta):
+    """1000 steps of 1 ns, 1 us or 0.1 ms land where one step of 1000 h does (1e-12): the small-
+    step forms of the closed form keep full precision (distances from rest grow like a t^2/2)."""
+    with V.Slave(fmu_dir, model_description, start_values={"v0": v0}) as s:
+        s.set(F_traction=F_t, F_brake=F_b, theta=theta)
+        t = 0.0
+        for _ in range(1000):
+            s.step(h, t)
+            t += h
+        v, x = s.get("v", "x")
+    x_ref, v_ref = cf.advance(V.TABLE1, F_t, F_b, theta, 0.0, v0, 1000 * h)
+    assert v == pytest.approx(v_ref, rel=1e-12, abs=1e-12 * max(1.0, abs(v0)))
+    assert x == pytest.approx(x_ref, rel=1e-12)
+
+
 def test_simulate_fmu_input_events_make_variable_steps(fmu_dir, model_description):
     """Input changes at irregular times: fmpy ends a step at each (the FMU declares
     canHandleVariableCommunicationStepSize) and the result follows the closed form."""
