@@ -59,6 +59,10 @@ UNITS = {
 }
 
 
+def _num(text):
+    return None if text is None else float(text)
+
+
 def test_fmpy_validate_command_reports_no_problems(fmu_path):
     """The command a user's CI would run: `fmpy validate` exits 0 and finds no problems."""
     res = subprocess.run([sys.executable, "-m", "fmpy", "validate", fmu_path],
@@ -80,8 +84,8 @@ def test_variables_match_the_design_table(model_description):
             assert float(v.start) == float(start), name
         else:
             assert str(v.start).lower() == start, name
-        assert (None if v.min is None else float(v.min)) == (None if lo is None else float(lo)), name
-        assert (None if v.max is None else float(v.max)) == (None if hi is None else float(hi)), name
+        assert _num(v.min) == _num(lo), f"{name}: min {v.min}"
+        assert _num(v.max) == _num(hi), f"{name}: max {v.max}"
     value_refs = [(v.type, v.valueReference) for v in model_description.modelVariables]
     assert len(set(value_refs)) == len(value_refs), "value references must be unique per type"
 

@@ -45,7 +45,7 @@ def simulate(fmu_dir, md, stop, step, **start_values):
 
 
 def decelerating(v0, alpha, beta, t):
-    """dv/dt = -(alpha + beta v^2) from v0 > 0, stopping and staying at 0: (v, x, t_stop, x_stop)."""
+    """dv/dt = -(alpha + beta v^2) from v0 > 0, then at rest: (v, x, t_stop, x_stop)."""
     c, omega = math.sqrt(alpha / beta), math.sqrt(alpha * beta)
     phi0 = math.atan(v0 / c)
     t_stop = phi0 / omega

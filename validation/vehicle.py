@@ -129,8 +129,8 @@ def demand(cycle: Cycle, body: Body = TABLE1) -> Demand:
     h = np.diff(cycle.t)
     moving = np.maximum(v0, v1) > 0.0
     mean_v2 = (v0 * v0 + v0 * v1 + v1 * v1) / 3.0
-    force = body.m * (v1 - v0) / h + np.where(moving, body.Cr * body.m * body.g, 0.0) + body.k * mean_v2
-    force = np.where(moving, force, 0.0)
+    force = np.where(moving, body.m * (v1 - v0) / h + body.Cr * body.m * body.g + body.k * mean_v2,
+                     0.0)
     power = np.maximum(force, 0.0) * np.maximum(v0, v1)
     return Demand(cycle.t.copy(), force, power)
 
@@ -434,7 +434,7 @@ def table_row(r: Verdict) -> str:
 
 
 def plot_cycle(d: Demand, run: ClosedLoop, path, limits: Limits = LIMITS) -> None:
-    """Speed (cycle vs FMU, EPA band), speed error, and forces (demand, applied, limits) to a PNG."""
+    """Speed (cycle vs FMU, EPA band), speed error, forces (demand, applied, limits) to a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -443,7 +443,8 @@ def plot_cycle(d: Demand, run: ClosedLoop, path, limits: Limits = LIMITS) -> Non
     fig, (ax1, ax2, ax3) = plt.subplots(3, 1, sharex=True, figsize=(11, 8),
                                         gridspec_kw={"height_ratios": [3, 1, 3]})
     lo, hi = epa_band(run.cycle, run.t)
-    ax1.fill_between(run.t, lo * 3.6, hi * 3.6, color="0.85", label="EPA tolerance (±2 mph, ±1 s)")
+    ax1.fill_between(run.t, lo * 3.6, hi * 3.6, color="0.85",
+                     label="EPA tolerance (±2 mph, ±1 s)")
     ax1.plot(run.cycle.t, run.cycle.v * 3.6, "k-", lw=1.0, label="cycle")
     ax1.plot(run.t, run.v * 3.6, "C0--", lw=1.0, label=f"FMU, closed loop (h = {run.step} s)")
     ax1.set_ylabel("speed (km/h)")
