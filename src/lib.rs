@@ -11,6 +11,7 @@
 pub mod cycles;
 pub mod demand;
 pub mod fmi2;
+pub mod linearize;
 pub mod loader;
 pub mod model;
 pub mod package;

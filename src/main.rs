@@ -39,6 +39,21 @@ enum Command {
     },
     /// Package the FMU and verify the paper's force demand of the three drive cycles.
     Verify,
+    /// The linear state-space model at constant speed V on slope theta, for controller design.
+    Linearize {
+        /// Speed of the operating point, m/s (> 0: at standstill the model is not differentiable).
+        #[arg(long = "v", value_name = "V", allow_negative_numbers = true)]
+        v: f64,
+        /// Road slope, rad (positive uphill).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        theta: f64,
+        /// A parameter, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Print JSON: {"A": [[...]], "B": ..., "C": ..., "D": ..., ...}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
     RunFmu {
         /// The .fmu file.
@@ -80,6 +95,44 @@ fn parse_assignment(s: &str) -> Result<(String, String), String> {
 fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
     match cli.command {
         Command::Verify => verify(),
+        Command::Linearize {
+            v,
+            theta,
+            set,
+            json,
+        } => {
+            let mut p = Params::default();
+            for (name, value) in &set {
+                let x: f64 = value
+                    .parse()
+                    .map_err(|_| format!("--set {name}={value}: {value:?} is not a number"))?;
+                let field = match name.as_str() {
+                    "m" => &mut p.m,
+                    "g" => &mut p.g,
+                    "Cr" => &mut p.cr,
+                    "rho_a" => &mut p.rho_a,
+                    "A_f" => &mut p.a_f,
+                    "C_d" => &mut p.c_d,
+                    _ => {
+                        return Err(format!(
+                            "--set {name}: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d)"
+                        )
+                        .into());
+                    }
+                };
+                *field = x;
+            }
+            let l = vehicle_body::linearize::linearize(&p, v, theta)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&vehicle_body::linearize::to_json(&l))?
+                );
+            } else {
+                print!("{}", vehicle_body::linearize::to_text(&l));
+            }
+            Ok(true)
+        }
         Command::RunFmu {
             fmu,
             start,

@@ -314,6 +314,80 @@ pub fn forces(p: &Params, u: &Inputs, v: f64) -> Forces {
     }
 }
 
+/// Partial derivatives of [`forces`] with respect to the inputs `(F_traction, F_brake, theta)`,
+/// each field one row `[d/dF_t, d/dF_b, d/dtheta]`, and of the acceleration with respect to
+/// the speed (`da_dv`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ForcesJacobian {
+    pub a: [f64; 3],
+    pub f_aero: [f64; 3],
+    pub f_roll: [f64; 3],
+    pub f_slope: [f64; 3],
+    pub f_brake: [f64; 3],
+    /// `da/dv`, 1/s: `-2 k |v| / m` while moving, 0 while held.
+    pub da_dv: f64,
+}
+
+/// The exact Jacobian of [`forces`] at `(u, v)`, branch by branch, or `None` where `forces` is
+/// not differentiable: at standstill on the edge of static friction (`|D| = R`, the car just
+/// held or just breaking away) or where the holding force passes from rolling resistance to the
+/// brake (`|D| = Cr m g cos(theta)`). Away from standstill the model is smooth in the inputs
+/// (for `|theta| < pi/2`); `da/dv` at `v = 0` while moving off is taken as its limit, 0.
+pub fn forces_jacobian(p: &Params, u: &Inputs, v: f64) -> Option<ForcesJacobian> {
+    let c = Setup::new(p, u);
+    let (sin, cos) = u.theta.sin_cos();
+    let mg = p.m * p.g;
+    // d/d(F_t, F_b, theta) of the driving force D, the slope force, rolling resistance, R.
+    let d_slope = [0.0, 0.0, mg * cos];
+    let d_roll = if cos > 0.0 {
+        [0.0, 0.0, -p.cr * mg * sin]
+    } else {
+        [0.0; 3]
+    };
+    let d_d = [1.0, 0.0, -d_slope[2]];
+    let d_brake = [0.0, 1.0, 0.0];
+    let d_resist = [0.0, 1.0, d_roll[2]];
+    let lin = |a: f64, x: [f64; 3], b: f64, y: [f64; 3]| {
+        [
+            a * x[0] + b * y[0],
+            a * x[1] + b * y[1],
+            a * x[2] + b * y[2],
+        ]
+    };
+    let f_slope = lin(-1.0, d_slope, 0.0, d_slope);
+    let moving = |sg: f64, da_dv: f64| ForcesJacobian {
+        a: lin(1.0 / p.m, d_d, -sg / p.m, d_resist),
+        f_aero: [0.0; 3],
+        f_roll: lin(-sg, d_roll, 0.0, d_roll),
+        f_slope,
+        f_brake: lin(-sg, d_brake, 0.0, d_brake),
+        da_dv,
+    };
+    if v != 0.0 {
+        return Some(moving(v.signum(), -2.0 * c.k * v.abs() / p.m));
+    }
+    if c.d.abs() > c.resist {
+        return Some(moving(c.d.signum(), 0.0));
+    }
+    if c.d.abs() == c.resist || c.d.abs() == c.roll {
+        return None;
+    }
+    // Held: rolling resistance supplies the hold up to its kinetic value, the brake the rest.
+    let d_by_roll = if c.d.abs() < c.roll {
+        d_d
+    } else {
+        lin(c.d.signum(), d_roll, 0.0, d_roll)
+    };
+    Some(ForcesJacobian {
+        a: [0.0; 3],
+        f_aero: [0.0; 3],
+        f_roll: lin(-1.0, d_by_roll, 0.0, d_by_roll),
+        f_slope,
+        f_brake: lin(-1.0, d_d, 1.0, d_by_roll),
+        da_dv: 0.0,
+    })
+}
+
 /// Exact state after holding `u` for `h >= 0` seconds, from `s`.
 ///
 /// Any step size gives the same result as many smaller steps (to rounding), so an FMI master may
@@ -583,10 +657,130 @@ fn one_minus_expm1_over(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+
     //! Every expected value here is written out independently of the implementation (plain
     //! `tanh`, `cosh`, `atan`, ... of the textbook solutions), never by calling the module's
     //! helpers.
     use super::*;
+
+    /// Central finite differences of `forces` against `forces_jacobian`, moving and held.
+    #[test]
+    fn forces_jacobian_matches_finite_differences() {
+        let p = Params::default();
+        let cases = [
+            (
+                Inputs {
+                    f_traction: 800.0,
+                    f_brake: 50.0,
+                    theta: 0.0,
+                },
+                20.0,
+            ),
+            (
+                Inputs {
+                    f_traction: 300.0,
+                    f_brake: 500.0,
+                    theta: 0.05,
+                },
+                3.0,
+            ),
+            (
+                Inputs {
+                    f_traction: 0.0,
+                    f_brake: 200.0,
+                    theta: -0.1,
+                },
+                -2.0,
+            ),
+            (
+                Inputs {
+                    f_traction: 100.0,
+                    f_brake: 0.0,
+                    theta: 0.0,
+                },
+                0.0,
+            ), // held by roll
+            (
+                Inputs {
+                    f_traction: 0.0,
+                    f_brake: 3000.0,
+                    theta: 0.1,
+                },
+                0.0,
+            ), // held by brake
+            (
+                Inputs {
+                    f_traction: 4000.0,
+                    f_brake: 100.0,
+                    theta: 0.02,
+                },
+                0.0,
+            ), // moving off
+        ];
+        for (u, v) in cases {
+            let j = forces_jacobian(&p, &u, v).expect("differentiable here");
+            let steps = [1e-3, 1e-3, 1e-7];
+            for (col, h) in steps.into_iter().enumerate() {
+                let mut up = u;
+                let mut dn = u;
+                match col {
+                    0 => {
+                        up.f_traction += h;
+                        dn.f_traction -= h;
+                    }
+                    1 => {
+                        up.f_brake += h;
+                        dn.f_brake -= h;
+                    }
+                    _ => {
+                        up.theta += h;
+                        dn.theta -= h;
+                    }
+                }
+                let (fu, fd) = (forces(&p, &up, v), forces(&p, &dn, v));
+                for (name, got, hi, lo) in [
+                    ("a", j.a[col], fu.a, fd.a),
+                    ("f_aero", j.f_aero[col], fu.f_aero, fd.f_aero),
+                    ("f_roll", j.f_roll[col], fu.f_roll, fd.f_roll),
+                    ("f_slope", j.f_slope[col], fu.f_slope, fd.f_slope),
+                    ("f_brake", j.f_brake[col], fu.f_brake, fd.f_brake),
+                ] {
+                    let fd = (hi - lo) / (2.0 * h);
+                    assert!(
+                        (got - fd).abs() <= 1e-6 * fd.abs().max(1e-3),
+                        "{name} column {col} at {u:?}, v = {v}: {got} vs FD {fd}"
+                    );
+                }
+            }
+            if v != 0.0 {
+                let h = 1e-6 * v.abs();
+                let fd = (forces(&p, &u, v + h).a - forces(&p, &u, v - h).a) / (2.0 * h);
+                assert!(
+                    (j.da_dv - fd).abs() <= 1e-6 * fd.abs(),
+                    "da/dv {} vs {fd}",
+                    j.da_dv
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn forces_jacobian_refuses_the_edge_of_static_friction() {
+        let p = Params::default();
+        let roll = p.cr * p.m * p.g;
+        let edge = Inputs {
+            f_traction: roll + 100.0,
+            f_brake: 100.0,
+            theta: 0.0,
+        };
+        assert_eq!(forces_jacobian(&p, &edge, 0.0), None);
+        let handover = Inputs {
+            f_traction: roll,
+            f_brake: 100.0,
+            theta: 0.0,
+        };
+        assert_eq!(forces_jacobian(&p, &handover, 0.0), None);
+    }
     use std::f64::consts::{FRAC_PI_2, LN_2};
 
     /// Relative difference, with `b` the reference; exact zeros compare as 0.

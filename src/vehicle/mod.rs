@@ -142,6 +142,88 @@ impl Model for VehicleBody {
         Self::update_outputs(values);
         Ok(())
     }
+
+    fn directional_derivative(
+        values: &Values,
+        unknown: &[usize],
+        known: &[usize],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        let rows = output_jacobian(values)?;
+        for (u, du) in unknown.iter().zip(dv_unknown.iter_mut()) {
+            let row = rows(*u);
+            *du = known
+                .iter()
+                .zip(dv_known)
+                .map(|(k, dk)| row[input_column(*k)] * dk)
+                .sum();
+        }
+        Ok(())
+    }
+}
+
+/// The column of an input slot in the Jacobian rows of [`output_jacobian`].
+fn input_column(slot: usize) -> usize {
+    match slot {
+        real::F_TRACTION => 0,
+        real::F_BRAKE => 1,
+        real::THETA => 2,
+        _ => unreachable!("the glue passes input slots only"),
+    }
+}
+
+/// `d(output)/d(F_traction, F_brake, theta)` at the current state and inputs, exact, through the
+/// clipping to the limits; an error where the model is not differentiable.
+fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 3], String> {
+    let r = &values.real;
+    let p = params(r);
+    let (u, _) = applied_inputs(values);
+    let v = r[real::V];
+    let j = model::forces_jacobian(&p, &u, v).ok_or_else(|| {
+        format!(
+            "the model is not differentiable here: at standstill the inputs (F_traction = {} N, \
+             F_brake = {} N, theta = {}) are on the edge of static friction",
+            u.f_traction, u.f_brake, u.theta
+        )
+    })?;
+    // d(applied)/d(input): 1, or 0 while clipped to a limit; undefined exactly at the limit.
+    let clip = values.boolean[boolean::CLIP_TO_LIMITS];
+    let pass = |name: &str, input: f64, limit: f64| -> Result<f64, String> {
+        if !clip || input < limit {
+            Ok(1.0)
+        } else if input > limit {
+            Ok(0.0)
+        } else {
+            Err(format!(
+                "{name} = {input} N is exactly at its limit with clip_to_limits: not differentiable"
+            ))
+        }
+    };
+    let power_limit = if v != 0.0 {
+        r[real::P_TRACTION_MAX] / v.abs()
+    } else {
+        f64::INFINITY
+    };
+    let dft = pass(
+        "F_traction",
+        r[real::F_TRACTION],
+        r[real::F_TRACTION_MAX].min(power_limit),
+    )?;
+    let dfb = pass("F_brake", r[real::F_BRAKE], r[real::F_BRAKE_MAX])?;
+    let chain =
+        move |row: [f64; 3], sign: f64| [sign * row[0] * dft, sign * row[1] * dfb, sign * row[2]];
+    Ok(move |slot: usize| match slot {
+        real::A => chain(j.a, 1.0),
+        real::F_AERO => chain(j.f_aero, -1.0),
+        real::F_ROLL => chain(j.f_roll, -1.0),
+        real::F_SLOPE => chain(j.f_slope, -1.0),
+        real::F_TRACTION_APPLIED => [dft, 0.0, 0.0],
+        real::F_BRAKE_APPLIED => [0.0, dfb, 0.0],
+        real::P_TRACTION => [dft * v, 0.0, 0.0],
+        // v and x are states: they do not depend on the inputs at the same instant.
+        _ => [0.0; 3],
+    })
 }
 
 // The 34 `extern "C"` functions, also callable in-process as `vehicle::fmi2_exports::*`.

@@ -1,0 +1,194 @@
+//! Linearization: the FMU's analytic directional derivatives against finite differences of its
+//! own outputs, the state-space model against them, and the linear step response against the
+//! nonlinear FMU.
+mod common;
+
+use vehicle_body::linearize::{linearize, operating_point};
+use vehicle_body::loader::{Fmu, Instance, VariableType};
+use vehicle_body::model::Params;
+
+const INPUTS: [&str; 3] = ["F_traction", "F_brake", "theta"];
+const OUTPUTS: [&str; 9] = [
+    "v",
+    "x",
+    "a",
+    "F_aero",
+    "F_roll",
+    "F_slope",
+    "F_traction_applied",
+    "F_brake_applied",
+    "P_traction",
+];
+
+/// An initialized instance at speed `v0` with the given inputs.
+fn instance(fmu: &Fmu, v0: f64, inputs: [f64; 3], clip: bool) -> Instance {
+    let mut inst = fmu.instantiate("lin", false).unwrap();
+    inst.setup_experiment(None, 0.0, None).unwrap();
+    inst.set_real_by_name("v0", v0).unwrap();
+    inst.set_boolean_by_name("clip_to_limits", clip).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    inst.exit_initialization_mode().unwrap();
+    set_inputs(&mut inst, inputs);
+    inst
+}
+
+fn set_inputs(inst: &mut Instance, u: [f64; 3]) {
+    for (name, x) in INPUTS.iter().zip(u) {
+        inst.set_real_by_name(name, x).unwrap();
+    }
+}
+
+fn vrs(inst: &Instance, names: &[&str]) -> Vec<u32> {
+    names
+        .iter()
+        .map(|n| inst.value_reference(n, VariableType::Real).unwrap())
+        .collect()
+}
+
+/// For each input (all cases keep both neighbours of a central difference inside the inputs'
+/// ranges: forces > 0), the FMU's directional derivative of every output against the central finite
+/// difference of the same outputs, read back from the FMU after setting the perturbed input.
+#[test]
+fn directional_derivatives_match_finite_differences() {
+    let fmu = Fmu::open(common::fmu()).unwrap();
+    let cases = [
+        (20.0, [800.0, 50.0, 0.0], false),
+        (5.0, [1500.0, 20.0, 0.08], false),
+        (30.0, [10.0, 2000.0, -0.05], false),
+        (-3.0, [100.0, 300.0, 0.12], false),
+        (15.0, [2000.0, 200.0, 0.03], true),
+        (40.0, [3000.0, 8000.0, 0.0], true), // both clipped: derivative 0 through the limits
+        (0.0, [100.0, 5.0, 0.0], false),     // held by rolling resistance
+        (0.0, [10.0, 3000.0, 0.1], false),   // held by the brake on a slope
+        (0.0, [2500.0, 100.0, 0.0], false),  // moving off
+    ];
+    let mut worst: f64 = 0.0;
+    for (v0, u, clip) in cases {
+        let mut inst = instance(&fmu, v0, u, clip);
+        let out_vr = vrs(&inst, &OUTPUTS);
+        let in_vr = vrs(&inst, &INPUTS);
+        for col in 0..3 {
+            let mut seed = [0.0; 3];
+            seed[col] = 1.0;
+            let dd = inst
+                .get_directional_derivative(&out_vr, &in_vr, &seed)
+                .unwrap();
+            let h = if col == 2 { 1e-7 } else { 1e-3 };
+            let mut up = u;
+            up[col] += h;
+            let mut dn = u;
+            dn[col] -= h;
+            set_inputs(&mut inst, up);
+            let yu = inst.get_real(&out_vr).unwrap();
+            set_inputs(&mut inst, dn);
+            let yd = inst.get_real(&out_vr).unwrap();
+            set_inputs(&mut inst, u);
+            for (k, name) in OUTPUTS.iter().enumerate() {
+                let fd = (yu[k] - yd[k]) / (2.0 * h);
+                let err = (dd[k] - fd).abs() / fd.abs().max(1e-3);
+                worst = worst.max(err);
+                assert!(
+                    err <= 1e-6,
+                    "d{name}/d{} at v0 = {v0}, u = {u:?}, clip = {clip}: analytic {} vs FD {fd}",
+                    INPUTS[col],
+                    dd[k]
+                );
+            }
+        }
+    }
+    eprintln!("worst relative difference analytic vs finite differences: {worst:.2e}");
+}
+
+#[test]
+fn directional_derivative_is_refused_where_not_differentiable() {
+    let fmu = Fmu::open(common::fmu()).unwrap();
+    let p = Params::default();
+    let roll = p.cr * p.m * p.g;
+    // Standstill with the driving force exactly at brake + rolling resistance.
+    let mut inst = instance(&fmu, 0.0, [roll + 100.0, 100.0, 0.0], false);
+    let out_vr = vrs(&inst, &["a"]);
+    let in_vr = vrs(&inst, &["F_traction"]);
+    let err = inst
+        .get_directional_derivative(&out_vr, &in_vr, &[1.0])
+        .unwrap_err();
+    assert!(format!("{err}").contains("fmi2Error"), "{err}");
+    // Asking for the derivative of an input (not an unknown) is refused too.
+    let err = inst
+        .get_directional_derivative(&in_vr, &in_vr, &[1.0])
+        .unwrap_err();
+    assert!(format!("{err}").contains("fmi2Error"), "{err}");
+}
+
+/// The state-space B and D rows of `a` are the FMU's derivatives at the trim point, and A's
+/// da/dv is the finite difference of the FMU's `a` over its initial speed.
+#[test]
+fn state_space_agrees_with_the_fmu() {
+    let fmu = Fmu::open(common::fmu()).unwrap();
+    let p = Params::default();
+    for (v, theta) in [(5.0, 0.0), (20.0, 0.0), (33.0, 0.04), (12.0, -0.1)] {
+        let l = linearize(&p, v, theta).unwrap();
+        let op = operating_point(&p, v, theta);
+        let u = [op.f_traction_n, op.f_brake_n, theta];
+        let mut inst = instance(&fmu, v, u, false);
+        // At the trim point the car neither accelerates nor decelerates.
+        assert!(inst.get_real_by_name("a").unwrap().abs() < 1e-12);
+        let a_vr = vrs(&inst, &["a"]);
+        let in_vr = vrs(&inst, &INPUTS);
+        for col in 0..3 {
+            let mut seed = [0.0; 3];
+            seed[col] = 1.0;
+            let dd = inst
+                .get_directional_derivative(&a_vr, &in_vr, &seed)
+                .unwrap()[0];
+            assert!((l.b[(1, col)] - dd).abs() <= 1e-12 * dd.abs().max(1e-12));
+            assert!((l.d[(2, col)] - dd).abs() <= 1e-12 * dd.abs().max(1e-12));
+        }
+        let h = 1e-4 * v;
+        let a_at = |v0: f64| {
+            let mut i = instance(&fmu, v0, u, false);
+            i.get_real_by_name("a").unwrap()
+        };
+        let fd = (a_at(v + h) - a_at(v - h)) / (2.0 * h);
+        assert!(
+            (l.a[(1, 1)] - fd).abs() <= 1e-6 * fd.abs(),
+            "da/dv {} vs FD {fd}",
+            l.a[(1, 1)]
+        );
+    }
+}
+
+/// A small traction step from trim: the linear response K dF (1 - exp(-t/tau)) against the
+/// nonlinear FMU. The mismatch is second order in dF, so relative to the response it shrinks in
+/// proportion to the step.
+#[test]
+fn linear_step_response_converges_to_the_fmu() {
+    let fmu = Fmu::open(common::fmu()).unwrap();
+    let p = Params::default();
+    let v = 20.0;
+    let l = linearize(&p, v, 0.0).unwrap();
+    let op = operating_point(&p, v, 0.0);
+    let mut rel_errors = vec![];
+    for df in [100.0, 10.0, 1.0] {
+        let mut inst = instance(&fmu, v, [op.f_traction_n + df, 0.0, 0.0], false);
+        let (mut t, h) = (0.0, 1.0);
+        let mut worst: f64 = 0.0;
+        let mut peak: f64 = 0.0;
+        while t < 3.0 * l.time_constant_s {
+            inst.do_step(t, h, true).unwrap();
+            t += h;
+            let dv_fmu = inst.get_real_by_name("v").unwrap() - v;
+            let dv_lin = l.gain_mps_per_n * df * (1.0 - (-t / l.time_constant_s).exp());
+            worst = worst.max((dv_fmu - dv_lin).abs());
+            peak = peak.max(dv_lin.abs());
+        }
+        rel_errors.push(worst / peak);
+    }
+    eprintln!("relative step-response mismatch for dF = 100, 10, 1 N: {rel_errors:?}");
+    assert!(rel_errors[1] < 0.02, "{rel_errors:?}");
+    for w in rel_errors.windows(2) {
+        assert!(
+            w[1] < 0.2 * w[0],
+            "mismatch does not shrink with the step: {rel_errors:?}"
+        );
+    }
+}
