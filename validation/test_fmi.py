@@ -360,3 +360,60 @@ def test_instances_are_independent_also_on_threads(fmu_dir, model_description):
                 out.append(s.get("v", "x"))
     for a, r in zip(alone, rows):
         np.testing.assert_array_equal(a, np.array(r))
+
+
+# --- directional derivatives ----------------------------------------------------------------------
+
+JAC_OUTPUTS = ["v", "x", "a", "F_aero", "F_roll", "F_slope", "F_traction_applied",
+               "F_brake_applied", "P_traction"]
+JAC_INPUTS = ["F_traction", "F_brake", "theta"]
+
+
+def expected_jacobian(v, F_t, F_b, theta, s):
+    """d(output)/d(input) while moving in direction s (or starting off in it), from Eq. 1 to 4:
+    a = (F_t - s F_b - m g sin(theta) - s Cr m g cos(theta) - k v|v|) / m, P = F_t v; v and x
+    are states and do not depend on the inputs at the same instant."""
+    b = V.TABLE1
+    mg = b.m * b.g
+    rows = {name: [0.0, 0.0, 0.0] for name in JAC_OUTPUTS}
+    rows["a"] = [1.0 / b.m, -s / b.m, (-mg * math.cos(theta) + s * b.Cr * mg * math.sin(theta))
+                 / b.m]
+    rows["F_slope"] = [0.0, 0.0, mg * math.cos(theta)]
+    rows["F_roll"] = [0.0, 0.0, -s * b.Cr * mg * math.sin(theta)]
+    rows["F_traction_applied"] = [1.0, 0.0, 0.0]
+    rows["F_brake_applied"] = [0.0, 1.0, 0.0]
+    rows["P_traction"] = [v, 0.0, 0.0]
+    return np.array([rows[n] for n in JAC_OUTPUTS])
+
+
+@pytest.mark.parametrize("v0,F_t,F_b,theta,s", [
+    (15.0, 1000.0, 200.0, 0.03, 1.0),   # driving uphill, a little brake
+    (-3.0, 50.0, 100.0, 0.05, -1.0),    # rolling back, braking gently
+    (0.0, 2000.0, 300.0, 0.02, 1.0),    # at rest, about to move off
+])
+def test_directional_derivatives_are_the_exact_jacobian(fmu_dir, model_description,
+                                                         v0, F_t, F_b, theta, s):
+    """fmi2GetDirectionalDerivative of the outputs with respect to the inputs: the analytic
+    Jacobian of Eq. 1 to 4 (1e-12), and central finite differences through fmi2SetReal /
+    fmi2GetReal (1e-6: O(delta^2) in theta)."""
+    vr = {v.name: v.valueReference for v in model_description.modelVariables}
+    unknown = [vr[n] for n in JAC_OUTPUTS]
+    with V.Slave(fmu_dir, model_description, start_values={"v0": v0}) as sl:
+        sl.set(F_traction=F_t, F_brake=F_b, theta=theta)
+        jac = np.array([sl.fmu.getDirectionalDerivative(unknown, [vr[name]], [1.0])
+                        for name in JAC_INPUTS]).T
+        fd = np.zeros_like(jac)
+        base = dict(F_traction=F_t, F_brake=F_b, theta=theta)
+        for j, (name, delta) in enumerate(zip(JAC_INPUTS, [1e-2, 1e-2, 1e-6])):
+            sl.set(**{**base, name: base[name] + delta})
+            up = np.array(sl.get(*JAC_OUTPUTS))
+            sl.set(**{**base, name: base[name] - delta})
+            down = np.array(sl.get(*JAC_OUTPUTS))
+            fd[:, j] = (up - down) / (2 * delta)
+        sl.set(**base)
+        both = sl.fmu.getDirectionalDerivative(unknown, [vr["F_traction"], vr["theta"]],
+                                               [2.0, -0.5])
+    np.testing.assert_allclose(jac, expected_jacobian(v0, F_t, F_b, theta, s),
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(both, 2.0 * jac[:, 0] - 0.5 * jac[:, 2], rtol=1e-12, atol=1e-12)

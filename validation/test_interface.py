@@ -131,7 +131,7 @@ def test_capabilities_and_identity(model_description, fmu_path):
     assert cs.canInterpolateInputs is False
     assert cs.maxOutputDerivativeOrder == 0
     assert cs.canRunAsynchronuously is False
-    assert cs.providesDirectionalDerivative is False
+    assert cs.providesDirectionalDerivative is True
     assert "0.013" in md.description, "the description must say why Cr = 0.013"
     categories = {c.name for c in md.logCategories}
     assert {"logEvents", "logStatusWarning", "logStatusError", "logStatusFatal",
