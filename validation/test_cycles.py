@@ -107,8 +107,9 @@ def test_open_loop_equals_closed_form(open_loop, name):
     fb = np.concatenate([[d.brake[0]], d.brake])
     np.testing.assert_allclose(res["F_aero"], b.k * v * np.abs(v), rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(res["F_slope"], 0.0)
-    np.testing.assert_array_equal(res["F_traction_applied"], ft)
-    np.testing.assert_array_equal(res["F_brake_applied"], fb)
+    # fmpy interpolates even a held input (w0 F + w1 F), which may cost an ulp.
+    np.testing.assert_allclose(res["F_traction_applied"], ft, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(res["F_brake_applied"], fb, rtol=1e-15, atol=0)
     np.testing.assert_allclose(res["P_traction"], ft * v, rtol=1e-12, atol=1e-12)
     moving = np.abs(v_ref) > 1e-6
     np.testing.assert_allclose(res["F_roll"][moving], b.Cr * b.m * b.g, rtol=1e-12)
