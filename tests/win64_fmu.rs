@@ -1,14 +1,17 @@
-//! The packaged FMU's binary for the platform this test is compiled for, through the loader.
+//! The FMU's binary for the platform this test is compiled for, through the loader.
 //!
 //! Compiled for `x86_64-pc-windows-gnu` and run under Wine (`scripts/win64-test`, or
 //! `cargo test --release --target x86_64-pc-windows-gnu --test win64_fmu` with the runner of
-//! `.cargo/config.toml`), the loader opens `fmus/VehicleBody.fmu` and loads
-//! `binaries/win64/VehicleBody.dll`: the Windows binary, tested for real. Compiled natively on
-//! Linux it loads `binaries/linux64/VehicleBody.so` from the same FMU and writes the reference
-//! for the bit-identity check: one fixed scenario's outputs as hex `f64` bits, which the Windows
-//! run compares against its own, value by value.
+//! `.cargo/config.toml`), the loader loads `binaries/win64/VehicleBody.dll`: the Windows binary,
+//! tested for real. Compiled natively on Linux it loads `binaries/linux64/VehicleBody.so` and
+//! writes the reference for the bit-identity check: one fixed scenario's outputs as hex `f64`
+//! bits, which the Windows run compares against its own, value by value.
 //!
-//! Package first: `cargo run --release -- package --platform all`.
+//! Which FMU: `VEHICLE_BODY_FMU` when set (`scripts/win64-test` sets it to the FMU that
+//! `vehicle-body package --platform all` wrote, so the shipped artifact is what is tested, both
+//! runs from the same file); otherwise one packaged from the library this test build compiled
+//! (`tests/common`), so that a bare `cargo test` tests the current code. The cross-platform
+//! comparison needs the former: without it the win64 run says so and does not compare.
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use std::ffi::CString;
@@ -21,11 +24,16 @@ use vehicle_body::vehicle::MODEL_INFO;
 // ---------------------------------------------------------------------------------------------
 // Opening the FMU.
 
-/// `VEHICLE_BODY_FMU` or the crate's `fmus/VehicleBody.fmu`.
+mod common;
+
+/// The FMU named by `VEHICLE_BODY_FMU`, if set.
+fn fmu_from_env() -> Option<PathBuf> {
+    std::env::var_os("VEHICLE_BODY_FMU").map(PathBuf::from)
+}
+
+/// `VEHICLE_BODY_FMU`, or the FMU packaged from this test build's library.
 fn fmu_path() -> PathBuf {
-    std::env::var_os("VEHICLE_BODY_FMU")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("fmus/VehicleBody.fmu"))
+    fmu_from_env().unwrap_or_else(|| common::fmu().to_path_buf())
 }
 
 /// This test's platform folder (`win64` under Wine).
@@ -63,7 +71,8 @@ fn open() -> Fmu {
     let path = fmu_path();
     Fmu::open(&path).unwrap_or_else(|e| {
         panic!(
-            "cannot open {} for {}: {e}\npackage it first: cargo run --release -- package --platform all",
+            "cannot open {} for {}: {e}\n(VEHICLE_BODY_FMU names an FMU packaged with \
+             `cargo run --release -- package --platform all`)",
             path.display(),
             platform()
         )
@@ -617,6 +626,14 @@ fn scenario_bits_match_linux64() {
         bits_file(platform()).display()
     );
     if platform() == "linux64" {
+        return;
+    }
+    if fmu_from_env().is_none() {
+        eprintln!(
+            "{}: NOT compared with linux64: set VEHICLE_BODY_FMU to an FMU packaged with \
+             --platform all and run this test on both platforms (scripts/win64-test does)",
+            platform()
+        );
         return;
     }
     let reference = bits_file("linux64");
