@@ -87,7 +87,7 @@ pub fn missing_tools(platform: Platform) -> Vec<Missing> {
     let mut missing = Vec::new();
     if !rust_target_installed(platform.target) {
         missing.push(Missing {
-            what: format!("the Rust standard library for {}", platform.target),
+            what: format!("the Rust target {}", platform.target),
             fix: format!("rustup target add {}", platform.target),
         });
     }
@@ -153,11 +153,20 @@ pub fn check_buildable(platforms: &[Platform]) -> Result<(), PackageError> {
     if missing.is_empty() {
         return Ok(());
     }
-    let why = missing
+    let mut why = missing
         .iter()
         .map(|(p, m)| format!("{} cannot be built here: missing {}", p.folder, join(m)))
-        .collect::<Vec<_>>();
-    Err(PackageError::Toolchain(why.join("; ")))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let others: Vec<&str> = PLATFORMS
+        .iter()
+        .filter(|p| missing_tools(**p).is_empty())
+        .map(|p| p.folder)
+        .collect();
+    if let [only] = others.as_slice() {
+        why.push_str(&format!("; to package without it: --platform {only}"));
+    }
+    Err(PackageError::Toolchain(why))
 }
 
 /// `a`, `a and b`, `a, b and c`.
@@ -372,4 +381,37 @@ applied forces to them.</p>
 "#,
         guid = MODEL_INFO.guid
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_host_platform_needs_nothing() {
+        if let Some(host) = Platform::host() {
+            assert!(host.is_host());
+            assert_eq!(missing_tools(host), Vec::new());
+            assert!(check_buildable(&[host]).is_ok());
+        }
+    }
+
+    #[test]
+    fn missing_tools_are_named_with_their_fix() {
+        let m = |w: &str| Missing {
+            what: w.into(),
+            fix: format!("get {w}"),
+        };
+        assert_eq!(join(&[m("a")]), "a (install: get a)");
+        assert_eq!(
+            join(&[m("a"), m("b"), m("c")]),
+            "a (install: get a), b (install: get b) and c (install: get c)"
+        );
+    }
+
+    #[test]
+    fn a_missing_program_is_not_found() {
+        assert!(find_program("no-such-program-vehicle-body").is_none());
+        assert!(find_program("/no/such/dir/x86_64-w64-mingw32-gcc").is_none());
+    }
 }
