@@ -155,7 +155,13 @@ pub fn check_buildable(platforms: &[Platform]) -> Result<(), PackageError> {
     }
     let mut why = missing
         .iter()
-        .map(|(p, m)| format!("{} cannot be built here: missing {}", p.folder, join(m)))
+        .map(|(p, m)| {
+            format!(
+                "{} cannot be built here: missing {}",
+                p.folder,
+                describe_missing(m)
+            )
+        })
         .collect::<Vec<_>>()
         .join("; ");
     let others: Vec<&str> = PLATFORMS
@@ -169,8 +175,8 @@ pub fn check_buildable(platforms: &[Platform]) -> Result<(), PackageError> {
     Err(PackageError::Toolchain(why))
 }
 
-/// `a`, `a and b`, `a, b and c`.
-fn join(items: &[Missing]) -> String {
+/// The missing tools as one phrase: `a (install: x)`, `a (…) and b (…)`, `a (…), b (…) and c (…)`.
+pub fn describe_missing(items: &[Missing]) -> String {
     let items: Vec<String> = items.iter().map(|m| m.to_string()).collect();
     match items.split_last() {
         None => String::new(),
@@ -402,9 +408,9 @@ mod tests {
             what: w.into(),
             fix: format!("get {w}"),
         };
-        assert_eq!(join(&[m("a")]), "a (install: get a)");
+        assert_eq!(describe_missing(&[m("a")]), "a (install: get a)");
         assert_eq!(
-            join(&[m("a"), m("b"), m("c")]),
+            describe_missing(&[m("a"), m("b"), m("c")]),
             "a (install: get a), b (install: get b) and c (install: get c)"
         );
     }
