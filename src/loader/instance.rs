@@ -337,11 +337,22 @@ impl Instance {
 
     pub fn get_real(&mut self, vrs: &[fmi2ValueReference]) -> Result<Vec<f64>, Error> {
         let mut out = vec![0.0; vrs.len()];
-        self.call("fmi2GetReal", |f, c| {
-            // SAFETY: `out` has room for `vrs.len()` values.
-            unsafe { (f.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
-        })?;
+        self.get_real_into(vrs, &mut out)?;
         Ok(out)
+    }
+
+    /// `fmi2GetReal` into the caller's buffer, which must have one slot per value reference:
+    /// no allocation on success, for loops that read outputs every communication step.
+    pub fn get_real_into(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        Self::check_lengths("fmi2GetReal", vrs.len(), out.len())?;
+        self.call("fmi2GetReal", |f, c| {
+            // SAFETY: `out` has room for `vrs.len()` values (checked above).
+            unsafe { (f.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+        })
     }
 
     pub fn get_integer(&mut self, vrs: &[fmi2ValueReference]) -> Result<Vec<i32>, Error> {
