@@ -6,6 +6,7 @@
 //!   the variable table (generated from `modelDescription/modelDescription.xml`) to the model.
 //! - [`loader`]: a general FMI 2.0 Co-Simulation importer, the mirror of the exporter.
 //! - [`cycles`], [`demand`]: drive cycles and the paper's force-demand verification.
+//! - [`verify`]: the verification end to end, with a closed loop through the FMU.
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod cycles;
@@ -15,3 +16,4 @@ pub mod loader;
 pub mod model;
 pub mod package;
 pub mod vehicle;
+pub mod verify;

@@ -3,10 +3,8 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use vehicle_body::cycles::Cycle;
-use vehicle_body::demand::{self, Limits};
-use vehicle_body::model::Params;
 use vehicle_body::package;
+use vehicle_body::verify;
 
 #[derive(Parser)]
 #[command(
@@ -37,8 +35,27 @@ enum Command {
         #[arg(long, value_enum, default_value_t = PlatformArg::Linux64)]
         platform: PlatformArg,
     },
-    /// Package the FMU and verify the paper's force demand of the three drive cycles.
-    Verify,
+    /// Verify the FMU against drive cycles: the paper's force demand beside its Table 2, and a
+    /// closed loop (feedforward + PI driver) through the FMU. Writes per cycle a CSV and a PNG,
+    /// report.md and summary.json; exit status 1 when a verdict fails.
+    Verify {
+        /// A drive cycle: udds, hwfet, wltc_class2, all, or a CSV file (repeatable).
+        #[arg(long = "cycle", value_name = "udds|hwfet|wltc_class2|all|FILE.csv", default_values_t = ["all".to_string()])]
+        cycles: Vec<String>,
+        /// A parameter of the FMU, NAME=VALUE (repeatable); validated by the FMU, and used by
+        /// the demand model too. `theta` (a constant road slope, rad) is accepted as well.
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Communication step of the closed loop, s.
+        #[arg(long, default_value_t = vehicle_body::verify::DEFAULT_STEP_S)]
+        step: f64,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Use this FMU as is instead of packaging fmus/VehicleBody.fmu when missing or stale.
+        #[arg(long)]
+        fmu: Option<PathBuf>,
+    },
     /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
     RunFmu {
         /// The .fmu file.
@@ -79,7 +96,24 @@ fn parse_assignment(s: &str) -> Result<(String, String), String> {
 
 fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
     match cli.command {
-        Command::Verify => verify(),
+        Command::Verify {
+            cycles,
+            set,
+            step,
+            out,
+            fmu,
+        } => {
+            let opts = verify::Options {
+                cycles,
+                sets: set,
+                step,
+                out,
+                fmu,
+            };
+            let outcome = verify::run(&opts, &mut std::io::stderr())?;
+            print!("{}", verify::report::terminal(&outcome));
+            Ok(outcome.pass())
+        }
         Command::RunFmu {
             fmu,
             start,
@@ -136,44 +170,6 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             Ok(true)
         }
     }
-}
-
-/// The demand table beside the paper's Table 2; `Ok(false)` when a verdict fails.
-fn verify() -> Result<bool, Box<dyn std::error::Error>> {
-    let fmu = package::default_fmu_path();
-    package::write_fmu(
-        &fmu,
-        &[(package::LINUX64, package::build_library(package::LINUX64)?)],
-    )?;
-    println!("packaged {}", fmu.display());
-    let params = Params::default();
-    let limits = Limits::default();
-    let mut all_pass = true;
-    println!(
-        "{:<12} {:>12} {:>12} {:>11} {:>14} {:>12}  verdict",
-        "cycle", "traction N", "brake N", "power kW", "paper trac. N", "paper brake N"
-    );
-    for cycle in Cycle::builtins() {
-        let s = demand::summarize(&cycle, &params, 0.0);
-        let verdict = limits.check(&s);
-        let paper = demand::paper_table2(cycle.name());
-        all_pass &= verdict.pass;
-        println!(
-            "{:<12} {:>12.1} {:>12.1} {:>11.2} {:>14} {:>12}  {}",
-            cycle.name(),
-            s.peak_traction_n,
-            s.peak_brake_n,
-            s.peak_power_w / 1e3,
-            paper.map_or("-".into(), |p| format!("{:.0}", p.max_traction_n)),
-            paper.map_or("-".into(), |p| format!("{:.0}", p.max_brake_n)),
-            if verdict.pass {
-                "pass".to_string()
-            } else {
-                format!("FAIL: {}", verdict.reasons.join("; "))
-            }
-        );
-    }
-    Ok(all_pass)
 }
 
 fn main() -> ExitCode {
