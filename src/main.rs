@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use vehicle_body::model::Params;
 use vehicle_body::package;
 use vehicle_body::verify;
 
@@ -55,6 +56,21 @@ enum Command {
         /// Use this FMU as is instead of packaging fmus/VehicleBody.fmu when missing or stale.
         #[arg(long)]
         fmu: Option<PathBuf>,
+    },
+    /// The linear state-space model at constant speed V on slope theta, for controller design.
+    Linearize {
+        /// Speed of the operating point, m/s (> 0: at standstill the model is not differentiable).
+        #[arg(long = "v", value_name = "V", allow_negative_numbers = true)]
+        v: f64,
+        /// Road slope, rad (positive uphill).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        theta: f64,
+        /// A parameter, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Print JSON: {"A": [[...]], "B": ..., "C": ..., "D": ..., ...}.
+        #[arg(long)]
+        json: bool,
     },
     /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
     RunFmu {
@@ -113,6 +129,44 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             let outcome = verify::run(&opts, &mut std::io::stderr())?;
             print!("{}", verify::report::terminal(&outcome));
             Ok(outcome.pass())
+        }
+        Command::Linearize {
+            v,
+            theta,
+            set,
+            json,
+        } => {
+            let mut p = Params::default();
+            for (name, value) in &set {
+                let x: f64 = value
+                    .parse()
+                    .map_err(|_| format!("--set {name}={value}: {value:?} is not a number"))?;
+                let field = match name.as_str() {
+                    "m" => &mut p.m,
+                    "g" => &mut p.g,
+                    "Cr" => &mut p.cr,
+                    "rho_a" => &mut p.rho_a,
+                    "A_f" => &mut p.a_f,
+                    "C_d" => &mut p.c_d,
+                    _ => {
+                        return Err(format!(
+                            "--set {name}: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d)"
+                        )
+                        .into());
+                    }
+                };
+                *field = x;
+            }
+            let l = vehicle_body::linearize::linearize(&p, v, theta)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&vehicle_body::linearize::to_json(&l))?
+                );
+            } else {
+                print!("{}", vehicle_body::linearize::to_text(&l));
+            }
+            Ok(true)
         }
         Command::RunFmu {
             fmu,
