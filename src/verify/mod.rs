@@ -578,8 +578,8 @@ pub fn run(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyError> 
             (p, status)
         }
     };
-    if let fmu_file::Packaging::Packaged(why) = &packaging {
-        let _ = writeln!(log, "packaged {} ({why})", fmu_path.display());
+    if let fmu_file::Packaging::CargoUnavailable(_) = &packaging {
+        let _ = writeln!(log, "warning: {}", packaging.describe());
     }
     let fmu = Fmu::open(&fmu_path).map_err(|source| VerifyError::Open {
         path: fmu_path.clone(),

@@ -162,10 +162,10 @@ pub fn peak_sentence(r: &CycleResult) -> String {
     };
     format!(
         "at the demand's traction peak (t = {} s) the closed loop applied up to {:.1} N (±2 s): {binding}; \
-         within ±5 s the speed error stayed ≤ {:.3} km/h and the EPA margin ≥ {:.2} km/h ({})",
+         within ±5 s the speed error stayed ≤ {} km/h and the EPA margin ≥ {:.2} km/h ({})",
         fmt_t(p.t_s),
         p.applied_traction_n,
-        p.max_error_kmh,
+        small(p.max_error_kmh),
         p.min_epa_margin_kmh,
         if p.min_epa_margin_kmh >= 0.0 {
             "inside the tolerance"

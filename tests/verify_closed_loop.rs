@@ -1,0 +1,177 @@
+//! The closed loop through the packaged FMU, and the driver on the physics directly.
+mod common;
+
+use vehicle_body::cycles::Cycle;
+use vehicle_body::demand::Limits;
+use vehicle_body::loader::Fmu;
+use vehicle_body::model::Params;
+use vehicle_body::verify::driver::{self, Binding, Driver, DriverConfig, ModelPlant, Trace};
+use vehicle_body::verify::{self, epa, fmu_plant};
+
+fn fmu() -> Fmu {
+    Fmu::open(common::fmu()).expect("open the packaged FMU")
+}
+
+#[test]
+fn all_three_cycles_track_within_the_epa_tolerance_with_the_default_parameters() {
+    let fmu = fmu();
+    let resolved = fmu_plant::resolve(&fmu, &[]).unwrap();
+    assert_eq!(resolved.params, Params::default());
+    assert_eq!(resolved.limits, Limits::default());
+    for cycle in Cycle::builtins() {
+        let r = verify::verify_cycle(&fmu, &resolved, &cycle, verify::DEFAULT_STEP_S).unwrap();
+        let cl = &r.closed_loop;
+        assert!(
+            cl.epa.violations.is_empty(),
+            "{}: {:?}",
+            r.key,
+            cl.epa.violations
+        );
+        assert!(cl.max_error_kmh < 0.01, "{}: {}", r.key, cl.max_error_kmh);
+        assert!(cl.j2951.rmsse_kmh() < 0.01, "{}: {:?}", r.key, cl.j2951);
+        assert!(cl.j2951.iwr_pct.abs() < 0.1 && cl.j2951.eer_pct.abs() < 0.1);
+        assert!(cl.peak_traction_n <= 2500.0 && cl.peak_brake_n <= 7460.0);
+        assert!(
+            (cl.distance_m - cl.cycle_distance_m).abs() < 1.0,
+            "{}",
+            r.key
+        );
+        assert_eq!(cl.steps, r.trace.len() - 1);
+        if r.key == "udds" {
+            // Demand 2501.3 N at 455 s: the verdict fails on the demand (no tolerance added),
+            // while the closed loop rides the limit for a fraction of a second and stays on track.
+            assert!(!r.pass);
+            assert_eq!(r.reasons.len(), 1, "{:?}", r.reasons);
+            assert!(r.reasons[0].contains("2501 N exceeds the 2500 N limit at t = 455 s"));
+            assert!(r.reasons[0].contains("by 1.3 N"), "{}", r.reasons[0]);
+            assert!(cl.binding.traction_s > 0.0 && cl.binding.traction_s < 1.0);
+            assert_eq!(cl.peak_traction_n, 2500.0);
+            let at = &r.at_demand_peak;
+            assert!(at.episodes.iter().any(|e| e.limit == Binding::Traction));
+            assert!(at.min_epa_margin_kmh > 0.0);
+        } else {
+            assert!(r.pass, "{}: {:?}", r.key, r.reasons);
+            assert_eq!(
+                cl.binding.traction_s + cl.binding.power_s + cl.binding.brake_s,
+                0.0
+            );
+        }
+    }
+}
+
+#[test]
+fn the_printed_cr_fails_and_says_why() {
+    let fmu = fmu();
+    let sets = [("Cr".to_string(), "0.31".to_string())];
+    let resolved = fmu_plant::resolve(&fmu, &sets).unwrap();
+    assert_eq!(
+        resolved.params.cr, 0.31,
+        "the demand model uses the FMU's value"
+    );
+    let cycle = Cycle::builtin("hwfet").unwrap();
+    let r = verify::verify_cycle(&fmu, &resolved, &cycle, 0.1).unwrap();
+    assert!(!r.pass);
+    let all = r.reasons.join("\n");
+    assert!(all.contains("rolling resistance alone"), "{all}");
+    assert!(
+        all.contains("4635 N, exceeds the 2500 N traction limit"),
+        "{all}"
+    );
+    assert!(all.contains("EPA tolerance violation"), "{all}");
+    // The car cannot move off: traction binds all the time, the FMU stays at standstill.
+    assert!(r.trace.out.iter().all(|o| o.v == 0.0));
+    assert!(r.closed_loop.binding.traction_s > 700.0);
+}
+
+#[test]
+fn other_communication_steps_track_too() {
+    let fmu = fmu();
+    let resolved = fmu_plant::resolve(&fmu, &[]).unwrap();
+    let cycle = Cycle::builtin("wltc_class2").unwrap();
+    for step in [0.1, 0.5, 1.0] {
+        let (cl, tr) = verify::closed_loop(&fmu, &resolved, &cycle, step).unwrap();
+        assert!(
+            cl.epa.violations.is_empty(),
+            "step {step}: {:?}",
+            cl.epa.violations
+        );
+        assert_eq!(tr.t.last(), Some(&1800.0));
+        assert!(cl.max_error_kmh < 0.5, "step {step}: {}", cl.max_error_kmh);
+    }
+}
+
+#[test]
+fn the_fmu_and_the_physics_give_the_same_closed_loop() {
+    let fmu = fmu();
+    let resolved = fmu_plant::resolve(&fmu, &[]).unwrap();
+    let cycle = Cycle::builtin("udds").unwrap();
+    let (_, tr_fmu) = verify::closed_loop(&fmu, &resolved, &cycle, 0.05).unwrap();
+    let p = Params::default();
+    let mut plant = ModelPlant::new(p, 0.0);
+    let mut d = Driver::new(
+        DriverConfig::for_mass_and_step(p.m, 0.05),
+        p,
+        0.0,
+        Limits::default(),
+    );
+    let mut tr = Trace::default();
+    driver::run(&mut plant, &mut d, &cycle, 0.05, &mut tr).unwrap();
+    assert_eq!(tr.len(), tr_fmu.len());
+    for (a, b) in tr.out.iter().zip(&tr_fmu.out) {
+        assert_eq!(a.v, b.v, "the FMU is model::advance behind the C API");
+        assert_eq!(a.f_traction, b.f_traction);
+    }
+}
+
+#[test]
+fn the_pi_corrects_a_driver_whose_model_is_wrong() {
+    // The plant is 10 % heavier with 50 % more rolling resistance than the driver assumes: the
+    // feedforward is off by up to ~10 %, and the PI keeps the car within the EPA tolerance.
+    let assumed = Params::default();
+    let actual = Params {
+        m: 1.1 * assumed.m,
+        cr: 1.5 * assumed.cr,
+        ..assumed
+    };
+    let limits = Limits {
+        f_traction_max: 4000.0,
+        ..Limits::default()
+    };
+    for name in ["udds", "hwfet", "wltc_class2"] {
+        let cycle = Cycle::builtin(name).unwrap();
+        let mut plant = ModelPlant::new(actual, 0.0);
+        let mut d = Driver::new(DriverConfig::for_mass(assumed.m), assumed, 0.0, limits);
+        let mut tr = Trace::default();
+        driver::run(&mut plant, &mut d, &cycle, 0.01, &mut tr).unwrap();
+        let v: Vec<f64> = tr.out.iter().map(|o| o.v).collect();
+        let r = epa::check(&cycle, &tr.t, &v, epa::Tolerance::default());
+        assert!(r.violations.is_empty(), "{name}: {:?}", r.violations);
+        assert!(
+            r.min_margin_mps > 0.3,
+            "{name}: margin {}",
+            r.min_margin_mps
+        );
+    }
+}
+
+#[test]
+fn a_bad_set_gets_a_clear_error() {
+    let fmu = fmu();
+    let err = |k: &str, v: &str| {
+        fmu_plant::resolve(&fmu, &[(k.to_string(), v.to_string())])
+            .unwrap_err()
+            .to_string()
+    };
+    assert_eq!(
+        err("Crr", "0.01"),
+        "--set: the FMU has no variable named \"Crr\""
+    );
+    assert!(err("Cr", "abc").contains("\"abc\" is not a valid Real value for Cr"));
+    let e = err("m", "-5");
+    assert!(e.contains("the FMU refused") && e.contains("m"), "{e}");
+    assert!(err("F_traction", "100").contains("commanded by the driver"));
+    assert!(err("v", "1").contains("not a parameter"));
+    // theta, a constant slope, is accepted: 2 % grade uphill.
+    let r = fmu_plant::resolve(&fmu, &[("theta".into(), "0.02".into())]).unwrap();
+    assert_eq!(r.theta, 0.02);
+}
