@@ -140,7 +140,7 @@ fn draw_into(
         "{}: plant response in tracking the cycle (VehicleBody.fmu, closed loop, step {} s)",
         r.key, r.closed_loop.step_s
     );
-    let root = root.titled(&title, (FAMILY, 30))?;
+    let root = root.margin(10, 0, 0, 0).titled(&title, (FAMILY, 30))?;
     let (upper, lower) = root.split_vertically(450);
     let (upper_legend, upper) = upper.split_vertically(36);
     let (lower_legend, lower) = lower.split_vertically(36);

@@ -330,7 +330,7 @@ fn cr_for_table2(cycle: &Cycle, p: &Params, theta: f64, row: &demand::PaperRow) 
 
 fn cr_cell(cr: f64) -> String {
     if cr < 0.0 {
-        format!("none (would need Cr = {cr:.4} < 0)")
+        format!("{cr:.4}, negative: none")
     } else {
         format!("{cr:.4}")
     }
@@ -486,7 +486,14 @@ pub fn markdown(o: &Outcome) -> String {
             binding_line(r)
         );
     }
-    let _ = writeln!(w);
+    let _ = writeln!(
+        w,
+        "The feedforward inverts the same model the FMU integrates, so on the schedule it is the \
+         exact force to the step's end and the tracking errors are at rounding level except where \
+         a limit binds. The PI is there for what the feedforward does not know (a limit, a wrong \
+         parameter): `tests/verify_closed_loop.rs` drives a plant 10 % heavier with 50 % more \
+         rolling resistance than the driver assumes and stays inside the EPA tolerance.\n"
+    );
     for r in &o.cycles {
         let c = &r.closed_loop;
         let _ = writeln!(
@@ -547,7 +554,7 @@ pub fn markdown(o: &Outcome) -> String {
         "\nDefinitions. **EPA tolerance** (40 CFR 86.115-78): the speed must lie within [min of \
          the schedule over [t−1 s, t+1 s] − 2 mph, max over the same window + 2 mph], checked at \
          every communication point, strictly (the regulation's allowance for excursions under 2 s \
-         is not used). **SAE J2951** (`src/verify/j2951.rs`): both traces at 10 Hz, filtered twice \
+         is not used). **SAE J2951** (`src/verify/j2951.rs`; the definitions of the standard as implemented in the US EPA's ALPHA model, since the standard itself is not public): both traces at 10 Hz, filtered twice \
          by a 5-point moving average, speeds ≤ 0.03 m/s set to 0; road load A = Cr m g cos θ + m g \
          sin θ = {:.1} N, B = 0, C = ½ ρ_a C_d A_f = {:.4} N/(m/s)², inertia mass m = {:.0} kg. \
          IWR = relative excess of positive inertial work Σ max(m a, 0)·v Δt; ASCR = relative \
@@ -575,11 +582,11 @@ pub fn markdown(o: &Outcome) -> String {
     }
 
     let _ = writeln!(w, "## Where the paper cannot be reproduced, and why\n");
-    paper_notes(w, &p, theta);
+    paper_notes(w, &p, theta, l.p_traction_max);
     s
 }
 
-fn paper_notes(w: &mut String, p: &Params, theta: f64) {
+fn paper_notes(w: &mut String, p: &Params, theta: f64, p_max: f64) {
     let printed = Params { cr: 0.31, ..*p };
     let f_roll_printed = printed.cr * printed.m * printed.g * theta.cos();
     let udds = Cycle::builtin("udds").expect("built in");
@@ -595,38 +602,85 @@ fn paper_notes(w: &mut String, p: &Params, theta: f64) {
          value, probably copied into the wrong row. The FMU defaults to Cr = 0.013.",
         printed.m, f_roll_printed, s031.peak_traction_n
     );
+    let mg = p.m * p.g * theta.cos();
     let _ = writeln!(
         w,
-        "2. **Table 2 fits no single Cr.** Peak traction grows and peak brake shrinks by exactly \
-         Cr m g, so each Table 2 entry fixes one Cr (the other parameters as used here):\n"
+        "2. **Table 2 fits no single Cr.** Every moving interval's force contains the same \
+         Cr m g cos θ = Cr × {mg:.0} N, so peak traction grows and peak brake shrinks by exactly \
+         that: each Table 2 entry fixes one Cr (the other parameters as used here). Allowing for \
+         Table 2's rounding to 100 N (±50 N) turns each into an interval:\n"
     );
     let _ = writeln!(
         w,
-        "   | cycle | Cr for Table 2's traction | Cr for Table 2's brake |\n   |---|---|---|"
+        "   | cycle | peak traction at Cr = 0 | Cr for Table 2's traction (±50 N) | peak brake at Cr = 0 | Cr for Table 2's brake (±50 N) |\n   |---|---|---|---|---|"
     );
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    let (mut lo_at, mut hi_at) = (String::new(), String::new());
     for c in [&udds, &hwfet, &wltc] {
         let row = demand::paper_table2(c.name()).expect("paper cycle");
         let (ct, cb) = cr_for_table2(c, p, theta, row);
-        let _ = writeln!(w, "   | {} | {} | {} |", c.name(), cr_cell(ct), cr_cell(cb));
+        let s0 = demand::summarize(c, &Params { cr: 0.0, ..*p }, theta);
+        let band = 50.0 / mg;
+        let _ = writeln!(
+            w,
+            "   | {} | {:.1} N | {} ({:.4} to {:.4}) | {:.1} N | {} ({:.4} to {:.4}) |",
+            c.name(),
+            s0.peak_traction_n,
+            cr_cell(ct),
+            ct - band,
+            ct + band,
+            s0.peak_brake_n,
+            cr_cell(cb),
+            cb - band,
+            cb + band
+        );
+        for (x, what) in [(ct, "traction"), (cb, "brake")] {
+            if x - band > lo {
+                lo = x - band;
+                lo_at = format!("{} {what}", c.name());
+            }
+            if x + band < hi {
+                hi = x + band;
+                hi_at = format!("{} {what}", c.name());
+            }
+        }
     }
+    let verdict = if lo > hi {
+        format!(
+            "The intervals do not overlap ({lo_at} needs Cr ≥ {lo:.4}, {hi_at} Cr ≤ {hi:.4}), so \
+             no single Cr reproduces Table 2, even with its rounding."
+        )
+    } else {
+        format!("With rounding, Cr between {lo:.4} and {hi:.4} fits every entry.")
+    };
     let _ = writeln!(
         w,
-        "\n   The six values disagree, so no single Cr reproduces Table 2: its values were read off \
-         the plots and rounded (the prose says \"approximately +2400 N\" for HWFET, the table \
-         2500 N)."
+        "\n   {verdict} Table 2's values look read off the plots (the prose says \"approximately \
+         +2400 N\" for HWFET, the table 2500 N); its UDDS traction, 2300 N, is what the model \
+         gives with no rolling resistance at all."
     );
     let u = udds.stats();
     let series = demand::series(&udds, p, theta);
     let sampled_max = series.iter().map(|d| d.f_traction_n).fold(0.0, f64::max);
+    let exact = demand::summarize(&udds, p, theta).peak_traction_n;
+    let sampling = if (sampled_max - exact).abs() < 0.05 {
+        format!(
+            "the same {sampled_max:.1} N: the peak is at the end of an accelerating second, where \
+             the backward difference sees it too"
+        )
+    } else {
+        format!("{sampled_max:.1} N")
+    };
     let _ = writeln!(
         w,
-        "3. **UDDS traction at the limit.** The exact demand peak is {:.1} N; sampled only at the \
-         cycle's 1 Hz samples with a backward difference (what a Simulink Derivative block on a \
-         1 Hz table outputs) it is {:.1} N. The paper's \"within the limits\" depends on such \
-         details at this margin; this verification reports the exact value. The paper's UDDS \
-         figures match the data: {:.2} km, {:.0} s, {:.1} km/h mean, {} stops.",
-        demand::summarize(&udds, p, theta).peak_traction_n,
-        sampled_max,
+        "3. **UDDS traction at the limit.** With Cr = {:.3} the exact demand peak is {exact:.1} N \
+         at t = {} s. Sampled at the cycle's 1 Hz samples with a backward difference (what a \
+         Simulink Derivative block on a 1 Hz table outputs) it is {sampling}. It is over the \
+         limit by a hair, and reported so; the closed loop above shows what it costs (a fraction \
+         of a second on the traction limit, no visible tracking error). The paper's UDDS figures \
+         match the data: {:.2} km, {:.0} s, {:.1} km/h mean, {} stops.",
+        p.cr,
+        fmt_t(demand::summarize(&udds, p, theta).peak_traction_t_s),
         u.distance_km(),
         u.duration_s,
         u.mean_speed_kmh(),
@@ -654,14 +708,20 @@ fn paper_notes(w: &mut String, p: &Params, theta: f64) {
          mean, with speeds \"up to 20 m/s\". The Class 2 cycle of GTR 15 is {:.2} km over {:.0} s \
          at {:.1} km/h mean, with a top speed of {:.1} km/h ({:.1} m/s) in its extra-high phase; \
          only its low and medium phases stay near 20 m/s (medium phase top {:.1} km/h). 23.26 km \
-         is nearer the Class 3 cycles' distance. Its Fig. 11 and Table 2 row therefore likely \
-         show another cycle or a part of one; this verification uses the regulation's data.",
+         is close to the length of the Class 3 cycles (about 23.3 km), and Class 3 is what the \
+         car itself would be: GTR 15 puts vehicles above 34 W/kg in Class 3, and even the measured \
+         wheel power over the mass, {:.1} kW / {:.0} kg = {:.0} W/kg, is far above (the paper's \
+         22–34 W/kg is the Class 2 range). Its Fig. 11 and Table 2 row therefore likely show \
+         another cycle or a part of one; this verification uses the regulation's Class 2 data.",
         ws.distance_km(),
         ws.duration_s,
         ws.mean_speed_kmh(),
         ws.max_speed_kmh(),
         ws.max_speed_mps,
-        medium
+        medium,
+        p_max / 1e3,
+        p.m,
+        p_max / p.m
     );
     let _ = writeln!(
         w,
