@@ -488,7 +488,7 @@ pub fn markdown(o: &Outcome) -> String {
     }
     let _ = writeln!(
         w,
-        "The feedforward inverts the same model the FMU integrates, so on the schedule it is the \
+        "\nThe feedforward inverts the same model the FMU integrates, so on the schedule it is the \
          exact force to the step's end and the tracking errors are at rounding level except where \
          a limit binds. The PI is there for what the feedforward does not know (a limit, a wrong \
          parameter): `tests/verify_closed_loop.rs` drives a plant 10 % heavier with 50 % more \
