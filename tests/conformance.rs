@@ -304,11 +304,20 @@ const STANDARD: [(&str, u8); 34] = [
 
 /// Functions whose capability flag is false in the model description: the standard forbids
 /// calling them at all, and the README documents fmi2Error for them in every state.
-const NOT_PROVIDED: [&str; 3] = [
-    "fmi2GetDirectionalDerivative", // providesDirectionalDerivative="false"
-    "fmi2SetRealInputDerivatives",  // canInterpolateInputs="false"
-    "fmi2GetRealOutputDerivatives", // maxOutputDerivativeOrder="0"
-];
+fn not_provided(fmu: &Fmu) -> Vec<&'static str> {
+    let cs = fmu.model_description().co_simulation.clone().unwrap();
+    let mut out = Vec::new();
+    if !cs.provides_directional_derivative {
+        out.push("fmi2GetDirectionalDerivative");
+    }
+    if !cs.can_interpolate_inputs {
+        out.push("fmi2SetRealInputDerivatives");
+    }
+    if cs.max_output_derivative_order == 0 {
+        out.push("fmi2GetRealOutputDerivatives");
+    }
+    out
+}
 
 fn state_bit(s: Reach) -> u8 {
     match s {
@@ -440,7 +449,7 @@ fn call(fmu: &Fmu, slot: &mut Option<Instance>, s: Reach, function: &str) -> fmi
     let (real_vrs, bool_vrs) = all_vrs(inst);
     let set_reals = settable_reals(inst, s);
     let clip = vr(inst, "clip_to_limits");
-    let (v_ref, ft_ref) = (vr(inst, "v"), vr(inst, "F_traction"));
+    let (a_ref, v_ref, ft_ref) = (vr(inst, "a"), vr(inst, "v"), vr(inst, "F_traction"));
     // A serialized state of this very instance, for fmi2DeSerializeFMUstate.
     let own_bytes = snapshot(inst);
     let category = CString::new("logEvents").unwrap();
@@ -543,17 +552,25 @@ fn call(fmu: &Fmu, slot: &mut Option<Instance>, s: Reach, function: &str) -> fmi
                     r
                 }
                 "fmi2GetDirectionalDerivative" => {
-                    let (unk, kn, dk) = ([v_ref], [ft_ref], [1.0]);
-                    let mut du = [f64::NAN];
-                    (f.fmi2GetDirectionalDerivative)(
+                    // d a / d F_traction: 1/m while moving, 0 while held at standstill; v is a
+                    // state and does not depend on the inputs at the same instant.
+                    let (unk, kn, dk) = ([a_ref, v_ref], [ft_ref], [1.0]);
+                    let mut du = [f64::NAN; 2];
+                    let r = (f.fmi2GetDirectionalDerivative)(
                         c,
                         unk.as_ptr(),
-                        1,
+                        2,
                         kn.as_ptr(),
                         1,
                         dk.as_ptr(),
                         du.as_mut_ptr(),
-                    )
+                    );
+                    if r == fmi2Status::fmi2OK {
+                        let moving = matches!(s, Reach::StepComplete | Reach::Terminated);
+                        let expected = if moving { 1.0 / 1524.0 } else { 0.0 };
+                        assert_eq!(du, [expected, 0.0], "directional derivative in {s:?}");
+                    }
+                    r
                 }
                 "fmi2SetRealInputDerivatives" => {
                     (f.fmi2SetRealInputDerivatives)(c, &ft_ref, 1, &1, &0.0)
@@ -608,23 +625,29 @@ fn call(fmu: &Fmu, slot: &mut Option<Instance>, s: Reach, function: &str) -> fmi
 fn refused_calls_may_fill_the_output_cache() {
     let fmu = open();
     type Refused = fn(&Fmi2Functions, fmi2Component, u32) -> fmi2Status;
-    let cases: [(&str, Refused); 2] = [
-        ("fmi2GetReal", |f, c, _| {
+    // (function, Cr, v0, call): the second is refused by the model after the cache was filled,
+    // at standstill on the edge of static friction (Cr = 0, no force: not differentiable).
+    let cases: [(&str, f64, f64, Refused); 2] = [
+        ("fmi2GetReal", 0.013, 5.0, |f, c, _| {
             let mut out = 0.0;
             // SAFETY: one element.
             unsafe { (f.fmi2GetReal)(c, &9999, 1, &mut out) }
         }),
-        ("fmi2GetDirectionalDerivative", |f, c, v| {
+        ("fmi2GetDirectionalDerivative", 0.0, 0.0, |f, c, a| {
             let mut du = 0.0;
             // SAFETY: one element each.
-            unsafe { (f.fmi2GetDirectionalDerivative)(c, &v, 1, &0, 1, &1.0, &mut du) }
+            unsafe { (f.fmi2GetDirectionalDerivative)(c, &a, 1, &0, 1, &1.0, &mut du) }
         }),
     ];
-    for (function, refused) in cases {
+    for (function, cr, v0, refused) in cases {
+        let setup = |inst: &mut Instance| {
+            inst.setup_experiment(None, 0.0, None).unwrap();
+            inst.enter_initialization_mode().unwrap();
+            inst.set_real_by_name("Cr", cr).unwrap();
+            inst.set_real_by_name("v0", v0).unwrap();
+        };
         let mut inst = fmu.instantiate("cache", false).unwrap();
-        inst.setup_experiment(None, 0.0, None).unwrap();
-        inst.enter_initialization_mode().unwrap();
-        inst.set_real_by_name("v0", 5.0).unwrap();
+        setup(&mut inst);
         let before = decode(&snapshot(&mut inst));
         assert!(before.dirty);
         let v = vr(&inst, "v");
@@ -659,9 +682,7 @@ fn refused_calls_may_fill_the_output_cache() {
             "{function}: the cache was filled (the observation)"
         );
         let mut fresh = fmu.instantiate("cache2", false).unwrap();
-        fresh.setup_experiment(None, 0.0, None).unwrap();
-        fresh.enter_initialization_mode().unwrap();
-        fresh.set_real_by_name("v0", 5.0).unwrap();
+        setup(&mut fresh);
         assert_eq!(
             read_all(&mut inst),
             read_all(&mut fresh),
@@ -680,7 +701,7 @@ fn state_table_covers_the_34_functions_of_the_standard() {
     assert_eq!(names.len(), 34);
     let md = open().model_description().clone();
     let cs = md.co_simulation.unwrap();
-    assert!(!cs.provides_directional_derivative && !cs.can_interpolate_inputs);
+    assert!(!cs.can_interpolate_inputs);
     assert_eq!(cs.max_output_derivative_order, 0);
     assert!(!cs.can_run_asynchronuously, "stepInProgress is unreachable");
     assert!(cs.can_get_and_set_fmu_state && cs.can_serialize_fmu_state);
@@ -693,6 +714,7 @@ fn state_table_covers_the_34_functions_of_the_standard() {
 #[test]
 fn every_function_in_every_state_follows_the_standard_table() {
     let fmu = open();
+    let not_provided = not_provided(&fmu);
     let mut calls = 0;
     let mut refused = 0;
     for s in REACHABLE {
@@ -704,7 +726,7 @@ fn every_function_in_every_state_follows_the_standard_table() {
             let before = snapshot(inst);
             let seq = inst.environment().next_seq();
             let allowed = mask & state_bit(s) != 0;
-            let expected = if !allowed || NOT_PROVIDED.contains(&function) {
+            let expected = if !allowed || not_provided.contains(&function) {
                 fmi2Status::fmi2Error
             } else {
                 allowed_status(function)
@@ -2110,6 +2132,29 @@ fn every_bad_input_is_refused_and_changes_nothing() {
                 unsafe { (f.fmi2GetString)(c, &bad, 1, &mut s) }
             }),
             "fmi2GetString",
+        ));
+    }
+    // fmi2GetDirectionalDerivative: unknowns must be outputs, knowns inputs (README).
+    let (a_ref, m_ref, v_out) = (r("a"), r("m"), r("v"));
+    for (what, unknown, known) in [
+        ("unknown is an input", ft, ft),
+        ("unknown is a parameter", m_ref, ft),
+        ("known is a parameter", a_ref, m_ref),
+        ("known is an output", a_ref, v_out),
+        ("unknown vr 9999", 9999, ft),
+        ("known vr 9999", a_ref, 9999),
+        ("known is a Boolean vr", a_ref, 100),
+    ] {
+        cases.push((
+            format!("directional derivative: {what}"),
+            raw(move |f, c| {
+                let mut du = 0.0;
+                // SAFETY: one element each.
+                unsafe {
+                    (f.fmi2GetDirectionalDerivative)(c, &unknown, 1, &known, 1, &1.0, &mut du)
+                }
+            }),
+            "fmi2GetDirectionalDerivative",
         ));
     }
     for h in [0.0, -0.0, -1.0, -1e-300, nan, inf, -inf] {

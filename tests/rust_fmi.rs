@@ -375,7 +375,7 @@ fn fmi_schema_parses_our_model_description() {
             "providesDirectionalDerivative",
             cs.provides_directional_derivative,
             o.provides_directional_derivative,
-            false,
+            true,
         ),
     ];
     for (name, theirs_flag, ours_flag, documented) in flags {
