@@ -2345,3 +2345,27 @@ fn every_bad_input_is_refused_and_changes_nothing() {
         2 * n_early
     );
 }
+
+/// A sealed state whose phase is one the FMU never enters (stepInProgress, stepFailed,
+/// stepCanceled, error) is not a state of this FMU and is refused like any other inconsistent
+/// one. Accepting it would be worse than odd: set into an instance, stepInProgress allows
+/// neither fmi2Reset nor fmi2SetFMUstate, so the instance could only be freed.
+#[test]
+fn sealed_states_with_phases_the_fmu_never_enters_are_refused() {
+    let fmu = open();
+    let mut inst = drive(&fmu, Reach::StepComplete);
+    let good = snapshot(&mut inst);
+    let l = layout(&good);
+    for p in [
+        Phase::StepInProgress,
+        Phase::StepFailed,
+        Phase::StepCanceled,
+        Phase::Error,
+    ] {
+        let mut b = good.clone();
+        b[l.phase] = p as u8;
+        assert_refused(&mut inst, &reseal(b), &format!("phase {}", p.name()));
+    }
+    assert_eq!(snapshot(&mut inst), good);
+    go_on(&mut inst, "after forged phases");
+}
