@@ -146,6 +146,18 @@ pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<Core, String> {
     let phase_byte = r.u8("the phase")?;
     let phase = Phase::from_u8(phase_byte)
         .ok_or_else(|| format!("serialized state is corrupt: phase {phase_byte}"))?;
+    // The glue never enters the other phases (fmi2DoStep is synchronous, refused calls change
+    // nothing), so a state in one of them was not written by this FMU; set, stepInProgress
+    // would leave an instance that accepts nothing but fmi2FreeInstance.
+    if !matches!(
+        phase,
+        Phase::Instantiated | Phase::InitializationMode | Phase::StepComplete | Phase::Terminated
+    ) {
+        return Err(format!(
+            "serialized state is corrupt: phase \"{}\" is one this FMU never enters",
+            phase.name()
+        ));
+    }
     let time = r.f64("the time")?;
     let start_time = r.f64("the start time")?;
     let stop_defined = r.flag("the stop-time flag")?;
