@@ -2369,3 +2369,39 @@ fn sealed_states_with_phases_the_fmu_never_enters_are_refused() {
     assert_eq!(snapshot(&mut inst), good);
     go_on(&mut inst, "after forged phases");
 }
+
+/// A sealed state (correct checksum) holding values `fmi2SetReal` would refuse is refused too:
+/// NaN or infinite inputs and parameters, a negative force, m <= 0, a slope beyond pi/2.
+#[test]
+fn sealed_states_with_values_the_fmu_would_refuse_are_refused() {
+    let fmu = open();
+    let mut inst = drive(&fmu, Reach::StepComplete);
+    let good = snapshot(&mut inst);
+    let l = layout(&good);
+    let md = fmu.model_description();
+    let reals = l.n_real + 4;
+    let slot = |name: &str| {
+        // Real slots are in model-description order of the Real variables.
+        md.model_variables
+            .iter()
+            .filter(|v| v.variable_type() == vehicle_body::loader::VariableType::Real)
+            .position(|v| v.name == name)
+            .unwrap()
+    };
+    for (name, value) in [
+        ("m", 0.0),
+        ("m", -1524.0),
+        ("m", f64::NAN),
+        ("F_brake", -1.0),
+        ("F_traction", f64::INFINITY),
+        ("theta", 2.0),
+        ("Cr", f64::NAN),
+    ] {
+        let mut b = good.clone();
+        let at = reals + 8 * slot(name);
+        b[at..at + 8].copy_from_slice(&value.to_le_bytes());
+        assert_refused(&mut inst, &reseal(b), &format!("{name} = {value}"));
+    }
+    assert_eq!(snapshot(&mut inst), good);
+    go_on(&mut inst, "after forged values");
+}

@@ -1019,10 +1019,33 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
             let core = state::deserialize(M::INFO, data)?;
+            check_state_values::<M>(&core)?;
             inst.store_state(state, core)?;
             Ok(fmi2Status::fmi2OK)
         })
     }
+}
+
+/// A deserialized state must hold values the FMU would have accepted through `fmi2SetReal`:
+/// the checksum catches accidents, this catches a forged or foreign state (NaN, m <= 0, ...).
+fn check_state_values<M: Model>(core: &Core) -> Result<(), String> {
+    for var in M::INFO.variables {
+        if var.ty != VarType::Real || var.start.is_none() {
+            continue;
+        }
+        let x = core.values.real[var.slot];
+        let bad = |why: String| Err(format!("serialized state is invalid: {why}"));
+        if !x.is_finite() {
+            return bad(format!("{} = {x} is not a finite number", var.name));
+        }
+        if var.min.is_some_and(|min| x < min) || var.max.is_some_and(|max| x > max) {
+            return bad(format!("{} = {x} is outside its range", var.name));
+        }
+        if let Err(why) = M::check_real(var, x) {
+            return bad(format!("{} = {x}: {why}", var.name));
+        }
+    }
+    Ok(())
 }
 
 /// `fmi2GetDirectionalDerivative`.
