@@ -242,13 +242,24 @@ pub fn default_fmu_path() -> PathBuf {
 }
 
 /// Builds the cdylib for `platform` in release mode with cargo and returns its path.
+///
+/// win64 is built as the cdylib alone (`cargo rustc --crate-type cdylib`). Built together with
+/// the rlib, every public function of the crate keeps external linkage, and GNU ld does not
+/// drop unused functions from a PE image (each one's unwind entry in `.pdata` refers to it), so
+/// the DLL would carry the whole crate, loader, verification and CLI included: 5.7 MB instead
+/// of 1.35 MB. The ELF linker drops them, so linux64 keeps the plain `cargo build`, which
+/// `cargo test` reuses.
 pub fn build_library(platform: Platform) -> Result<PathBuf, PackageError> {
     check_buildable(&[platform])?;
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let host = platform.is_host();
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(manifest_dir())
-        .args(["build", "--release", "--lib"]);
+    cmd.current_dir(manifest_dir());
+    if platform == WIN64 {
+        cmd.args(["rustc", "--release", "--lib", "--crate-type", "cdylib"]);
+    } else {
+        cmd.args(["build", "--release", "--lib"]);
+    }
     if !host {
         cmd.args(["--target", platform.target]);
     }
