@@ -1,0 +1,892 @@
+//! Robustness of the FMU's C API against a hostile importer, in-process through the exported
+//! `extern "C"` functions (`vehicle::fmi2_exports`):
+//!
+//! - random call sequences with random arguments, every status, value and log record checked
+//!   against an independent reference model of the FMI 2.0 CS state machine (`common/robust.rs`);
+//! - NULL and bad pointers and arguments to every function.
+//!
+//! `VB_LONG_TESTS=1` runs more and longer sequences; `VB_FUZZ_SEED=<u64>|random` picks the seed.
+
+#[path = "common/robust.rs"]
+mod robust;
+
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use robust::*;
+use std::cell::RefCell;
+use std::ffi::{CString, c_char};
+use std::time::{Duration, Instant};
+use vehicle_body::fmi2::types::*;
+use vehicle_body::vehicle::fmi2_exports as fmu;
+
+fn long() -> bool {
+    std::env::var("VB_LONG_TESTS").is_ok_and(|v| v == "1")
+}
+
+fn seed() -> u64 {
+    match std::env::var("VB_FUZZ_SEED").as_deref() {
+        Ok("random") => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos() as u64,
+        Ok(s) => s.parse().expect("VB_FUZZ_SEED: a u64 or `random`"),
+        Err(_) => 0x5eed_f4d1_2024,
+    }
+}
+
+#[test]
+fn random_call_sequences_follow_the_reference_model() {
+    start_watchdog(Duration::from_secs(60));
+    let (cases, max_len) = if long() { (20_000, 300) } else { (2_000, 120) };
+    let seed = seed();
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases,
+            failure_persistence: None,
+            max_shrink_iters: 4096,
+            ..Config::default()
+        },
+        TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
+    );
+    let total = RefCell::new(Stats::default());
+    let t0 = Instant::now();
+    let result = runner.run(&any_sequence(max_len), |(logging_on, ops)| {
+        let s = run_sequence(logging_on, &ops);
+        total.borrow_mut().add(&s);
+        Ok(())
+    });
+    let s = total.into_inner();
+    let names = [
+        "instantiated",
+        "initializationMode",
+        "stepComplete",
+        "stepInProgress",
+        "stepFailed",
+        "stepCanceled",
+        "terminated",
+        "error",
+    ];
+    println!(
+        "random sequences (seed {seed}): {} sequences, {} FMI calls ({} OK, {} Error, {} Discard), \
+         {} instances, {} log records, in {:.2?}; longest call {:?}",
+        s.sequences,
+        s.calls,
+        s.ok,
+        s.error,
+        s.discard,
+        s.instances,
+        s.log_records,
+        t0.elapsed(),
+        s.max_call
+    );
+    println!(
+        "  calls by state: {}",
+        names
+            .iter()
+            .zip(s.by_phase)
+            .map(|(n, c)| format!("{n} {c}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "  {} steps done, {} FMU states restored, {} deserializations accepted, {} refused \
+         ({} forged), {} steps with a non-finite output",
+        s.steps_ok,
+        s.states_restored,
+        s.deserialized_ok,
+        s.deserialized_refused,
+        s.forged_refused,
+        s.nonfinite_outputs
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    // The sequences must reach every state a (forged) FMU state can put the instance in.
+    for (i, n) in names.iter().enumerate() {
+        if i != 3 {
+            assert!(s.by_phase[i] > 0, "no call was made in state {n}");
+        }
+    }
+    assert_eq!(s.by_phase[3], 0, "the instance was in stepInProgress");
+    assert!(s.steps_ok > 1000 && s.states_restored > 100 && s.deserialized_ok > 100);
+}
+
+/// The hard-coded reference table agrees with the variable table built from the XML.
+#[test]
+fn reference_table_is_the_model_description() {
+    use vehicle_body::fmi2::table::{Causality, VarType, Variability};
+    let info = &vehicle_body::vehicle::MODEL_INFO;
+    for var in &REALS {
+        let spec = info.lookup(VarType::Real, var.vr).expect(var.name);
+        assert_eq!(spec.name, var.name);
+        let kind = match (spec.causality, spec.variability) {
+            (Causality::Input, _) => Kind::Input,
+            (Causality::Parameter, Variability::Fixed) => Kind::Fixed,
+            (Causality::Parameter, Variability::Tunable) => Kind::Tunable,
+            (Causality::Output, _) => Kind::Output,
+            other => panic!("{}: {other:?}", var.name),
+        };
+        assert_eq!(kind, var.kind, "{}", var.name);
+        assert_eq!(
+            spec.min.unwrap_or(f64::NEG_INFINITY),
+            var.min,
+            "{}",
+            var.name
+        );
+        assert_eq!(spec.max.unwrap_or(f64::INFINITY), var.max, "{}", var.name);
+    }
+    assert_eq!(info.n_real, REALS.len());
+    assert_eq!(info.variables.len(), REALS.len() + 2);
+    assert_eq!(info.guid, GUID);
+    assert_eq!(info.log_categories, CATEGORIES);
+    let starts = real_starts();
+    for vr in 0..23u32 {
+        let a = info.real_starts()[real_slot(vr)];
+        let b = starts[vr as usize];
+        assert!(
+            a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+            "start of vr {vr}"
+        );
+    }
+    assert_eq!(serialized_len(), {
+        let f = Fmu::new("len", false);
+        let mut s = std::ptr::null_mut();
+        let mut n = 0;
+        unsafe {
+            assert_eq!(fmu::fmi2GetFMUstate(f.c, &mut s), fmi2Status::fmi2OK);
+            assert_eq!(
+                fmu::fmi2SerializedFMUstateSize(f.c, s, &mut n),
+                fmi2Status::fmi2OK
+            );
+        }
+        f.free();
+        n
+    });
+}
+
+// ------------------------------------------------------------------------------------------
+// Part 3: pointers and arguments
+// ------------------------------------------------------------------------------------------
+
+use fmi2Status::{fmi2Discard, fmi2Error, fmi2OK};
+
+/// Every function that takes an instance returns fmi2Error for NULL (and FreeInstance does
+/// nothing), whatever the other arguments.
+#[test]
+fn null_instance_is_refused_by_every_function() {
+    let n = std::ptr::null_mut();
+    let vr = [0u32];
+    let mut r = [0.0];
+    let mut i = [0];
+    let mut s: [fmi2String; 1] = [std::ptr::null()];
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    let mut size = 0usize;
+    let mut buf = [0 as c_char; 8];
+    let mut status = fmi2OK;
+    unsafe {
+        let results = [
+            fmu::fmi2SetDebugLogging(n, 1, 0, std::ptr::null()),
+            fmu::fmi2SetupExperiment(n, 0, 0.0, 0.0, 0, 0.0),
+            fmu::fmi2EnterInitializationMode(n),
+            fmu::fmi2ExitInitializationMode(n),
+            fmu::fmi2Terminate(n),
+            fmu::fmi2Reset(n),
+            fmu::fmi2GetReal(n, vr.as_ptr(), 1, r.as_mut_ptr()),
+            fmu::fmi2GetInteger(n, vr.as_ptr(), 1, i.as_mut_ptr()),
+            fmu::fmi2GetBoolean(n, vr.as_ptr(), 1, i.as_mut_ptr()),
+            fmu::fmi2GetString(n, vr.as_ptr(), 1, s.as_mut_ptr()),
+            fmu::fmi2SetReal(n, vr.as_ptr(), 1, r.as_ptr()),
+            fmu::fmi2SetInteger(n, vr.as_ptr(), 1, i.as_ptr()),
+            fmu::fmi2SetBoolean(n, vr.as_ptr(), 1, i.as_ptr()),
+            fmu::fmi2SetString(n, vr.as_ptr(), 1, s.as_ptr()),
+            fmu::fmi2GetFMUstate(n, &mut st),
+            fmu::fmi2SetFMUstate(n, st),
+            fmu::fmi2FreeFMUstate(n, &mut st),
+            fmu::fmi2SerializedFMUstateSize(n, st, &mut size),
+            fmu::fmi2SerializeFMUstate(n, st, buf.as_mut_ptr(), 8),
+            fmu::fmi2DeSerializeFMUstate(n, buf.as_ptr(), 8, &mut st),
+            fmu::fmi2GetDirectionalDerivative(
+                n,
+                vr.as_ptr(),
+                1,
+                vr.as_ptr(),
+                1,
+                r.as_ptr(),
+                r.as_mut_ptr(),
+            ),
+            fmu::fmi2SetRealInputDerivatives(n, vr.as_ptr(), 1, i.as_ptr(), r.as_ptr()),
+            fmu::fmi2GetRealOutputDerivatives(n, vr.as_ptr(), 1, i.as_ptr(), r.as_mut_ptr()),
+            fmu::fmi2DoStep(n, 0.0, 0.1, 0),
+            fmu::fmi2CancelStep(n),
+            fmu::fmi2GetStatus(n, 0, &mut status),
+            fmu::fmi2GetRealStatus(n, 2, r.as_mut_ptr()),
+            fmu::fmi2GetIntegerStatus(n, 0, i.as_mut_ptr()),
+            fmu::fmi2GetBooleanStatus(n, 3, i.as_mut_ptr()),
+            fmu::fmi2GetStringStatus(n, 0, s.as_mut_ptr()),
+        ];
+        for (k, got) in results.iter().enumerate() {
+            assert_eq!(*got, fmi2Error, "function #{k} with a NULL instance");
+        }
+        fmu::fmi2FreeInstance(n);
+        assert!(st.is_null() && size == 0 && r[0] == 0.0 && i[0] == 0 && s[0].is_null());
+        assert_eq!(
+            std::ffi::CStr::from_ptr(fmu::fmi2GetTypesPlatform()),
+            c"default"
+        );
+        assert_eq!(std::ffi::CStr::from_ptr(fmu::fmi2GetVersion()), c"2.0");
+    }
+}
+
+/// Asserts that the call returns fmi2Error and logs one error containing the needle.
+macro_rules! refused {
+    ($f:expr, $name:expr, $needle:expr, $call:expr) => {{
+        let got = $call;
+        assert_eq!(got, fmi2Error, "{}", $name);
+        assert_error_logged($f, $name, $needle);
+    }};
+}
+
+fn initialized(name: &str) -> Fmu {
+    let f = Fmu::new(name, true);
+    unsafe {
+        assert_eq!(fmu::fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmu::fmi2EnterInitializationMode(f.c), fmi2OK);
+        assert_eq!(fmu::fmi2ExitInitializationMode(f.c), fmi2OK);
+    }
+    f.take_logs();
+    f
+}
+
+/// Asserts that the call logged exactly one error naming `function`, with a declared category
+/// and escaped text, containing `needle`.
+fn assert_error_logged(f: &Fmu, function: &str, needle: &str) {
+    let recs = f.take_logs();
+    let errors: Vec<_> = recs.iter().filter(|r| r.status == 3).collect();
+    assert_eq!(errors.len(), 1, "{function}: {recs:?}");
+    let e = errors[0];
+    assert_eq!(e.category, "logStatusError", "{e:?}");
+    assert!(e.message.starts_with(function), "{e:?}");
+    assert!(e.message.contains(needle), "{needle:?} not in {e:?}");
+    assert!(escaped_ok(&e.message), "{e:?}");
+}
+
+#[test]
+fn null_arrays_are_allowed_only_when_empty() {
+    let f = initialized("nulls");
+    let c = f.c;
+    let null_vr: *const u32 = std::ptr::null();
+    let vr = [0u32];
+    let bvr = [VR_CLIP];
+    let mut r = [0.0];
+    let mut b = [0];
+    unsafe {
+        // nvr = 0 with NULL arrays: allowed, for every get and set.
+        assert_eq!(
+            fmu::fmi2GetReal(c, null_vr, 0, std::ptr::null_mut()),
+            fmi2OK
+        );
+        assert_eq!(fmu::fmi2SetReal(c, null_vr, 0, std::ptr::null()), fmi2OK);
+        assert_eq!(
+            fmu::fmi2GetBoolean(c, null_vr, 0, std::ptr::null_mut()),
+            fmi2OK
+        );
+        assert_eq!(fmu::fmi2SetBoolean(c, null_vr, 0, std::ptr::null()), fmi2OK);
+        assert_eq!(
+            fmu::fmi2GetInteger(c, null_vr, 0, std::ptr::null_mut()),
+            fmi2OK
+        );
+        assert_eq!(fmu::fmi2SetInteger(c, null_vr, 0, std::ptr::null()), fmi2OK);
+        assert_eq!(
+            fmu::fmi2GetString(c, null_vr, 0, std::ptr::null_mut()),
+            fmi2OK
+        );
+        assert_eq!(fmu::fmi2SetString(c, null_vr, 0, std::ptr::null()), fmi2OK);
+        assert_eq!(fmu::fmi2SetDebugLogging(c, 1, 0, std::ptr::null()), fmi2OK);
+        f.take_logs();
+        // nvr > 0 with a NULL array: refused, logged.
+        refused!(
+            &f,
+            "fmi2GetReal",
+            "NULL",
+            fmu::fmi2GetReal(c, null_vr, 1, r.as_mut_ptr())
+        );
+        refused!(
+            &f,
+            "fmi2GetReal",
+            "NULL",
+            fmu::fmi2GetReal(c, vr.as_ptr(), 1, std::ptr::null_mut())
+        );
+        refused!(
+            &f,
+            "fmi2SetReal",
+            "NULL",
+            fmu::fmi2SetReal(c, null_vr, 1, r.as_ptr())
+        );
+        refused!(
+            &f,
+            "fmi2SetReal",
+            "NULL",
+            fmu::fmi2SetReal(c, vr.as_ptr(), 1, std::ptr::null())
+        );
+        refused!(
+            &f,
+            "fmi2GetBoolean",
+            "NULL",
+            fmu::fmi2GetBoolean(c, null_vr, 1, b.as_mut_ptr())
+        );
+        refused!(
+            &f,
+            "fmi2GetBoolean",
+            "NULL",
+            fmu::fmi2GetBoolean(c, bvr.as_ptr(), 1, std::ptr::null_mut())
+        );
+        refused!(
+            &f,
+            "fmi2SetBoolean",
+            "NULL",
+            fmu::fmi2SetBoolean(c, null_vr, 1, b.as_ptr())
+        );
+        refused!(
+            &f,
+            "fmi2SetBoolean",
+            "NULL",
+            fmu::fmi2SetBoolean(c, bvr.as_ptr(), 1, std::ptr::null())
+        );
+        refused!(
+            &f,
+            "fmi2GetInteger",
+            "NULL",
+            fmu::fmi2GetInteger(c, null_vr, 1, b.as_mut_ptr())
+        );
+        refused!(
+            &f,
+            "fmi2GetInteger",
+            "NULL",
+            fmu::fmi2GetInteger(c, vr.as_ptr(), 1, std::ptr::null_mut())
+        );
+        refused!(
+            &f,
+            "fmi2SetInteger",
+            "NULL",
+            fmu::fmi2SetInteger(c, vr.as_ptr(), 1, std::ptr::null())
+        );
+        refused!(
+            &f,
+            "fmi2GetString",
+            "NULL",
+            fmu::fmi2GetString(c, vr.as_ptr(), 1, std::ptr::null_mut())
+        );
+        refused!(
+            &f,
+            "fmi2SetString",
+            "NULL",
+            fmu::fmi2SetString(c, null_vr, 1, std::ptr::null())
+        );
+        refused!(
+            &f,
+            "fmi2SetDebugLogging",
+            "NULL",
+            fmu::fmi2SetDebugLogging(c, 1, 2, std::ptr::null())
+        );
+        assert_eq!(r[0], 0.0);
+        assert_eq!(b[0], 0);
+    }
+    f.free();
+}
+
+#[test]
+fn callbacks_null_and_logger_null() {
+    let guid = CString::new(GUID).unwrap();
+    unsafe {
+        // NULL callbacks struct: no instance.
+        let c = fmu::fmi2Instantiate(
+            c"x".as_ptr(),
+            1,
+            guid.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            1,
+        );
+        assert!(c.is_null());
+        // NULL logger: works, silently, also through errors.
+        let cb = callbacks(None, std::ptr::null_mut());
+        let c = fmu::fmi2Instantiate(
+            c"quiet".as_ptr(),
+            1,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &*cb,
+            0,
+            1,
+        );
+        assert!(!c.is_null());
+        assert_eq!(fmu::fmi2DoStep(c, 0.0, 1.0, 0), fmi2Error);
+        assert_eq!(
+            fmu::fmi2SetReal(c, [99u32].as_ptr(), 1, [1.0].as_ptr()),
+            fmi2Error
+        );
+        assert_eq!(fmu::fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(
+            fmu::fmi2SetReal(c, [0u32].as_ptr(), 1, [1000.0].as_ptr()),
+            fmi2OK
+        );
+        assert_eq!(fmu::fmi2ExitInitializationMode(c), fmi2OK);
+        assert_eq!(fmu::fmi2DoStep(c, 0.0, 1.0, 0), fmi2OK);
+        let mut s = fmi2OK;
+        assert_eq!(fmu::fmi2GetStatus(c, 0, &mut s), fmi2Discard);
+        let mut v = [0.0];
+        assert_eq!(
+            fmu::fmi2GetReal(c, [VR_V].as_ptr(), 1, v.as_mut_ptr()),
+            fmi2OK
+        );
+        assert!(v[0] > 0.0);
+        fmu::fmi2FreeInstance(c);
+        // NULL logger with a refused instantiation: NULL, nothing to log through.
+        let c = fmu::fmi2Instantiate(
+            c"q".as_ptr(),
+            0,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &*cb,
+            0,
+            1,
+        );
+        assert!(c.is_null());
+    }
+}
+
+#[test]
+fn refused_instantiations_return_null_and_say_why() {
+    let guid = CString::new(GUID).unwrap();
+    let bad_guid = c"{%s%n#r1#-not-it}";
+    let cases: [(Option<&std::ffi::CStr>, i32, Option<&std::ffi::CStr>, &str); 8] = [
+        (Some(c"me"), 0, Some(&guid), "Model Exchange"),
+        (Some(c"type2"), 2, Some(&guid), "fmuType 2"),
+        (Some(c"type-1"), -1, Some(&guid), "fmuType -1"),
+        (
+            Some(c"typemax"),
+            i32::MAX,
+            Some(&guid),
+            "fmuType 2147483647",
+        ),
+        (Some(c"guid"), 1, Some(bad_guid), "{%%s%%n##r1##-not-it}"),
+        (Some(c"noguid"), 1, None, "fmuGUID is NULL"),
+        (None, 1, Some(&guid), "instanceName is NULL"),
+        (Some(c""), 1, Some(&guid), "instanceName is empty"),
+    ];
+    for (name, ty, g, needle) in cases {
+        let (c, sink, _cb) = instantiate_raw(name, ty, g, false);
+        assert!(c.is_null(), "{needle}: an instance was created");
+        let recs = sink.recs.borrow();
+        assert_eq!(recs.len(), 1, "{needle}: {recs:?}");
+        let r = &recs[0];
+        assert_eq!(
+            (r.status, r.category.as_str()),
+            (3, "logStatusError"),
+            "{r:?}"
+        );
+        assert!(r.message.starts_with("fmi2Instantiate"), "{r:?}");
+        assert!(r.message.contains(needle), "{needle:?} not in {r:?}");
+        assert!(escaped_ok(&r.message), "{r:?}");
+    }
+}
+
+#[test]
+fn wrong_type_value_references_and_duplicates() {
+    let f = initialized("types");
+    let c = f.c;
+    unsafe {
+        let real_vr = [VR_F_TRACTION];
+        let mut s: [fmi2String; 1] = [std::ptr::null()];
+        let mut i = [0];
+        let mut r = [7.0];
+        assert_eq!(
+            fmu::fmi2GetString(c, real_vr.as_ptr(), 1, s.as_mut_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(
+            &f,
+            "fmi2GetString",
+            "no String variable has value reference 0",
+        );
+        assert!(s[0].is_null());
+        assert_eq!(
+            fmu::fmi2GetInteger(c, real_vr.as_ptr(), 1, i.as_mut_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2GetInteger", "Integer");
+        assert_eq!(
+            fmu::fmi2SetInteger(c, real_vr.as_ptr(), 1, i.as_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2SetInteger", "Integer");
+        assert_eq!(
+            fmu::fmi2GetBoolean(c, real_vr.as_ptr(), 1, i.as_mut_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2GetBoolean", "Boolean");
+        assert_eq!(
+            fmu::fmi2GetReal(c, [VR_CLIP].as_ptr(), 1, r.as_mut_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(
+            &f,
+            "fmi2GetReal",
+            "no Real variable has value reference 100",
+        );
+        assert_eq!(r[0], 7.0);
+        for bad in [23u32, 99, 102, u32::MAX] {
+            assert_eq!(
+                fmu::fmi2SetReal(c, [bad].as_ptr(), 1, [1.0].as_ptr()),
+                fmi2Error
+            );
+            assert_error_logged(&f, "fmi2SetReal", &bad.to_string());
+            assert_eq!(
+                fmu::fmi2GetReal(c, [bad].as_ptr(), 1, r.as_mut_ptr()),
+                fmi2Error
+            );
+            assert_error_logged(&f, "fmi2GetReal", &bad.to_string());
+        }
+        // Duplicates: the last value wins; one bad element refuses the whole call.
+        let vr = [VR_F_TRACTION, VR_F_TRACTION];
+        assert_eq!(
+            fmu::fmi2SetReal(c, vr.as_ptr(), 2, [10.0, 20.0].as_ptr()),
+            fmi2OK
+        );
+        let vr3 = [VR_F_TRACTION, VR_F_BRAKE, 999];
+        assert_eq!(
+            fmu::fmi2SetReal(c, vr3.as_ptr(), 3, [30.0, 40.0, 1.0].as_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2SetReal", "999");
+        let mut out = [0.0; 3];
+        let get = [VR_F_TRACTION, VR_F_BRAKE, VR_F_TRACTION];
+        assert_eq!(
+            fmu::fmi2GetReal(c, get.as_ptr(), 3, out.as_mut_ptr()),
+            fmi2OK
+        );
+        assert_eq!(out, [20.0, 0.0, 20.0]);
+        // A refused get writes nothing, even for the good elements before the bad one.
+        let mut out = [-1.0; 2];
+        assert_eq!(
+            fmu::fmi2GetReal(c, [VR_F_TRACTION, 500].as_ptr(), 2, out.as_mut_ptr()),
+            fmi2Error
+        );
+        assert_eq!(out, [-1.0, -1.0]);
+        f.take_logs();
+        // Outputs are never settable; fixed parameters not after initialization.
+        assert_eq!(
+            fmu::fmi2SetReal(c, [VR_V].as_ptr(), 1, [1.0].as_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2SetReal", "it is an output");
+        assert_eq!(
+            fmu::fmi2SetBoolean(c, [VR_LIMIT_EXCEEDED].as_ptr(), 1, [1].as_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2SetBoolean", "it is an output");
+        assert_eq!(
+            fmu::fmi2SetReal(c, [VR_M].as_ptr(), 1, [1000.0].as_ptr()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2SetReal", "fixed parameter");
+    }
+    f.free();
+}
+
+#[test]
+fn huge_nvr_is_refused_before_any_read() {
+    let f = initialized("huge");
+    let c = f.c;
+    let vr = [0u32];
+    let mut r = [0.0];
+    let mut i = [0];
+    let mut s: [fmi2String; 1] = [std::ptr::null()];
+    let cats = [c"logEvents".as_ptr()];
+    for n in [MAX_NVR + 1, usize::MAX / 2, usize::MAX] {
+        unsafe {
+            refused!(
+                &f,
+                "fmi2GetReal",
+                "more than the FMU accepts",
+                fmu::fmi2GetReal(c, vr.as_ptr(), n, r.as_mut_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2SetReal",
+                "more than the FMU accepts",
+                fmu::fmi2SetReal(c, vr.as_ptr(), n, r.as_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2GetBoolean",
+                "more than the FMU accepts",
+                fmu::fmi2GetBoolean(c, vr.as_ptr(), n, i.as_mut_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2SetBoolean",
+                "more than the FMU accepts",
+                fmu::fmi2SetBoolean(c, vr.as_ptr(), n, i.as_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2GetInteger",
+                "more than the FMU accepts",
+                fmu::fmi2GetInteger(c, vr.as_ptr(), n, i.as_mut_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2SetInteger",
+                "more than the FMU accepts",
+                fmu::fmi2SetInteger(c, vr.as_ptr(), n, i.as_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2GetString",
+                "more than the FMU accepts",
+                fmu::fmi2GetString(c, vr.as_ptr(), n, s.as_mut_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2SetString",
+                "more than the FMU accepts",
+                fmu::fmi2SetString(c, vr.as_ptr(), n, s.as_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2SetDebugLogging",
+                "more than the FMU accepts",
+                fmu::fmi2SetDebugLogging(c, 1, n, cats.as_ptr())
+            );
+            refused!(
+                &f,
+                "fmi2GetDirectionalDerivative",
+                "more than the FMU accepts",
+                fmu::fmi2GetDirectionalDerivative(
+                    c,
+                    vr.as_ptr(),
+                    n,
+                    vr.as_ptr(),
+                    1,
+                    r.as_ptr(),
+                    r.as_mut_ptr(),
+                )
+            );
+        }
+    }
+    f.free();
+}
+
+#[test]
+fn status_functions_with_bad_kinds_and_states() {
+    let f = Fmu::new("status", true);
+    let c = f.c;
+    let mut r = 0.0;
+    let mut b = 7;
+    unsafe {
+        // Not in step complete: refused.
+        assert_eq!(fmu::fmi2GetRealStatus(c, 2, &mut r), fmi2Error);
+        assert_error_logged(&f, "fmi2GetRealStatus", "not allowed in state instantiated");
+        assert_eq!(fmu::fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmu::fmi2ExitInitializationMode(c), fmi2OK);
+        assert_eq!(fmu::fmi2DoStep(c, 0.0, 0.5, 0), fmi2OK);
+        f.take_logs();
+        for kind in [-1, 4, 17, i32::MIN, i32::MAX] {
+            assert_eq!(fmu::fmi2GetRealStatus(c, kind, &mut r), fmi2Error);
+            assert_error_logged(
+                &f,
+                "fmi2GetRealStatus",
+                &format!("{kind} is not an fmi2StatusKind"),
+            );
+            assert_eq!(fmu::fmi2GetBooleanStatus(c, kind, &mut b), fmi2Error);
+            assert_error_logged(&f, "fmi2GetBooleanStatus", "not an fmi2StatusKind");
+        }
+        assert_eq!((r, b), (0.0, 7));
+        assert_eq!(
+            fmu::fmi2GetRealStatus(c, 2, std::ptr::null_mut()),
+            fmi2Error
+        );
+        assert_error_logged(&f, "fmi2GetRealStatus", "NULL");
+        assert_eq!(fmu::fmi2GetRealStatus(c, 2, &mut r), fmi2OK);
+        assert_eq!(r, 0.5);
+        assert_eq!(fmu::fmi2GetBooleanStatus(c, 3, &mut b), fmi2OK);
+        assert_eq!(b, fmi2False);
+        let mut i = 0;
+        assert_eq!(fmu::fmi2GetIntegerStatus(c, 0, &mut i), fmi2Discard);
+        let mut s: fmi2String = std::ptr::null();
+        assert_eq!(fmu::fmi2GetStringStatus(c, 1, &mut s), fmi2Discard);
+        assert!(s.is_null());
+        // A discard is explained when warnings are logged.
+        let recs = f.take_logs();
+        assert!(
+            recs.iter()
+                .filter(|r| r.status == 2 && r.category == "logStatusWarning")
+                .count()
+                == 2,
+            "{recs:?}"
+        );
+    }
+    f.free();
+}
+
+#[test]
+fn deserialize_with_an_impossible_size_is_refused() {
+    let f = Fmu::new("size", false);
+    let c = f.c;
+    unsafe {
+        let mut s = std::ptr::null_mut();
+        assert_eq!(fmu::fmi2GetFMUstate(c, &mut s), fmi2OK);
+        let mut buf = vec![0u8; serialized_len()];
+        assert_eq!(
+            fmu::fmi2SerializeFMUstate(c, s, buf.as_mut_ptr() as *mut c_char, buf.len()),
+            fmi2OK
+        );
+        let mut t = std::ptr::null_mut();
+        for size in [usize::MAX, isize::MAX as usize + 1] {
+            assert_eq!(
+                fmu::fmi2DeSerializeFMUstate(c, buf.as_ptr() as *const c_char, size, &mut t),
+                fmi2Error
+            );
+            assert!(t.is_null());
+        }
+        assert_eq!(
+            fmu::fmi2DeSerializeFMUstate(c, buf.as_ptr() as *const c_char, buf.len(), &mut t),
+            fmi2OK
+        );
+        assert!(!t.is_null());
+        // Freed at fmi2FreeInstance.
+    }
+    f.free();
+}
+
+/// A forged state (valid checksum) in stepInProgress would leave the instance unable to reset;
+/// it is refused, and so are non-finite times and out-of-range inputs or parameters.
+#[test]
+fn forged_states_are_refused() {
+    let f = Fmu::new("forged", true);
+    let c = f.c;
+    let mut bad = Vec::new();
+    let base = Core::fresh();
+    bad.push((8u8, base.clone(), "step in progress"));
+    let mut k = base.clone();
+    k.time = f64::NAN;
+    bad.push((4, k, "time"));
+    let mut k = base.clone();
+    k.stop = Some(-1.0);
+    bad.push((4, k, "stop"));
+    let mut k = base.clone();
+    k.r[VR_M as usize] = -1.0;
+    bad.push((1, k, "m"));
+    let mut k = base.clone();
+    k.r[VR_THETA as usize] = 3.0;
+    bad.push((4, k, "theta"));
+    let mut k = base.clone();
+    k.r[4] = 1e300;
+    k.r[3] = 1e300;
+    bad.push((4, k, "m*g"));
+    let mut k = base.clone();
+    k.r[4] = 1e300;
+    k.r[3] = 1e300;
+    for (phase, core, what) in bad {
+        let bytes = forge(phase, &core, false);
+        let mut t = std::ptr::null_mut();
+        let got = unsafe {
+            fmu::fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut t)
+        };
+        assert_eq!(got, fmi2Error, "forged state ({what}) accepted");
+        assert!(t.is_null());
+        assert_error_logged(&f, "fmi2DeSerializeFMUstate", "");
+    }
+    // Inconsistent parameters are fine before initialization (exit-init will refuse them).
+    let bytes = forge(1, &k, false);
+    let mut t = std::ptr::null_mut();
+    let got = unsafe {
+        fmu::fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut t)
+    };
+    assert_eq!(got, fmi2OK);
+    unsafe {
+        assert_eq!(fmu::fmi2SetFMUstate(c, t), fmi2OK);
+        assert_eq!(fmu::fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmu::fmi2ExitInitializationMode(c), fmi2Error);
+        assert_eq!(fmu::fmi2Reset(c), fmi2OK);
+    }
+    f.free();
+}
+
+/// A step whose end time overflows is refused (the time would become infinite and no step could
+/// follow).
+#[test]
+fn step_end_time_overflow_is_refused() {
+    let f = initialized("overflow");
+    let c = f.c;
+    unsafe {
+        assert_eq!(fmu::fmi2DoStep(c, 0.0, f64::MAX, 0), fmi2OK);
+        let mut t = 0.0;
+        assert_eq!(fmu::fmi2GetRealStatus(c, 2, &mut t), fmi2OK);
+        assert_eq!(t, f64::MAX);
+        f.take_logs();
+        assert_eq!(fmu::fmi2DoStep(c, f64::MAX, f64::MAX, 0), fmi2Error);
+        assert_error_logged(&f, "fmi2DoStep", "");
+        assert_eq!(fmu::fmi2GetRealStatus(c, 2, &mut t), fmi2OK);
+        assert_eq!(t, f64::MAX);
+    }
+    f.free();
+}
+
+/// `fmi2SetDebugLogging(true, ["logEvents"])` after `loggingOn = false` turns on events only.
+#[test]
+fn set_debug_logging_turns_on_only_the_categories_named() {
+    let f = Fmu::new("cats", false);
+    let c = f.c;
+    unsafe {
+        assert_eq!(
+            fmu::fmi2SetDebugLogging(c, 1, 1, [c"logEvents".as_ptr()].as_ptr()),
+            fmi2OK
+        );
+        assert_eq!(fmu::fmi2EnterInitializationMode(c), fmi2OK);
+        let recs = f.take_logs();
+        assert!(
+            recs.is_empty(),
+            "logCalls records although only logEvents is on: {recs:?}"
+        );
+        // An unknown category: refused, named (escaped), and nothing changed.
+        let cats = [c"logCalls".as_ptr(), c"log%d#r3#".as_ptr()];
+        assert_eq!(fmu::fmi2SetDebugLogging(c, 1, 2, cats.as_ptr()), fmi2Error);
+        assert_error_logged(&f, "fmi2SetDebugLogging", "log%%d##r3##");
+        assert_eq!(fmu::fmi2ExitInitializationMode(c), fmi2OK);
+        assert!(f.take_logs().is_empty());
+    }
+    f.free();
+}
+
+/// FreeInstance in every state, with FMU states outstanding, after errors (no crash here; the
+/// leak check is in robustness_alloc.rs).
+#[test]
+fn free_in_every_state_with_states_outstanding() {
+    for stop_at in 0..4 {
+        let f = Fmu::new("free", true);
+        let c = f.c;
+        unsafe {
+            let mut s = std::ptr::null_mut();
+            assert_eq!(fmu::fmi2GetFMUstate(c, &mut s), fmi2OK);
+            if stop_at > 0 {
+                assert_eq!(fmu::fmi2EnterInitializationMode(c), fmi2OK);
+                let mut s2 = std::ptr::null_mut();
+                assert_eq!(fmu::fmi2GetFMUstate(c, &mut s2), fmi2OK);
+            }
+            if stop_at > 1 {
+                assert_eq!(fmu::fmi2ExitInitializationMode(c), fmi2OK);
+                assert_eq!(fmu::fmi2DoStep(c, 0.0, -1.0, 0), fmi2Error);
+                assert_eq!(fmu::fmi2DoStep(c, 0.0, 1.0, 0), fmi2OK);
+            }
+            if stop_at > 2 {
+                assert_eq!(fmu::fmi2Terminate(c), fmi2OK);
+                assert_eq!(fmu::fmi2DoStep(c, 1.0, 1.0, 0), fmi2Error);
+            }
+        }
+        f.free();
+    }
+}
