@@ -543,7 +543,9 @@ pub unsafe fn instantiate<M: Model>(
             logger: cb.logger,
             env: cb.componentEnvironment,
             logging_on: logging_on != fmi2False,
-            categories: vec![true; M::INFO.log_categories.len()],
+            // As loggingOn: otherwise fmi2SetDebugLogging(true, ["logEvents"]) after
+            // loggingOn = false would turn on every category, not just logEvents.
+            categories: vec![logging_on != fmi2False; M::INFO.log_categories.len()],
             fatal: false,
             core: fresh_core(M::INFO),
             states: HashSet::new(),
