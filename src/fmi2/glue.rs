@@ -413,6 +413,12 @@ impl<M: Model> Instance<M> {
                 "communicationStepSize = {h} must be finite and > 0"
             ));
         }
+        if !(t + h).is_finite() {
+            // The time would become infinite, and no step could ever follow.
+            return Err(format!(
+                "a step from {t} by {h} ends beyond the largest representable time"
+            ));
+        }
         let now = self.core.time;
         if (t - now).abs() > time_tolerance(now) {
             return Err(format!(
