@@ -1025,6 +1025,11 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             if bytes.is_null() {
                 return Err("serializedState is NULL".into());
             }
+            if size > isize::MAX as usize {
+                // No buffer is this large; a slice of it would be undefined behaviour (and
+                // aborts the process in debug builds).
+                return Err(format!("size = {size} cannot be the size of a buffer"));
+            }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
             let core = state::deserialize(M::INFO, data)?;
             inst.store_state(state, core)?;
