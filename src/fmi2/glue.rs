@@ -257,6 +257,63 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
+/// Is `x` a value of the Real variable `var`: finite, within the XML's min/max, and accepted by
+/// the model?
+fn check_real_value<M: Model>(var: &VarSpec, x: f64) -> Result<(), String> {
+    if !x.is_finite() {
+        return Err(format!("{} = {x} is not a finite number", var.name));
+    }
+    if let Some(min) = var.min
+        && x < min
+    {
+        return Err(format!("{} = {x} is below its minimum {min}", var.name));
+    }
+    if let Some(max) = var.max
+        && x > max
+    {
+        return Err(format!("{} = {x} is above its maximum {max}", var.name));
+    }
+    M::check_real(var, x).map_err(|why| format!("{} = {x}: {why}", var.name))
+}
+
+/// A deserialized state must be one the instance could have been in: the checksum proves the
+/// bytes intact, not that the importer did not write them. Refused: a step in progress (no
+/// state can be taken there, and the instance could not even be reset), non-finite times, an
+/// input or parameter no set would have accepted, and inconsistent parameters in a state past
+/// initialization (fmi2ExitInitializationMode would have refused them).
+fn check_restored<M: Model>(core: &Core) -> Result<(), String> {
+    let bad = |what: String| Err(format!("serialized state is not a possible state: {what}"));
+    if core.phase == Phase::StepInProgress {
+        return bad("it is in step in progress".into());
+    }
+    if !(core.time.is_finite() && core.start_time.is_finite()) {
+        return bad(format!(
+            "time {} and start time {} must be finite",
+            core.time, core.start_time
+        ));
+    }
+    if let Some(stop) = core.stop_time
+        && !(stop.is_finite() && stop >= core.start_time)
+    {
+        return bad(format!(
+            "stop time {stop} must be finite and >= start time {}",
+            core.start_time
+        ));
+    }
+    for var in M::INFO.variables {
+        if var.ty == VarType::Real
+            && matches!(var.causality, Causality::Input | Causality::Parameter)
+        {
+            let x = core.values.real.get(var.slot).copied().unwrap_or(f64::NAN);
+            check_real_value::<M>(var, x).or_else(bad)?;
+        }
+    }
+    if !matches!(core.phase, Phase::Instantiated | Phase::InitializationMode) {
+        M::initialize(&mut core.values.clone()).or_else(bad)?;
+    }
+    Ok(())
+}
+
 impl<M: Model> Instance<M> {
     fn log(&self, status: fmi2Status, category: &str, msg: &str) {
         let Some(logger) = self.logger else { return };
@@ -333,20 +390,7 @@ impl<M: Model> Instance<M> {
         var.settable(initialized)
             .map_err(|why| format!("{} cannot be set: {why}", var.name))?;
         if let Some(x) = value {
-            if !x.is_finite() {
-                return Err(format!("{} = {x} is not a finite number", var.name));
-            }
-            if let Some(min) = var.min
-                && x < min
-            {
-                return Err(format!("{} = {x} is below its minimum {min}", var.name));
-            }
-            if let Some(max) = var.max
-                && x > max
-            {
-                return Err(format!("{} = {x} is above its maximum {max}", var.name));
-            }
-            M::check_real(var, x).map_err(|why| format!("{} = {x}: {why}", var.name))?;
+            check_real_value::<M>(var, x)?;
         }
         Ok(())
     }
@@ -1032,6 +1076,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
             let core = state::deserialize(M::INFO, data)?;
+            check_restored::<M>(&core)?;
             inst.store_state(state, core)?;
             Ok(fmi2Status::fmi2OK)
         })
