@@ -397,6 +397,10 @@ impl<M: Model> Instance<M> {
 
     fn get_real(&mut self, vr: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), String> {
         self.refresh_outputs()?;
+        // Check every reference first: a refused get writes nothing into the importer's array.
+        for r in vr {
+            self.lookup(VarType::Real, *r)?;
+        }
         for (r, o) in vr.iter().zip(out.iter_mut()) {
             let var = self.lookup(VarType::Real, *r)?;
             *o = self.core.values.real[var.slot];
@@ -424,6 +428,9 @@ impl<M: Model> Instance<M> {
         out: &mut [fmi2Boolean],
     ) -> Result<(), String> {
         self.refresh_outputs()?;
+        for r in vr {
+            self.lookup(VarType::Boolean, *r)?;
+        }
         for (r, o) in vr.iter().zip(out.iter_mut()) {
             let var = self.lookup(VarType::Boolean, *r)?;
             *o = self.core.values.boolean[var.slot] as fmi2Boolean;
