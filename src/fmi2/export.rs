@@ -57,12 +57,7 @@ macro_rules! export_fmi2 {
                 visible: fmi2Boolean,
                 logging_on: fmi2Boolean,
             ) -> fmi2Component {
-                let fmu_type = match fmu_type {
-                    0 => fmi2Type::fmi2ModelExchange,
-                    1 => fmi2Type::fmi2CoSimulation,
-                    // Not a valid fmi2Type: refused like Model Exchange, which says why.
-                    _ => fmi2Type::fmi2ModelExchange,
-                };
+                // Passed on raw: the glue refuses anything but Co-Simulation and says which.
                 unsafe {
                     g::instantiate::<M>(
                         name, fmu_type, guid, resources, functions, visible, logging_on,

@@ -570,13 +570,13 @@ pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// `fmi2Instantiate`.
+/// `fmi2Instantiate`. `fmu_type` is the raw `fmi2Type` the importer passed (any `c_int`).
 ///
 /// # Safety
 /// Pointer arguments must be NULL or valid as the standard says.
 pub unsafe fn instantiate<M: Model>(
     instance_name: fmi2String,
-    fmu_type: fmi2Type,
+    fmu_type: std::ffi::c_int,
     fmu_guid: fmi2String,
     _fmu_resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
@@ -615,13 +615,17 @@ pub unsafe fn instantiate<M: Model>(
         if let Err(e) = name {
             return refuse(&inst, e);
         }
-        if fmu_type != fmi2Type::fmi2CoSimulation {
+        if fmu_type != fmi2Type::fmi2CoSimulation as std::ffi::c_int {
+            let what = if fmu_type == fmi2Type::fmi2ModelExchange as std::ffi::c_int {
+                format!("Model Exchange (fmuType {fmu_type}) is not supported")
+            } else {
+                format!("fmuType {fmu_type} is not an fmi2Type")
+            };
             return refuse(
                 &inst,
                 format!(
-                    "{} is a Co-Simulation FMU; Model Exchange (fmuType {}) is not supported",
-                    M::INFO.model_identifier,
-                    fmu_type as i32
+                    "{} is a Co-Simulation FMU; {what}",
+                    M::INFO.model_identifier
                 ),
             );
         }
