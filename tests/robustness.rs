@@ -91,12 +91,13 @@ fn random_call_sequences_follow_the_reference_model() {
     );
     println!(
         "  {} steps done, {} FMU states restored, {} deserializations accepted, {} refused \
-         ({} forged), {} steps with a non-finite output",
+         ({} forged), {} directional derivatives, {} steps with a non-finite output",
         s.steps_ok,
         s.states_restored,
         s.deserialized_ok,
         s.deserialized_refused,
         s.forged_refused,
+        s.derivatives_ok,
         s.nonfinite_outputs
     );
     if let Err(e) = result {
@@ -168,8 +169,6 @@ fn reference_table_is_the_model_description() {
 // ------------------------------------------------------------------------------------------
 // Part 3: pointers and arguments
 // ------------------------------------------------------------------------------------------
-
-use fmi2Status::{fmi2Discard, fmi2Error, fmi2OK};
 
 /// Every function that takes an instance returns fmi2Error for NULL (and FreeInstance does
 /// nothing), whatever the other arguments.

@@ -31,6 +31,14 @@ pub const CATEGORIES: [&str; 5] = [
 const CAT_EVENTS: usize = 0;
 const CAT_WARNING: usize = 1;
 const CAT_CALLS: usize = 4;
+#[allow(non_upper_case_globals)]
+pub const fmi2OK: fmi2Status = fmi2Status::fmi2OK;
+#[allow(non_upper_case_globals)]
+pub const fmi2Warning: fmi2Status = fmi2Status::fmi2Warning;
+#[allow(non_upper_case_globals)]
+pub const fmi2Discard: fmi2Status = fmi2Status::fmi2Discard;
+#[allow(non_upper_case_globals)]
+pub const fmi2Error: fmi2Status = fmi2Status::fmi2Error;
 /// The glue's bound on array lengths (README: huge `nvr` is refused).
 pub const MAX_NVR: usize = vehicle_body::fmi2::glue::MAX_NVR;
 
@@ -453,10 +461,12 @@ impl Core {
         let (u, exceeded) = applied(&r, self.clip);
         let v = r[14];
         let f = model::forces(&p, &u, v);
+        // Outputs: the resistive forces of Eq. 2 to 4, positive when they oppose forward motion
+        // (the physics signs them along +x); `0.0 - x` as documented: no -0.0 at standstill.
         r[16] = f.a;
-        r[17] = f.f_aero;
-        r[18] = f.f_roll;
-        r[19] = f.f_slope;
+        r[17] = 0.0 - f.f_aero;
+        r[18] = 0.0 - f.f_roll;
+        r[19] = 0.0 - f.f_slope;
         r[20] = u.f_traction;
         r[21] = u.f_brake;
         r[22] = u.f_traction * v;
@@ -679,6 +689,12 @@ pub enum Op {
     },
     Enter,
     Exit,
+    /// Setup, enter, set the values, exit: the usual start of a simulation, as four calls.
+    Boot {
+        start: f64,
+        stop: Option<f64>,
+        values: Vec<(u32, f64)>,
+    },
     Terminate,
     Reset,
     SetReal {
@@ -907,6 +923,26 @@ pub fn any_op() -> impl Strategy<Value = Op> {
         Just(Op::Exit),
         Just(Op::Terminate),
         Just(Op::Reset),
+        (
+            prop_oneof![3 => Just(0.0), 1 => -100.0..100.0f64],
+            prop::option::of(10.0..1e4f64),
+            prop::collection::vec(
+                prop_oneof![
+                    (Just(VR_F_TRACTION), 0.0..5000.0f64),
+                    (Just(VR_F_BRAKE), 0.0..8000.0f64),
+                    (Just(VR_THETA), -0.3..0.3f64),
+                    (Just(VR_V0), -5.0..40.0f64),
+                    (Just(VR_M), 500.0..3000.0f64),
+                    (0u32..14, any_real()),
+                ],
+                0..4
+            )
+        )
+            .prop_map(|(start, stop, values)| Op::Boot {
+                start,
+                stop,
+                values
+            }),
     ];
     let values = prop_oneof![
         6 => sets(),
@@ -984,11 +1020,15 @@ pub fn any_op() -> impl Strategy<Value = Op> {
             prop::bool::weighted(0.1)
         )
             .prop_map(|(which, kind, null_value)| Op::Status { which, kind, null_value }),
-        1 => (vr_list(), vr_list()).prop_map(|(unknown, known)| Op::DirectionalDerivative { unknown, known }),
+        2 => (
+            prop::collection::vec(prop_oneof![4 => 14u32..23, 1 => any_vr()], 0..4),
+            prop::collection::vec(prop_oneof![4 => 0u32..3, 1 => any_vr()], 0..4)
+        )
+            .prop_map(|(unknown, known)| Op::DirectionalDerivative { unknown, known }),
         1 => (0u8..3).prop_map(Op::Unsupported),
     ];
     prop_oneof![
-        4 => lifecycle,
+        5 => lifecycle,
         8 => values,
         6 => steps,
         5 => states,
@@ -1024,6 +1064,7 @@ pub struct Stats {
     pub deserialized_refused: u64,
     pub forged_refused: u64,
     pub nonfinite_outputs: u64,
+    pub derivatives_ok: u64,
     pub max_call: Duration,
 }
 
@@ -1045,6 +1086,7 @@ impl Stats {
         self.deserialized_refused += o.deserialized_refused;
         self.forged_refused += o.forged_refused;
         self.nonfinite_outputs += o.nonfinite_outputs;
+        self.derivatives_ok += o.derivatives_ok;
         self.max_call = self.max_call.max(o.max_call);
     }
 }
@@ -1267,7 +1309,6 @@ impl Harness {
     /// Runs one call and checks it.
     pub fn run(&mut self, op: &Op) {
         self.at = format!("{op:?}");
-        use fmi2Status::*;
         let c = self.fmu.c;
         let t0 = Instant::now();
         match op {
@@ -1322,6 +1363,27 @@ impl Harness {
                     self.m.r[14] = self.m.r[9];
                     self.m.r[15] = self.m.r[10];
                 }
+            }
+            Op::Boot {
+                start,
+                stop,
+                values,
+            } => {
+                self.run(&Op::Setup {
+                    tol_def: false,
+                    tol: 0.0,
+                    start: *start,
+                    stop_def: stop.is_some(),
+                    stop: stop.unwrap_or(0.0),
+                });
+                self.run(&Op::Enter);
+                let (vrs, vals) = values.iter().copied().unzip();
+                self.run(&Op::SetReal {
+                    vrs,
+                    vals,
+                    ptrs: Ptrs::Normal,
+                });
+                self.run(&Op::Exit);
             }
             Op::Terminate => {
                 self.at = "fmi2Terminate".into();
@@ -1468,6 +1530,16 @@ impl Harness {
                     self.stats.steps_ok += 1;
                     let (vis, _) = self.m.visible();
                     if vis.iter().any(|x| !x.is_finite()) {
+                        if std::env::var("VB_DIAG").is_ok() {
+                            let bad: Vec<_> = (0..23)
+                                .filter(|i| !vis[*i].is_finite())
+                                .map(|i| (REALS[i].name, vis[i]))
+                                .collect();
+                            eprintln!(
+                                "NONFINITE h={h:e} t={t:e} bad={bad:?} r={:?}",
+                                &self.m.r[..16]
+                            );
+                        }
                         self.stats.nonfinite_outputs += 1;
                     }
                 }
@@ -1739,9 +1811,30 @@ impl Harness {
                         du.as_mut_ptr(),
                     )
                 };
-                self.status(got, fmi2Error, t0);
+                // The glue's checks: the state, outputs of unknowns, inputs as knowns, outputs
+                // computable. Past them, the model may still refuse where it is not
+                // differentiable (the edge of static friction, an input exactly at a clipped
+                // limit): then either status, with the error explained.
+                let structurally_ok = self.allowed(mask::DIRECTIONAL_DERIVATIVE)
+                    && self.refresh_ok()
+                    && unknown.iter().all(|vr| (14..23).contains(vr))
+                    && known.iter().all(|vr| *vr <= VR_THETA);
+                let want = if structurally_ok && got == fmi2OK {
+                    fmi2OK
+                } else {
+                    fmi2Error
+                };
+                self.status(got, want, t0);
                 self.logs(got, mask::DIRECTIONAL_DERIVATIVE, false);
-                if du.iter().any(|d| *d != -1.0) {
+                if got == fmi2OK {
+                    self.stats.derivatives_ok += 1;
+                    // v and x are states: they do not depend on the inputs at the same instant.
+                    for (vr, d) in unknown.iter().zip(&du) {
+                        if (*vr == VR_V || *vr == VR_X) && *d != 0.0 {
+                            self.fail(format!("d{vr}/d(inputs) = {d}, not 0"));
+                        }
+                    }
+                } else if du.iter().any(|d| *d != -1.0) {
                     self.fail("a refused fmi2GetDirectionalDerivative wrote dvUnknown".into());
                 }
             }
@@ -1798,7 +1891,6 @@ impl Harness {
         into: Slot,
         t0: Instant,
     ) {
-        use fmi2Status::*;
         let c = self.fmu.c;
         let bp = if null_bytes {
             std::ptr::null()
@@ -1844,7 +1936,6 @@ impl Harness {
     }
 
     fn get_status(&mut self, which: u8, kind: i32, null_value: bool, t0: Instant) {
-        use fmi2Status::*;
         let c = self.fmu.c;
         let names = [
             "fmi2GetStatus",
@@ -1898,7 +1989,6 @@ impl Harness {
     }
 
     fn reset(&mut self) {
-        use fmi2Status::*;
         self.at = "fmi2Reset".into();
         let t0 = Instant::now();
         let got = unsafe { fmu::fmi2Reset(self.fmu.c) };
@@ -1926,7 +2016,6 @@ impl Harness {
 
     /// Gets every variable and compares them with the reference, bit for bit.
     pub fn probe(&mut self) {
-        use fmi2Status::*;
         self.at = "fmi2GetReal (probe: all)".into();
         let vrs: Vec<u32> = (0..23).collect();
         let mut out = [0.0; 23];
@@ -2002,7 +2091,6 @@ fn arrays<T>(vrs: &[u32], vals: *const T, ptrs: Ptrs) -> (*const u32, *mut T, us
 /// A standard simulation on an instantiated instance: 20 steps of 0.1 s with traction, a slope
 /// and a brake pulse; returns the bit patterns of (v, x) at the end.
 pub fn standard_run(f: &Fmu, stats: &mut Stats) -> (u64, u64) {
-    use fmi2Status::fmi2OK;
     let c = f.c;
     unsafe {
         assert_eq!(fmu::fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 10.0), fmi2OK);
