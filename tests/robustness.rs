@@ -91,14 +91,20 @@ fn random_call_sequences_follow_the_reference_model() {
     );
     println!(
         "  {} steps done, {} FMU states restored, {} deserializations accepted, {} refused \
-         ({} forged), {} directional derivatives, {} steps with a non-finite output",
+         ({} forged), {} directional derivatives, {} steps refused for a non-finite result, \
+         {} steps with a non-finite output",
         s.steps_ok,
         s.states_restored,
         s.deserialized_ok,
         s.deserialized_refused,
         s.forged_refused,
         s.derivatives_ok,
+        s.nonfinite_refused,
         s.nonfinite_outputs
+    );
+    assert_eq!(
+        s.nonfinite_outputs, 0,
+        "a step produced a non-finite output"
     );
     if let Err(e) = result {
         panic!("{e}");

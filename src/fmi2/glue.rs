@@ -180,6 +180,9 @@ pub struct Instance<M: Model> {
     core: Core,
     /// FMU states handed out by this instance and not yet freed.
     states: HashSet<usize>,
+    /// The values before the step in progress, to undo a step with a non-finite result
+    /// (kept allocated: no allocation per step).
+    before_step: Values,
     _model: std::marker::PhantomData<M>,
 }
 
@@ -488,6 +491,7 @@ impl<M: Model> Instance<M> {
         let log_events = self.category_on(LOG_EVENTS);
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
+        self.before_step.clone_from(&self.core.values);
         // The model's do_step is all-or-nothing: on Err it has changed nothing.
         M::do_step(
             &mut self.core.values,
@@ -495,6 +499,22 @@ impl<M: Model> Instance<M> {
             h,
             if log_events { Some(&mut sink) } else { None },
         )?;
+        // Inputs beyond the range of f64 arithmetic (e.g. F = 1e308 N) can overflow the model
+        // to infinity, and the next step to NaN: refuse such a step and undo it, so that no
+        // non-finite value ever comes out of a step.
+        if let Some(slot) = self.core.values.real.iter().position(|x| !x.is_finite()) {
+            let x = self.core.values.real[slot];
+            std::mem::swap(&mut self.core.values, &mut self.before_step);
+            let name = M::INFO
+                .variables
+                .iter()
+                .find(|v| v.ty == VarType::Real && v.slot == slot)
+                .map_or("a variable", |v| v.name);
+            return Err(format!(
+                "a step from {t} by {h} would make {name} = {x} (the inputs exceed the range of \
+                 the arithmetic); nothing was changed"
+            ));
+        }
         self.core.time = t + h;
         for e in events {
             self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
@@ -606,6 +626,7 @@ pub unsafe fn instantiate<M: Model>(
             fatal: false,
             core: fresh_core(M::INFO),
             states: HashSet::new(),
+            before_step: fresh_core(M::INFO).values,
             _model: std::marker::PhantomData,
         });
         let refuse = |inst: &Instance<M>, msg: String| {

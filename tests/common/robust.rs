@@ -1064,6 +1064,7 @@ pub struct Stats {
     pub deserialized_refused: u64,
     pub forged_refused: u64,
     pub nonfinite_outputs: u64,
+    pub nonfinite_refused: u64,
     pub derivatives_ok: u64,
     pub max_call: Duration,
 }
@@ -1086,6 +1087,7 @@ impl Stats {
         self.deserialized_refused += o.deserialized_refused;
         self.forged_refused += o.forged_refused;
         self.nonfinite_outputs += o.nonfinite_outputs;
+        self.nonfinite_refused += o.nonfinite_refused;
         self.derivatives_ok += o.derivatives_ok;
         self.max_call = self.max_call.max(o.max_call);
     }
@@ -1522,11 +1524,18 @@ impl Harness {
                     TimeArg::Abs(a) => *a,
                 };
                 let got = unsafe { fmu::fmi2DoStep(c, t, *h, *no_set_prior) };
-                let ok = self.allowed(mask::DO_STEP) && step_refusal(&self.m, t, *h).is_none();
+                let mut next = self.m.clone();
+                let ok = self.allowed(mask::DO_STEP) && step_refusal(&self.m, t, *h).is_none() && {
+                    // A step with a non-finite result is refused and undone.
+                    next.step(t, *h);
+                    let finite = next.visible().0.iter().all(|x| x.is_finite());
+                    self.stats.nonfinite_refused += !finite as u64;
+                    finite
+                };
                 self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
                 self.logs(got, mask::DO_STEP, true);
                 if ok {
-                    self.m.step(t, *h);
+                    self.m = next;
                     self.stats.steps_ok += 1;
                     let (vis, _) = self.m.visible();
                     if vis.iter().any(|x| !x.is_finite()) {
