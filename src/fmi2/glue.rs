@@ -1454,13 +1454,14 @@ mod tests {
     #[test]
     fn loggingon_false_then_one_category_turns_on_that_one() {
         let c = new_instance(false);
-        let inst = unsafe { &*(c as *const super::Instance<crate::vehicle::VehicleBody>) };
         unsafe {
             assert_eq!(
                 fmi2SetDebugLogging(c, 1, 1, [c"logEvents".as_ptr()].as_ptr()),
                 OK
             );
         }
+        // Only after the call: a reference held across it would alias the glue's &mut.
+        let inst = unsafe { &*(c as *const super::Instance<crate::vehicle::VehicleBody>) };
         assert!(inst.category_on(super::LOG_EVENTS));
         assert!(!inst.category_on(super::LOG_CALLS));
         unsafe { fmi2FreeInstance(c) };
