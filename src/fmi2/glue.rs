@@ -180,6 +180,9 @@ pub struct Instance<M: Model> {
     core: Core,
     /// FMU states handed out by this instance and not yet freed.
     states: HashSet<usize>,
+    /// The values before the step in progress, to undo a step with a non-finite result
+    /// (kept allocated: no allocation per step).
+    before_step: Values,
     _model: std::marker::PhantomData<M>,
 }
 
@@ -255,6 +258,72 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
     }
     // SAFETY: p is non-null and the caller guarantees n writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+/// Is `x` a value of the Real variable `var`: finite, within the XML's min/max, and accepted by
+/// the model?
+fn check_real_value<M: Model>(var: &VarSpec, x: f64) -> Result<(), String> {
+    if !x.is_finite() {
+        return Err(format!("{} = {x} is not a finite number", var.name));
+    }
+    if let Some(min) = var.min
+        && x < min
+    {
+        return Err(format!("{} = {x} is below its minimum {min}", var.name));
+    }
+    if let Some(max) = var.max
+        && x > max
+    {
+        return Err(format!("{} = {x} is above its maximum {max}", var.name));
+    }
+    M::check_real(var, x).map_err(|why| format!("{} = {x}: {why}", var.name))
+}
+
+/// A deserialized state must be one the instance could have been in: the checksum proves the
+/// bytes intact, not that the importer did not write them. Refused: a phase the glue never
+/// enters (a step in progress could not even be reset), non-finite times, an
+/// input or parameter no set would have accepted, and inconsistent parameters in a state past
+/// initialization (fmi2ExitInitializationMode would have refused them).
+fn check_restored<M: Model>(core: &Core) -> Result<(), String> {
+    let bad = |what: String| Err(format!("serialized state is not a possible state: {what}"));
+    // The glue never enters the other phases (fmi2DoStep is synchronous, refused calls change
+    // nothing), so a state in one of them was not written by this FMU; set, stepInProgress
+    // would leave an instance that accepts nothing but fmi2FreeInstance.
+    if !matches!(
+        core.phase,
+        Phase::Instantiated | Phase::InitializationMode | Phase::StepComplete | Phase::Terminated
+    ) {
+        return bad(format!(
+            "phase \"{}\" is one this FMU never enters",
+            core.phase.name()
+        ));
+    }
+    if !(core.time.is_finite() && core.start_time.is_finite()) {
+        return bad(format!(
+            "time {} and start time {} must be finite",
+            core.time, core.start_time
+        ));
+    }
+    if let Some(stop) = core.stop_time
+        && !(stop.is_finite() && stop >= core.start_time)
+    {
+        return bad(format!(
+            "stop time {stop} must be finite and >= start time {}",
+            core.start_time
+        ));
+    }
+    for var in M::INFO.variables {
+        if var.ty == VarType::Real
+            && matches!(var.causality, Causality::Input | Causality::Parameter)
+        {
+            let x = core.values.real.get(var.slot).copied().unwrap_or(f64::NAN);
+            check_real_value::<M>(var, x).or_else(bad)?;
+        }
+    }
+    if !matches!(core.phase, Phase::Instantiated | Phase::InitializationMode) {
+        M::initialize(&mut core.values.clone()).or_else(bad)?;
+    }
+    Ok(())
 }
 
 impl<M: Model> Instance<M> {
@@ -333,26 +402,17 @@ impl<M: Model> Instance<M> {
         var.settable(initialized)
             .map_err(|why| format!("{} cannot be set: {why}", var.name))?;
         if let Some(x) = value {
-            if !x.is_finite() {
-                return Err(format!("{} = {x} is not a finite number", var.name));
-            }
-            if let Some(min) = var.min
-                && x < min
-            {
-                return Err(format!("{} = {x} is below its minimum {min}", var.name));
-            }
-            if let Some(max) = var.max
-                && x > max
-            {
-                return Err(format!("{} = {x} is above its maximum {max}", var.name));
-            }
-            M::check_real(var, x).map_err(|why| format!("{} = {x}: {why}", var.name))?;
+            check_real_value::<M>(var, x)?;
         }
         Ok(())
     }
 
     fn get_real(&mut self, vr: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), String> {
         self.refresh_outputs()?;
+        // Check every reference first: a refused get writes nothing into the importer's array.
+        for r in vr {
+            self.lookup(VarType::Real, *r)?;
+        }
         for (r, o) in vr.iter().zip(out.iter_mut()) {
             let var = self.lookup(VarType::Real, *r)?;
             *o = self.core.values.real[var.slot];
@@ -380,6 +440,9 @@ impl<M: Model> Instance<M> {
         out: &mut [fmi2Boolean],
     ) -> Result<(), String> {
         self.refresh_outputs()?;
+        for r in vr {
+            self.lookup(VarType::Boolean, *r)?;
+        }
         for (r, o) in vr.iter().zip(out.iter_mut()) {
             let var = self.lookup(VarType::Boolean, *r)?;
             *o = self.core.values.boolean[var.slot] as fmi2Boolean;
@@ -413,6 +476,12 @@ impl<M: Model> Instance<M> {
                 "communicationStepSize = {h} must be finite and > 0"
             ));
         }
+        if !(t + h).is_finite() {
+            // The time would become infinite, and no step could ever follow.
+            return Err(format!(
+                "a step from {t} by {h} ends beyond the largest representable time"
+            ));
+        }
         let now = self.core.time;
         if (t - now).abs() > time_tolerance(now) {
             return Err(format!(
@@ -431,6 +500,7 @@ impl<M: Model> Instance<M> {
         let log_events = self.category_on(LOG_EVENTS);
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
+        self.before_step.clone_from(&self.core.values);
         // The model's do_step is all-or-nothing: on Err it has changed nothing.
         M::do_step(
             &mut self.core.values,
@@ -438,6 +508,22 @@ impl<M: Model> Instance<M> {
             h,
             if log_events { Some(&mut sink) } else { None },
         )?;
+        // Inputs beyond the range of f64 arithmetic (e.g. F = 1e308 N) can overflow the model
+        // to infinity, and the next step to NaN: refuse such a step and undo it, so that no
+        // non-finite value ever comes out of a step.
+        if let Some(slot) = self.core.values.real.iter().position(|x| !x.is_finite()) {
+            let x = self.core.values.real[slot];
+            std::mem::swap(&mut self.core.values, &mut self.before_step);
+            let name = M::INFO
+                .variables
+                .iter()
+                .find(|v| v.ty == VarType::Real && v.slot == slot)
+                .map_or("a variable", |v| v.name);
+            return Err(format!(
+                "a step from {t} by {h} would make {name} = {x} (the inputs exceed the range of \
+                 the arithmetic); nothing was changed"
+            ));
+        }
         self.core.time = t + h;
         for e in events {
             self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
@@ -513,13 +599,13 @@ pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// `fmi2Instantiate`.
+/// `fmi2Instantiate`. `fmu_type` is the raw `fmi2Type` the importer passed (any `c_int`).
 ///
 /// # Safety
 /// Pointer arguments must be NULL or valid as the standard says.
 pub unsafe fn instantiate<M: Model>(
     instance_name: fmi2String,
-    fmu_type: fmi2Type,
+    fmu_type: std::ffi::c_int,
     fmu_guid: fmi2String,
     _fmu_resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
@@ -543,10 +629,13 @@ pub unsafe fn instantiate<M: Model>(
             logger: cb.logger,
             env: cb.componentEnvironment,
             logging_on: logging_on != fmi2False,
-            categories: vec![true; M::INFO.log_categories.len()],
+            // As loggingOn: otherwise fmi2SetDebugLogging(true, ["logEvents"]) after
+            // loggingOn = false would turn on every category, not just logEvents.
+            categories: vec![logging_on != fmi2False; M::INFO.log_categories.len()],
             fatal: false,
             core: fresh_core(M::INFO),
             states: HashSet::new(),
+            before_step: fresh_core(M::INFO).values,
             _model: std::marker::PhantomData,
         });
         let refuse = |inst: &Instance<M>, msg: String| {
@@ -556,13 +645,17 @@ pub unsafe fn instantiate<M: Model>(
         if let Err(e) = name {
             return refuse(&inst, e);
         }
-        if fmu_type != fmi2Type::fmi2CoSimulation {
+        if fmu_type != fmi2Type::fmi2CoSimulation as std::ffi::c_int {
+            let what = if fmu_type == fmi2Type::fmi2ModelExchange as std::ffi::c_int {
+                format!("Model Exchange (fmuType {fmu_type}) is not supported")
+            } else {
+                format!("fmuType {fmu_type} is not an fmi2Type")
+            };
             return refuse(
                 &inst,
                 format!(
-                    "{} is a Co-Simulation FMU; Model Exchange (fmuType {}) is not supported",
-                    M::INFO.model_identifier,
-                    fmu_type as i32
+                    "{} is a Co-Simulation FMU; {what}",
+                    M::INFO.model_identifier
                 ),
             );
         }
@@ -1017,35 +1110,18 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             if bytes.is_null() {
                 return Err("serializedState is NULL".into());
             }
+            if size > isize::MAX as usize {
+                // No buffer is this large; a slice of it would be undefined behaviour (and
+                // aborts the process in debug builds).
+                return Err(format!("size = {size} cannot be the size of a buffer"));
+            }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
             let core = state::deserialize(M::INFO, data)?;
-            check_state_values::<M>(&core)?;
+            check_restored::<M>(&core)?;
             inst.store_state(state, core)?;
             Ok(fmi2Status::fmi2OK)
         })
     }
-}
-
-/// A deserialized state must hold values the FMU would have accepted through `fmi2SetReal`:
-/// the checksum catches accidents, this catches a forged or foreign state (NaN, m <= 0, ...).
-fn check_state_values<M: Model>(core: &Core) -> Result<(), String> {
-    for var in M::INFO.variables {
-        if var.ty != VarType::Real || var.start.is_none() {
-            continue;
-        }
-        let x = core.values.real[var.slot];
-        let bad = |why: String| Err(format!("serialized state is invalid: {why}"));
-        if !x.is_finite() {
-            return bad(format!("{} = {x} is not a finite number", var.name));
-        }
-        if var.min.is_some_and(|min| x < min) || var.max.is_some_and(|max| x > max) {
-            return bad(format!("{} = {x} is outside its range", var.name));
-        }
-        if let Err(why) = M::check_real(var, x) {
-            return bad(format!("{} = {x}: {why}", var.name));
-        }
-    }
-    Ok(())
 }
 
 /// `fmi2GetDirectionalDerivative`.
@@ -1181,5 +1257,375 @@ pub fn status_kind(raw: std::ffi::c_int) -> Option<fmi2StatusKind> {
         2 => Some(fmi2StatusKind::fmi2LastSuccessfulTime),
         3 => Some(fmi2StatusKind::fmi2Terminated),
         _ => None,
+    }
+}
+
+/// The glue through the exported `extern "C"` functions, in-process, with a NULL logger: these
+/// run under Miri (`scripts/miri`), which checks every pointer use, the FMU-state bookkeeping
+/// and that nothing leaks. The capturing logger (C-variadic) and the random sequences are in
+/// `tests/robustness*.rs`.
+#[cfg(test)]
+mod tests {
+    use super::{Core, Phase, fresh_core};
+    use crate::fmi2::state;
+    use crate::fmi2::types::*;
+    use crate::vehicle::MODEL_INFO;
+    use crate::vehicle::fmi2_exports::*;
+    use std::ffi::c_char;
+    use std::ptr::{null, null_mut};
+
+    const OK: fmi2Status = fmi2Status::fmi2OK;
+    const ERROR: fmi2Status = fmi2Status::fmi2Error;
+    const DISCARD: fmi2Status = fmi2Status::fmi2Discard;
+
+    fn guid() -> std::ffi::CString {
+        std::ffi::CString::new(MODEL_INFO.guid).unwrap()
+    }
+
+    fn quiet() -> fmi2CallbackFunctions {
+        fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: null_mut(),
+        }
+    }
+
+    fn new_instance(logging_on: bool) -> fmi2Component {
+        let g = guid();
+        let cb = quiet();
+        let c = unsafe {
+            fmi2Instantiate(
+                c"t".as_ptr(),
+                1,
+                g.as_ptr(),
+                null(),
+                &cb,
+                0,
+                logging_on as i32,
+            )
+        };
+        assert!(!c.is_null());
+        c
+    }
+
+    fn initialized() -> fmi2Component {
+        let c = new_instance(true);
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 100.0), OK);
+            assert_eq!(fmi2EnterInitializationMode(c), OK);
+            assert_eq!(
+                fmi2SetReal(c, [0, 9].as_ptr(), 2, [1500.0, 2.0].as_ptr()),
+                OK
+            );
+            assert_eq!(fmi2ExitInitializationMode(c), OK);
+        }
+        c
+    }
+
+    fn get(c: fmi2Component, vr: u32) -> f64 {
+        let mut x = f64::NAN;
+        assert_eq!(unsafe { fmi2GetReal(c, &vr, 1, &mut x) }, OK);
+        x
+    }
+
+    #[test]
+    fn lifecycle_values_and_steps() {
+        let c = initialized();
+        unsafe {
+            assert_eq!(get(c, 14), 2.0);
+            assert_eq!(fmi2DoStep(c, 0.0, 0.5, 1), OK);
+            assert_eq!(fmi2DoStep(c, 0.5, 0.5, 0), OK);
+            let v = get(c, 14);
+            assert!(v > 2.0 && v.is_finite());
+            // Fixed parameter after initialization, output, NaN, negative force: refused.
+            assert_eq!(fmi2SetReal(c, [3].as_ptr(), 1, [1.0].as_ptr()), ERROR);
+            assert_eq!(fmi2SetReal(c, [14].as_ptr(), 1, [1.0].as_ptr()), ERROR);
+            assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [f64::NAN].as_ptr()), ERROR);
+            assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()), ERROR);
+            assert_eq!(get(c, 0), 1500.0);
+            // Booleans: the tunable flag is settable, the output flag not.
+            assert_eq!(fmi2SetBoolean(c, [100].as_ptr(), 1, [7].as_ptr()), OK);
+            assert_eq!(fmi2SetBoolean(c, [101].as_ptr(), 1, [1].as_ptr()), ERROR);
+            let mut b = [-1; 2];
+            assert_eq!(
+                fmi2GetBoolean(c, [100, 101].as_ptr(), 2, b.as_mut_ptr()),
+                OK
+            );
+            assert_eq!(b[0], 1);
+            // Wrong time, past the stop time, h <= 0: refused, time unchanged.
+            assert_eq!(fmi2DoStep(c, 0.5, 1.0, 0), ERROR);
+            assert_eq!(fmi2DoStep(c, 1.0, 200.0, 0), ERROR);
+            assert_eq!(fmi2DoStep(c, 1.0, 0.0, 0), ERROR);
+            let mut t = 0.0;
+            assert_eq!(fmi2GetRealStatus(c, 2, &mut t), OK);
+            assert_eq!(t, 1.0);
+            let mut s = OK;
+            assert_eq!(fmi2GetStatus(c, 0, &mut s), DISCARD);
+            assert_eq!(fmi2Terminate(c), OK);
+            assert_eq!(fmi2DoStep(c, 1.0, 1.0, 0), ERROR);
+            assert_eq!(fmi2Reset(c), OK);
+            assert_eq!(fmi2GetReal(c, [14].as_ptr(), 1, &mut t), ERROR);
+            fmi2FreeInstance(c);
+        }
+    }
+
+    #[test]
+    fn null_and_bad_arguments() {
+        let n = null_mut();
+        let g = guid();
+        let cb = quiet();
+        unsafe {
+            assert_eq!(fmi2DoStep(n, 0.0, 1.0, 0), ERROR);
+            assert_eq!(fmi2GetReal(n, [0].as_ptr(), 1, [0.0].as_mut_ptr()), ERROR);
+            assert_eq!(fmi2SetFMUstate(n, n), ERROR);
+            assert_eq!(fmi2Reset(n), ERROR);
+            fmi2FreeInstance(n);
+            // Refused instantiations: NULL callbacks, Model Exchange, no such fmuType, GUID.
+            assert!(fmi2Instantiate(c"x".as_ptr(), 1, g.as_ptr(), null(), null(), 0, 0).is_null());
+            assert!(fmi2Instantiate(c"x".as_ptr(), 0, g.as_ptr(), null(), &cb, 0, 0).is_null());
+            assert!(fmi2Instantiate(c"x".as_ptr(), 7, g.as_ptr(), null(), &cb, 0, 0).is_null());
+            assert!(
+                fmi2Instantiate(c"x".as_ptr(), 1, c"{x}".as_ptr(), null(), &cb, 0, 0).is_null()
+            );
+            assert!(fmi2Instantiate(null(), 1, g.as_ptr(), null(), &cb, 0, 0).is_null());
+            assert!(fmi2Instantiate(c"x".as_ptr(), 1, null(), null(), &cb, 0, 0).is_null());
+        }
+        let c = initialized();
+        let vr = [0u32];
+        let mut r = [-1.0];
+        unsafe {
+            // NULL arrays: fine with nvr = 0, refused with nvr > 0; huge nvr refused unread.
+            assert_eq!(fmi2GetReal(c, null(), 0, null_mut()), OK);
+            assert_eq!(fmi2SetReal(c, null(), 0, null()), OK);
+            assert_eq!(fmi2GetInteger(c, null(), 0, null_mut()), OK);
+            assert_eq!(fmi2SetString(c, null(), 0, null()), OK);
+            assert_eq!(fmi2GetReal(c, null(), 1, r.as_mut_ptr()), ERROR);
+            assert_eq!(fmi2GetReal(c, vr.as_ptr(), 1, null_mut()), ERROR);
+            assert_eq!(fmi2SetBoolean(c, vr.as_ptr(), 1, null()), ERROR);
+            assert_eq!(fmi2SetDebugLogging(c, 1, 3, null()), ERROR);
+            for big in [super::MAX_NVR + 1, usize::MAX] {
+                assert_eq!(fmi2GetReal(c, vr.as_ptr(), big, r.as_mut_ptr()), ERROR);
+                assert_eq!(fmi2SetReal(c, vr.as_ptr(), big, r.as_ptr()), ERROR);
+                assert_eq!(
+                    fmi2GetString(c, vr.as_ptr(), big, [null(); 1].as_mut_ptr()),
+                    ERROR
+                );
+            }
+            // Wrong types, unknown and duplicate references; a refused get writes nothing.
+            assert_eq!(
+                fmi2GetString(c, vr.as_ptr(), 1, [null(); 1].as_mut_ptr()),
+                ERROR
+            );
+            assert_eq!(
+                fmi2GetReal(c, [0, 100].as_ptr(), 2, [-1.0; 2].as_mut_ptr()),
+                ERROR
+            );
+            let mut two = [-1.0; 2];
+            assert_eq!(
+                fmi2GetReal(c, [0, 4000].as_ptr(), 2, two.as_mut_ptr()),
+                ERROR
+            );
+            assert_eq!(two, [-1.0, -1.0]);
+            assert_eq!(fmi2SetReal(c, [1, 1].as_ptr(), 2, [5.0, 6.0].as_ptr()), OK);
+            assert_eq!(get(c, 1), 6.0);
+            // Status kinds outside the enum, NULL value.
+            assert_eq!(fmi2GetRealStatus(c, 9, r.as_mut_ptr()), ERROR);
+            assert_eq!(fmi2GetBooleanStatus(c, -1, [0].as_mut_ptr()), ERROR);
+            assert_eq!(fmi2GetRealStatus(c, 2, null_mut()), ERROR);
+            // Categories: unknown, NULL, invalid UTF-8.
+            let bad = [b'l', 0xff, 0];
+            for cat in [c"nope".as_ptr(), null(), bad.as_ptr() as *const c_char] {
+                assert_eq!(fmi2SetDebugLogging(c, 1, 1, [cat].as_ptr()), ERROR);
+            }
+            assert_eq!(
+                fmi2SetDebugLogging(c, 1, 1, [c"logEvents".as_ptr()].as_ptr()),
+                OK
+            );
+            // A step whose end time overflows, and one whose result would not be finite.
+            assert_eq!(fmi2Reset(c), OK);
+            assert_eq!(fmi2EnterInitializationMode(c), OK);
+            assert_eq!(fmi2ExitInitializationMode(c), OK);
+            assert_eq!(fmi2DoStep(c, 0.0, f64::MAX, 0), OK);
+            assert_eq!(fmi2DoStep(c, f64::MAX, f64::MAX, 0), ERROR);
+            assert_eq!(fmi2Reset(c), OK);
+            assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [f64::MAX].as_ptr()), OK);
+            assert_eq!(fmi2EnterInitializationMode(c), OK);
+            assert_eq!(fmi2ExitInitializationMode(c), OK);
+            assert_eq!(fmi2DoStep(c, 0.0, 1.0, 0), ERROR);
+            assert_eq!(get(c, 14), 0.0);
+            assert_eq!(get(c, 15), 0.0);
+            fmi2FreeInstance(c);
+        }
+    }
+
+    #[test]
+    fn loggingon_false_then_one_category_turns_on_that_one() {
+        let c = new_instance(false);
+        unsafe {
+            assert_eq!(
+                fmi2SetDebugLogging(c, 1, 1, [c"logEvents".as_ptr()].as_ptr()),
+                OK
+            );
+        }
+        // Only after the call: a reference held across it would alias the glue's &mut.
+        let inst = unsafe { &*(c as *const super::Instance<crate::vehicle::VehicleBody>) };
+        assert!(inst.category_on(super::LOG_EVENTS));
+        assert!(!inst.category_on(super::LOG_CALLS));
+        unsafe { fmi2FreeInstance(c) };
+    }
+
+    fn serialize(c: fmi2Component, s: fmi2FMUstate) -> Vec<u8> {
+        let mut n = 0;
+        unsafe {
+            assert_eq!(fmi2SerializedFMUstateSize(c, s, &mut n), OK);
+            let mut buf = vec![0u8; n];
+            assert_eq!(
+                fmi2SerializeFMUstate(c, s, buf.as_mut_ptr() as *mut c_char, n),
+                OK
+            );
+            buf
+        }
+    }
+
+    fn deserialize(c: fmi2Component, bytes: &[u8], size: usize) -> (fmi2Status, fmi2FMUstate) {
+        let mut s = null_mut();
+        let got =
+            unsafe { fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, size, &mut s) };
+        (got, s)
+    }
+
+    #[test]
+    fn fmu_states_pointers_and_serialization() {
+        let c = initialized();
+        let other = new_instance(false);
+        unsafe {
+            assert_eq!(fmi2DoStep(c, 0.0, 1.0, 0), OK);
+            let v1 = get(c, 14);
+            let mut s = null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
+            let kept = s;
+            assert_eq!(fmi2GetFMUstate(c, &mut s), OK, "reusing a state");
+            assert_eq!(s, kept);
+            assert_eq!(fmi2DoStep(c, 1.0, 1.0, 0), OK);
+            assert_eq!(fmi2SetFMUstate(c, s), OK);
+            assert_eq!(get(c, 14), v1);
+            // Pointers not handed out: a local, another instance's state, NULL. Never read.
+            let mut local = 0u64;
+            let bogus = &mut local as *mut u64 as fmi2FMUstate;
+            let mut os = null_mut();
+            assert_eq!(fmi2GetFMUstate(other, &mut os), OK);
+            for p in [bogus, os] {
+                assert_eq!(fmi2SetFMUstate(c, p), ERROR);
+                assert_eq!(fmi2GetFMUstate(c, &mut { p }), ERROR);
+                assert_eq!(fmi2FreeFMUstate(c, &mut { p }), ERROR);
+                assert_eq!(fmi2SerializedFMUstateSize(c, p, &mut 0), ERROR);
+            }
+            assert_eq!(fmi2SetFMUstate(c, null_mut()), ERROR);
+            assert_eq!(fmi2GetFMUstate(c, null_mut()), ERROR);
+            assert_eq!(fmi2FreeFMUstate(c, null_mut()), OK);
+            assert_eq!(fmi2FreeFMUstate(c, &mut null_mut()), OK);
+            // Serialization: round trip; every truncation and a flip in every 7th byte refused.
+            let bytes = serialize(c, s);
+            let mut buf = vec![0u8; bytes.len() - 1];
+            assert_eq!(
+                fmi2SerializeFMUstate(c, s, buf.as_mut_ptr() as *mut c_char, buf.len()),
+                ERROR
+            );
+            assert_eq!(fmi2SerializeFMUstate(c, s, null_mut(), bytes.len()), ERROR);
+            let (got, t) = deserialize(c, &bytes, bytes.len());
+            assert_eq!(got, OK);
+            assert_eq!(fmi2SetFMUstate(c, t), OK);
+            assert_eq!(get(c, 14), v1);
+            for len in (0..bytes.len()).step_by(5) {
+                assert_eq!(
+                    deserialize(c, &bytes[..len], len).0,
+                    ERROR,
+                    "truncated to {len}"
+                );
+            }
+            for i in (0..bytes.len()).step_by(7) {
+                let mut b = bytes.clone();
+                b[i] ^= 0x5a;
+                assert_eq!(deserialize(c, &b, b.len()), (ERROR, null_mut()), "byte {i}");
+            }
+            let mut longer = bytes.clone();
+            longer.push(0);
+            assert_eq!(deserialize(c, &longer, longer.len()).0, ERROR);
+            assert_eq!(deserialize(c, &bytes, isize::MAX as usize + 1).0, ERROR);
+            assert_eq!(deserialize(c, &bytes, usize::MAX).0, ERROR);
+            let mut z = null_mut();
+            assert_eq!(fmi2DeSerializeFMUstate(c, null(), 8, &mut z), ERROR);
+            // A state of another instance of the same FMU deserializes fine.
+            let (got, u) = deserialize(c, &serialize(other, os), bytes.len());
+            assert_eq!(got, OK);
+            // Free one, then its pointer is stale.
+            let mut f = t;
+            assert_eq!(fmi2FreeFMUstate(c, &mut f), OK);
+            assert!(f.is_null());
+            assert_eq!(fmi2SetFMUstate(c, t), ERROR);
+            let _ = u;
+            // s and u stay allocated: fmi2FreeInstance frees them (Miri checks for leaks).
+            fmi2FreeInstance(c);
+            fmi2FreeInstance(other);
+        }
+    }
+
+    /// A serialized state with a valid checksum but contents no instance could have.
+    #[test]
+    fn forged_states_are_refused() {
+        let c = new_instance(false);
+        let base = fresh_core(&MODEL_INFO);
+        let forged = |f: &dyn Fn(&mut Core)| {
+            let mut core = base.clone();
+            f(&mut core);
+            state::serialize(&MODEL_INFO, &core)
+        };
+        let bad: [&dyn Fn(&mut Core); 6] = [
+            &|k| k.phase = Phase::StepInProgress,
+            // A phase the glue never enters: not a state this FMU wrote.
+            &|k| k.phase = Phase::StepFailed,
+            &|k| k.time = f64::INFINITY,
+            &|k| k.stop_time = Some(-1.0),
+            &|k| k.values.real[crate::vehicle::real::M] = -3.0,
+            &|k| {
+                k.phase = Phase::StepComplete;
+                k.values.real[crate::vehicle::real::M] = 1e300;
+                k.values.real[crate::vehicle::real::G] = 1e300;
+            },
+        ];
+        for f in bad {
+            let b = forged(f);
+            assert_eq!(deserialize(c, &b, b.len()), (ERROR, null_mut()));
+        }
+        unsafe {
+            fmi2FreeInstance(c);
+        }
+    }
+
+    /// fmi2FreeInstance in every state with FMU states outstanding (Miri: no leak, no UB).
+    #[test]
+    fn free_in_every_state() {
+        for stop in 0..4 {
+            let c = new_instance(true);
+            unsafe {
+                let mut s = null_mut();
+                assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
+                if stop >= 1 {
+                    assert_eq!(fmi2EnterInitializationMode(c), OK);
+                }
+                if stop >= 2 {
+                    assert_eq!(fmi2ExitInitializationMode(c), OK);
+                    let mut t = null_mut();
+                    assert_eq!(fmi2GetFMUstate(c, &mut t), OK);
+                    assert_eq!(fmi2DoStep(c, 0.0, -1.0, 0), ERROR);
+                }
+                if stop >= 3 {
+                    assert_eq!(fmi2Terminate(c), OK);
+                }
+                fmi2FreeInstance(c);
+            }
+        }
     }
 }
