@@ -286,7 +286,8 @@ fn error_calls() -> Vec<ErrorCall> {
 }
 
 /// Brings a fresh instance into state `s` (0 instantiated, 1 init, 2 step complete,
-/// 3 terminated; 4, 5, 6 step failed / canceled / error through a forged FMU state).
+/// 3 terminated): every state the FMU enters (it never enters step failed, canceled or error,
+/// and refuses FMU states that claim them).
 fn into_state(c: fmi2Component, s: usize) {
     unsafe {
         if (1..=3).contains(&s) {
@@ -298,16 +299,6 @@ fn into_state(c: fmi2Component, s: usize) {
         }
         if s == 3 {
             assert_eq!(fmu::fmi2Terminate(c), fmi2OK);
-        }
-        if s >= 4 {
-            let b = forge([16, 32, 128][s - 4], &Core::fresh(), false);
-            let mut st = std::ptr::null_mut();
-            assert_eq!(
-                fmu::fmi2DeSerializeFMUstate(c, b.as_ptr() as *const c_char, b.len(), &mut st),
-                fmi2OK
-            );
-            assert_eq!(fmu::fmi2SetFMUstate(c, st), fmi2OK);
-            assert_eq!(fmu::fmi2FreeFMUstate(c, &mut st), fmi2OK);
         }
     }
 }
@@ -322,7 +313,7 @@ fn free_in_every_state_after_every_error_leaks_nothing() {
     into_state(f.c, 2);
     f.free();
     let t0 = Instant::now();
-    for state in 0..7 {
+    for state in 0..4 {
         for (name, call) in &errors {
             for outstanding in 0..3 {
                 no_leak(
@@ -370,7 +361,7 @@ fn free_in_every_state_after_every_error_leaks_nothing() {
         }
     }
     println!(
-        "free after an error: {cases} instances (7 states x {} error kinds x 0-2 FMU states \
+        "free after an error: {cases} instances (4 states x {} error kinds x 0-2 FMU states \
          outstanding), {refused} calls refused, in {:.2?}: 0 bytes leaked",
         errors.len(),
         t0.elapsed()
