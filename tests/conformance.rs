@@ -852,7 +852,7 @@ fn instantiate_refuses_bad_arguments_with_null_and_a_message() {
             name.as_ptr(),
             7,
             guid.as_ptr(),
-            "Model Exchange",
+            "fmuType 7 is not an fmi2Type",
         ),
         (
             "NULL instance name",
