@@ -40,6 +40,21 @@ fn small(x: f64) -> String {
 }
 
 /// `+201.3` / `-12.0`.
+/// The paper's Table 2 traction and brake for `r`'s cycle and our differences to them, as
+/// table cells (`-` for a cycle the paper does not have).
+fn paper_columns(r: &CycleResult) -> (String, String, String, String) {
+    let d = &r.demand;
+    match r.paper {
+        Some(p) => (
+            format!("{:.0}", p.max_traction_n),
+            signed(d.peak_traction_n - p.max_traction_n),
+            format!("{:.0}", p.max_brake_n),
+            signed(d.peak_brake_n - p.max_brake_n),
+        ),
+        None => ("-".into(), "-".into(), "-".into(), "-".into()),
+    }
+}
+
 fn signed(x: f64) -> String {
     format!("{x:+.1}")
 }
@@ -202,15 +217,7 @@ pub fn terminal(o: &Outcome) -> String {
     );
     for r in &o.cycles {
         let d = &r.demand;
-        let (pt, dt, pb, db) = match r.paper {
-            Some(p) => (
-                format!("{:.0}", p.max_traction_n),
-                signed(d.peak_traction_n - p.max_traction_n),
-                format!("{:.0}", p.max_brake_n),
-                signed(d.peak_brake_n - p.max_brake_n),
-            ),
-            None => ("-".into(), "-".into(), "-".into(), "-".into()),
-        };
+        let (pt, dt, pb, db) = paper_columns(r);
         let _ = writeln!(
             s,
             "{:<12} {:>11.1} {:>7} {:>8} {:>8}   {:>9.1} {:>7} {:>8} {:>8}   {:>9.2} {:>7}",
@@ -414,15 +421,7 @@ pub fn markdown(o: &Outcome) -> String {
     );
     for r in &o.cycles {
         let d = &r.demand;
-        let (pt, dt, pb, db) = match r.paper {
-            Some(p) => (
-                format!("{:.0}", p.max_traction_n),
-                signed(d.peak_traction_n - p.max_traction_n),
-                format!("{:.0}", p.max_brake_n),
-                signed(d.peak_brake_n - p.max_brake_n),
-            ),
-            None => ("-".into(), "-".into(), "-".into(), "-".into()),
-        };
+        let (pt, dt, pb, db) = paper_columns(r);
         let _ = writeln!(
             w,
             "| {} | {:.1} ({} s) | {} | {} | {:.1} ({} s) | {} | {} | {:.2} ({} s) |",
