@@ -38,6 +38,10 @@
 //! the stop needs `sigma D < R`, a restart can only be in the opposite direction with `-sigma D >
 //! R`, and then it accelerates and never stops again within the step: a step has at most two
 //! moving segments, no loop, no root finding.
+//!
+//! The transcendental functions come from the pure-Rust `libm` crate, not the platform's C
+//! library, so the FMU's binaries for every platform give bit-identical results (glibc and
+//! MinGW's msvcrt differ in the last bits of `expm1`, `atan`, `log1p`).
 
 /// The vehicle's parameters (Table 1 of the paper), SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -246,7 +250,7 @@ impl Setup {
         let (sin, cos) = if u.theta == 0.0 {
             (0.0, 1.0)
         } else {
-            u.theta.sin_cos()
+            (libm::sin(u.theta), libm::cos(u.theta))
         };
         let mg = p.m * p.g;
         let slope = mg * sin;
@@ -335,7 +339,7 @@ pub struct ForcesJacobian {
 /// (for `|theta| < pi/2`); `da/dv` at `v = 0` while moving off is taken as its limit, 0.
 pub fn forces_jacobian(p: &Params, u: &Inputs, v: f64) -> Option<ForcesJacobian> {
     let c = Setup::new(p, u);
-    let (sin, cos) = u.theta.sin_cos();
+    let (sin, cos) = (libm::sin(u.theta), libm::cos(u.theta));
     let mg = p.m * p.g;
     // d/d(F_t, F_b, theta) of the driving force D, the slope force, rolling resistance, R.
     let d_slope = [0.0, 0.0, mg * cos];
@@ -523,7 +527,7 @@ fn glide(m: f64, k: f64, f: f64, u0: f64, t: f64) -> (f64, f64) {
         let z = u0 * t + 0.5 * a * t * t;
         let q = beta * z;
         let y = if q > 1.0 {
-            q.ln_1p() / beta
+            libm::log1p(q) / beta
         } else {
             z * ln_1p_over(q)
         };
@@ -535,28 +539,28 @@ fn glide(m: f64, k: f64, f: f64, u0: f64, t: f64) -> (f64, f64) {
         let (th, beta_y) = if tau < TAU_BIG {
             // Half-angle hyperbolic functions from one expm1, all terms positive:
             // cosh tau - 1 + r sinh tau = 2 sh (sh + r ch).
-            let e = (0.5 * tau).exp_m1();
+            let e = libm::expm1(0.5 * tau);
             let inv = 1.0 / (e + 1.0);
             let sh = 0.5 * e * (e + 2.0) * inv;
             let ch = sh + inv;
             let th = 2.0 * sh * ch / (1.0 + 2.0 * sh * sh);
-            (th, (2.0 * sh * (sh + r * ch)).ln_1p())
+            (th, libm::log1p(2.0 * sh * (sh + r * ch)))
         } else {
             // cosh tau + r sinh tau = e^tau ((1 - eh) + r eh), eh = (1 - e^{-2 tau}) / 2.
-            let big_e = (-2.0 * tau).exp();
+            let big_e = libm::exp(-2.0 * tau);
             let eh = 0.5 * (1.0 - big_e);
             (
                 (1.0 - big_e) / (1.0 + big_e),
-                tau + ((1.0 - eh) + r * eh).ln(),
+                tau + libm::log((1.0 - eh) + r * eh),
             )
         };
         ((u0 + w * th) / (1.0 + r * th), beta_y / beta)
     } else {
         // Before the stop tau < atan(r) < pi/2, so cos tau > 0 and tan(tau/2) <= r/2:
         // cos tau - 1 + r sin tau = sin tau (r - tan(tau/2)) has no cancellation.
-        let (sn, cs) = tau.sin_cos();
+        let (sn, cs) = (libm::sin(tau), libm::cos(tau));
         let u = (u0 * cs - w * sn) / (cs + r * sn);
-        let beta_y = (sn * (r - sn / (1.0 + cs))).ln_1p();
+        let beta_y = libm::log1p(sn * (r - sn / (1.0 + cs)));
         (u.max(0.0), (beta_y / beta).max(0.0))
     }
 }
@@ -577,7 +581,10 @@ fn stop(m: f64, k: f64, fm: f64, u0: f64) -> (f64, f64) {
     } else {
         // rho > 0 implies k > 0, so gamma and beta are positive here.
         let gamma = (fm * k).sqrt() / m;
-        (rho.sqrt().atan() / gamma, 0.5 * rho.ln_1p() * m / k)
+        (
+            libm::atan(rho.sqrt()) / gamma,
+            0.5 * libm::log1p(rho) * m / k,
+        )
     }
 }
 
@@ -608,19 +615,19 @@ fn aero_loss(m: f64, k: f64, f: f64, u0: f64, y: f64) -> f64 {
 /// `ln(1 + q) / q` for `q >= 0`, with its limit 1 at `q = 0`.
 #[inline]
 fn ln_1p_over(q: f64) -> f64 {
-    if q == 0.0 { 1.0 } else { q.ln_1p() / q }
+    if q == 0.0 { 1.0 } else { libm::log1p(q) / q }
 }
 
 /// `atan(q) / q` for `q >= 0`, with its limit 1 at `q = 0`.
 #[inline]
 fn atan_over(q: f64) -> f64 {
-    if q == 0.0 { 1.0 } else { q.atan() / q }
+    if q == 0.0 { 1.0 } else { libm::atan(q) / q }
 }
 
 /// `(e^x - 1) / x` with its limit 1 at `x = 0`.
 #[inline]
 fn expm1_over(x: f64) -> f64 {
-    if x == 0.0 { 1.0 } else { x.exp_m1() / x }
+    if x == 0.0 { 1.0 } else { libm::expm1(x) / x }
 }
 
 /// `1 - (e^x - 1)/x` for `x <= 0`, accurate near 0 where it is about `-x/2` and the direct
@@ -629,7 +636,7 @@ fn expm1_over(x: f64) -> f64 {
 #[inline]
 fn one_minus_expm1_over(x: f64) -> f64 {
     if x < -0.25 {
-        return 1.0 - x.exp_m1() / x;
+        return 1.0 - libm::expm1(x) / x;
     }
     // -(x/2! + x²/3! + ... + x^13/14!), Horner (plain multiply-add: f64::mul_add is a libm
     // call on targets built without FMA).
