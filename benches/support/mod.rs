@@ -128,8 +128,11 @@ impl Plant for LoaderPlant {
     fn step(&mut self, t: f64, h: f64, u: [f64; 3]) -> [f64; 3] {
         self.inst.set_real(&self.vr_in, &u).expect("fmi2SetReal");
         self.inst.do_step(t, h, true).expect("fmi2DoStep");
-        let got = self.inst.get_real(&self.vr_out).expect("fmi2GetReal");
-        [got[0], got[1], got[2]]
+        let mut out = [0.0; 3];
+        self.inst
+            .get_real_into(&self.vr_out, &mut out)
+            .expect("fmi2GetReal");
+        out
     }
 }
 

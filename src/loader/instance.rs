@@ -337,11 +337,22 @@ impl Instance {
 
     pub fn get_real(&mut self, vrs: &[fmi2ValueReference]) -> Result<Vec<f64>, Error> {
         let mut out = vec![0.0; vrs.len()];
+        self.get_real_into(vrs, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Self::get_real`] into a buffer of the caller, without allocating: the call for a
+    /// co-simulation loop. `out` must have the length of `vrs`.
+    pub fn get_real_into(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        Self::check_lengths("fmi2GetReal", vrs.len(), out.len())?;
         self.call("fmi2GetReal", |f, c| {
             // SAFETY: `out` has room for `vrs.len()` values.
             unsafe { (f.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
-        })?;
-        Ok(out)
+        })
     }
 
     pub fn get_integer(&mut self, vrs: &[fmi2ValueReference]) -> Result<Vec<i32>, Error> {
