@@ -7,7 +7,8 @@
 //! core holds an `Arc` to the library (the code outlives the instance) and to the
 //! [`CallbackEnvironment`] (the logger's sink outlives `fmi2FreeInstance`, during which the FMU
 //! may still log). Every call into the FMU holds the core's lock, so no two calls into one
-//! component ever overlap, even when a state is dropped on another thread.
+//! component ever overlap, even when a state is dropped on another thread; the one exception is
+//! a call of the instance while no [`FmuState`] exists, which needs no lock (see `call_raw`).
 //!
 //! `Instance` and `FmuState` are `Send` and `Sync`. `Send` assumes what FMI 2.0 masters
 //! (fmpy, ...) assume: an instance has no affinity to the thread that created it. Different
@@ -17,7 +18,7 @@
 
 use std::ffi::{CString, c_int, c_void};
 use std::ptr::NonNull;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{Ordering, fence};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use crate::fmi2::types::*;
@@ -74,6 +75,8 @@ pub enum StepOutcome {
 /// [`FmuState`]s are gone too).
 pub struct Instance {
     core: Shared,
+    /// The core's component and library, for the calls that need no lock (`call_raw`).
+    direct: Direct,
     env: Arc<CallbackEnvironment>,
     md: Arc<ModelDescription>,
     name: String,
@@ -86,6 +89,18 @@ impl std::fmt::Debug for Instance {
             .finish_non_exhaustive()
     }
 }
+
+/// What [`Instance`] keeps of its core to call the FMU without taking the core's lock.
+struct Direct {
+    component: NonNull<c_void>,
+    lib: Arc<Library>,
+}
+
+// SAFETY: as for `Core`: the pointer is only passed to the FMU, by `Instance::call_raw` through
+// `&mut Instance` and only while no other thread can call into the component.
+unsafe impl Send for Direct {}
+// SAFETY: `&Direct` is never used to call the FMU (`call_raw` takes `&mut Instance`).
+unsafe impl Sync for Direct {}
 
 /// A saved FMU state (`fmi2FMUstate`), freed with `fmi2FreeFMUstate` through its instance
 /// when dropped.
@@ -182,6 +197,10 @@ impl Instance {
                 log: env.take_messages(),
             });
         };
+        let direct = Direct {
+            component,
+            lib: lib.clone(),
+        };
         let core = Core {
             component,
             lib,
@@ -189,6 +208,7 @@ impl Instance {
         };
         Ok(Instance {
             core: Arc::new(Mutex::new(core)),
+            direct,
             env,
             md: fmu.md.clone(),
             name: instance_name.to_owned(),
@@ -230,19 +250,31 @@ impl Instance {
     }
 
     /// Calls `f` under the lock and returns the raw status (after a fatal check).
+    ///
+    /// Without the lock while the instance is the core's only holder: every [`FmuState`] holds
+    /// the core (so none exists), and none can be made while `self` is borrowed mutably, so no
+    /// other thread can call into the component meanwhile. The acquire fence pairs with the
+    /// release decrement of a state dropped on another thread: its `fmi2FreeFMUstate` happened
+    /// before this call. This saves a lock and an unlock per call on the co-simulation path.
     fn call_raw(
         &mut self,
         f: impl FnOnce(&Fmi2Functions, fmi2Component) -> fmi2Status,
     ) -> Result<(fmi2Status, u64), Error> {
-        let core = lock(&self.core);
-        if core.lib.is_fatal() {
+        let _guard = if Arc::strong_count(&self.core) == 1 {
+            fence(Ordering::Acquire);
+            None
+        } else {
+            Some(lock(&self.core))
+        };
+        let lib = &self.direct.lib;
+        if lib.is_fatal() {
             return Err(Error::FatalEarlier);
         }
         let seq = self.env.next_seq();
         // An out-of-range status from a misbehaving FMU counts as fatal.
-        let status = f(&core.lib.functions, core.component.as_ptr()).normalized();
+        let status = f(&lib.functions, self.direct.component.as_ptr()).normalized();
         if status == fmi2Status::fmi2Fatal {
-            core.lib.fatal.store(true, Ordering::SeqCst);
+            lib.fatal.store(true, Ordering::SeqCst);
         }
         Ok((status, seq))
     }
