@@ -43,6 +43,11 @@ pub trait Model: 'static {
 
     /// Advances `h > 0` seconds from time `t` with the inputs held. `events`, present only when
     /// the importer enabled the `logEvents` category, receives what happened inside the step.
+    ///
+    /// Reads the inputs, parameters and state, never the outputs: the glue does not recompute
+    /// them before the step (they may be stale after an input changed). On `Ok` the outputs must
+    /// be those of the new state, as [`Model::update_outputs`] computes them: the glue does not
+    /// recompute them after the step either.
     fn do_step(
         values: &mut Values,
         t: f64,
@@ -427,22 +432,30 @@ impl<M: Model> Instance<M> {
                 t + h
             ));
         }
-        self.refresh_outputs()?;
-        let log_events = self.category_on(LOG_EVENTS);
-        let mut events = Vec::new();
-        let mut sink = |e: String| events.push(e);
-        // The model's do_step is all-or-nothing: on Err it has changed nothing.
-        M::do_step(
-            &mut self.core.values,
-            t,
-            h,
-            if log_events { Some(&mut sink) } else { None },
-        )?;
-        self.core.time = t + h;
-        for e in events {
-            self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
+        // No refresh_outputs first: the model's do_step does not read the outputs and leaves
+        // them up to date (see Model::do_step), so outputs pending after an input change would
+        // only be computed to be overwritten. It is all-or-nothing: on Err it changed nothing
+        // (and outputs still pending stay pending).
+        if self.category_on(LOG_EVENTS) {
+            let mut events = Vec::new();
+            let mut sink = |e: String| events.push(e);
+            M::do_step(&mut self.core.values, t, h, Some(&mut sink))?;
+            self.stepped(t + h);
+            for e in events {
+                self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
+            }
+        } else {
+            M::do_step(&mut self.core.values, t, h, None)?;
+            self.stepped(t + h);
         }
         Ok(())
+    }
+
+    /// After a successful model step to `time`: the outputs are those of the new state.
+    #[inline]
+    fn stepped(&mut self, time: f64) {
+        self.core.time = time;
+        self.core.dirty = false;
     }
 }
 
