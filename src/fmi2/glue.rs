@@ -300,15 +300,22 @@ impl<M: Model> Instance<M> {
         fmi2Status::fmi2Error
     }
 
+    #[inline]
     fn check_phase(&self, function: &str, mask: u8) -> Result<(), fmi2Status> {
         if self.core.phase as u8 & mask != 0 {
             Ok(())
         } else {
-            Err(self.error(&format!(
-                "{function}: not allowed in state {}; nothing was changed",
-                self.core.phase.name()
-            )))
+            Err(self.refuse_in_phase(function))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_in_phase(&self, function: &str) -> fmi2Status {
+        self.error(&format!(
+            "{function}: not allowed in state {}; nothing was changed",
+            self.core.phase.name()
+        ))
     }
 
     fn refresh_outputs(&mut self) -> Result<(), String> {
@@ -330,6 +337,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks one value to be set; `Err` says why it is refused.
+    #[inline(always)]
     fn check_set(&self, var: &VarSpec, value: Option<f64>) -> Result<(), String> {
         let initialized = !matches!(
             self.core.phase,
@@ -366,14 +374,28 @@ impl<M: Model> Instance<M> {
     }
 
     fn set_real(&mut self, vr: &[fmi2ValueReference], val: &[f64]) -> Result<(), String> {
-        // Check everything first: a refused call sets nothing.
-        for (r, x) in vr.iter().zip(val) {
-            let var = self.lookup(VarType::Real, *r)?;
-            self.check_set(var, Some(*x))?;
-        }
-        for (r, x) in vr.iter().zip(val) {
-            let slot = self.lookup(VarType::Real, *r)?.slot;
-            self.core.values.real[slot] = *x;
+        // Check everything first: a refused call sets nothing. A short call (a master setting
+        // its inputs) keeps the slots found by the check, so each reference is looked up once.
+        const SHORT: usize = 8;
+        if vr.len() <= SHORT {
+            let mut slots = [0usize; SHORT];
+            for ((r, x), slot) in vr.iter().zip(val).zip(&mut slots) {
+                let var = self.lookup(VarType::Real, *r)?;
+                self.check_set(var, Some(*x))?;
+                *slot = var.slot;
+            }
+            for (slot, x) in slots.iter().zip(val) {
+                self.core.values.real[*slot] = *x;
+            }
+        } else {
+            for (r, x) in vr.iter().zip(val) {
+                let var = self.lookup(VarType::Real, *r)?;
+                self.check_set(var, Some(*x))?;
+            }
+            for (r, x) in vr.iter().zip(val) {
+                let slot = self.lookup(VarType::Real, *r)?.slot;
+                self.core.values.real[slot] = *x;
+            }
         }
         self.core.dirty = true;
         Ok(())
