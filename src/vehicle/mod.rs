@@ -35,6 +35,13 @@ fn params(r: &[f64]) -> Params {
     }
 }
 
+/// The value arrays have the table's sizes (the glue makes them so). Said once up front, it lets
+/// the compiler drop the bounds check of every constant slot index after it.
+#[inline(always)]
+fn sized(values: &Values) {
+    assert!(values.real.len() == MODEL_INFO.n_real && values.boolean.len() == MODEL_INFO.n_boolean);
+}
+
 /// The forces that act on the car for the inputs set, after the optional clipping to the
 /// measured limits, and whether an input exceeds a limit.
 fn applied_inputs(values: &Values) -> (Inputs, bool) {
@@ -85,6 +92,7 @@ impl Model for VehicleBody {
     }
 
     fn update_outputs(values: &mut Values) {
+        sized(values);
         let p = params(&values.real);
         let (u, exceeded) = applied_inputs(values);
         let r = &mut values.real;
@@ -108,6 +116,7 @@ impl Model for VehicleBody {
         h: f64,
         events: Option<&mut dyn FnMut(String)>,
     ) -> Result<(), String> {
+        sized(values);
         let p = params(&values.real);
         let (u, exceeded) = applied_inputs(values);
         let before = State {
