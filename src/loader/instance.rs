@@ -373,8 +373,8 @@ impl Instance {
         Ok(out)
     }
 
-    /// [`Self::get_real`] into a buffer of the caller, without allocating: the call for a
-    /// co-simulation loop. `out` must have the length of `vrs`.
+    /// `fmi2GetReal` into the caller's buffer, which must have one slot per value reference:
+    /// no allocation on success, for loops that read outputs every communication step.
     pub fn get_real_into(
         &mut self,
         vrs: &[fmi2ValueReference],
@@ -382,7 +382,7 @@ impl Instance {
     ) -> Result<(), Error> {
         Self::check_lengths("fmi2GetReal", vrs.len(), out.len())?;
         self.call("fmi2GetReal", |f, c| {
-            // SAFETY: `out` has room for `vrs.len()` values.
+            // SAFETY: `out` has room for `vrs.len()` values (checked above).
             unsafe { (f.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
         })
     }
