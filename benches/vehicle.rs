@@ -4,7 +4,8 @@
 //! - `physics`: the exact step (`model::advance`) alone, the floor of everything else;
 //! - `cosim`: one co-simulation step through the C ABI of the packaged FMU (set 3 inputs,
 //!   `fmi2DoStep`, get 3 outputs), via our loader and via the raw function pointers;
-//! - `closed_loop`: UDDS followed by a driver at 1, 10 and 100 ms communication steps;
+//! - `closed_loop`: UDDS followed by the project's driver (`verify::driver`) through the FMU at
+//!   1, 10 and 100 ms communication steps, and on the physics directly;
 //! - `integrators`: explicit Euler and RK4 of the same ODE beside the exact step, with their
 //!   errors printed before the timings;
 //! - `demand`: the force-demand verification of the three cycles;
@@ -26,8 +27,9 @@ use vehicle_body::fmi2::types::{fmi2Status, fmi2True};
 use vehicle_body::model::{self, Inputs, Params, State};
 use vehicle_body::package;
 
+use support::LoaderPlant;
 use support::integrators::{self, METHODS, STEPS};
-use support::{Driver, LoaderPlant, ModelPlant, Plant};
+use vehicle_body::verify::driver::Trace;
 
 /// The per-step scenario of `physics` and `cosim`: 1000 N of traction from 20 m/s, 10 ms steps.
 /// The car settles at its terminal speed (about 44 m/s): the common "driving" branch (tanh) of
@@ -47,17 +49,9 @@ fn udds() -> Cycle {
 
 /// The inputs and states a UDDS closed loop at 10 ms passes through, for the physics replay.
 fn udds_trace() -> Vec<(Inputs, State)> {
-    let cycle = udds();
-    let p = Params::default();
-    let mut trace = Vec::new();
-    support::closed_loop(
-        &mut ModelPlant::new(),
-        &mut Driver::new(&p),
-        &cycle,
-        H,
-        Some(&mut trace),
-    );
-    trace
+    let mut trace = Trace::default();
+    support::closed_loop_model(&udds(), H, &mut trace);
+    support::replay(&trace)
 }
 
 /// Runs the demand verification of all three cycles: exact peaks and the limits' verdict.
@@ -156,29 +150,29 @@ fn cosim<M: Measurement>(c: &mut Criterion<M>) {
 
 fn closed_loop<M: Measurement>(c: &mut Criterion<M>) {
     let cycle = udds();
-    let p = Params::default();
-    let mut driver = Driver::new(&p);
-    let mut plant = LoaderPlant::new();
+    let fmu = vehicle_body::loader::Fmu::open(support::fmu()).expect("open the FMU");
+    let mut trace = Trace::default();
     let mut g = c.benchmark_group("closed_loop");
     g.warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(3))
         .sample_size(10);
     for (label, h) in [("1ms", 0.001), ("10ms", 0.01), ("100ms", 0.1)] {
-        let r = support::closed_loop(&mut plant, &mut driver, &cycle, h, None);
+        let x = support::closed_loop_fmu(&fmu, &cycle, h, &mut trace);
+        let steps = trace.len() - 1;
         println!(
-            "closed_loop udds {label}: {} steps, distance {:.1} m, max |v - v_ref| {:.3} m/s",
-            r.steps, r.distance, r.max_speed_error
+            "closed_loop udds {label}: {steps} steps, distance {x:.1} m, max |v - v_cycle| {:.1e} m/s",
+            support::max_speed_error(&trace)
         );
-        g.throughput(Throughput::Elements(r.steps as u64));
-        g.bench_function(format!("udds/loader/{label}"), |b| {
-            b.iter(|| support::closed_loop(&mut plant, &mut driver, &cycle, h, None).distance)
+        g.throughput(Throughput::Elements(steps as u64));
+        g.bench_function(format!("udds/fmu/{label}"), |b| {
+            b.iter(|| support::closed_loop_fmu(&fmu, &cycle, h, &mut trace))
         });
+        if h == H {
+            g.bench_function(format!("udds/in_process_physics/{label}"), |b| {
+                b.iter(|| support::closed_loop_model(&cycle, h, &mut trace))
+            });
+        }
     }
-    let mut model = ModelPlant::new();
-    g.throughput(Throughput::Elements(support::steps_of(&cycle, H) as u64));
-    g.bench_function("udds/in_process_physics/10ms", |b| {
-        b.iter(|| support::closed_loop(&mut model, &mut driver, &cycle, H, None).distance)
-    });
     g.finish();
 }
 
@@ -280,10 +274,10 @@ fn callgrind(workload: &str) {
         }
         "closed_loop_10ms" => {
             let cycle = udds();
-            let mut plant = LoaderPlant::new();
-            let mut driver = Driver::new(&p);
+            let fmu = vehicle_body::loader::Fmu::open(support::fmu()).expect("open the FMU");
+            let mut trace = Trace::default();
             for _ in 0..n {
-                sink += support::closed_loop(&mut plant, &mut driver, &cycle, H, None).distance;
+                sink += support::closed_loop_fmu(&fmu, &cycle, H, &mut trace);
             }
         }
         "demand" => {

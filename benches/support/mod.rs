@@ -1,21 +1,21 @@
 //! What the benchmark (`benches/vehicle.rs`) runs, shared by its criterion and callgrind modes:
-//! the packaged FMU, the plants a closed loop can drive, the driver, and the comparison
-//! integrators.
+//! the packaged FMU, the per-step loader plant, the project's closed loop (`verify::driver`),
+//! and the comparison integrators.
 
 #[cfg(target_os = "linux")]
 pub mod cpu_time;
-pub mod driver;
 pub mod integrators;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use vehicle_body::cycles::Cycle;
+use vehicle_body::demand::Limits;
 use vehicle_body::loader::{Fmu, Instance, VariableType};
-use vehicle_body::model::{self, Inputs, Params, State};
+use vehicle_body::model::{Inputs, Params, State};
 use vehicle_body::package;
-
-pub use driver::Driver;
+use vehicle_body::verify::driver::{self, Driver, DriverConfig, ModelPlant, Trace};
+use vehicle_body::verify::fmu_plant::{self, FmuPlant};
 
 /// The platform of this build.
 pub fn platform() -> package::Platform {
@@ -66,15 +66,8 @@ pub fn fmu() -> &'static Path {
 pub const INPUTS: [&str; 3] = ["F_traction", "F_brake", "theta"];
 pub const OUTPUTS: [&str; 3] = ["v", "x", "a"];
 
-/// Something a closed loop can drive: three inputs in, `v, x, a` out, one communication step.
-pub trait Plant {
-    /// Back to `t = 0`, at rest at `x = 0`.
-    fn restart(&mut self);
-    /// One communication step from `t` by `h` with the inputs held; returns `[v, x, a]`.
-    fn step(&mut self, t: f64, h: f64, u: [f64; 3]) -> [f64; 3];
-}
-
-/// The packaged FMU through our loader: `fmi2SetReal`, `fmi2DoStep`, `fmi2GetReal`.
+/// The packaged FMU through our loader, for the per-step benchmark: `fmi2SetReal` of the three
+/// inputs, `fmi2DoStep`, `fmi2GetReal` of `v, x, a`.
 pub struct LoaderPlant {
     // Field order: the instance is dropped before the FMU (which removes the extracted files).
     pub inst: Instance,
@@ -86,7 +79,7 @@ pub struct LoaderPlant {
 impl LoaderPlant {
     pub fn new() -> LoaderPlant {
         let fmu = Fmu::open(self::fmu()).expect("open the FMU");
-        let inst = Self::instance(&fmu);
+        let inst = fmu.instantiate("bench", false).expect("instantiate");
         let vr = |n: &str| {
             inst.value_reference(n, VariableType::Real)
                 .expect("known variable")
@@ -99,16 +92,8 @@ impl LoaderPlant {
         }
     }
 
-    /// A fresh instance, initialized, at `t = 0`, logging off (as a batch master runs it).
-    fn instance(fmu: &Fmu) -> Instance {
-        let mut inst = fmu.instantiate("bench", false).expect("instantiate");
-        inst.setup_experiment(None, 0.0, None).unwrap();
-        inst.enter_initialization_mode().unwrap();
-        inst.exit_initialization_mode().unwrap();
-        inst
-    }
-
-    /// Starts from speed `v0` (a fixed parameter, so set in initialization mode).
+    /// A fresh instance, initialized at `t = 0` with speed `v0`, logging off (as a batch master
+    /// runs it).
     pub fn restart_at(&mut self, v0: f64) {
         let mut inst = self.fmu.instantiate("bench", false).expect("instantiate");
         inst.setup_experiment(None, 0.0, None).unwrap();
@@ -117,15 +102,10 @@ impl LoaderPlant {
         inst.exit_initialization_mode().unwrap();
         self.inst = inst;
     }
-}
 
-impl Plant for LoaderPlant {
-    fn restart(&mut self) {
-        self.inst = Self::instance(&self.fmu);
-    }
-
+    /// One communication step from `t` by `h` with the inputs `u`; returns `[v, x, a]`.
     #[inline]
-    fn step(&mut self, t: f64, h: f64, u: [f64; 3]) -> [f64; 3] {
+    pub fn step(&mut self, t: f64, h: f64, u: [f64; 3]) -> [f64; 3] {
         self.inst.set_real(&self.vr_in, &u).expect("fmi2SetReal");
         self.inst.do_step(t, h, true).expect("fmi2DoStep");
         let mut out = [0.0; 3];
@@ -136,92 +116,60 @@ impl Plant for LoaderPlant {
     }
 }
 
-/// The physics called directly, no FMI at all: the floor of any closed loop.
-pub struct ModelPlant {
-    pub p: Params,
-    pub s: State,
+/// The project's closed loop (`verify::driver`: feedforward + PI driver, pre-allocated trace)
+/// of `cycle` at communication step `h`, through the FMU (our loader, the packaged `.so`).
+/// Returns the distance driven.
+pub fn closed_loop_fmu(fmu: &Fmu, cycle: &Cycle, h: f64, trace: &mut Trace) -> f64 {
+    let inst = fmu_plant::instantiate(fmu, "bench", &[], cycle.start_s(), cycle.end_s())
+        .expect("instantiate");
+    let mut plant = FmuPlant::new(inst).expect("FmuPlant");
+    driver::run(&mut plant, &mut self::driver(h), cycle, h, trace).expect("closed loop");
+    trace.out.last().expect("a trace").x
 }
 
-impl ModelPlant {
-    pub fn new() -> ModelPlant {
-        ModelPlant {
-            p: Params::default(),
-            s: State::default(),
-        }
-    }
+/// The same closed loop on the physics directly ([`ModelPlant`]: `model::advance`, no FMI).
+pub fn closed_loop_model(cycle: &Cycle, h: f64, trace: &mut Trace) -> f64 {
+    let mut plant = ModelPlant::new(Params::default(), 0.0);
+    let Ok(()) = driver::run(&mut plant, &mut self::driver(h), cycle, h, trace);
+    trace.out.last().expect("a trace").x
 }
 
-impl Plant for ModelPlant {
-    fn restart(&mut self) {
-        self.s = State::default();
-    }
-
-    #[inline]
-    fn step(&mut self, _t: f64, h: f64, u: [f64; 3]) -> [f64; 3] {
-        let inputs = Inputs {
-            f_traction: u[0],
-            f_brake: u[1],
-            theta: u[2],
-        };
-        self.s = model::advance(&self.p, &inputs, self.s, h);
-        [self.s.v, self.s.x, 0.0]
-    }
+/// The driver `verify` uses, for the FMU's default parameters on a level road.
+fn driver(h: f64) -> Driver {
+    let p = Params::default();
+    Driver::new(
+        DriverConfig::for_mass_and_step(p.m, h),
+        p,
+        0.0,
+        Limits::default(),
+    )
 }
 
-/// What a closed-loop run reports, so that the benchmark checks it did real work.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct LoopResult {
-    pub steps: usize,
-    /// Largest `|v - v_ref|` at the communication points, m/s.
-    pub max_speed_error: f64,
-    /// Distance at the end, m.
-    pub distance: f64,
+/// Largest `|v - v_cycle|` over a closed-loop trace, m/s.
+pub fn max_speed_error(trace: &Trace) -> f64 {
+    trace
+        .out
+        .iter()
+        .zip(&trace.v_cycle)
+        .map(|(o, v)| (o.v - v).abs())
+        .fold(0.0, f64::max)
 }
 
-/// The number of communication steps of `h` that cover `cycle`.
-pub fn steps_of(cycle: &Cycle, h: f64) -> usize {
-    ((cycle.end_s() - cycle.start_s()) / h).round() as usize
-}
-
-/// Drives `plant` through `cycle` at communication step `h` with `driver`. With `trace`, also
-/// records the inputs and the state before each step (for the physics-only replay).
-pub fn closed_loop<P: Plant>(
-    plant: &mut P,
-    driver: &mut Driver,
-    cycle: &Cycle,
-    h: f64,
-    mut trace: Option<&mut Vec<(Inputs, State)>>,
-) -> LoopResult {
-    plant.restart();
-    driver.restart();
-    let n = steps_of(cycle, h);
-    let t0 = cycle.start_s();
-    let (mut v, mut x) = (0.0, 0.0);
-    let mut max_err = 0.0_f64;
-    for i in 0..n {
-        // t from the step count, not by accumulation: the FMU checks t against its own clock
-        // to a relative 1e-9, which both satisfy.
-        let t = t0 + i as f64 * h;
-        let (f_t, f_b) = driver.command(cycle, t, h, v);
-        let u = [f_t, f_b, 0.0];
-        if let Some(tr) = trace.as_deref_mut() {
-            tr.push((
+/// The inputs and states a closed-loop trace passed through, for replaying the physics alone.
+pub fn replay(trace: &Trace) -> Vec<(Inputs, State)> {
+    trace
+        .out
+        .iter()
+        .zip(&trace.cmd)
+        .map(|(o, c)| {
+            (
                 Inputs {
-                    f_traction: f_t,
-                    f_brake: f_b,
+                    f_traction: c.f_traction,
+                    f_brake: c.f_brake,
                     theta: 0.0,
                 },
-                State { x, v },
-            ));
-        }
-        let out = plant.step(t, h, u);
-        v = out[0];
-        x = out[1];
-        max_err = max_err.max((v - driver.reference_speed(cycle, t + h)).abs());
-    }
-    LoopResult {
-        steps: n,
-        max_speed_error: max_err,
-        distance: x,
-    }
+                State { x: o.x, v: o.v },
+            )
+        })
+        .collect()
 }
