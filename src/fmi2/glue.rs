@@ -18,10 +18,35 @@ use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// The values of an instance, one typed array per base type, indexed by [`VarSpec::slot`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Values {
     pub real: Vec<f64>,
     pub boolean: Vec<bool>,
+}
+
+impl Clone for Values {
+    fn clone(&self) -> Values {
+        Values {
+            real: self.real.clone(),
+            boolean: self.boolean.clone(),
+        }
+    }
+
+    /// Field by field, into the buffers already there: fmi2DoStep saves the values before every
+    /// step, and a derived `clone_from` would allocate two vectors and free two each time.
+    fn clone_from(&mut self, source: &Values) {
+        if self.real.len() == source.real.len() && self.boolean.len() == source.boolean.len() {
+            for (d, s) in self.real.iter_mut().zip(&source.real) {
+                *d = *s;
+            }
+            for (d, s) in self.boolean.iter_mut().zip(&source.boolean) {
+                *d = *s;
+            }
+        } else {
+            self.real.clone_from(&source.real);
+            self.boolean.clone_from(&source.boolean);
+        }
+    }
 }
 
 /// What a model provides to be exported. Everything it sees is safe Rust.
