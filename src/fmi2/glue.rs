@@ -18,10 +18,35 @@ use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// The values of an instance, one typed array per base type, indexed by [`VarSpec::slot`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Values {
     pub real: Vec<f64>,
     pub boolean: Vec<bool>,
+}
+
+impl Clone for Values {
+    fn clone(&self) -> Values {
+        Values {
+            real: self.real.clone(),
+            boolean: self.boolean.clone(),
+        }
+    }
+
+    /// Field by field, into the buffers already there: fmi2DoStep saves the values before every
+    /// step, and a derived `clone_from` would allocate two vectors and free two each time.
+    fn clone_from(&mut self, source: &Values) {
+        if self.real.len() == source.real.len() && self.boolean.len() == source.boolean.len() {
+            for (d, s) in self.real.iter_mut().zip(&source.real) {
+                *d = *s;
+            }
+            for (d, s) in self.boolean.iter_mut().zip(&source.boolean) {
+                *d = *s;
+            }
+        } else {
+            self.real.clone_from(&source.real);
+            self.boolean.clone_from(&source.boolean);
+        }
+    }
 }
 
 /// What a model provides to be exported. Everything it sees is safe Rust.
@@ -43,6 +68,11 @@ pub trait Model: 'static {
 
     /// Advances `h > 0` seconds from time `t` with the inputs held. `events`, present only when
     /// the importer enabled the `logEvents` category, receives what happened inside the step.
+    ///
+    /// Reads the inputs, parameters and state, never the outputs: the glue does not recompute
+    /// them before the step (they may be stale after an input changed). On `Ok` the outputs must
+    /// be those of the new state, as [`Model::update_outputs`] computes them: the glue does not
+    /// recompute them after the step either.
     fn do_step(
         values: &mut Values,
         t: f64,
@@ -364,15 +394,22 @@ impl<M: Model> Instance<M> {
         fmi2Status::fmi2Error
     }
 
+    #[inline]
     fn check_phase(&self, function: &str, mask: u8) -> Result<(), fmi2Status> {
         if self.core.phase as u8 & mask != 0 {
             Ok(())
         } else {
-            Err(self.error(&format!(
-                "{function}: not allowed in state {}; nothing was changed",
-                self.core.phase.name()
-            )))
+            Err(self.refuse_in_phase(function))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_in_phase(&self, function: &str) -> fmi2Status {
+        self.error(&format!(
+            "{function}: not allowed in state {}; nothing was changed",
+            self.core.phase.name()
+        ))
     }
 
     fn refresh_outputs(&mut self) -> Result<(), String> {
@@ -394,6 +431,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks one value to be set; `Err` says why it is refused.
+    #[inline(always)]
     fn check_set(&self, var: &VarSpec, value: Option<f64>) -> Result<(), String> {
         let initialized = !matches!(
             self.core.phase,
@@ -421,14 +459,28 @@ impl<M: Model> Instance<M> {
     }
 
     fn set_real(&mut self, vr: &[fmi2ValueReference], val: &[f64]) -> Result<(), String> {
-        // Check everything first: a refused call sets nothing.
-        for (r, x) in vr.iter().zip(val) {
-            let var = self.lookup(VarType::Real, *r)?;
-            self.check_set(var, Some(*x))?;
-        }
-        for (r, x) in vr.iter().zip(val) {
-            let slot = self.lookup(VarType::Real, *r)?.slot;
-            self.core.values.real[slot] = *x;
+        // Check everything first: a refused call sets nothing. A short call (a master setting
+        // its inputs) keeps the slots found by the check, so each reference is looked up once.
+        const SHORT: usize = 8;
+        if vr.len() <= SHORT {
+            let mut slots = [0usize; SHORT];
+            for ((r, x), slot) in vr.iter().zip(val).zip(&mut slots) {
+                let var = self.lookup(VarType::Real, *r)?;
+                self.check_set(var, Some(*x))?;
+                *slot = var.slot;
+            }
+            for (slot, x) in slots.iter().zip(val) {
+                self.core.values.real[*slot] = *x;
+            }
+        } else {
+            for (r, x) in vr.iter().zip(val) {
+                let var = self.lookup(VarType::Real, *r)?;
+                self.check_set(var, Some(*x))?;
+            }
+            for (r, x) in vr.iter().zip(val) {
+                let slot = self.lookup(VarType::Real, *r)?.slot;
+                self.core.values.real[slot] = *x;
+            }
         }
         self.core.dirty = true;
         Ok(())
@@ -496,12 +548,14 @@ impl<M: Model> Instance<M> {
                 t + h
             ));
         }
-        self.refresh_outputs()?;
+        // No refresh_outputs first: the model's do_step does not read the outputs and leaves
+        // them up to date (see Model::do_step), so outputs pending after an input change would
+        // only be computed to be overwritten. It is all-or-nothing: on Err it changed nothing
+        // (and outputs still pending stay pending).
         let log_events = self.category_on(LOG_EVENTS);
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
         self.before_step.clone_from(&self.core.values);
-        // The model's do_step is all-or-nothing: on Err it has changed nothing.
         M::do_step(
             &mut self.core.values,
             t,
@@ -524,11 +578,20 @@ impl<M: Model> Instance<M> {
                  the arithmetic); nothing was changed"
             ));
         }
-        self.core.time = t + h;
-        for e in events {
-            self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
+        self.stepped(t + h);
+        if log_events {
+            for e in events {
+                self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
+            }
         }
         Ok(())
+    }
+
+    /// After a successful model step to `time`: the outputs are those of the new state.
+    #[inline]
+    fn stepped(&mut self, time: f64) {
+        self.core.time = time;
+        self.core.dirty = false;
     }
 }
 
