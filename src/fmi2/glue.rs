@@ -72,7 +72,8 @@ pub trait Model: 'static {
     /// Reads the inputs, parameters and state, never the outputs: the glue does not recompute
     /// them before the step (they may be stale after an input changed). On `Ok` the outputs must
     /// be those of the new state, as [`Model::update_outputs`] computes them: the glue does not
-    /// recompute them after the step either.
+    /// recompute them after the step either. All or nothing: on `Err` nothing was changed, and
+    /// no step may let a non-finite value out (refuse it instead).
     fn do_step(
         values: &mut Values,
         t: f64,
@@ -212,7 +213,6 @@ pub struct Instance<M: Model> {
     states: HashSet<usize>,
     /// The values before the step in progress, to undo a step with a non-finite result
     /// (kept allocated: no allocation per step).
-    before_step: Values,
     _model: std::marker::PhantomData<M>,
 }
 
@@ -555,29 +555,16 @@ impl<M: Model> Instance<M> {
         let log_events = self.category_on(LOG_EVENTS);
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
-        self.before_step.clone_from(&self.core.values);
         M::do_step(
             &mut self.core.values,
             t,
             h,
             if log_events { Some(&mut sink) } else { None },
         )?;
-        // Inputs beyond the range of f64 arithmetic (e.g. F = 1e308 N) can overflow the model
-        // to infinity, and the next step to NaN: refuse such a step and undo it, so that no
-        // non-finite value ever comes out of a step.
-        if let Some(slot) = self.core.values.real.iter().position(|x| !x.is_finite()) {
-            let x = self.core.values.real[slot];
-            std::mem::swap(&mut self.core.values, &mut self.before_step);
-            let name = M::INFO
-                .variables
-                .iter()
-                .find(|v| v.ty == VarType::Real && v.slot == slot)
-                .map_or("a variable", |v| v.name);
-            return Err(format!(
-                "a step from {t} by {h} would make {name} = {x} (the inputs exceed the range of \
-                 the arithmetic); nothing was changed"
-            ));
-        }
+        debug_assert!(
+            self.core.values.real.iter().all(|x| x.is_finite()),
+            "the model let an infinite value out of a step"
+        );
         self.stepped(t + h);
         if log_events {
             for e in events {
@@ -698,7 +685,6 @@ pub unsafe fn instantiate<M: Model>(
             fatal: false,
             core: fresh_core(M::INFO),
             states: HashSet::new(),
-            before_step: fresh_core(M::INFO).values,
             _model: std::marker::PhantomData,
         });
         let refuse = |inst: &Instance<M>, msg: String| {

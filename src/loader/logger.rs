@@ -35,6 +35,7 @@
 use std::collections::VecDeque;
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use crate::fmi2::types::{
@@ -87,6 +88,9 @@ struct Sink {
 pub struct CallbackEnvironment {
     callbacks: fmi2CallbackFunctions,
     sink: Mutex<Sink>,
+    /// Messages ever received (`first_seq + messages.len()` of the sink), readable without the
+    /// lock: the loader asks for it before every call into the FMU, and most calls log nothing.
+    received: AtomicU64,
 }
 
 // SAFETY: `callbacks` holds function pointers and a pointer to `self`; neither is mutated
@@ -109,6 +113,7 @@ impl CallbackEnvironment {
                 componentEnvironment: weak.as_ptr() as *mut c_void,
             },
             sink: Mutex::new(Sink::default()),
+            received: AtomicU64::new(0),
         })
     }
 
@@ -134,12 +139,12 @@ impl CallbackEnvironment {
             s.first_seq += 1;
         }
         s.messages.push_back(message);
+        self.received.fetch_add(1, Ordering::Release);
     }
 
     /// The sequence number the next message will get (use with [`Self::messages_since`]).
     pub fn next_seq(&self) -> u64 {
-        let s = self.sink();
-        s.first_seq + s.messages.len() as u64
+        self.received.load(Ordering::Acquire)
     }
 
     /// Messages with sequence number `>= seq` still in the sink.

@@ -42,11 +42,11 @@ fn sized(values: &Values) {
     assert!(values.real.len() == MODEL_INFO.n_real && values.boolean.len() == MODEL_INFO.n_boolean);
 }
 
-/// The forces that act on the car for the inputs set, after the optional clipping to the
-/// measured limits, and whether an input exceeds a limit.
-fn applied_inputs(values: &Values) -> (Inputs, bool) {
+/// The forces that act on the car at speed `v` for the inputs set, after the optional clipping
+/// to the measured limits, and whether an input exceeds a limit.
+fn applied_inputs(values: &Values, v: f64) -> (Inputs, bool) {
     let r = &values.real;
-    let (ft, fb, v) = (r[real::F_TRACTION], r[real::F_BRAKE], r[real::V]);
+    let (ft, fb) = (r[real::F_TRACTION], r[real::F_BRAKE]);
     let (ft_max, fb_max, p_max) = (
         r[real::F_TRACTION_MAX],
         r[real::F_BRAKE_MAX],
@@ -73,6 +73,40 @@ fn applied_inputs(values: &Values) -> (Inputs, bool) {
     )
 }
 
+/// The outputs other than the state, in the order of [`OUTPUT_SLOTS`], at speed `v` with the
+/// applied inputs `u`. The physics signs forces along +x; the outputs are the resistive forces
+/// of Eq. 2 to 4, positive when they oppose forward motion (F_slope positive uphill).
+fn outputs(p: &Params, u: &Inputs, v: f64) -> [f64; 7] {
+    let f = model::forces(p, u, v);
+    [
+        f.a,
+        0.0 - f.f_aero, // 0.0 - x: no -0.0 at standstill
+        0.0 - f.f_roll,
+        0.0 - f.f_slope,
+        u.f_traction,
+        u.f_brake,
+        u.f_traction * v,
+    ]
+}
+
+/// Where [`outputs`] go.
+const OUTPUT_SLOTS: [usize; 7] = [
+    real::A,
+    real::F_AERO,
+    real::F_ROLL,
+    real::F_SLOPE,
+    real::F_TRACTION_APPLIED,
+    real::F_BRAKE_APPLIED,
+    real::P_TRACTION,
+];
+
+fn write_outputs(values: &mut Values, out: &[f64; 7], exceeded: bool) {
+    for (slot, y) in OUTPUT_SLOTS.iter().zip(out) {
+        values.real[*slot] = *y;
+    }
+    values.boolean[boolean::LIMIT_EXCEEDED] = exceeded;
+}
+
 impl Model for VehicleBody {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
@@ -94,20 +128,9 @@ impl Model for VehicleBody {
     fn update_outputs(values: &mut Values) {
         sized(values);
         let p = params(&values.real);
-        let (u, exceeded) = applied_inputs(values);
-        let r = &mut values.real;
-        let v = r[real::V];
-        let f = model::forces(&p, &u, v);
-        // The physics signs forces along +x; the outputs are the resistive forces of Eq. 2 to 4,
-        // positive when they oppose forward motion (F_slope positive uphill).
-        r[real::A] = f.a;
-        r[real::F_AERO] = 0.0 - f.f_aero; // 0.0 - x: no -0.0 at standstill
-        r[real::F_ROLL] = 0.0 - f.f_roll;
-        r[real::F_SLOPE] = 0.0 - f.f_slope;
-        r[real::F_TRACTION_APPLIED] = u.f_traction;
-        r[real::F_BRAKE_APPLIED] = u.f_brake;
-        r[real::P_TRACTION] = u.f_traction * v;
-        values.boolean[boolean::LIMIT_EXCEEDED] = exceeded;
+        let v = values.real[real::V];
+        let (u, exceeded) = applied_inputs(values, v);
+        write_outputs(values, &outputs(&p, &u, v), exceeded);
     }
 
     fn do_step(
@@ -118,7 +141,7 @@ impl Model for VehicleBody {
     ) -> Result<(), String> {
         sized(values);
         let p = params(&values.real);
-        let (u, exceeded) = applied_inputs(values);
+        let (u, exceeded) = applied_inputs(values, values.real[real::V]);
         let before = State {
             x: values.real[real::X],
             v: values.real[real::V],
@@ -146,9 +169,21 @@ impl Model for VehicleBody {
                 ));
             }
         }
+        // All or nothing: the new state and outputs are computed before anything is written, and
+        // inputs beyond the range of f64 arithmetic (F = 1e308 N overflows v to infinity) are
+        // refused instead of letting a non-finite value out of the step.
+        let (u_after, exceeded_after) = applied_inputs(values, after.v);
+        let out = outputs(&p, &u_after, after.v);
+        if !(after.x.is_finite() && after.v.is_finite() && out.iter().all(|y| y.is_finite())) {
+            return Err(format!(
+                "a step from {t} by {h} would give x = {}, v = {} m/s and outputs {out:?}: the \
+                 inputs exceed the range of the arithmetic; nothing was changed",
+                after.x, after.v
+            ));
+        }
         values.real[real::X] = after.x;
         values.real[real::V] = after.v;
-        Self::update_outputs(values);
+        write_outputs(values, &out, exceeded_after);
         Ok(())
     }
 
@@ -187,7 +222,7 @@ fn input_column(slot: usize) -> usize {
 fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 3], String> {
     let r = &values.real;
     let p = params(r);
-    let (u, _) = applied_inputs(values);
+    let (u, _) = applied_inputs(values, r[real::V]);
     let v = r[real::V];
     let j = model::forces_jacobian(&p, &u, v).ok_or_else(|| {
         format!(
