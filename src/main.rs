@@ -20,8 +20,12 @@ struct Cli {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum PlatformArg {
+    /// Every platform this machine can build (linux64, and win64 when the Rust target and the
+    /// MinGW-w64 linker are installed); says which it left out and why.
+    Auto,
     Linux64,
     Win64,
+    /// linux64 and win64; fails at once, naming what to install, when one cannot be built.
     All,
 }
 
@@ -33,7 +37,7 @@ enum Command {
         #[arg(long, default_value_os_t = package::default_fmu_path())]
         out: PathBuf,
         /// Which platform binaries to put in the FMU.
-        #[arg(long, value_enum, default_value_t = PlatformArg::Linux64)]
+        #[arg(long, value_enum, default_value_t = PlatformArg::Auto)]
         platform: PlatformArg,
     },
     /// Verify the FMU against drive cycles: the paper's force demand beside its Table 2, and a
@@ -210,10 +214,22 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
         }
         Command::Package { out, platform } => {
             let platforms = match platform {
+                PlatformArg::Auto => {
+                    let (buildable, left_out) = package::buildable_platforms();
+                    for (p, missing) in &left_out {
+                        eprintln!(
+                            "note: {} left out: missing {}",
+                            p.folder,
+                            package::describe_missing(missing)
+                        );
+                    }
+                    buildable
+                }
                 PlatformArg::Linux64 => vec![package::LINUX64],
                 PlatformArg::Win64 => vec![package::WIN64],
-                PlatformArg::All => vec![package::LINUX64, package::WIN64],
+                PlatformArg::All => package::PLATFORMS.to_vec(),
             };
+            package::check_buildable(&platforms)?;
             let mut binaries = Vec::new();
             for p in platforms {
                 binaries.push((p, package::build_library(p)?));

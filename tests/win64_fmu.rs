@@ -702,43 +702,22 @@ fn scenario_bits_match_linux64() {
         report.push_str(&d.text);
         report.push('\n');
     }
-    if !diffs.is_empty() {
-        report.push_str(
-            "cause: the transcendental functions (exp, expm1, log, log1p, atan, sin/cos) come from \
-             the platform's C math library: glibc on linux64, mingw-w64's libmingwex (expm1, \
-             log1p, x87 fsincos) and msvcrt.dll (exp, log, atan; Wine's own under Wine) on win64; \
-             they round differently in the last bit or two.\n",
-        );
-    }
     std::fs::write(scratch().join("bit-identity.txt"), &report).unwrap();
     eprint!("{report}");
-    // Not libm rounding but a real discrepancy: a time, a flag, or a value far apart.
-    let hard: Vec<_> = diffs
-        .iter()
-        .filter(|d| d.name == "t" || d.ulp.is_none_or(|u| u > MAX_LIBM_ULP))
-        .map(|d| d.text.as_str())
-        .collect();
+    // The physics takes its transcendental functions from the pure-Rust libm crate, not the
+    // platform's C library (glibc on linux64, mingw-w64's libmingwex and msvcrt.dll on win64,
+    // which round differently in the last bits), so the platforms must agree bit for bit.
     assert!(
-        hard.is_empty(),
-        "{} differs from linux64 beyond libm rounding ({MAX_LIBM_ULP} ulp):\n{}",
+        diffs.is_empty(),
+        "{} differs from linux64 in {} values (worst {worst} ulp), see above: some arithmetic \
+         comes from the platform's C math library again",
         platform(),
-        hard.join("\n")
-    );
-    let strict = std::env::var("VEHICLE_BODY_BIT_IDENTICAL").is_ok_and(|v| v == "1");
-    assert!(
-        !strict || diffs.is_empty(),
-        "VEHICLE_BODY_BIT_IDENTICAL=1 and {} values differ from linux64 (see above)",
         diffs.len()
     );
 }
 
-/// Differences up to this many units in the last place are the platforms' libm rounding
-/// (seen: at most 4 ulp after the scenario's 36 steps); more is a bug.
-const MAX_LIBM_ULP: u64 = 64;
-
 /// One `name=bits` pair that differs between the platforms.
 struct Diff {
-    name: String,
     /// Distance in units in the last place, for two finite reals of the same sign.
     ulp: Option<u64>,
     text: String,
@@ -755,7 +734,6 @@ impl Diff {
                 let same_sign = fx.is_sign_negative() == fy.is_sign_negative();
                 let ulp = (same_sign && fx.is_finite() && fy.is_finite()).then(|| x.abs_diff(y));
                 Diff {
-                    name: name.to_string(),
                     ulp,
                     text: format!(
                         "  step {step:2} {name:<18} linux64 {fx:<22e} {p} {fy:<22e} {}",
@@ -764,7 +742,6 @@ impl Diff {
                 }
             }
             _ => Diff {
-                name: name.to_string(),
                 ulp: None,
                 text: format!(
                     "  step {step:2} {name}: linux64 {}, {p} {}",
