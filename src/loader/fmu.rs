@@ -300,11 +300,10 @@ pub fn file_uri(path: &Path) -> String {
     uri
 }
 
-#[cfg(test)]
+#[cfg(all(test, unix))]
 mod tests {
     use super::*;
 
-    #[cfg(unix)]
     #[test]
     fn file_uri_encodes() {
         assert_eq!(
