@@ -17,31 +17,10 @@ use vehicle_body::package;
 use vehicle_body::verify::driver::{self, Driver, DriverConfig, ModelPlant, Trace};
 use vehicle_body::verify::fmu_plant::{self, FmuPlant};
 
-/// The platform of this build.
-pub fn platform() -> package::Platform {
-    if cfg!(windows) {
-        package::WIN64
-    } else {
-        package::LINUX64
-    }
-}
-
-/// The cdylib cargo built for this bench run (release profile): next to the bench executable
-/// (in `deps/`) or one level up.
-pub fn library() -> PathBuf {
-    let exe = std::env::current_exe().expect("current_exe");
-    let deps = exe
-        .parent()
-        .expect("bench executable has a parent directory");
-    let name = platform().cargo_name;
-    for dir in [deps, deps.parent().unwrap_or(deps)] {
-        let lib = dir.join(name);
-        if lib.exists() {
-            return lib;
-        }
-    }
-    panic!("{name} not found next to {}", exe.display());
-}
+// The platform and the cdylib of this build: the same lookup as the integration tests'.
+#[path = "../../tests/common/mod.rs"]
+mod test_common;
+pub use test_common::{library, platform};
 
 /// Where the packaging benchmark and [`fmu`] write their FMUs.
 pub fn out_dir() -> PathBuf {
