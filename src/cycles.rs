@@ -506,6 +506,36 @@ impl Cycle {
         v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
     }
 
+    /// [`Cycle::speed_at`] for lookups that mostly move forward in time, as a closed loop's do:
+    /// the search starts at `*hint` (the interval of the previous lookup) and walks, so each
+    /// lookup costs O(1) instead of a binary search; a lookup before the hint falls back to the
+    /// binary search. The value is the same, bit for bit.
+    pub fn speed_at_near(&self, t: f64, hint: &mut usize) -> f64 {
+        let (ts, vs) = (&self.time_s, &self.speed_mps);
+        if t.is_nan() {
+            return f64::NAN;
+        }
+        if t <= ts[0] {
+            return vs[0];
+        }
+        let last = ts.len() - 1;
+        if t >= ts[last] {
+            return vs[last];
+        }
+        // The first index with ts[j] > t, in 1 ..= last (ts[last] > t ends the walk).
+        let mut j = (*hint).clamp(1, last);
+        if ts[j - 1] > t {
+            j = ts.partition_point(|&x| x <= t);
+        } else {
+            while ts[j] <= t {
+                j += 1;
+            }
+        }
+        *hint = j;
+        let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
+        v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+    }
+
     /// The cycle's statistics; see [`CycleStats`] for the definitions.
     pub fn stats(&self) -> CycleStats {
         CycleStats::of(self)
@@ -906,6 +936,22 @@ fn phases(ts: &[f64], vs: &[f64], labels: &[String]) -> Vec<PhaseStats> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn speed_at_near_is_speed_at() {
+        let c = Cycle::builtin("udds").unwrap();
+        let mut hint = 0;
+        // Forward with a 0.01 s step, then backwards jumps, then past both ends.
+        let mut times: Vec<f64> = (0..137_000).map(|k| k as f64 * 0.01).collect();
+        times.extend([500.5, 3.2, 1368.99, -1.0, 2000.0, 0.0, 700.25]);
+        for t in times {
+            assert_eq!(
+                c.speed_at_near(t, &mut hint).to_bits(),
+                c.speed_at(t).to_bits(),
+                "t = {t}"
+            );
+        }
+    }
 
     #[test]
     fn builtins_parse() {

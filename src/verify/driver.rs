@@ -225,6 +225,8 @@ pub struct Driver {
     /// The actuator limits.
     pub limits: Limits,
     integral: f64,
+    /// Where in the cycle the last lookup was ([`Cycle::speed_at_near`]).
+    cursor: usize,
 }
 
 impl Driver {
@@ -236,6 +238,7 @@ impl Driver {
             theta,
             limits,
             integral: 0.0,
+            cursor: 0,
         }
     }
 
@@ -247,7 +250,12 @@ impl Driver {
     /// The demand model's force to go from `v0` to `v1` (cycle speeds, m/s) in `h` seconds.
     pub fn feedforward(&self, v0: f64, v1: f64, h: f64) -> f64 {
         let p = &self.params;
-        let (sin, cos) = self.theta.sin_cos();
+        // Exactly (0, 1) on a flat road, without the trigonometry.
+        let (sin, cos) = if self.theta == 0.0 {
+            (0.0, 1.0)
+        } else {
+            self.theta.sin_cos()
+        };
         let accel = (v1 - v0) / h;
         let aero = p.drag_k() * (v0 * v0 + v0 * v1 + v1 * v1) / 3.0;
         p.m * accel + p.cr * p.m * p.g * cos.max(0.0) + p.m * p.g * sin + aero
@@ -255,7 +263,8 @@ impl Driver {
 
     /// The command for the step `[t, t + h]` given the measured speed `v` at `t`.
     pub fn command(&mut self, cycle: &Cycle, t: f64, h: f64, v: f64) -> Command {
-        let (v0, v1) = (cycle.speed_at(t), cycle.speed_at(t + h));
+        let v0 = cycle.speed_at_near(t, &mut self.cursor);
+        let v1 = cycle.speed_at_near(t + h, &mut self.cursor);
         let lim = self.limits;
         if v0 == 0.0 && v1 == 0.0 && v.abs() < 1e-6 {
             self.integral = 0.0;
@@ -394,6 +403,7 @@ pub fn run<P: Plant>(
     let (start, end) = (cycle.start_s(), cycle.end_s());
     let n = grid_len(start, end, h);
     trace.reset(n + 1);
+    let mut cursor = 0;
     for k in 0..n {
         let t = grid_time(start, end, h, n, k);
         let dt = grid_time(start, end, h, n, k + 1) - t;
@@ -401,7 +411,7 @@ pub fn run<P: Plant>(
         let cmd = driver.command(cycle, t, dt, v);
         plant.set_inputs(cmd.f_traction, cmd.f_brake)?;
         let out = plant.outputs()?;
-        trace.push(t, cycle.speed_at(t), out, cmd);
+        trace.push(t, cycle.speed_at_near(t, &mut cursor), out, cmd);
         plant.step(t, dt)?;
     }
     let out = plant.outputs()?;

@@ -42,6 +42,28 @@ fn mtime(p: &Path) -> Option<SystemTime> {
     std::fs::metadata(p).and_then(|m| m.modified()).ok()
 }
 
+/// The platforms whose binaries the FMU at `fmu` carries (none if it cannot be read).
+fn carried_platforms(fmu: &Path) -> Vec<package::Platform> {
+    let Ok(file) = std::fs::File::open(fmu) else {
+        return Vec::new();
+    };
+    let Ok(zip) = zip::ZipArchive::new(file) else {
+        return Vec::new();
+    };
+    let names: Vec<String> = zip
+        .file_names()
+        .filter_map(|n| n.ok().map(|n| n.into_owned()))
+        .collect();
+    package::PLATFORMS
+        .into_iter()
+        .filter(|p| {
+            names
+                .iter()
+                .any(|n| n.starts_with(&format!("binaries/{}/", p.folder)))
+        })
+        .collect()
+}
+
 /// Why `fmu` needs packaging from `lib` and `xml`, or `None` if it is fresh.
 pub fn stale_reason(fmu: &Path, lib: &Path, xml: &Path) -> Option<String> {
     let Some(f) = mtime(fmu) else {
@@ -72,7 +94,15 @@ pub fn ensure_fresh(fmu: &Path) -> Result<Packaging, PackageError> {
     match stale_reason(fmu, &lib, &xml) {
         None => Ok(Packaging::UpToDate),
         Some(why) => {
-            package::write_fmu(fmu, &[(platform, lib)])?;
+            // Keep the FMU's other platforms: rebuild those it carried (win64 after `package`),
+            // so that verifying never strips a binary from it.
+            let mut binaries = vec![(platform, lib)];
+            for other in carried_platforms(fmu) {
+                if other != platform && package::check_buildable(&[other]).is_ok() {
+                    binaries.push((other, package::build_library(other)?));
+                }
+            }
+            package::write_fmu(fmu, &binaries)?;
             Ok(Packaging::Packaged(why))
         }
     }
