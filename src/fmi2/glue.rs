@@ -785,7 +785,6 @@ pub unsafe fn set_debug_logging<M: Model>(
                         })?;
                     idx.push(i);
                 }
-                inst.logging_on = on || inst.categories.iter().any(|c| *c) && !idx.is_empty();
                 if idx.is_empty() {
                     inst.logging_on = on;
                     inst.categories.iter_mut().for_each(|c| *c = on);
