@@ -21,15 +21,15 @@ use std::time::Duration;
 
 use criterion::measurement::Measurement;
 use criterion::{BatchSize, Criterion, Throughput};
-use vehicle_body::cycles::Cycle;
-use vehicle_body::demand::{self, Limits};
-use vehicle_body::fmi2::types::{fmi2Status, fmi2True};
-use vehicle_body::model::{self, Inputs, Params, State};
-use vehicle_body::package;
+use drive_cycles::Cycle;
+use fmi2_sys::{fmi2Status, fmi2True};
+use vehicle_physics::Limits;
+use vehicle_physics::{self as model, Inputs, Params, State};
+use vehicle_verify::demand;
 
 use support::LoaderPlant;
 use support::integrators::{self, METHODS, STEPS};
-use vehicle_body::verify::driver::Trace;
+use vehicle_verify::driver::Trace;
 
 /// The per-step scenario of `physics` and `cosim`: 1000 N of traction from 20 m/s, 10 ms steps.
 /// The car settles at its terminal speed (about 44 m/s): the common "driving" branch (tanh) of
@@ -59,7 +59,7 @@ fn verify_cycles(cycles: &[Cycle], p: &Params, limits: &Limits) -> usize {
     let mut pass = 0;
     for cycle in cycles {
         let s = demand::summarize(cycle, p, 0.0);
-        pass += limits.check(&s).pass as usize;
+        pass += demand::check(limits, &s).pass as usize;
     }
     pass
 }
@@ -150,7 +150,7 @@ fn cosim<M: Measurement>(c: &mut Criterion<M>) {
 
 fn closed_loop<M: Measurement>(c: &mut Criterion<M>) {
     let cycle = udds();
-    let fmu = vehicle_body::loader::Fmu::open(support::fmu()).expect("open the FMU");
+    let fmu = fmi2_loader::Fmu::open(support::fmu()).expect("open the FMU");
     let mut trace = Trace::default();
     let mut g = c.benchmark_group("closed_loop");
     g.warm_up_time(Duration::from_millis(500))
@@ -237,7 +237,11 @@ fn package_group<M: Measurement>(c: &mut Criterion<M>) {
     g.bench_function("write_fmu", |b| {
         b.iter_batched(
             || (),
-            |()| package::write_fmu(&out, &[(support::platform(), lib.clone())]).unwrap(),
+            |()| {
+                support::test_common::source()
+                    .write_fmu(&out, &[(support::platform(), lib.clone())])
+                    .unwrap()
+            },
             BatchSize::PerIteration,
         )
     });
@@ -274,7 +278,7 @@ fn callgrind(workload: &str) {
         }
         "closed_loop_10ms" => {
             let cycle = udds();
-            let fmu = vehicle_body::loader::Fmu::open(support::fmu()).expect("open the FMU");
+            let fmu = fmi2_loader::Fmu::open(support::fmu()).expect("open the FMU");
             let mut trace = Trace::default();
             for _ in 0..n {
                 sink += support::closed_loop_fmu(&fmu, &cycle, H, &mut trace);

@@ -22,17 +22,17 @@ mod common;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::ptr::{null, null_mut};
 
-use vehicle_body::cycles::Cycle;
-use vehicle_body::demand;
-use vehicle_body::fmi2::glue::{Core, Phase};
-use vehicle_body::fmi2::state;
-use vehicle_body::fmi2::types::*;
-use vehicle_body::loader::{
+use drive_cycles::Cycle;
+use fmi2_export::glue::{Core, Phase};
+use fmi2_export::state;
+use fmi2_loader::{
     CallbackEnvironment, Causality, Error, Fmi2Functions, Fmu, Instance, LogMessage, Value,
     Variability, VariableType,
 };
-use vehicle_body::model::{self, Inputs, Params, State};
-use vehicle_body::vehicle::MODEL_INFO;
+use fmi2_sys::*;
+use vehicle_body::MODEL_INFO;
+use vehicle_physics::{self as model, Inputs, Params, State};
+use vehicle_verify::demand;
 
 // ------------------------------------------------------------------------------------------
 // Harness
@@ -659,8 +659,8 @@ fn refused_calls_may_fill_the_output_cache() {
         let outputs: Vec<usize> = MODEL_INFO
             .variables
             .iter()
-            .filter(|v| v.causality == vehicle_body::fmi2::table::Causality::Output)
-            .filter(|v| v.ty == vehicle_body::fmi2::table::VarType::Real)
+            .filter(|v| v.causality == fmi2_export::table::Causality::Output)
+            .filter(|v| v.ty == fmi2_export::table::VariableType::Real)
             .map(|v| v.slot)
             .collect();
         let strip = |c: &Core| {
@@ -2384,7 +2384,7 @@ fn sealed_states_with_values_the_fmu_would_refuse_are_refused() {
         // Real slots are in model-description order of the Real variables.
         md.model_variables
             .iter()
-            .filter(|v| v.variable_type() == vehicle_body::loader::VariableType::Real)
+            .filter(|v| v.variable_type() == fmi2_loader::VariableType::Real)
             .position(|v| v.name == name)
             .unwrap()
     };

@@ -1,7 +1,7 @@
 //! The packaged FMU loads through our loader and follows the closed-form solution.
 mod common;
 
-use vehicle_body::loader::Fmu;
+use fmi2_loader::Fmu;
 
 #[test]
 fn packaged_fmu_runs_through_the_loader() {

@@ -3,9 +3,9 @@
 //! nonlinear FMU.
 mod common;
 
-use vehicle_body::linearize::{linearize, operating_point};
-use vehicle_body::loader::{Fmu, Instance, VariableType};
-use vehicle_body::model::Params;
+use fmi2_loader::{Fmu, Instance, VariableType};
+use vehicle_linearize::{linearize, operating_point};
+use vehicle_physics::Params;
 
 const INPUTS: [&str; 3] = ["F_traction", "F_brake", "theta"];
 const OUTPUTS: [&str; 9] = [

@@ -10,13 +10,13 @@
 #[path = "common/robust.rs"]
 mod robust;
 
+use fmi2_sys::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use robust::*;
 use std::cell::RefCell;
 use std::ffi::{CString, c_char};
 use std::time::{Duration, Instant};
-use vehicle_body::fmi2::types::*;
-use vehicle_body::vehicle::fmi2_exports as fmu;
+use vehicle_body::fmi2_exports as fmu;
 
 fn long() -> bool {
     std::env::var("VB_LONG_TESTS").is_ok_and(|v| v == "1")
@@ -125,10 +125,10 @@ fn random_call_sequences_follow_the_reference_model() {
 /// The hard-coded reference table agrees with the variable table built from the XML.
 #[test]
 fn reference_table_is_the_model_description() {
-    use vehicle_body::fmi2::table::{Causality, VarType, Variability};
-    let info = &vehicle_body::vehicle::MODEL_INFO;
+    use fmi2_export::table::{Causality, Variability, VariableType};
+    let info = &vehicle_body::MODEL_INFO;
     for var in &REALS {
-        let spec = info.lookup(VarType::Real, var.vr).expect(var.name);
+        let spec = info.lookup(VariableType::Real, var.vr).expect(var.name);
         assert_eq!(spec.name, var.name);
         let kind = match (spec.causality, spec.variability) {
             (Causality::Input, _) => Kind::Input,

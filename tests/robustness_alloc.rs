@@ -8,14 +8,14 @@
 #[path = "common/robust.rs"]
 mod robust;
 
+use fmi2_sys::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use robust::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::{CString, c_char};
 use std::time::Instant;
-use vehicle_body::fmi2::types::*;
-use vehicle_body::vehicle::fmi2_exports as fmu;
+use vehicle_body::fmi2_exports as fmu;
 
 struct Counting;
 

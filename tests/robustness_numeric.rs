@@ -9,12 +9,12 @@
 #[path = "common/robust.rs"]
 mod robust;
 
+use fmi2_sys::*;
 use robust::*;
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
-use vehicle_body::fmi2::types::*;
-use vehicle_body::model::{self, Energy, Inputs, Params, State};
-use vehicle_body::vehicle::fmi2_exports as fmu;
+use vehicle_body::fmi2_exports as fmu;
+use vehicle_physics::{self as model, Energy, Inputs, Params, State};
 
 fn long() -> bool {
     std::env::var("VB_LONG_TESTS").is_ok_and(|v| v == "1")

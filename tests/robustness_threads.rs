@@ -3,10 +3,10 @@
 //! thread. Each instance has its own mass, so a mix-up between instances would show.
 mod common;
 
+use drive_cycles::Cycle;
+use fmi2_loader::Fmu;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use vehicle_body::cycles::Cycle;
-use vehicle_body::loader::Fmu;
-use vehicle_body::verify::{self, fmu_plant};
+use vehicle_verify::{self as verify, fmu_plant};
 
 const INSTANCES: usize = 64;
 const THREADS: usize = 8;

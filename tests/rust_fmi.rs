@@ -11,14 +11,14 @@ mod common;
 use std::io::{Read, Write};
 use std::str::FromStr;
 
+use drive_cycles::Cycle;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::{Fmi2Error, schema};
 use fmi::traits::FmiImport;
-use vehicle_body::cycles::Cycle;
-use vehicle_body::demand;
-use vehicle_body::loader::{self, Fmu, VariableKind};
-use vehicle_body::model::Params;
+use fmi2_loader::{self as loader, Fmu, VariableKind};
+use vehicle_physics::Params;
+use vehicle_verify::demand;
 
 /// The UDDS force demand per 1 s interval (the demand of the sample ending it), flat road.
 fn udds_forces() -> Vec<(f64, f64)> {
@@ -197,7 +197,7 @@ fn fmu_states_cross_between_the_importers() {
     );
     let in_vrs = names_to_vrs(md, &["F_traction", "F_brake"]);
     let mut t = b
-        .get_real_status(vehicle_body::fmi2::types::fmi2StatusKind::fmi2LastSuccessfulTime)
+        .get_real_status(fmi2_sys::fmi2StatusKind::fmi2LastSuccessfulTime)
         .unwrap();
     let mut resumed = Vec::new();
     for &(traction, brake) in &forces[half..] {
@@ -304,7 +304,7 @@ fn initial(i: loader::Initial) -> schema::Initial {
 /// loader's parser, and what the README documents.
 #[test]
 fn fmi_schema_parses_our_model_description() {
-    let source = vehicle_body::vehicle::MODEL_DESCRIPTION_XML;
+    let source = vehicle_body::MODEL_DESCRIPTION_XML;
     let theirs = schema::Fmi2ModelDescription::from_str(source).expect("fmi-schema parses it");
     let import: Fmi2Import = fmi::import::from_path(common::fmu()).unwrap();
     let packaged = import.model_description();
@@ -477,7 +477,7 @@ fn fmi_schema_parses_our_model_description() {
     );
 
     // Model structure: same outputs and initial unknowns with the same dependencies.
-    let deps = |u: &loader::model_description::Unknown| -> (u32, Vec<u32>) {
+    let deps = |u: &fmi2_schema::Unknown| -> (u32, Vec<u32>) {
         (
             u.index as u32,
             u.dependencies

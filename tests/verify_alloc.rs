@@ -6,10 +6,10 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use vehicle_body::cycles::Cycle;
-use vehicle_body::loader::Fmu;
-use vehicle_body::verify::driver::{self, Driver, DriverConfig, ModelPlant, Trace};
-use vehicle_body::verify::fmu_plant::{self, FmuPlant};
+use drive_cycles::Cycle;
+use fmi2_loader::Fmu;
+use vehicle_verify::driver::{self, Driver, DriverConfig, ModelPlant, Trace};
+use vehicle_verify::fmu_plant::{self, FmuPlant};
 
 struct Counting;
 

@@ -1,12 +1,12 @@
 //! The closed loop through the packaged FMU, and the driver on the physics directly.
 mod common;
 
-use vehicle_body::cycles::Cycle;
-use vehicle_body::demand::Limits;
-use vehicle_body::loader::Fmu;
-use vehicle_body::model::Params;
-use vehicle_body::verify::driver::{self, Binding, Driver, DriverConfig, ModelPlant, Trace};
-use vehicle_body::verify::{self, epa, fmu_plant};
+use drive_cycles::Cycle;
+use fmi2_loader::Fmu;
+use vehicle_physics::Limits;
+use vehicle_physics::Params;
+use vehicle_verify::driver::{self, Binding, Driver, DriverConfig, ModelPlant, Trace};
+use vehicle_verify::{self as verify, epa, fmu_plant};
 
 fn fmu() -> Fmu {
     Fmu::open(common::fmu()).expect("open the packaged FMU")

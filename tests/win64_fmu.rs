@@ -14,12 +14,12 @@
 //! comparison needs the former: without it the win64 run says so and does not compare.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+use fmi2_loader::{self as loader, CallbackEnvironment, Error, Fmu, FmuState, StepOutcome};
+use fmi2_sys::*;
+use fmu_package::PLATFORMS;
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
-use vehicle_body::fmi2::types::*;
-use vehicle_body::loader::{self, CallbackEnvironment, Error, Fmu, FmuState, StepOutcome};
-use vehicle_body::package::PLATFORMS;
-use vehicle_body::vehicle::MODEL_INFO;
+use vehicle_body::MODEL_INFO;
 
 // ---------------------------------------------------------------------------------------------
 // Opening the FMU.
@@ -155,7 +155,7 @@ fn all_reals(i: &mut loader::Instance) -> Vec<u64> {
     let vrs: Vec<_> = MODEL_INFO
         .variables
         .iter()
-        .filter(|v| v.ty == vehicle_body::fmi2::table::VarType::Real)
+        .filter(|v| v.ty == fmi2_export::table::VariableType::Real)
         .map(|v| v.value_reference)
         .collect();
     i.get_real(&vrs)

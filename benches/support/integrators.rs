@@ -12,7 +12,7 @@
 //! around zero with an amplitude of about `(F_b / m) h`; RK4's stages straddle zero and it
 //! settles into a creep forward of the same order, brake fully on.
 
-use vehicle_body::model::{self, Inputs, Params, State};
+use vehicle_physics::{self as model, Inputs, Params, State};
 
 /// A step of the integrated ODE.
 pub type Stepper = fn(&Params, &Inputs, State, f64) -> State;

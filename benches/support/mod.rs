@@ -9,17 +9,16 @@ pub mod integrators;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use vehicle_body::cycles::Cycle;
-use vehicle_body::demand::Limits;
-use vehicle_body::loader::{Fmu, Instance, VariableType};
-use vehicle_body::model::{Inputs, Params, State};
-use vehicle_body::package;
-use vehicle_body::verify::driver::{self, Driver, DriverConfig, ModelPlant, Trace};
-use vehicle_body::verify::fmu_plant::{self, FmuPlant};
+use drive_cycles::Cycle;
+use fmi2_loader::{Fmu, Instance, VariableType};
+use vehicle_physics::Limits;
+use vehicle_physics::{Inputs, Params, State};
+use vehicle_verify::driver::{self, Driver, DriverConfig, ModelPlant, Trace};
+use vehicle_verify::fmu_plant::{self, FmuPlant};
 
 // The platform and the cdylib of this build: the same lookup as the integration tests'.
 #[path = "../../tests/common/mod.rs"]
-mod test_common;
+pub mod test_common;
 pub use test_common::{library, platform};
 
 /// Where the packaging benchmark and [`fmu`] write their FMUs.
@@ -31,12 +30,14 @@ pub fn out_dir() -> PathBuf {
         .join("bench-fmus")
 }
 
-/// `VehicleBody.fmu`, packaged once per run from [`library`] with `vehicle_body::package`.
+/// `VehicleBody.fmu`, packaged once per run from [`library`] with `fmu_package`.
 pub fn fmu() -> &'static Path {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
     FMU.get_or_init(|| {
         let out = out_dir().join("VehicleBody.fmu");
-        package::write_fmu(&out, &[(platform(), library())]).expect("package the FMU");
+        test_common::source()
+            .write_fmu(&out, &[(platform(), library())])
+            .expect("package the FMU");
         out
     })
 }

@@ -2,17 +2,22 @@
 //! compiled (so `cargo test` alone tests the current code, no separate packaging step).
 #![allow(dead_code)]
 
+use fmu_package::{FmuSource, Platform};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use vehicle_body::package;
 
 /// The platform of the test build.
-pub fn platform() -> package::Platform {
+pub fn platform() -> Platform {
     if cfg!(windows) {
-        package::WIN64
+        fmu_package::WIN64
     } else {
-        package::LINUX64
+        fmu_package::LINUX64
     }
+}
+
+/// The VehicleBody package of this checkout (the root of the workspace).
+pub fn source() -> FmuSource {
+    FmuSource::new(env!("CARGO_MANIFEST_DIR"), ".", "vehicle-body")
 }
 
 /// The cdylib cargo built for this test run: next to the test executable (in `deps/`) or one
@@ -22,9 +27,9 @@ pub fn library() -> PathBuf {
     let deps = exe
         .parent()
         .expect("test executable has a parent directory");
-    let name = platform().cargo_name;
+    let name = platform().cargo_file_name(&source().lib_name);
     for dir in [deps, deps.parent().unwrap_or(deps)] {
-        let lib = dir.join(name);
+        let lib = dir.join(&name);
         if lib.exists() {
             return lib;
         }
@@ -40,7 +45,9 @@ pub fn fmu() -> &'static Path {
         let stem = exe.file_stem().unwrap().to_string_lossy().into_owned();
         let dir = exe.parent().unwrap().join("test-fmus");
         let out = dir.join(format!("{stem}.fmu"));
-        package::write_fmu(&out, &[(platform(), library())]).expect("package the FMU");
+        source()
+            .write_fmu(&out, &[(platform(), library())])
+            .expect("package the FMU");
         out
     })
 }

@@ -9,15 +9,15 @@
 //! references, min/max and set rules are spelled out here again on purpose.
 #![allow(dead_code)]
 
+use fmi2_sys::*;
 use proptest::prelude::*;
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
-use vehicle_body::fmi2::types::*;
-use vehicle_body::model::{self, Inputs, Params, State};
-use vehicle_body::vehicle::fmi2_exports as fmu;
+use vehicle_body::fmi2_exports as fmu;
+use vehicle_physics::{self as model, Inputs, Params, State};
 
 pub const GUID: &str = "{8c4e810f-3df3-4a00-8276-176fa3c9f001}";
 /// The log categories of the model description.
@@ -40,7 +40,7 @@ pub const fmi2Discard: fmi2Status = fmi2Status::fmi2Discard;
 #[allow(non_upper_case_globals)]
 pub const fmi2Error: fmi2Status = fmi2Status::fmi2Error;
 /// The glue's bound on array lengths (README: huge `nvr` is refused).
-pub const MAX_NVR: usize = vehicle_body::fmi2::glue::MAX_NVR;
+pub const MAX_NVR: usize = fmi2_export::glue::MAX_NVR;
 
 // ------------------------------------------------------------------------------------------
 // Logger
@@ -565,15 +565,15 @@ pub fn fnv1a(data: &[u8]) -> u64 {
 
 /// The slot of Real value reference `vr` in the serialized array.
 pub fn real_slot(vr: u32) -> usize {
-    vehicle_body::vehicle::MODEL_INFO
-        .lookup(vehicle_body::fmi2::table::VarType::Real, vr)
+    vehicle_body::MODEL_INFO
+        .lookup(fmi2_export::table::VariableType::Real, vr)
         .unwrap()
         .slot
 }
 
 pub fn boolean_slot(vr: u32) -> usize {
-    vehicle_body::vehicle::MODEL_INFO
-        .lookup(vehicle_body::fmi2::table::VarType::Boolean, vr)
+    vehicle_body::MODEL_INFO
+        .lookup(fmi2_export::table::VariableType::Boolean, vr)
         .unwrap()
         .slot
 }

@@ -1,0 +1,489 @@
+//! The drive-cycle reader and its statistics.
+//!
+//! The statistics are checked against `cycles/README.md`, to the digits it prints; every figure
+//! asserted here is also looked up in the README's text, so a typo in this file cannot pass.
+
+use std::path::PathBuf;
+
+use drive_cycles::{Cycle, CycleError, Problem, SpeedUnit};
+
+fn manifest(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// A file of the repository (the shipped cycles are at its top level, `cycles/`).
+fn repo(rel: &str) -> PathBuf {
+    manifest("../..").join(rel)
+}
+
+fn readme() -> String {
+    std::fs::read_to_string(repo("cycles/README.md")).unwrap()
+}
+
+/// `x` rounds to `printed` at the number of decimals `printed` shows, and `printed` is in the
+/// README.
+fn assert_printed(what: &str, x: f64, printed: &str, readme: &str) {
+    assert!(
+        readme.contains(printed),
+        "{what}: {printed} is not in cycles/README.md"
+    );
+    let decimals = printed.split('.').nth(1).map_or(0, str::len);
+    let p: f64 = printed.parse().unwrap();
+    let half_ulp = 0.5 * 10f64.powi(-(decimals as i32));
+    assert!(
+        (x - p).abs() <= half_ulp * (1.0 + 1e-9),
+        "{what}: {x} does not round to {printed}"
+    );
+}
+
+struct Row {
+    name: &'static str,
+    duration_s: &'static str,
+    distance_km: &'static str,
+    max_kmh: &'static str,
+    mean_kmh: &'static str,
+    stops: usize,
+    samples: usize,
+}
+
+/// The README's "Statistics that any correct reading of these files reproduces" table.
+const README_TABLE: [Row; 3] = [
+    Row {
+        name: "udds",
+        duration_s: "1369",
+        distance_km: "11.9902",
+        max_kmh: "91.25",
+        mean_kmh: "31.53",
+        stops: 17,
+        samples: 1370,
+    },
+    Row {
+        name: "hwfet",
+        duration_s: "765",
+        distance_km: "16.5065",
+        max_kmh: "96.40",
+        mean_kmh: "77.68",
+        stops: 1,
+        samples: 766,
+    },
+    Row {
+        name: "wltc_class2",
+        duration_s: "1800",
+        distance_km: "22.6491",
+        max_kmh: "123.10",
+        mean_kmh: "45.30",
+        stops: 8,
+        samples: 1801,
+    },
+];
+
+#[test]
+fn the_three_cycles_reproduce_the_readme_table() {
+    let readme = readme();
+    for row in &README_TABLE {
+        let c = Cycle::builtin(row.name).unwrap();
+        let s = c.stats();
+        let what = |q: &str| format!("{} {q}", row.name);
+        assert_eq!(s.samples, row.samples, "{}", what("rows"));
+        assert_printed(&what("duration"), s.duration_s, row.duration_s, &readme);
+        assert_printed(&what("distance"), s.distance_km(), row.distance_km, &readme);
+        assert_printed(&what("max speed"), s.max_speed_kmh(), row.max_kmh, &readme);
+        assert_printed(
+            &what("mean speed"),
+            s.mean_speed_kmh(),
+            row.mean_kmh,
+            &readme,
+        );
+        assert_eq!(s.stops, row.stops, "{}", what("stops"));
+    }
+    assert!(readme.contains("| stops (transitions v > 0 to v = 0) | 17 | 1 | 8 |"));
+}
+
+#[test]
+fn the_embedded_cycles_are_the_files_in_cycles() {
+    for name in ["udds", "hwfet", "wltc_class2"] {
+        let from_file = Cycle::from_csv_path(repo(&format!("cycles/{name}.csv"))).unwrap();
+        let builtin = Cycle::builtin(name).unwrap();
+        assert_eq!(from_file, builtin, "{name}");
+        assert_eq!(builtin.name(), name);
+    }
+}
+
+#[test]
+fn the_published_figures_in_miles_are_borne_out() {
+    // README "published" column: 7.45 mi / 10.26 mi, 56.7 / 59.9 mph, 19.6 / 48.3 mph.
+    let readme = readme();
+    const MILE_M: f64 = 1609.344;
+    for (name, miles, max_mph, mean_mph) in [
+        ("udds", "7.45", "56.7", "19.6"),
+        ("hwfet", "10.26", "59.9", "48.3"),
+    ] {
+        let s = Cycle::builtin(name).unwrap().stats();
+        assert_printed(name, s.distance_m / MILE_M, miles, &readme);
+        assert_printed(name, s.max_speed_mps / 0.44704, max_mph, &readme);
+        assert_printed(name, s.mean_speed_mps / 0.44704, mean_mph, &readme);
+    }
+    // WLTC: 81536.9 km/h·s ÷ 3600, the sum of the phase checksums.
+    let s = Cycle::builtin("wltc_class2").unwrap().stats();
+    assert_printed("wltc km/h·s", s.distance_m * 3.6, "81536.9", &readme);
+    let checksum: f64 = s.phases.iter().map(|p| p.checksum_kmh).sum();
+    assert_printed("wltc checksum", checksum, "81536.9", &readme);
+}
+
+#[test]
+fn wltc_phases_reproduce_the_readme() {
+    let readme = readme();
+    let s = Cycle::builtin("wltc_class2").unwrap().stats();
+    // (name, [start, end] s, distance km, max km/h, checksum), from the README.
+    let expected = [
+        ("low", 0.0, 589.0, "3.1006", "51.4", "11162.2"),
+        ("medium", 589.0, 1022.0, "4.7373", "74.7", "17054.3"),
+        ("high", 1022.0, 1477.0, "6.7918", "85.2", "24450.6"),
+        ("extra_high", 1477.0, 1800.0, "8.0194", "123.1", "28869.8"),
+    ];
+    assert_eq!(s.phases.len(), 4);
+    for (p, (name, start, end, km, vmax, checksum)) in s.phases.iter().zip(expected) {
+        assert_eq!(p.name, name);
+        assert!(readme.contains(&format!("[{start},{end}]")), "{name} span");
+        assert_eq!(
+            (p.start_s, p.end_s, p.duration_s),
+            (start, end, end - start)
+        );
+        assert_printed(name, p.distance_km(), km, &readme);
+        assert_printed(name, p.max_speed_kmh(), vmax, &readme);
+        assert_printed(name, p.checksum_kmh, checksum, &readme);
+    }
+    let total: f64 = s.phases.iter().map(|p| p.distance_m).sum();
+    assert!((total - s.distance_m).abs() < 1e-6);
+    assert_eq!(s.phase("high").unwrap().name, "high");
+}
+
+#[test]
+fn moving_time_idle_time_and_accelerations_are_consistent() {
+    for c in Cycle::builtins() {
+        let s = c.stats();
+        let (t, v) = (c.time_s(), c.speed_mps());
+        // Independent: idle = time spent in intervals that are zero at both ends.
+        let idle: f64 = (1..t.len())
+            .filter(|&i| v[i - 1] == 0.0 && v[i] == 0.0)
+            .map(|i| t[i] - t[i - 1])
+            .sum();
+        assert_eq!(s.idle_time_s, idle, "{}", c.name());
+        assert_eq!(s.moving_time_s + s.idle_time_s, s.duration_s);
+        assert!(s.mean_moving_speed_mps > s.mean_speed_mps);
+        let slopes = (1..t.len()).map(|i| (v[i] - v[i - 1]) / (t[i] - t[i - 1]));
+        let amax = slopes.clone().fold(f64::MIN, f64::max);
+        let amin = slopes.fold(f64::MAX, f64::min);
+        assert_eq!(s.max_accel_mps2, amax);
+        assert_eq!(s.max_decel_mps2, -amin);
+        // 1 Hz schedules: the steepest EPA step is 3.3 mph/s; WLTC class 2: 3.5 km/h/s and −4 km/h/s.
+        assert!(s.max_accel_mps2 < 1.5 && s.max_decel_mps2 < 1.5);
+    }
+    let w = Cycle::builtin("wltc_class2").unwrap().stats();
+    assert!(
+        (w.max_accel_mps2 - 3.5 / 3.6).abs() < 1e-12,
+        "{}",
+        w.max_accel_mps2 * 3.6
+    );
+    assert!(
+        (w.max_decel_mps2 - 4.0 / 3.6).abs() < 1e-12,
+        "{}",
+        w.max_decel_mps2 * 3.6
+    );
+}
+
+#[test]
+fn epa_cycles_read_the_same_from_mph_alone() {
+    for name in ["udds", "hwfet"] {
+        let text = std::fs::read_to_string(repo(&format!("cycles/{name}.csv"))).unwrap();
+        let mph_only: String = text
+            .lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{},{}\n", f[0], f[2])
+            })
+            .collect();
+        let a = Cycle::from_csv_str(name, &mph_only).unwrap();
+        let b = Cycle::builtin(name).unwrap();
+        assert_eq!(a.source_unit(), SpeedUnit::Mph);
+        assert_eq!(b.source_unit(), SpeedUnit::Kmh);
+        for (x, y) in a.speed_mps().iter().zip(b.speed_mps()) {
+            // kmh is mph × 1.609344 printed to 7 decimals: at most 5e-8 km/h apart.
+            assert!((x - y).abs() * 3.6 <= 5.1e-8, "{name}: {x} vs {y}");
+        }
+        let (sa, sb) = (a.stats(), b.stats());
+        assert!((sa.distance_m - sb.distance_m).abs() < 1e-3);
+        assert_eq!(sa.stops, sb.stops);
+    }
+}
+
+#[test]
+fn speed_column_preference_is_kmh_then_mps_then_mph() {
+    let c = Cycle::from_csv_str(
+        "p",
+        "time_s,speed_mph,speed_mps,speed_kmh\n0,0,0,0\n1,1,0.44704,1.609344\n",
+    )
+    .unwrap();
+    assert_eq!(c.source_unit(), SpeedUnit::Kmh);
+    assert_eq!(c.speed_mps()[1], 1.609344 / 3.6);
+    let c = Cycle::from_csv_path(manifest("tests/data/crlf_bom.csv")).unwrap();
+    assert_eq!(c.source_unit(), SpeedUnit::Mps);
+    assert_eq!(c.name(), "crlf_bom");
+    assert_eq!(c.time_s(), &[0.0, 1.0, 2.0]);
+    assert_eq!(c.speed_mps(), &[0.0, 0.89408, 0.0]);
+}
+
+#[test]
+fn phase_of_an_interval_is_that_of_its_end_sample() {
+    let c = Cycle::from_csv_str(
+        "ph",
+        "time_s,speed_mps,phase\n0,0,a\n1,2,a\n2,0,a\n3,4,b\n4,0,b\n5,0,a\n",
+    )
+    .unwrap();
+    let s = c.stats();
+    let spans: Vec<_> = s
+        .phases
+        .iter()
+        .map(|p| {
+            (
+                p.name.as_str(),
+                p.start_s,
+                p.end_s,
+                p.distance_m,
+                p.max_speed_mps,
+            )
+        })
+        .collect();
+    assert_eq!(
+        spans,
+        [
+            ("a", 0.0, 2.0, 2.0, 2.0),
+            ("b", 2.0, 4.0, 4.0, 4.0),
+            ("a", 4.0, 5.0, 0.0, 0.0)
+        ]
+    );
+    assert_eq!(s.stops, 2);
+}
+
+// ---------------------------------------------------------------- malformed files
+
+/// The error's full message for a text given to `from_csv_str` as `cycles/x.csv`.
+fn refuse(text: &str) -> (String, Problem) {
+    match Cycle::from_csv_str("cycles/x.csv", text) {
+        Ok(c) => panic!("accepted: {c:?}"),
+        Err(e) => (
+            e.to_string(),
+            e.problem().cloned().expect("a parse problem"),
+        ),
+    }
+}
+
+#[test]
+fn non_numeric_speed_names_file_line_and_value() {
+    let e = Cycle::from_csv_path(manifest("tests/data/bad_speed.csv")).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.ends_with("tests/data/bad_speed.csv:17: speed_kmh is \"abc\", not a number"),
+        "{msg}"
+    );
+    assert_eq!(e.line(), Some(17));
+    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n1,abc\n");
+    assert_eq!(msg, "cycles/x.csv:3: speed_kmh is \"abc\", not a number");
+    assert!(matches!(
+        p,
+        Problem::NotANumber {
+            column: "speed_kmh",
+            ..
+        }
+    ));
+}
+
+#[test]
+fn non_numeric_and_non_finite_time() {
+    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n1s,3\n");
+    assert_eq!(msg, "cycles/x.csv:3: time_s is \"1s\", not a number");
+    let (msg, p) = refuse("time_s,speed_kmh\n0,0\ninf,3\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:3: time_s is \"inf\", not a finite number"
+    );
+    assert!(matches!(
+        p,
+        Problem::NotFinite {
+            column: "time_s",
+            ..
+        }
+    ));
+    let (msg, _) = refuse("time_s,speed_mps\n0,0\n1,NaN\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:3: speed_mps is \"NaN\", not a finite number"
+    );
+}
+
+#[test]
+fn missing_values() {
+    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n1,\n");
+    assert_eq!(msg, "cycles/x.csv:3: speed_kmh is missing (empty field)");
+    assert_eq!(
+        p,
+        Problem::Missing {
+            column: "speed_kmh"
+        }
+    );
+    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n ,1\n");
+    assert_eq!(msg, "cycles/x.csv:3: time_s is missing (empty field)");
+    let (msg, _) = refuse("time_s,speed_kmh,phase\n0,0,low\n1,1,\n");
+    assert_eq!(msg, "cycles/x.csv:3: phase is missing (empty field)");
+}
+
+#[test]
+fn negative_speed() {
+    let (msg, p) = refuse("time_s,speed_mph\n0,0\n1,2\n2,-0.5\n");
+    assert_eq!(msg, "cycles/x.csv:4: speed_mph is -0.5, a negative speed");
+    assert!(matches!(p, Problem::NegativeSpeed { .. }));
+    // -0 is zero, not negative.
+    let c = Cycle::from_csv_str("z", "time_s,speed_kmh\n0,-0\n1,0\n").unwrap();
+    assert!(c.speed_mps()[0].is_sign_positive());
+}
+
+#[test]
+fn time_must_strictly_increase() {
+    let e = Cycle::from_csv_path(manifest("tests/data/not_increasing.csv")).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.ends_with(
+            "tests/data/not_increasing.csv:5: time_s is 2, not after the previous sample's 2 (time must strictly increase)"
+        ),
+        "{msg}"
+    );
+    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n2,1\n1.5,0\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:4: time_s is 1.5, not after the previous sample's 2 (time must strictly increase)"
+    );
+    assert_eq!(
+        p,
+        Problem::TimeNotIncreasing {
+            value: 1.5,
+            previous: 2.0
+        }
+    );
+}
+
+#[test]
+fn ragged_rows() {
+    let (msg, p) = refuse("time_s,speed_kmh,speed_mph\n0,0,0\n1,1.609344\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:3: 2 fields, but the header has 3 columns"
+    );
+    assert_eq!(
+        p,
+        Problem::Ragged {
+            expected: 3,
+            got: 2
+        }
+    );
+    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n1,1,\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:3: 3 fields, but the header has 2 columns"
+    );
+    // A wrong field count is reported as such, even if a field is also bad.
+    let (msg, _) = refuse("time_s,speed_kmh\n0,0\nabc\n");
+    assert_eq!(msg, "cycles/x.csv:3: 1 field, but the header has 2 columns");
+}
+
+#[test]
+fn unknown_columns_say_what_exists_and_what_is_accepted() {
+    let (msg, p) = refuse("time_s,speed_kph\n0,0\n1,1\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:1: unknown column \"speed_kph\" (columns found: time_s, speed_kph; \
+         accepted: time_s, speed_kmh, speed_mps, speed_mph, phase)"
+    );
+    assert!(matches!(p, Problem::UnknownColumns { .. }));
+    let (msg, _) = refuse("t,v,phase\n0,0,a\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:1: unknown columns \"t\", \"v\" (columns found: t, v, phase; \
+         accepted: time_s, speed_kmh, speed_mps, speed_mph, phase)"
+    );
+}
+
+#[test]
+fn missing_columns() {
+    let (msg, _) = refuse("speed_kmh,phase\n0,a\n1,a\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:1: no time_s column (columns found: speed_kmh, phase; \
+         accepted: time_s, speed_kmh, speed_mps, speed_mph, phase)"
+    );
+    let (msg, p) = refuse("time_s,phase\n0,a\n1,a\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:1: no speed column (columns found: time_s, phase; \
+         accepted speed columns: speed_kmh, speed_mps, speed_mph)"
+    );
+    assert!(matches!(p, Problem::NoSpeedColumn { .. }));
+    let (msg, _) = refuse("time_s,speed_kmh,time_s\n0,0,0\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:1: column \"time_s\" appears more than once"
+    );
+}
+
+#[test]
+fn empty_files_and_too_few_rows() {
+    for text in ["", "\n\n", "   \r\n"] {
+        let (msg, p) = refuse(text);
+        assert_eq!(
+            msg,
+            "cycles/x.csv:1: the file is empty; expected a header line such as `time_s,speed_kmh`"
+        );
+        assert_eq!(p, Problem::Empty);
+    }
+    let (msg, _) = refuse("time_s,speed_kmh\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:1: the header is not followed by any data row"
+    );
+    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:2: only one sample; a cycle needs at least two"
+    );
+}
+
+#[test]
+fn blank_line_between_rows() {
+    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n\n1,0\n");
+    assert_eq!(msg, "cycles/x.csv:3: blank line between data rows");
+    assert_eq!(p, Problem::BlankLine);
+}
+
+#[test]
+fn contradicting_speed_columns() {
+    // km/h labelled as mph: 50 "mph" next to 50 km/h.
+    let (msg, p) = refuse("time_s,speed_kmh,speed_mph\n0,0,0\n1,50,50\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:3: speed_kmh is 50 but speed_mph is 50 (= 80.467 km/h); \
+         the speed columns must agree within 0.2 km/h"
+    );
+    assert!(matches!(p, Problem::SpeedsDisagree { .. }));
+    // Independent rounding to 0.1 of both columns is accepted: 31.2 mph = 50.211 km/h.
+    assert!(Cycle::from_csv_str("ok", "time_s,speed_kmh,speed_mph\n0,0,0\n1,50.2,31.2\n").is_ok());
+}
+
+#[test]
+fn unreadable_file() {
+    let e = Cycle::from_csv_path("tests/data/no_such_file.csv").unwrap_err();
+    assert!(matches!(e, CycleError::Io { .. }));
+    assert!(
+        e.to_string()
+            .starts_with("tests/data/no_such_file.csv: cannot read: "),
+        "{e}"
+    );
+}

@@ -1,0 +1,189 @@
+//! Serialized FMU states: a versioned, length- and checksum-protected byte format.
+//!
+//! ```text
+//! offset  size  field
+//! 0       8     magic "FMI2CORE"
+//! 8       4     format version (u32 LE)
+//! 12      4     GUID length g (u32 LE)
+//! 16      g     GUID of the model description (a state of another FMU is refused)
+//! 16+g    8     payload length p (u64 LE)
+//! 24+g    p     payload: phase u8, time f64, start time f64, stop defined u8, stop f64,
+//!               dirty u8, n_real u32, reals f64 x n_real, n_boolean u32, booleans u8 x n
+//! 24+g+p  8     FNV-1a 64 checksum of all bytes before it (u64 LE)
+//! ```
+//! All numbers little-endian; reals bit-exact.
+
+use crate::glue::{Core, Phase, Values};
+use crate::table::ModelInfo;
+
+const MAGIC: &[u8; 8] = b"FMI2CORE";
+/// Bump when the layout changes; older states are then refused with a clear message.
+pub const FORMAT_VERSION: u32 = 1;
+
+fn fnv1a(data: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in data {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn payload_len(core: &Core) -> usize {
+    1 + 8 + 8 + 1 + 8 + 1 + 4 + 8 * core.values.real.len() + 4 + core.values.boolean.len()
+}
+
+/// The number of bytes [`serialize`] writes for `core` of the model `info`.
+pub fn serialized_len(info: &ModelInfo, core: &Core) -> usize {
+    8 + 4 + 4 + info.guid.len() + 8 + payload_len(core) + 8
+}
+
+/// `core` as bytes.
+pub fn serialize(info: &ModelInfo, core: &Core) -> Vec<u8> {
+    let mut out = Vec::with_capacity(serialized_len(info, core));
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(info.guid.len() as u32).to_le_bytes());
+    out.extend_from_slice(info.guid.as_bytes());
+    out.extend_from_slice(&(payload_len(core) as u64).to_le_bytes());
+    out.push(core.phase as u8);
+    out.extend_from_slice(&core.time.to_le_bytes());
+    out.extend_from_slice(&core.start_time.to_le_bytes());
+    out.push(core.stop_time.is_some() as u8);
+    out.extend_from_slice(&core.stop_time.unwrap_or(0.0).to_le_bytes());
+    out.push(core.dirty as u8);
+    out.extend_from_slice(&(core.values.real.len() as u32).to_le_bytes());
+    for r in &core.values.real {
+        out.extend_from_slice(&r.to_le_bytes());
+    }
+    out.extend_from_slice(&(core.values.boolean.len() as u32).to_le_bytes());
+    out.extend(core.values.boolean.iter().map(|b| *b as u8));
+    let sum = fnv1a(&out);
+    out.extend_from_slice(&sum.to_le_bytes());
+    debug_assert_eq!(out.len(), serialized_len(info, core));
+    out
+}
+
+struct Reader<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], String> {
+        let end = self.pos.checked_add(n).filter(|e| *e <= self.data.len());
+        let Some(end) = end else {
+            return Err(format!(
+                "serialized state is truncated: {} bytes, {what} needs {} more",
+                self.data.len(),
+                (self.pos + n).saturating_sub(self.data.len())
+            ));
+        };
+        let s = &self.data[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn u8(&mut self, what: &str) -> Result<u8, String> {
+        Ok(self.take(1, what)?[0])
+    }
+    fn u32(&mut self, what: &str) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4, what)?.try_into().unwrap()))
+    }
+    fn u64(&mut self, what: &str) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8, what)?.try_into().unwrap()))
+    }
+    fn f64(&mut self, what: &str) -> Result<f64, String> {
+        Ok(f64::from_bits(self.u64(what)?))
+    }
+    fn flag(&mut self, what: &str) -> Result<bool, String> {
+        match self.u8(what)? {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(format!(
+                "serialized state is corrupt: {what} is {b}, not 0 or 1"
+            )),
+        }
+    }
+}
+
+/// Bytes back into a state of the model `info`, or why they are not one.
+pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<Core, String> {
+    let mut r = Reader { data, pos: 0 };
+    if r.take(8, "the magic number")? != MAGIC {
+        return Err("these bytes are not a serialized FMU state of this FMU (bad magic)".into());
+    }
+    let version = r.u32("the format version")?;
+    if version != FORMAT_VERSION {
+        return Err(format!(
+            "serialized state has format version {version}; this FMU reads version {FORMAT_VERSION}"
+        ));
+    }
+    let glen = r.u32("the GUID length")? as usize;
+    let guid = r.take(glen, "the GUID")?;
+    if guid != info.guid.as_bytes() {
+        return Err(format!(
+            "serialized state belongs to FMU {:?}, not {}",
+            String::from_utf8_lossy(guid),
+            info.guid
+        ));
+    }
+    let plen = r.u64("the payload length")?;
+    let expected_total = (r.pos as u64)
+        .checked_add(plen)
+        .and_then(|n| n.checked_add(8));
+    if expected_total != Some(data.len() as u64) {
+        return Err(format!(
+            "serialized state is {} bytes, but its header announces {}",
+            data.len(),
+            expected_total.map_or("more than can exist".into(), |n| n.to_string())
+        ));
+    }
+    let body_end = data.len() - 8;
+    let sum = u64::from_le_bytes(data[body_end..].try_into().unwrap());
+    if fnv1a(&data[..body_end]) != sum {
+        return Err("serialized state is corrupt (checksum mismatch)".into());
+    }
+    let phase_byte = r.u8("the phase")?;
+    let phase = Phase::from_u8(phase_byte)
+        .ok_or_else(|| format!("serialized state is corrupt: phase {phase_byte}"))?;
+    let time = r.f64("the time")?;
+    let start_time = r.f64("the start time")?;
+    let stop_defined = r.flag("the stop-time flag")?;
+    let stop = r.f64("the stop time")?;
+    let dirty = r.flag("the dirty flag")?;
+    let n_real = r.u32("the number of Reals")? as usize;
+    if n_real != info.n_real {
+        return Err(format!(
+            "serialized state has {n_real} Real values; this FMU has {}",
+            info.n_real
+        ));
+    }
+    let mut real = Vec::with_capacity(n_real);
+    for _ in 0..n_real {
+        real.push(r.f64("a Real value")?);
+    }
+    let n_boolean = r.u32("the number of Booleans")? as usize;
+    if n_boolean != info.n_boolean {
+        return Err(format!(
+            "serialized state has {n_boolean} Boolean values; this FMU has {}",
+            info.n_boolean
+        ));
+    }
+    let mut boolean = Vec::with_capacity(n_boolean);
+    for _ in 0..n_boolean {
+        boolean.push(r.flag("a Boolean value")?);
+    }
+    if r.pos != body_end {
+        return Err(
+            "serialized state is corrupt: payload length does not match its content".into(),
+        );
+    }
+    Ok(Core {
+        phase,
+        time,
+        start_time,
+        stop_time: stop_defined.then_some(stop),
+        dirty,
+        values: Values { real, boolean },
+    })
+}

@@ -1,0 +1,117 @@
+//! The variable table: what the glue knows about a model.
+//!
+//! `build.rs` generates one [`ModelInfo`] from `modelDescription/modelDescription.xml`; the glue
+//! checks every get/set against it (type, causality, variability, min/max) and stores values in
+//! typed arrays indexed by [`VarSpec::slot`].
+
+pub use fmi2_schema::{Causality, Initial, Variability, VariableType};
+
+/// A start value as declared in the XML.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    Real(f64),
+    /// Integer and Enumeration.
+    Integer(i32),
+    Boolean(bool),
+    String(&'static str),
+}
+
+/// One `ScalarVariable`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VarSpec {
+    pub name: &'static str,
+    pub value_reference: u32,
+    pub ty: VariableType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Initial,
+    pub start: Option<Start>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub unit: Option<&'static str>,
+    /// Index into the storage array of `ty`.
+    pub slot: usize,
+}
+
+impl VarSpec {
+    /// May the importer set this variable? `initialized`: past fmi2ExitInitializationMode.
+    /// `Err` says why not.
+    pub fn settable(&self, initialized: bool) -> Result<(), &'static str> {
+        match (self.causality, self.variability) {
+            (Causality::Input, _) => Ok(()),
+            (Causality::Parameter, Variability::Tunable) => Ok(()),
+            (Causality::Parameter, Variability::Fixed) if !initialized => Ok(()),
+            (Causality::Parameter, Variability::Fixed) => Err(
+                "it is a fixed parameter and the FMU is initialized (set it before fmi2ExitInitializationMode, or call fmi2Reset)",
+            ),
+            (Causality::Output, _) => Err("it is an output"),
+            (Causality::CalculatedParameter, _) => Err("it is a calculated parameter"),
+            (Causality::Local, _) => Err("it is a local variable"),
+            (Causality::Independent, _) => Err("it is the independent variable"),
+            (_, Variability::Constant) => Err("it is a constant"),
+            _ => Err("its causality and variability do not allow it"),
+        }
+    }
+}
+
+/// The whole table plus the identifiers of the model description.
+#[derive(Debug)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    pub model_identifier: &'static str,
+    pub guid: &'static str,
+    pub log_categories: &'static [&'static str],
+    pub variables: &'static [VarSpec],
+    /// `real_by_vr[vr]` is the position in `variables` of the Real variable with that value
+    /// reference, or `u16::MAX`; likewise for the other types.
+    pub real_by_vr: &'static [u16],
+    pub integer_by_vr: &'static [u16],
+    pub boolean_by_vr: &'static [u16],
+    pub string_by_vr: &'static [u16],
+    pub n_real: usize,
+    pub n_integer: usize,
+    pub n_boolean: usize,
+    pub n_string: usize,
+}
+
+impl ModelInfo {
+    /// The variable of type `ty` with value reference `vr`.
+    #[inline]
+    pub fn lookup(&self, ty: VariableType, vr: u32) -> Option<&'static VarSpec> {
+        let by_vr = match ty {
+            VariableType::Real => self.real_by_vr,
+            VariableType::Integer | VariableType::Enumeration => self.integer_by_vr,
+            VariableType::Boolean => self.boolean_by_vr,
+            VariableType::String => self.string_by_vr,
+        };
+        let pos = *by_vr.get(vr as usize)?;
+        self.variables.get(pos as usize)
+    }
+
+    /// The variable called `name`.
+    pub fn by_name(&self, name: &str) -> Option<&'static VarSpec> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// Start values of every Real slot (NaN for variables without a start value).
+    pub fn real_starts(&self) -> Vec<f64> {
+        let mut out = vec![f64::NAN; self.n_real];
+        for v in self.variables {
+            if let Some(Start::Real(s)) = v.start {
+                out[v.slot] = s;
+            }
+        }
+        out
+    }
+
+    /// Start values of every Boolean slot (false where none is declared).
+    pub fn boolean_starts(&self) -> Vec<bool> {
+        let mut out = vec![false; self.n_boolean];
+        for v in self.variables {
+            if let Some(Start::Boolean(s)) = v.start {
+                out[v.slot] = s;
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,140 @@
+//! The loader's error types.
+//!
+//! - [`LoadError`]: opening an FMU (archive, model description, shared library, symbols).
+//! - [`ModelDescriptionError`] (from `fmi2-schema`): what is wrong in `modelDescription.xml`.
+//! - [`FmiError`]: an FMI function returned a status worse than `fmi2Warning`, with the log
+//!   lines the FMU emitted during that call.
+//! - [`Error`]: everything an [`Instance`](super::Instance) method can fail with.
+
+use std::fmt;
+use std::path::PathBuf;
+
+use fmi2_schema::{ModelDescriptionError, VariableType};
+use fmi2_sys::fmi2Status;
+
+use crate::logger::LogMessage;
+
+/// Opening an FMU failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path} is not a valid FMU (zip) archive: {source}")]
+    Zip {
+        path: PathBuf,
+        source: zip::result::ZipError,
+    },
+    #[error("the FMU has no modelDescription.xml at {0}")]
+    MissingModelDescription(PathBuf),
+    #[error("modelDescription.xml is not valid UTF-8")]
+    NotUtf8,
+    #[error("invalid modelDescription.xml: {0}")]
+    ModelDescription(#[from] ModelDescriptionError),
+    #[error("the FMU does not implement FMI 2.0 Co-Simulation (no <CoSimulation> element)")]
+    NotCoSimulation,
+    #[error("this importer has no FMI 2.0 platform folder for {os}/{arch}")]
+    UnsupportedPlatform {
+        os: &'static str,
+        arch: &'static str,
+    },
+    #[error("the FMU has no binary for this platform: {0} does not exist")]
+    MissingBinary(PathBuf),
+    #[error("cannot load the shared library {path}: {source}")]
+    Library {
+        path: PathBuf,
+        source: libloading::Error,
+    },
+    #[error("the shared library {path} lacks the FMI 2.0 function(s) {}", .symbols.join(", "))]
+    MissingSymbols {
+        path: PathBuf,
+        symbols: Vec<&'static str>,
+    },
+}
+
+/// An FMI function returned `fmi2Discard`, `fmi2Error`, `fmi2Fatal` or (where not expected)
+/// `fmi2Pending`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub struct FmiError {
+    /// The C name, e.g. `"fmi2DoStep"`.
+    pub function: &'static str,
+    pub status: fmi2Status,
+    /// What the FMU logged during the failing call.
+    pub log: Vec<LogMessage>,
+}
+
+impl fmt::Display for FmiError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} returned {}", self.function, self.status.name())?;
+        write_log(f, &self.log)
+    }
+}
+
+fn write_log(f: &mut fmt::Formatter<'_>, log: &[LogMessage]) -> fmt::Result {
+    for m in log {
+        write!(f, "\n  {m}")?;
+    }
+    Ok(())
+}
+
+struct LogLines<'a>(&'a [LogMessage]);
+
+impl fmt::Display for LogLines<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write_log(f, self.0)
+    }
+}
+
+/// Everything an instance operation can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    #[error(transparent)]
+    Fmi(#[from] FmiError),
+    #[error("fmi2Instantiate returned NULL for instance \"{instance_name}\"{}", LogLines(.log))]
+    InstantiateFailed {
+        instance_name: String,
+        log: Vec<LogMessage>,
+    },
+    #[error("the FMU can be instantiated only once per process and already has a live instance")]
+    AlreadyInstantiated,
+    #[error("an earlier call returned fmi2Fatal: no further calls into this FMU are allowed")]
+    FatalEarlier,
+    #[error("no variable named \"{0}\"")]
+    UnknownVariable(String),
+    #[error("variable \"{name}\" is of type {actual}, not {expected}")]
+    TypeMismatch {
+        name: String,
+        expected: VariableType,
+        actual: VariableType,
+    },
+    #[error("{function}: {values} values for {references} value references")]
+    LengthMismatch {
+        function: &'static str,
+        references: usize,
+        values: usize,
+    },
+    #[error("the string {0:?} contains a NUL byte and cannot be passed to C")]
+    Nul(String),
+    #[error("{function} reported success but returned a NULL {what}")]
+    NullFromFmu {
+        function: &'static str,
+        what: &'static str,
+    },
+    #[error("the FMU state belongs to another instance")]
+    ForeignState,
+}
+
+impl Error {
+    /// The FMU's log lines attached to this error, if any.
+    pub fn log(&self) -> &[LogMessage] {
+        match self {
+            Error::Fmi(e) => &e.log,
+            Error::InstantiateFailed { log, .. } => log,
+            _ => &[],
+        }
+    }
+}

@@ -1,0 +1,314 @@
+//! Opening an FMU: unzip, parse `modelDescription.xml`, load the platform's shared library and
+//! resolve its functions.
+
+use std::ffi::{CStr, c_char};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use super::error::{Error, LoadError};
+use super::functions::Fmi2Functions;
+use super::instance::Instance;
+use fmi2_schema::ModelDescription;
+
+/// The FMI 2.0 platform folder under `binaries/` for the platform this crate is built for, or
+/// `None` where the standard has none or the logger's ABI argument (see
+/// [`logger`](super::logger)) has not been made.
+pub fn platform_folder() -> Option<&'static str> {
+    if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
+        Some("linux64")
+    } else if cfg!(all(target_os = "windows", target_arch = "x86_64")) {
+        Some("win64")
+    } else if cfg!(all(
+        target_os = "macos",
+        any(target_arch = "x86_64", target_arch = "aarch64")
+    )) {
+        Some("darwin64")
+    } else {
+        None
+    }
+}
+
+/// The file name of the shared library of `model_identifier` on this platform.
+pub fn library_file_name(model_identifier: &str) -> String {
+    let ext = if cfg!(windows) {
+        "dll"
+    } else if cfg!(target_os = "macos") {
+        "dylib"
+    } else {
+        "so"
+    };
+    format!("{model_identifier}.{ext}")
+}
+
+/// The loaded library, shared (`Arc`) by the [`Fmu`] and all its instances so it outlives
+/// every instance: fields drop in order, so the library is unloaded before the extracted
+/// directory is removed (Windows cannot delete a loaded DLL).
+pub(crate) struct Library {
+    pub(crate) functions: Fmi2Functions,
+    /// Set once any call returned `fmi2Fatal`: the standard then forbids every further call
+    /// into any instance of the FMU, even `fmi2FreeInstance`; the library is then never
+    /// unloaded (instances are leaked and may still reference its code).
+    pub(crate) fatal: AtomicBool,
+    /// Live instances, for `canBeInstantiatedOnlyOncePerProcess`.
+    pub(crate) live_instances: AtomicUsize,
+    lib: Option<libloading::Library>,
+    _dir: Option<tempfile::TempDir>,
+}
+
+impl Drop for Library {
+    fn drop(&mut self) {
+        if self.fatal.load(Ordering::SeqCst) {
+            if let Some(lib) = self.lib.take() {
+                std::mem::forget(lib);
+            }
+        }
+    }
+}
+
+impl Library {
+    pub(crate) fn is_fatal(&self) -> bool {
+        self.fatal.load(Ordering::SeqCst)
+    }
+}
+
+/// An opened FMU: its model description and loaded binary.
+///
+/// Loading an FMU runs native code (the library's initialisers, then its FMI functions). This
+/// API is safe in the sense that it upholds the FMI 2.0 contract on the importer's side; it
+/// cannot protect against an FMU that itself breaks the standard or has memory errors.
+pub struct Fmu {
+    pub(crate) lib: Arc<Library>,
+    pub(crate) md: Arc<ModelDescription>,
+    root: PathBuf,
+    binary: PathBuf,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("model_name", &self.md.model_name)
+            .field("root", &self.root)
+            .field("binary", &self.binary)
+            .finish()
+    }
+}
+
+impl Fmu {
+    /// Opens a `.fmu` archive: extracts it into a temporary directory (removed when the `Fmu`
+    /// and all its instances are dropped), parses `modelDescription.xml` and loads
+    /// `binaries/<platform>/<modelIdentifier>.<so|dll|dylib>` of the Co-Simulation interface.
+    pub fn open(path: impl AsRef<Path>) -> Result<Fmu, LoadError> {
+        let path = path.as_ref();
+        let io = |source| LoadError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut archive =
+            zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(|source| {
+                LoadError::Zip {
+                    path: path.to_owned(),
+                    source,
+                }
+            })?;
+        let dir = tempfile::Builder::new()
+            .prefix("fmu-")
+            .tempdir()
+            .map_err(io)?;
+        archive
+            .extract(dir.path())
+            .map_err(|source| LoadError::Zip {
+                path: path.to_owned(),
+                source,
+            })?;
+        let root = dir.path().to_owned();
+        Fmu::load(root, Some(dir))
+    }
+
+    /// Opens an already extracted FMU directory (not removed on drop).
+    pub fn from_directory(dir: impl AsRef<Path>) -> Result<Fmu, LoadError> {
+        let dir = dir.as_ref();
+        let root = std::path::absolute(dir).map_err(|source| LoadError::Io {
+            path: dir.to_owned(),
+            source,
+        })?;
+        Fmu::load(root, None)
+    }
+
+    fn load(root: PathBuf, tempdir: Option<tempfile::TempDir>) -> Result<Fmu, LoadError> {
+        let md_path = root.join("modelDescription.xml");
+        let bytes = match std::fs::read(&md_path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(LoadError::MissingModelDescription(md_path));
+            }
+            Err(source) => {
+                return Err(LoadError::Io {
+                    path: md_path,
+                    source,
+                });
+            }
+        };
+        let text = String::from_utf8(bytes).map_err(|_| LoadError::NotUtf8)?;
+        let md = ModelDescription::from_xml(text.trim_start_matches('\u{feff}'))?;
+        let identifier = md
+            .co_simulation_identifier()
+            .ok_or(LoadError::NotCoSimulation)?;
+        let folder = platform_folder().ok_or(LoadError::UnsupportedPlatform {
+            os: std::env::consts::OS,
+            arch: std::env::consts::ARCH,
+        })?;
+        let binary = root
+            .join("binaries")
+            .join(folder)
+            .join(library_file_name(identifier));
+        if !binary.is_file() {
+            return Err(LoadError::MissingBinary(binary));
+        }
+        // SAFETY: loading runs the library's initialisers: trusting the FMU's native code is
+        // inherent in importing an FMU (see the type's documentation).
+        let lib = unsafe { open_library(&binary) }.map_err(|source| LoadError::Library {
+            path: binary.clone(),
+            source,
+        })?;
+        // SAFETY: an FMI 2.0 binary exports these names with the standard's signatures.
+        let functions = unsafe { Fmi2Functions::resolve(&lib, &binary) }?;
+        Ok(Fmu {
+            lib: Arc::new(Library {
+                functions,
+                fatal: AtomicBool::new(false),
+                live_instances: AtomicUsize::new(0),
+                lib: Some(lib),
+                _dir: tempdir,
+            }),
+            md: Arc::new(md),
+            root,
+            binary,
+        })
+    }
+
+    pub fn model_description(&self) -> &ModelDescription {
+        &self.md
+    }
+
+    /// The directory the FMU was extracted to.
+    pub fn directory(&self) -> &Path {
+        &self.root
+    }
+
+    /// The loaded shared library's path.
+    pub fn binary_path(&self) -> &Path {
+        &self.binary
+    }
+
+    /// The `file:` URI of the `resources` directory, as passed to `fmi2Instantiate`.
+    pub fn resource_uri(&self) -> String {
+        file_uri(&self.root.join("resources"))
+    }
+
+    /// The resolved FMI functions, for conformance tests that call any function in any state
+    /// with raw arguments. The reference borrows the `Fmu`, which keeps the library loaded;
+    /// a copied-out pointer must not be called after the `Fmu` and its instances are dropped.
+    pub fn functions(&self) -> &Fmi2Functions {
+        &self.lib.functions
+    }
+
+    /// `fmi2GetVersion()`; `""` if it returns NULL.
+    pub fn get_version(&self) -> String {
+        // SAFETY: takes no arguments and returns NULL or a static NUL-terminated string.
+        unsafe { static_c_string((self.lib.functions.fmi2GetVersion)()) }
+    }
+
+    /// `fmi2GetTypesPlatform()`; `""` if it returns NULL.
+    pub fn get_types_platform(&self) -> String {
+        // SAFETY: as for `get_version`.
+        unsafe { static_c_string((self.lib.functions.fmi2GetTypesPlatform)()) }
+    }
+
+    /// A Co-Simulation instance, not visible (batch mode).
+    pub fn instantiate(&self, instance_name: &str, logging_on: bool) -> Result<Instance, Error> {
+        Instance::new(self, instance_name, false, logging_on)
+    }
+
+    /// A Co-Simulation instance with the `visible` flag.
+    pub fn instantiate_with(
+        &self,
+        instance_name: &str,
+        visible: bool,
+        logging_on: bool,
+    ) -> Result<Instance, Error> {
+        Instance::new(self, instance_name, visible, logging_on)
+    }
+}
+
+/// # Safety
+/// `s` is NULL or a NUL-terminated string valid during the call.
+unsafe fn static_c_string(s: *const c_char) -> String {
+    if s.is_null() {
+        String::new()
+    } else {
+        // SAFETY: by the caller's contract.
+        unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+    }
+}
+
+/// Loads the library so that its own undefined symbols are resolved at once (a clear error
+/// now, not a crash later) and, on Windows, its dependencies are searched in its folder.
+///
+/// # Safety
+/// Runs the library's initialisation code.
+unsafe fn open_library(path: &Path) -> Result<libloading::Library, libloading::Error> {
+    #[cfg(unix)]
+    {
+        use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
+        // SAFETY: by the caller's contract.
+        unsafe { Library::open(Some(path.as_os_str()), RTLD_NOW | RTLD_LOCAL) }.map(Into::into)
+    }
+    #[cfg(windows)]
+    {
+        use libloading::os::windows::{LOAD_WITH_ALTERED_SEARCH_PATH, Library};
+        // SAFETY: by the caller's contract.
+        unsafe { Library::load_with_flags(path.as_os_str(), LOAD_WITH_ALTERED_SEARCH_PATH) }
+            .map(Into::into)
+    }
+    #[cfg(not(any(unix, windows)))]
+    {
+        // SAFETY: by the caller's contract.
+        unsafe { libloading::Library::new(path.as_os_str()) }
+    }
+}
+
+/// An absolute path as a `file:///` URI (RFC 8089), percent-encoding everything but
+/// unreserved characters and the path separators.
+pub fn file_uri(path: &Path) -> String {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_owned());
+    let mut text = absolute.to_string_lossy().replace('\\', "/");
+    if !text.starts_with('/') {
+        text.insert(0, '/'); // Windows: C:/x -> /C:/x
+    }
+    let mut uri = String::from("file://");
+    for b in text.bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'/' => {
+                uri.push(b as char)
+            }
+            b':' if cfg!(windows) => uri.push(':'),
+            _ => uri.push_str(&format!("%{b:02X}")),
+        }
+    }
+    uri
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_uri_encodes() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/r%s")),
+            "file:///tmp/a%20b/r%25s"
+        );
+    }
+}

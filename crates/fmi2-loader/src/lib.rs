@@ -1,0 +1,41 @@
+//! A general FMI 2.0 Co-Simulation importer, the mirror of the exporter.
+//!
+//! ```no_run
+//! use fmi2_loader::{Fmu, StepOutcome};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let fmu = Fmu::open("model.fmu")?;
+//! let mut inst = fmu.instantiate("inst", false)?;
+//! inst.setup_experiment(None, 0.0, Some(1.0))?;
+//! inst.enter_initialization_mode()?;
+//! inst.exit_initialization_mode()?;
+//! assert_eq!(inst.do_step(0.0, 0.1, true)?, StepOutcome::Completed);
+//! let _h = inst.get_real_by_name("h")?;
+//! inst.terminate()?;
+//! # Ok(()) }
+//! ```
+//!
+//! - [`fmu`]: open the archive, parse the model description, load the binary ([`Fmu`]).
+//! - the typed `modelDescription.xml` is `fmi2-schema`'s, re-exported here.
+//! - [`instance`]: the safe API of one instance ([`Instance`], [`FmuState`]).
+//! - [`logger`]: the callbacks given to the FMU; how the variadic logger works and its limits.
+//! - [`functions`]: the 34 resolved entry points, for raw conformance calls.
+//! - [`run`]: an fmusim-like simulation run ([`run::run_fmu`]).
+//!
+//! The C types are those of `fmi2-sys`, shared with the exporter.
+
+pub mod error;
+pub mod fmu;
+pub mod functions;
+pub mod instance;
+pub mod logger;
+pub mod run;
+
+pub use error::{Error, FmiError, LoadError};
+pub use fmi2_schema::{
+    Causality, Initial, ModelDescription, ModelDescriptionError, ScalarVariable, Value,
+    Variability, VariableKind, VariableType,
+};
+pub use fmu::Fmu;
+pub use functions::Fmi2Functions;
+pub use instance::{FmuState, Instance, StepOutcome};
+pub use logger::{CallbackEnvironment, LogMessage};

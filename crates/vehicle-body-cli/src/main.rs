@@ -1,0 +1,254 @@
+//! `vehicle-body`: package the FMU, run FMUs, verify the drive cycles.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use fmu_package as package;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use vehicle_physics::Params;
+use vehicle_verify as verify;
+
+#[derive(Parser)]
+#[command(
+    name = "vehicle-body",
+    version,
+    about = "The VehicleBody FMU: package, run, verify"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum PlatformArg {
+    /// Every platform this machine can build (linux64, and win64 when the Rust target and the
+    /// MinGW-w64 linker are installed); says which it left out and why.
+    Auto,
+    Linux64,
+    Win64,
+    /// linux64 and win64; fails at once, naming what to install, when one cannot be built.
+    All,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build the FMU's library in release mode and write fmus/VehicleBody.fmu.
+    Package {
+        /// Where to write the FMU [default: fmus/VehicleBody.fmu in the workspace].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Which platform binaries to put in the FMU.
+        #[arg(long, value_enum, default_value_t = PlatformArg::Auto)]
+        platform: PlatformArg,
+    },
+    /// Verify the FMU against drive cycles: the paper's force demand beside its Table 2, and a
+    /// closed loop (feedforward + PI driver) through the FMU. Writes per cycle a CSV and a PNG,
+    /// report.md and summary.json; exit status 1 when a verdict fails.
+    Verify {
+        /// A drive cycle: udds, hwfet, wltc_class2, all, or a CSV file (repeatable).
+        #[arg(long = "cycle", value_name = "udds|hwfet|wltc_class2|all|FILE.csv", default_values_t = ["all".to_string()])]
+        cycles: Vec<String>,
+        /// A parameter of the FMU, NAME=VALUE (repeatable); validated by the FMU, and used by
+        /// the demand model too. `theta` (a constant road slope, rad) is accepted as well.
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Communication step of the closed loop, s.
+        #[arg(long, default_value_t = verify::DEFAULT_STEP_S)]
+        step: f64,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Use this FMU as is instead of packaging fmus/VehicleBody.fmu when missing or stale.
+        #[arg(long)]
+        fmu: Option<PathBuf>,
+    },
+    /// The linear state-space model at constant speed V on slope theta, for controller design.
+    Linearize {
+        /// Speed of the operating point, m/s (> 0: at standstill the model is not differentiable).
+        #[arg(long = "v", value_name = "V", allow_negative_numbers = true)]
+        v: f64,
+        /// Road slope, rad (positive uphill).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        theta: f64,
+        /// A parameter, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Print JSON: {"A": [[...]], "B": ..., "C": ..., "D": ..., ...}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
+    RunFmu {
+        /// The .fmu file.
+        fmu: PathBuf,
+        /// Start time (default: the DefaultExperiment's, else 0).
+        #[arg(long)]
+        start: Option<f64>,
+        /// Stop time (default: the DefaultExperiment's, else 1).
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Communication step (default: the DefaultExperiment's, else (stop - start) / 500).
+        #[arg(long)]
+        step: Option<f64>,
+        /// A start value, NAME=VALUE, parsed as the variable's type (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Input CSV: a `time` column, then one column per input, held constant between rows.
+        #[arg(long)]
+        input: Option<PathBuf>,
+        /// Output CSV: `time` and every output (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Turn the FMU's debug logging on and print its messages.
+        #[arg(long)]
+        log: bool,
+    },
+}
+
+/// `NAME=VALUE` for `--set`.
+fn parse_assignment(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((name, value)) if !name.trim().is_empty() => {
+            Ok((name.trim().to_string(), value.trim().to_string()))
+        }
+        _ => Err(format!("{s:?} is not NAME=VALUE")),
+    }
+}
+
+fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Verify {
+            cycles,
+            set,
+            step,
+            out,
+            fmu,
+        } => {
+            let opts = verify::Options {
+                cycles,
+                sets: set,
+                step,
+                out,
+                fmu,
+            };
+            let outcome = verify::run(&opts, &mut std::io::stderr())?;
+            print!("{}", verify::report::terminal(&outcome));
+            Ok(outcome.pass())
+        }
+        Command::Linearize {
+            v,
+            theta,
+            set,
+            json,
+        } => {
+            let mut p = Params::default();
+            for (name, value) in &set {
+                let x: f64 = value
+                    .parse()
+                    .map_err(|_| format!("--set {name}={value}: {value:?} is not a number"))?;
+                let field = match name.as_str() {
+                    "m" => &mut p.m,
+                    "g" => &mut p.g,
+                    "Cr" => &mut p.cr,
+                    "rho_a" => &mut p.rho_a,
+                    "A_f" => &mut p.a_f,
+                    "C_d" => &mut p.c_d,
+                    _ => {
+                        return Err(format!(
+                            "--set {name}: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d)"
+                        )
+                        .into());
+                    }
+                };
+                *field = x;
+            }
+            let l = vehicle_linearize::linearize(&p, v, theta)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))?
+                );
+            } else {
+                print!("{}", vehicle_linearize::to_text(&l));
+            }
+            Ok(true)
+        }
+        Command::RunFmu {
+            fmu,
+            start,
+            stop,
+            step,
+            set,
+            input,
+            out,
+            log,
+        } => {
+            let opts = fmi2_loader::run::RunOptions {
+                fmu,
+                start_time: start,
+                stop_time: stop,
+                step_size: step,
+                start_values: set,
+                input_csv: input,
+                output_csv: out.clone(),
+                logging_on: log,
+            };
+            let report = fmi2_loader::run::run_fmu(&opts)?;
+            for line in &report.log {
+                eprintln!("{line}");
+            }
+            if out.is_none() {
+                print!("{}", report.to_csv());
+            }
+            eprintln!(
+                "{}: {} steps of {} s from {} to {}{}",
+                report.model_name,
+                report.steps,
+                report.step_size,
+                report.start_time,
+                report.stop_time,
+                report.terminated_early.map_or(String::new(), |t| format!(
+                    " (the FMU ended the run at {t})"
+                ))
+            );
+            Ok(true)
+        }
+        Command::Package { out, platform } => {
+            let platforms = match platform {
+                PlatformArg::Auto => {
+                    let (buildable, left_out) = package::buildable_platforms();
+                    for (p, missing) in &left_out {
+                        eprintln!(
+                            "note: {} left out: missing {}",
+                            p.folder,
+                            package::describe_missing(missing)
+                        );
+                    }
+                    buildable
+                }
+                PlatformArg::Linux64 => vec![package::LINUX64],
+                PlatformArg::Win64 => vec![package::WIN64],
+                PlatformArg::All => package::PLATFORMS.to_vec(),
+            };
+            let src = verify::vehicle_body_source()?;
+            let out = match out {
+                Some(out) => out,
+                None => src.default_fmu_path()?,
+            };
+            src.package(&out, &platforms)?;
+            let folders: Vec<_> = platforms.iter().map(|p| p.folder).collect();
+            println!("wrote {} ({})", out.display(), folders.join(", "));
+            Ok(true)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

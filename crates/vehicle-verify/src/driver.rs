@@ -1,0 +1,349 @@
+//! The closed loop the paper lacks: the driver of `vehicle-driver` makes a plant follow a drive
+//! cycle, through a zero-order hold at the communication step `h`.
+//!
+//! The paper's Fig. 8 runs the model backwards (the cycle's acceleration in, the force out), so
+//! nothing in it ever *tracks* the cycle. [`run`] closes the loop: at each communication point it
+//! gives the driver ([`Driver`], feedforward + PI within the limits) the cycle's speeds at `t`
+//! and `t + h` and the plant's speed, sets the command, and steps the plant.
+//!
+//! The loop is generic over a [`Plant`]: the FMU through the loader
+//! ([`super::fmu_plant::FmuPlant`]) or the physics directly ([`ModelPlant`]), so it can be tested
+//! without an FMU. It records into a pre-allocated [`Trace`] and does not allocate per step.
+
+use serde::Serialize;
+
+pub use vehicle_driver::{Binding, Command, Driver, DriverConfig};
+
+use drive_cycles::Cycle;
+use vehicle_physics::{self as model, Inputs, Params, State};
+
+/// What a plant reports at a communication point, with the inputs last set. Forces as the FMU
+/// outputs them: the resistive forces of Eq. 2 to 4 are positive when they oppose forward motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct PlantOutputs {
+    /// Speed, m/s.
+    pub v: f64,
+    /// Position, m.
+    pub x: f64,
+    /// Acceleration with the current inputs, m/s².
+    pub a: f64,
+    /// Aerodynamic drag, N.
+    pub f_aero: f64,
+    /// Rolling resistance, N.
+    pub f_roll: f64,
+    /// Slope force, N.
+    pub f_slope: f64,
+    /// Traction force acting, N.
+    pub f_traction: f64,
+    /// Brake force acting (magnitude), N.
+    pub f_brake: f64,
+    /// Traction power `F_traction · v`, W.
+    pub p_traction: f64,
+}
+
+/// A longitudinal vehicle the driver can drive: forces in, motion out, inputs held over a step.
+pub trait Plant {
+    /// Why a call failed.
+    type Error;
+    /// The current speed, m/s.
+    fn speed(&mut self) -> Result<f64, Self::Error>;
+    /// Sets the traction and brake forces (N, both ≥ 0) to hold from now on.
+    fn set_inputs(&mut self, f_traction: f64, f_brake: f64) -> Result<(), Self::Error>;
+    /// The outputs now, with the inputs last set.
+    fn outputs(&mut self) -> Result<PlantOutputs, Self::Error>;
+    /// Advances from `t` by `h` with the inputs held.
+    fn step(&mut self, t: f64, h: f64) -> Result<(), Self::Error>;
+}
+
+/// The physics of [`vehicle_physics`] as a [`Plant`], without FMI: [`model::advance`] per step.
+#[derive(Clone, Debug)]
+pub struct ModelPlant {
+    /// The vehicle.
+    pub params: Params,
+    /// Road slope, rad.
+    pub theta: f64,
+    /// Position and speed.
+    pub state: State,
+    inputs: Inputs,
+}
+
+impl ModelPlant {
+    /// A car at rest at `x = 0` on a road of slope `theta`.
+    pub fn new(params: Params, theta: f64) -> ModelPlant {
+        ModelPlant {
+            params,
+            theta,
+            state: State::default(),
+            inputs: Inputs {
+                theta,
+                ..Inputs::default()
+            },
+        }
+    }
+}
+
+impl Plant for ModelPlant {
+    type Error = std::convert::Infallible;
+
+    fn speed(&mut self) -> Result<f64, Self::Error> {
+        Ok(self.state.v)
+    }
+
+    fn set_inputs(&mut self, f_traction: f64, f_brake: f64) -> Result<(), Self::Error> {
+        self.inputs.f_traction = f_traction;
+        self.inputs.f_brake = f_brake;
+        Ok(())
+    }
+
+    fn outputs(&mut self) -> Result<PlantOutputs, Self::Error> {
+        let v = self.state.v;
+        let f = model::forces(&self.params, &self.inputs, v);
+        Ok(PlantOutputs {
+            v,
+            x: self.state.x,
+            a: f.a,
+            f_aero: 0.0 - f.f_aero,
+            f_roll: 0.0 - f.f_roll,
+            f_slope: 0.0 - f.f_slope,
+            f_traction: self.inputs.f_traction,
+            f_brake: self.inputs.f_brake,
+            p_traction: self.inputs.f_traction * v,
+        })
+    }
+
+    fn step(&mut self, _t: f64, h: f64) -> Result<(), Self::Error> {
+        self.state = model::advance(&self.params, &self.inputs, self.state, h);
+        Ok(())
+    }
+}
+
+/// The closed loop's record, one entry per communication point, in pre-allocated columns.
+///
+/// Row `k` is the state at `t_k` together with the command the driver applied over
+/// `[t_k, t_k+1]` (the plant's outputs read after setting it); the last row, at the cycle's
+/// end, keeps the last command.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// Cycle speed, m/s.
+    pub v_cycle: Vec<f64>,
+    /// The plant's outputs.
+    pub out: Vec<PlantOutputs>,
+    /// The driver's command.
+    pub cmd: Vec<Command>,
+}
+
+impl Trace {
+    /// Empty columns with room for `n` rows.
+    pub fn with_capacity(n: usize) -> Trace {
+        Trace {
+            t: Vec::with_capacity(n),
+            v_cycle: Vec::with_capacity(n),
+            out: Vec::with_capacity(n),
+            cmd: Vec::with_capacity(n),
+        }
+    }
+
+    /// Clears and makes room for `n` rows.
+    pub fn reset(&mut self, n: usize) {
+        self.t.clear();
+        self.v_cycle.clear();
+        self.out.clear();
+        self.cmd.clear();
+        self.t.reserve(n);
+        self.v_cycle.reserve(n);
+        self.out.reserve(n);
+        self.cmd.reserve(n);
+    }
+
+    /// Rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// No rows.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    fn push(&mut self, t: f64, v_cycle: f64, out: PlantOutputs, cmd: Command) {
+        self.t.push(t);
+        self.v_cycle.push(v_cycle);
+        self.out.push(out);
+        self.cmd.push(cmd);
+    }
+}
+
+/// The communication grid over a cycle: `t_k = start + k h` for `k < n` and `t_n = end` (the last
+/// step shortened to end on the cycle's end; a remainder below `1e-9 h` is dropped).
+pub fn grid_len(start: f64, end: f64, h: f64) -> usize {
+    (((end - start) / h) - 1e-9).ceil().max(1.0) as usize
+}
+
+/// `t_k` of [`grid_len`]'s grid.
+#[inline]
+pub fn grid_time(start: f64, end: f64, h: f64, n: usize, k: usize) -> f64 {
+    if k >= n { end } else { start + k as f64 * h }
+}
+
+/// Drives `plant` over `cycle` with `driver` at communication step `h`, recording into `trace`
+/// (cleared first). The plant must start at the cycle's start time. No allocation once `trace`
+/// has room for [`grid_len`]` + 1` rows, which this function reserves up front.
+pub fn run<P: Plant>(
+    plant: &mut P,
+    driver: &mut Driver,
+    cycle: &Cycle,
+    h: f64,
+    trace: &mut Trace,
+) -> Result<(), P::Error> {
+    let (start, end) = (cycle.start_s(), cycle.end_s());
+    let n = grid_len(start, end, h);
+    trace.reset(n + 1);
+    // Where in the cycle the driver's lookups and the trace's are (Cycle::speed_at_near).
+    let (mut ahead, mut cursor) = (0, 0);
+    for k in 0..n {
+        let t = grid_time(start, end, h, n, k);
+        let dt = grid_time(start, end, h, n, k + 1) - t;
+        let v = plant.speed()?;
+        let v0 = cycle.speed_at_near(t, &mut ahead);
+        let v1 = cycle.speed_at_near(t + dt, &mut ahead);
+        let cmd = driver.command(v0, v1, dt, v);
+        plant.set_inputs(cmd.f_traction, cmd.f_brake)?;
+        let out = plant.outputs()?;
+        trace.push(t, cycle.speed_at_near(t, &mut cursor), out, cmd);
+        plant.step(t, dt)?;
+    }
+    let out = plant.outputs()?;
+    let last = trace.cmd.last().copied().unwrap_or_default();
+    trace.push(end, cycle.speed_at(end), out, last);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vehicle_physics::Limits;
+
+    fn drive(cycle: &Cycle, params: Params, limits: Limits, h: f64) -> Trace {
+        let mut plant = ModelPlant::new(params, 0.0);
+        let mut driver = Driver::new(DriverConfig::for_mass(params.m), params, 0.0, limits);
+        let mut trace = Trace::default();
+        run(&mut plant, &mut driver, cycle, h, &mut trace).unwrap();
+        trace
+    }
+
+    fn max_error(tr: &Trace) -> f64 {
+        tr.out
+            .iter()
+            .zip(&tr.v_cycle)
+            .map(|(o, vc)| (o.v - vc).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn grid_ends_on_the_cycle_end() {
+        assert_eq!(grid_len(0.0, 10.0, 0.01), 1000);
+        assert_eq!(grid_len(0.0, 10.0, 3.0), 4);
+        assert_eq!(grid_time(0.0, 10.0, 3.0, 4, 3), 9.0);
+        assert_eq!(grid_time(0.0, 10.0, 3.0, 4, 4), 10.0);
+        assert_eq!(grid_len(0.0, 1.0, 5.0), 1);
+    }
+
+    #[test]
+    fn tracks_a_trapezoid_on_the_model_within_a_hair() {
+        let c = Cycle::new(
+            "trap",
+            vec![0.0, 2.0, 14.0, 30.0, 40.0, 45.0],
+            vec![0.0, 0.0, 15.0, 15.0, 0.0, 0.0],
+            None,
+        )
+        .unwrap();
+        for h in [0.01, 0.1, 1.0] {
+            let tr = drive(&c, Params::default(), Limits::default(), h);
+            assert_eq!(tr.len(), grid_len(0.0, 45.0, h) + 1);
+            let e = max_error(&tr);
+            assert!(e < 0.02, "h = {h}: max error {e} m/s");
+            assert!(tr.cmd.iter().all(|c| c.binding == Binding::None));
+            assert_eq!(tr.out.last().unwrap().v, 0.0, "stops at the end");
+        }
+    }
+
+    #[test]
+    fn limits_bind_and_anti_windup_avoids_overshoot() {
+        // 0 → 30 m/s in 5 s needs ~9 kN: the 2500 N traction limit binds for a long time.
+        let c = Cycle::new(
+            "hard",
+            vec![0.0, 5.0, 60.0, 80.0],
+            vec![0.0, 30.0, 30.0, 0.0],
+            None,
+        )
+        .unwrap();
+        // A 40 kW power limit binds above 16 m/s (40 kW / 2500 N).
+        let limits = Limits {
+            p_traction_max: 40_000.0,
+            ..Limits::default()
+        };
+        let tr = drive(&c, Params::default(), limits, 0.05);
+        let binding = |b| tr.cmd.iter().filter(|c| c.binding == b).count();
+        assert!(binding(Binding::Traction) > 100);
+        assert!(binding(Binding::Power) > 100);
+        assert!(tr.out.iter().all(|o| o.f_traction <= 2500.0 + 1e-9));
+        assert!(
+            tr.out
+                .iter()
+                .zip(&tr.cmd)
+                .all(|(o, c)| c.binding != Binding::Power
+                    || o.p_traction <= 40_000.0 * (1.0 + 1e-12))
+        );
+        // With windup the integrator would have grown to several kN while behind; with
+        // conditional integration the car settles on 30 m/s without a large overshoot.
+        let vmax = tr.out.iter().map(|o| o.v).fold(0.0, f64::max);
+        assert!(vmax < 30.0 + 0.3, "overshoot to {vmax} m/s");
+        let i = tr.t.iter().position(|&t| t >= 55.0).unwrap();
+        assert!((tr.out[i].v - 30.0).abs() < 0.05, "{}", tr.out[i].v);
+    }
+
+    #[test]
+    fn brake_limit_binds() {
+        // 30 → 0 m/s in 1 s needs ~46 kN of braking; the brake limit is 7460 N.
+        let c = Cycle::new(
+            "stop",
+            vec![0.0, 40.0, 41.0, 60.0],
+            vec![30.0, 30.0, 0.0, 0.0],
+            None,
+        )
+        .unwrap();
+        let mut plant = ModelPlant::new(Params::default(), 0.0);
+        plant.state.v = 30.0;
+        let p = Params::default();
+        let mut driver = Driver::new(DriverConfig::for_mass(p.m), p, 0.0, Limits::default());
+        let mut tr = Trace::default();
+        run(&mut plant, &mut driver, &c, 0.01, &mut tr).unwrap();
+        assert!(tr.cmd.iter().any(|c| c.binding == Binding::Brake));
+        assert!(tr.out.iter().all(|o| o.f_brake <= 7460.0));
+        assert_eq!(tr.out.last().unwrap().v, 0.0);
+        assert!(tr.out.iter().all(|o| o.v >= 0.0), "braking never reverses");
+    }
+
+    #[test]
+    fn cannot_move_with_the_printed_cr() {
+        let c = Cycle::builtin("hwfet").unwrap();
+        let p = Params {
+            cr: 0.31,
+            ..Params::default()
+        };
+        let tr = drive(&c, p, Limits::default(), 0.1);
+        assert!(
+            tr.out.iter().all(|o| o.v == 0.0),
+            "4.6 kN of rolling resistance holds it"
+        );
+        assert!(
+            tr.cmd
+                .iter()
+                .filter(|c| c.binding == Binding::Traction)
+                .count()
+                > 7000
+        );
+    }
+}

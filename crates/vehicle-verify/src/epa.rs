@@ -1,0 +1,169 @@
+//! The EPA speed tolerance of a driven trace against its schedule.
+//!
+//! 40 CFR 86.115-78(c): at each time `t` the driven speed must lie within
+//!
+//! ```text
+//! [ min of the schedule over [t − 1 s, t + 1 s] − 2 mph ,  max of the schedule over [t − 1 s, t + 1 s] + 2 mph ]
+//! ```
+//!
+//! The schedule is read as its linear interpolant ([`Cycle::speed_at`]), whose extremes over a
+//! window are at the window's ends or at samples inside it, so the band is exact. The window is
+//! clipped to the cycle (the schedule holds its end values outside it, which changes nothing).
+//!
+//! The regulation lets excursions shorter than 2 s pass "on any occasion" (gear changes); this
+//! check is **strict**: every excursion counts as a violation, however short. The driven trace is
+//! checked at its samples (the communication points); each sample stands for the time cell around
+//! it (half-way to its neighbours), so a violation's duration is the sum of its samples' cells.
+
+use serde::Serialize;
+
+use drive_cycles::Cycle;
+
+/// 2 mph in m/s (the mile per hour is exactly 0.44704 m/s).
+pub const TWO_MPH_MPS: f64 = 2.0 * 0.44704;
+
+/// The tolerance: speed and time half-widths.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Tolerance {
+    /// Speed tolerance, m/s (2 mph).
+    pub speed_mps: f64,
+    /// Time window half-width, s (1 s).
+    pub time_s: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Tolerance {
+            speed_mps: TWO_MPH_MPS,
+            time_s: 1.0,
+        }
+    }
+}
+
+/// One excursion: a maximal run of consecutive samples outside the band.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Violation {
+    /// First violating sample, s.
+    pub start_s: f64,
+    /// Last violating sample, s.
+    pub end_s: f64,
+    /// Total time of its samples' cells, s.
+    pub duration_s: f64,
+    /// Largest distance outside the band, m/s (positive).
+    pub worst_mps: f64,
+    /// When, s.
+    pub worst_t_s: f64,
+    /// True if the worst point was above the band (too fast), false if below.
+    pub above: bool,
+}
+
+/// The result of the check.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EpaResult {
+    /// The excursions, in time order.
+    pub violations: Vec<Violation>,
+    /// Their total duration, s.
+    pub total_time_s: f64,
+    /// Samples outside the band.
+    pub samples_outside: usize,
+    /// Samples checked.
+    pub samples: usize,
+    /// Smallest margin to the band over all samples, m/s (negative when outside).
+    pub min_margin_mps: f64,
+    /// When, s.
+    pub min_margin_t_s: f64,
+}
+
+/// The schedule's band `(low, high)` at `t`, m/s.
+pub fn band(cycle: &Cycle, t: f64, tol: Tolerance) -> (f64, f64) {
+    let (lo, hi) = window_extremes(cycle, t - tol.time_s, t + tol.time_s);
+    (lo - tol.speed_mps, hi + tol.speed_mps)
+}
+
+/// Min and max of the schedule's interpolant over `[a, b]` clipped to the cycle.
+pub fn window_extremes(cycle: &Cycle, a: f64, b: f64) -> (f64, f64) {
+    let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
+    let a = a.max(cycle.start_s());
+    let b = b.min(cycle.end_s()).max(a);
+    let (va, vb) = (cycle.speed_at(a), cycle.speed_at(b));
+    let (mut lo, mut hi) = (va.min(vb), va.max(vb));
+    let mut i = ts.partition_point(|&x| x <= a);
+    while i < ts.len() && ts[i] < b {
+        lo = lo.min(vs[i]);
+        hi = hi.max(vs[i]);
+        i += 1;
+    }
+    (lo, hi)
+}
+
+/// Checks the driven trace `(t, v)` (strictly increasing times) against `cycle`.
+pub fn check(cycle: &Cycle, t: &[f64], v: &[f64], tol: Tolerance) -> EpaResult {
+    assert_eq!(t.len(), v.len(), "one speed per time");
+    let n = t.len();
+    let mut r = EpaResult {
+        samples: n,
+        min_margin_mps: f64::INFINITY,
+        min_margin_t_s: t.first().copied().unwrap_or(0.0),
+        ..EpaResult::default()
+    };
+    let cell = |i: usize| {
+        let prev = t[i.saturating_sub(1)];
+        let next = t[(i + 1).min(n - 1)];
+        0.5 * (next - prev)
+    };
+    let mut open: Option<Violation> = None;
+    for i in 0..n {
+        let (lo, hi) = band(cycle, t[i], tol);
+        let margin = (v[i] - lo).min(hi - v[i]);
+        if margin < r.min_margin_mps || margin.is_nan() {
+            r.min_margin_mps = margin;
+            r.min_margin_t_s = t[i];
+        }
+        // NaN speeds are outside (`!(margin >= 0)`).
+        if margin >= 0.0 {
+            if let Some(done) = open.take() {
+                r.violations.push(done);
+            }
+            continue;
+        }
+        r.samples_outside += 1;
+        let w = cell(i);
+        r.total_time_s += w;
+        let out = -margin;
+        let above = v[i] > hi;
+        let viol = open.get_or_insert(Violation {
+            start_s: t[i],
+            end_s: t[i],
+            duration_s: 0.0,
+            worst_mps: out,
+            worst_t_s: t[i],
+            above,
+        });
+        viol.end_s = t[i];
+        viol.duration_s += w;
+        if out > viol.worst_mps || out.is_nan() {
+            viol.worst_mps = out;
+            viol.worst_t_s = t[i];
+            viol.above = above;
+        }
+    }
+    if let Some(done) = open {
+        r.violations.push(done);
+    }
+    r
+}
+
+impl Violation {
+    /// E.g. `t = 12.0–13.5 s (1.5 s), up to 4.2 km/h below the band at t = 13.0 s`.
+    pub fn describe(&self) -> String {
+        format!(
+            "t = {:.2}–{:.2} s ({:.2} s), up to {:.2} km/h {} the band at t = {:.2} s",
+            self.start_s,
+            self.end_s,
+            self.duration_s,
+            self.worst_mps * 3.6,
+            if self.above { "above" } else { "below" },
+            self.worst_t_s
+        )
+    }
+}

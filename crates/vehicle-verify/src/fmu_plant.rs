@@ -1,0 +1,234 @@
+//! `VehicleBody.fmu` as a [`Plant`], through our loader, and the `--set` parameters.
+
+use fmi2_loader::{Causality, Error, Fmu, Instance, ScalarVariable, Value, VariableType};
+use fmi2_sys::fmi2ValueReference;
+use vehicle_physics::Limits;
+use vehicle_physics::Params;
+
+use super::VerifyError;
+use super::driver::{Plant, PlantOutputs};
+
+/// The outputs read every step, in [`PlantOutputs`] order.
+const OUTPUTS: [&str; 9] = [
+    "v",
+    "x",
+    "a",
+    "F_aero",
+    "F_roll",
+    "F_slope",
+    "F_traction_applied",
+    "F_brake_applied",
+    "P_traction",
+];
+
+/// The inputs the driver owns; `--set` may not touch them.
+const DRIVEN_INPUTS: [&str; 2] = ["F_traction", "F_brake"];
+
+/// Parameters (and the slope input) as the FMU holds them after `--set`, read back from it after
+/// initialization, so that the demand model and the driver use exactly the FMU's values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Resolved {
+    /// `--set` values, parsed and accepted by the FMU, in the order given.
+    pub sets: Vec<(String, Value)>,
+    /// m, g, Cr, rho_a, A_f, C_d.
+    pub params: Params,
+    /// F_traction_max, F_brake_max, P_traction_max.
+    pub limits: Limits,
+    /// theta (rad), a constant road slope.
+    pub theta: f64,
+    /// v0, m/s.
+    pub v0: f64,
+    /// Every parameter and `theta` as read back: (name, value).
+    pub values: Vec<(String, Value)>,
+}
+
+fn variable<'a>(fmu: &'a Fmu, name: &str) -> Result<&'a ScalarVariable, VerifyError> {
+    fmu.model_description()
+        .variable(name)
+        .ok_or_else(|| VerifyError::UnknownVariable(name.to_string()))
+}
+
+/// Parses `--set` pairs against the model description: the variable must exist, be a parameter
+/// or the `theta` input (a constant slope), and the text must parse as its type.
+pub fn parse_sets(
+    fmu: &Fmu,
+    sets: &[(String, String)],
+) -> Result<Vec<(String, Value)>, VerifyError> {
+    let md = fmu.model_description();
+    let mut out = Vec::with_capacity(sets.len());
+    for (name, text) in sets {
+        let var = variable(fmu, name)?;
+        if DRIVEN_INPUTS.contains(&name.as_str()) {
+            return Err(VerifyError::NotSettable {
+                name: name.clone(),
+                why: "it is the closed loop's input, commanded by the driver every step".into(),
+            });
+        }
+        match var.causality {
+            Causality::Parameter | Causality::Input => {}
+            c => {
+                return Err(VerifyError::NotSettable {
+                    name: name.clone(),
+                    why: format!("its causality is {c:?}, not a parameter"),
+                });
+            }
+        }
+        let value = var
+            .parse_value(text, md)
+            .ok_or_else(|| VerifyError::InvalidValue {
+                name: name.clone(),
+                value: text.clone(),
+                expected: var.variable_type(),
+            })?;
+        out.push((name.clone(), value));
+    }
+    Ok(out)
+}
+
+/// A fresh, initialized instance with `sets` applied (parameters before initialization, the
+/// slope input during it), experiment `[start, stop]`.
+pub fn instantiate(
+    fmu: &Fmu,
+    name: &str,
+    sets: &[(String, Value)],
+    start: f64,
+    stop: f64,
+) -> Result<Instance, Error> {
+    let mut inst = fmu.instantiate(name, false)?;
+    let is_input = |n: &str| {
+        fmu.model_description()
+            .variable(n)
+            .is_some_and(|v| v.causality == Causality::Input)
+    };
+    for (n, v) in sets.iter().filter(|(n, _)| !is_input(n)) {
+        inst.set_value(n, v)?;
+    }
+    inst.setup_experiment(None, start, Some(stop))?;
+    inst.enter_initialization_mode()?;
+    for (n, v) in sets.iter().filter(|(n, _)| is_input(n)) {
+        inst.set_value(n, v)?;
+    }
+    inst.exit_initialization_mode()?;
+    Ok(inst)
+}
+
+/// Applies `sets` to a probe instance (so the FMU validates them: a value it refuses is an error
+/// carrying its log message) and reads back the values the demand model needs.
+pub fn resolve(fmu: &Fmu, sets: &[(String, String)]) -> Result<Resolved, VerifyError> {
+    let sets = parse_sets(fmu, sets)?;
+    let mut inst = instantiate(fmu, "verify-parameters", &sets, 0.0, 1.0)?;
+    let mut get = |n: &str| inst.get_real_by_name(n);
+    let params = Params {
+        m: get("m")?,
+        g: get("g")?,
+        cr: get("Cr")?,
+        rho_a: get("rho_a")?,
+        a_f: get("A_f")?,
+        c_d: get("C_d")?,
+    };
+    let limits = Limits {
+        f_traction_max: get("F_traction_max")?,
+        f_brake_max: get("F_brake_max")?,
+        p_traction_max: get("P_traction_max")?,
+    };
+    let theta = get("theta")?;
+    let v0 = get("v0")?;
+    let names: Vec<String> = fmu
+        .model_description()
+        .model_variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter || v.name == "theta")
+        .map(|v| v.name.clone())
+        .collect();
+    let mut values = Vec::with_capacity(names.len());
+    for n in names {
+        let value = inst.get_value(&n)?;
+        values.push((n, value));
+    }
+    inst.terminate()?;
+    Ok(Resolved {
+        sets,
+        params,
+        limits,
+        theta,
+        v0,
+        values,
+    })
+}
+
+/// An initialized instance of the FMU driven as a [`Plant`]: two `fmi2SetReal`/`fmi2GetReal`
+/// calls and one `fmi2DoStep` per step, into fixed buffers (no allocation).
+pub struct FmuPlant {
+    inst: Instance,
+    input_vrs: [fmi2ValueReference; 2],
+    v_vr: [fmi2ValueReference; 1],
+    output_vrs: [fmi2ValueReference; 9],
+    buf: [f64; 9],
+}
+
+impl FmuPlant {
+    /// Wraps an initialized instance of an FMU with VehicleBody's variables.
+    pub fn new(inst: Instance) -> Result<FmuPlant, Error> {
+        let vr = |n: &str| inst.value_reference(n, VariableType::Real);
+        let mut output_vrs = [0; 9];
+        for (slot, n) in output_vrs.iter_mut().zip(OUTPUTS) {
+            *slot = vr(n)?;
+        }
+        Ok(FmuPlant {
+            input_vrs: [vr("F_traction")?, vr("F_brake")?],
+            v_vr: [vr("v")?],
+            output_vrs,
+            buf: [0.0; 9],
+            inst,
+        })
+    }
+
+    /// The instance, e.g. to terminate it.
+    pub fn instance(&mut self) -> &mut Instance {
+        &mut self.inst
+    }
+}
+
+impl Plant for FmuPlant {
+    type Error = Error;
+
+    fn speed(&mut self) -> Result<f64, Error> {
+        let mut v = [0.0];
+        self.inst.get_real_into(&self.v_vr, &mut v)?;
+        Ok(v[0])
+    }
+
+    fn set_inputs(&mut self, f_traction: f64, f_brake: f64) -> Result<(), Error> {
+        self.inst.set_real(&self.input_vrs, &[f_traction, f_brake])
+    }
+
+    fn outputs(&mut self) -> Result<PlantOutputs, Error> {
+        self.inst.get_real_into(&self.output_vrs, &mut self.buf)?;
+        let b = &self.buf;
+        Ok(PlantOutputs {
+            v: b[0],
+            x: b[1],
+            a: b[2],
+            f_aero: b[3],
+            f_roll: b[4],
+            f_slope: b[5],
+            f_traction: b[6],
+            f_brake: b[7],
+            p_traction: b[8],
+        })
+    }
+
+    fn step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        match self.inst.do_step(t, h, true)? {
+            fmi2_loader::StepOutcome::Completed => Ok(()),
+            other => Err(Error::Fmi(fmi2_loader::FmiError {
+                function: "fmi2DoStep",
+                status: match other {
+                    fmi2_loader::StepOutcome::Discarded => fmi2_sys::fmi2Status::fmi2Discard,
+                    _ => fmi2_sys::fmi2Status::fmi2Pending,
+                },
+                log: self.inst.take_log(),
+            })),
+        }
+    }
+}
