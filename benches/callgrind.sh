@@ -7,12 +7,12 @@
 #
 #   benches/callgrind.sh [workload ...]     (default: advance cosim closed_loop_10ms demand)
 #
-# Needs valgrind. Builds the bench with `cargo bench --no-run` (release profile).
+# Needs valgrind. Builds the bench with `cargo bench -p vehicle-body --no-run` (release profile).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 workloads=("$@")
 [ ${#workloads[@]} -gt 0 ] || workloads=(advance cosim closed_loop_10ms demand)
-bin=$(cargo bench --bench vehicle --no-run --message-format=json 2>/dev/null |
+bin=$(cargo bench -p vehicle-body --bench vehicle --no-run --message-format=json 2>/dev/null |
     python3 -c 'import json,sys
 for l in sys.stdin:
     m = json.loads(l)
