@@ -11,7 +11,7 @@
 /// The variables this binding implements; `build.rs` checks the XML against them.
 pub mod interface;
 
-use fmi2_export::glue::{Model, Values};
+use fmi2_export::glue::{Environment, Model, ModelError, Values};
 use fmi2_export::table::{ModelInfo, Start, VarSpec, VariableType};
 use vehicle_physics::{self as model, Inputs, Limits, Params, State};
 
@@ -111,22 +111,29 @@ fn write_outputs(values: &mut Values, out: &[f64; 7], exceeded: bool) {
 impl Model for VehicleBody {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
-    fn check_real(var: &VarSpec, value: f64) -> Result<(), String> {
+    fn instantiate(_: &Environment<'_>) -> Result<Self, ModelError> {
+        Ok(VehicleBody)
+    }
+
+    fn check_real(var: &VarSpec, value: f64) -> Result<(), ModelError> {
         if var.ty == VariableType::Real && var.slot == real::M && value <= 0.0 {
             return Err("the mass must be > 0".into());
         }
         Ok(())
     }
 
-    fn initialize(values: &mut Values) -> Result<(), String> {
-        params(&values.real).check().map_err(|e| e.to_string())?;
+    fn check_parameters(values: &Values) -> Result<(), ModelError> {
+        Ok(params(&values.real).check()?)
+    }
+
+    fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError> {
         values.real[real::V] = values.real[real::V0];
         values.real[real::X] = values.real[real::X0];
-        Self::update_outputs(values);
+        self.update_outputs(values);
         Ok(())
     }
 
-    fn update_outputs(values: &mut Values) {
+    fn update_outputs(&mut self, values: &mut Values) {
         sized(values);
         let p = params(&values.real);
         let v = values.real[real::V];
@@ -135,11 +142,12 @@ impl Model for VehicleBody {
     }
 
     fn do_step(
+        &mut self,
         values: &mut Values,
         t: f64,
         h: f64,
         events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         sized(values);
         let p = params(&values.real);
         let (u, exceeded) = applied_inputs(values, values.real[real::V]);
@@ -180,7 +188,8 @@ impl Model for VehicleBody {
                 "a step from {t} by {h} would give x = {}, v = {} m/s and outputs {out:?}: the \
                  inputs exceed the range of the arithmetic; nothing was changed",
                 after.x, after.v
-            ));
+            )
+            .into());
         }
         values.real[real::X] = after.x;
         values.real[real::V] = after.v;
@@ -189,12 +198,13 @@ impl Model for VehicleBody {
     }
 
     fn directional_derivative(
+        &self,
         values: &Values,
         unknown: &[usize],
         known: &[usize],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         let rows = output_jacobian(values)?;
         for (u, du) in unknown.iter().zip(dv_unknown.iter_mut()) {
             let row = rows(*u);

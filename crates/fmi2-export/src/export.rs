@@ -15,7 +15,8 @@ macro_rules! export_fmi2 {
             use super::*;
             use std::ffi::{c_char, c_int};
             use $crate::glue::{self as g, allowed};
-            use $crate::table::VariableType;
+            // The model's module may have these in scope already (`use super::*`).
+            #[allow(unused_imports)]
             use $crate::types::*;
             type M = $model;
 
@@ -126,17 +127,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe {
-                    g::no_such_type::<M>(
-                        c,
-                        "fmi2GetInteger",
-                        allowed::GET,
-                        VariableType::Integer,
-                        vr,
-                        n,
-                        v.is_null(),
-                    )
-                }
+                unsafe { g::get_integer::<M>(c, vr, n, v) }
             }
             const _: fmi2GetIntegerTYPE = fmi2GetInteger;
 
@@ -158,17 +149,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe {
-                    g::no_such_type::<M>(
-                        c,
-                        "fmi2GetString",
-                        allowed::GET,
-                        VariableType::String,
-                        vr,
-                        n,
-                        v.is_null(),
-                    )
-                }
+                unsafe { g::get_string::<M>(c, vr, n, v) }
             }
             const _: fmi2GetStringTYPE = fmi2GetString;
 
@@ -190,17 +171,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const fmi2Integer,
             ) -> fmi2Status {
-                unsafe {
-                    g::no_such_type::<M>(
-                        c,
-                        "fmi2SetInteger",
-                        allowed::SET,
-                        VariableType::Integer,
-                        vr,
-                        n,
-                        v.is_null(),
-                    )
-                }
+                unsafe { g::set_integer::<M>(c, vr, n, v) }
             }
             const _: fmi2SetIntegerTYPE = fmi2SetInteger;
 
@@ -222,17 +193,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const fmi2String,
             ) -> fmi2Status {
-                unsafe {
-                    g::no_such_type::<M>(
-                        c,
-                        "fmi2SetString",
-                        allowed::SET,
-                        VariableType::String,
-                        vr,
-                        n,
-                        v.is_null(),
-                    )
-                }
+                unsafe { g::set_string::<M>(c, vr, n, v) }
             }
             const _: fmi2SetStringTYPE = fmi2SetString;
 

@@ -17,54 +17,77 @@ use std::collections::HashSet;
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-/// The values of an instance, one typed array per base type, indexed by [`VarSpec::slot`].
-#[derive(Debug, PartialEq)]
+/// The values of an instance, one typed array per storage type, indexed by [`VarSpec::slot`].
+/// Enumerations are stored with the Integers (FMI 2.0 accesses them with fmi2Get/SetInteger).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Values {
     pub real: Vec<f64>,
+    pub integer: Vec<i32>,
     pub boolean: Vec<bool>,
+    /// UTF-8, without NUL: fmi2SetString accepts only such strings, and fmi2GetString refuses a
+    /// model's string with a NUL in it.
+    pub string: Vec<String>,
 }
 
-impl Clone for Values {
-    fn clone(&self) -> Values {
-        Values {
-            real: self.real.clone(),
-            boolean: self.boolean.clone(),
-        }
-    }
+/// Why a model refused something: its own error type, boxed (`?` converts any
+/// `std::error::Error`, and `"text".into()` or `format!(..).into()` make one from a message).
+/// The glue logs it with its `Display` and returns fmi2Error.
+pub type ModelError = Box<dyn std::error::Error + Send + Sync + 'static>;
 
-    /// Field by field, into the buffers already there: fmi2DoStep saves the values before every
-    /// step, and a derived `clone_from` would allocate two vectors and free two each time.
-    fn clone_from(&mut self, source: &Values) {
-        if self.real.len() == source.real.len() && self.boolean.len() == source.boolean.len() {
-            for (d, s) in self.real.iter_mut().zip(&source.real) {
-                *d = *s;
-            }
-            for (d, s) in self.boolean.iter_mut().zip(&source.boolean) {
-                *d = *s;
-            }
-        } else {
-            self.real.clone_from(&source.real);
-            self.boolean.clone_from(&source.boolean);
-        }
-    }
+/// What fmi2Instantiate tells a model about where it runs.
+#[derive(Clone, Debug)]
+pub struct Environment<'a> {
+    /// `instanceName`, as the importer named this instance (not empty).
+    pub instance_name: &'a str,
+    /// `fmuResourceLocation` as the importer passed it (a URI), if it passed one.
+    pub resource_location: Option<&'a str>,
+    /// The FMU's `resources/` directory as a local path: `resource_location` decoded
+    /// ([`crate::resource::file_uri_to_path`]). `None` when the importer passed no location or
+    /// one that is not a local `file:` URI; a model that needs its resources refuses then.
+    pub resource_dir: Option<std::path::PathBuf>,
+    /// `visible`: the importer allows the FMU to interact with the user.
+    pub visible: bool,
 }
 
 /// What a model provides to be exported. Everything it sees is safe Rust.
-pub trait Model: 'static {
+///
+/// A value of the type is the model's per-instance data (what it needs beyond [`Values`]:
+/// tables read from its resources, a cursor into them); a model without any is a unit struct.
+/// That data is not part of an FMU state: what depends on the values (a table chosen by a
+/// parameter) is rebuilt in [`Model::initialize`] and [`Model::restored`].
+pub trait Model: Sized + 'static {
     /// The variable table generated from the model description.
     const INFO: &'static ModelInfo;
 
+    /// The per-instance data of a new instance (fmi2Instantiate). On `Err` no instance is
+    /// created and the importer is told why.
+    fn instantiate(env: &Environment<'_>) -> Result<Self, ModelError>;
+
     /// Checks a Real value beyond the `min`/`max` of the XML (which the glue checks itself).
-    fn check_real(_var: &VarSpec, _value: f64) -> Result<(), String> {
+    fn check_real(_var: &VarSpec, _value: f64) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Checks an Integer (or Enumeration) value beyond the XML's `min`/`max`.
+    fn check_integer(_var: &VarSpec, _value: i32) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Checks that the parameters in `values` fit together (each already passed its own
+    /// checks). The glue calls it before every [`Model::initialize`] and on a deserialized
+    /// state past initialization.
+    fn check_parameters(_values: &Values) -> Result<(), ModelError> {
         Ok(())
     }
 
     /// Computes the initial state and outputs from the start values (in initialization mode,
-    /// and at `fmi2ExitInitializationMode`). Errors when the parameters are inconsistent.
-    fn initialize(values: &mut Values) -> Result<(), String>;
+    /// and at `fmi2ExitInitializationMode`); the parameters passed
+    /// [`Model::check_parameters`]. The place to load what depends on parameters (a table
+    /// chosen by an Integer parameter). On `Err` the glue keeps the values as they were.
+    fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError>;
 
     /// Recomputes the outputs from the state and the current inputs (after inputs change).
-    fn update_outputs(values: &mut Values);
+    fn update_outputs(&mut self, values: &mut Values);
 
     /// Advances `h > 0` seconds from time `t` with the inputs held. `events`, present only when
     /// the importer enabled the `logEvents` category, receives what happened inside the step.
@@ -75,21 +98,30 @@ pub trait Model: 'static {
     /// recompute them after the step either. All or nothing: on `Err` nothing was changed, and
     /// no step may let a non-finite value out (refuse it instead).
     fn do_step(
+        &mut self,
         values: &mut Values,
         t: f64,
         h: f64,
         events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), String>;
+    ) -> Result<(), ModelError>;
+
+    /// fmi2SetFMUstate is about to put `values` back (`initialized`: the state is past
+    /// initialization). Rebuild the per-instance data that depends on them; on `Err` the state
+    /// is not set and nothing changes. The default keeps the data as it is.
+    fn restored(&mut self, _values: &Values, _initialized: bool) -> Result<(), ModelError> {
+        Ok(())
+    }
 
     /// Directional derivatives of the unknowns `unknown` with respect to the knowns `known`,
     /// `dv_unknown = J dv_known`, by Real slots. The default refuses.
     fn directional_derivative(
+        &self,
         _values: &Values,
         _unknown: &[usize],
         _known: &[usize],
         _dv_known: &[f64],
         _dv_unknown: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         Err("directional derivatives are not provided by this FMU".into())
     }
 }
@@ -200,9 +232,7 @@ pub struct Core {
 
 /// One instance of a model: what `fmi2Component` points to.
 pub struct Instance<M: Model> {
-    name: CString,
-    logger: fmi2CallbackLogger,
-    env: fmi2ComponentEnvironment,
+    logger: Logger,
     logging_on: bool,
     /// One flag per category of `M::INFO.log_categories`.
     categories: Vec<bool>,
@@ -211,9 +241,11 @@ pub struct Instance<M: Model> {
     core: Core,
     /// FMU states handed out by this instance and not yet freed.
     states: HashSet<usize>,
-    /// The values before the step in progress, to undo a step with a non-finite result
-    /// (kept allocated: no allocation per step).
-    _model: std::marker::PhantomData<M>,
+    /// The model's per-instance data.
+    model: M,
+    /// The strings the last fmi2GetString handed out: FMI requires them to stay valid until the
+    /// next call on the instance, so they live here until the next fmi2GetString replaces them.
+    strings_out: Vec<CString>,
 }
 
 /// `%` and `#` have meanings in FMI log messages (printf format, `#r12#` variable references):
@@ -241,7 +273,9 @@ pub fn fresh_core(info: &ModelInfo) -> Core {
         dirty: true,
         values: Values {
             real: info.real_starts(),
+            integer: info.integer_starts(),
             boolean: info.boolean_starts(),
+            string: info.string_starts(),
         },
     }
 }
@@ -310,6 +344,23 @@ fn check_real_value<M: Model>(var: &VarSpec, x: f64) -> Result<(), String> {
     M::check_real(var, x).map_err(|why| format!("{} = {x}: {why}", var.name))
 }
 
+/// Is `i` a value of the Integer (or Enumeration) variable `var`: within the XML's min/max, and
+/// accepted by the model?
+fn check_integer_value<M: Model>(var: &VarSpec, i: i32) -> Result<(), String> {
+    let x = f64::from(i);
+    if let Some(min) = var.min
+        && x < min
+    {
+        return Err(format!("{} = {i} is below its minimum {min}", var.name));
+    }
+    if let Some(max) = var.max
+        && x > max
+    {
+        return Err(format!("{} = {i} is above its maximum {max}", var.name));
+    }
+    M::check_integer(var, i).map_err(|why| format!("{} = {i}: {why}", var.name))
+}
+
 /// A deserialized state must be one the instance could have been in: the checksum proves the
 /// bytes intact, not that the importer did not write them. Refused: a phase the glue never
 /// enters (a step in progress could not even be reset), non-finite times, an
@@ -344,29 +395,38 @@ fn check_restored<M: Model>(core: &Core) -> Result<(), String> {
         ));
     }
     for var in M::INFO.variables {
-        if var.ty == VariableType::Real
-            && matches!(var.causality, Causality::Input | Causality::Parameter)
-        {
-            let x = core.values.real.get(var.slot).copied().unwrap_or(f64::NAN);
-            check_real_value::<M>(var, x).or_else(bad)?;
+        if !matches!(var.causality, Causality::Input | Causality::Parameter) {
+            continue;
+        }
+        match var.ty.access_type() {
+            VariableType::Real => {
+                let x = core.values.real.get(var.slot).copied().unwrap_or(f64::NAN);
+                check_real_value::<M>(var, x).or_else(bad)?;
+            }
+            VariableType::Integer => {
+                let i = core.values.integer.get(var.slot).copied().unwrap_or(0);
+                check_integer_value::<M>(var, i).or_else(bad)?;
+            }
+            _ => {}
         }
     }
     if !matches!(core.phase, Phase::Instantiated | Phase::InitializationMode) {
-        M::initialize(&mut core.values.clone()).or_else(bad)?;
+        M::check_parameters(&core.values).or_else(|e| bad(e.to_string()))?;
     }
     Ok(())
 }
 
-impl<M: Model> Instance<M> {
+/// The importer's logger, with the name of the instance it speaks for.
+struct Logger {
+    name: CString,
+    logger: fmi2CallbackLogger,
+    env: fmi2ComponentEnvironment,
+}
+
+impl Logger {
+    /// Passes `msg` to the importer (escaped, no varargs), whatever the category settings.
     fn log(&self, status: fmi2Status, category: &str, msg: &str) {
         let Some(logger) = self.logger else { return };
-        let always = matches!(
-            status,
-            fmi2Status::fmi2Error | fmi2Status::fmi2Fatal | fmi2Status::fmi2Warning
-        );
-        if !always && !self.category_on(category) {
-            return;
-        }
         let cat = CString::new(category).unwrap_or_default();
         let msg = escape_log_message(msg);
         // SAFETY: the importer's logger, called with valid NUL-terminated strings and no varargs.
@@ -379,6 +439,20 @@ impl<M: Model> Instance<M> {
                 msg.as_ptr(),
             )
         };
+    }
+}
+
+impl<M: Model> Instance<M> {
+    /// Errors, warnings and fatal errors always reach the importer; other messages only when
+    /// their category is on.
+    fn log(&self, status: fmi2Status, category: &str, msg: &str) {
+        let always = matches!(
+            status,
+            fmi2Status::fmi2Error | fmi2Status::fmi2Fatal | fmi2Status::fmi2Warning
+        );
+        if always || self.category_on(category) {
+            self.logger.log(status, category, msg);
+        }
     }
 
     pub fn category_on(&self, category: &str) -> bool {
@@ -417,8 +491,13 @@ impl<M: Model> Instance<M> {
         if self.core.dirty {
             match self.core.phase {
                 Phase::Instantiated => {}
-                Phase::InitializationMode => M::initialize(&mut self.core.values)?,
-                _ => M::update_outputs(&mut self.core.values),
+                Phase::InitializationMode => {
+                    M::check_parameters(&self.core.values).map_err(|e| e.to_string())?;
+                    self.model
+                        .initialize(&mut self.core.values)
+                        .map_err(|e| e.to_string())?
+                }
+                _ => self.model.update_outputs(&mut self.core.values),
             }
             self.core.dirty = false;
         }
@@ -431,60 +510,110 @@ impl<M: Model> Instance<M> {
             .ok_or_else(|| format!("no {} variable has value reference {vr}", ty.name()))
     }
 
-    /// Checks one value to be set; `Err` says why it is refused.
+    /// May `var` be set now? `Err` says why not.
     #[inline(always)]
-    fn check_set(&self, var: &VarSpec, value: Option<f64>) -> Result<(), String> {
+    fn check_settable(&self, var: &VarSpec) -> Result<(), String> {
         let initialized = !matches!(
             self.core.phase,
             Phase::Instantiated | Phase::InitializationMode
         );
         var.settable(initialized)
-            .map_err(|why| format!("{} cannot be set: {why}", var.name))?;
-        if let Some(x) = value {
-            check_real_value::<M>(var, x)?;
-        }
-        Ok(())
+            .map_err(|why| format!("{} cannot be set: {why}", var.name))
     }
 
-    fn get_real(&mut self, vr: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), String> {
+    /// Writes `out[k]` for each `vr[k]` of storage type `ty` with `read(values, slot)`, after
+    /// checking every reference first: a refused get writes nothing into the importer's array.
+    fn get_values<C>(
+        &mut self,
+        ty: VariableType,
+        vr: &[fmi2ValueReference],
+        out: &mut [C],
+        read: impl Fn(&Values, usize) -> C,
+    ) -> Result<(), String> {
         self.refresh_outputs()?;
-        // Check every reference first: a refused get writes nothing into the importer's array.
         for r in vr {
-            self.lookup(VariableType::Real, *r)?;
+            self.lookup(ty, *r)?;
         }
         for (r, o) in vr.iter().zip(out.iter_mut()) {
-            let var = self.lookup(VariableType::Real, *r)?;
-            *o = self.core.values.real[var.slot];
+            let var = self.lookup(ty, *r)?;
+            *o = read(&self.core.values, var.slot);
         }
         Ok(())
     }
 
-    fn set_real(&mut self, vr: &[fmi2ValueReference], val: &[f64]) -> Result<(), String> {
-        // Check everything first: a refused call sets nothing. A short call (a master setting
-        // its inputs) keeps the slots found by the check, so each reference is looked up once.
+    /// Sets `vr[k]` of storage type `ty` to `val[k]`: `check` accepts each value (or says why
+    /// not) before any is written, so a refused call sets nothing, then `write` stores them.
+    fn set_values<X: Copy + Default>(
+        &mut self,
+        ty: VariableType,
+        vr: &[fmi2ValueReference],
+        val: &[X],
+        check: impl Fn(&VarSpec, X) -> Result<(), String>,
+        mut write: impl FnMut(&mut Values, usize, X),
+    ) -> Result<(), String> {
+        // A short call (a master setting its inputs) keeps the slots found by the check, so
+        // each reference is looked up once.
         const SHORT: usize = 8;
         if vr.len() <= SHORT {
             let mut slots = [0usize; SHORT];
             for ((r, x), slot) in vr.iter().zip(val).zip(&mut slots) {
-                let var = self.lookup(VariableType::Real, *r)?;
-                self.check_set(var, Some(*x))?;
+                let var = self.lookup(ty, *r)?;
+                self.check_settable(var)?;
+                check(var, *x)?;
                 *slot = var.slot;
             }
             for (slot, x) in slots.iter().zip(val) {
-                self.core.values.real[*slot] = *x;
+                write(&mut self.core.values, *slot, *x);
             }
         } else {
             for (r, x) in vr.iter().zip(val) {
-                let var = self.lookup(VariableType::Real, *r)?;
-                self.check_set(var, Some(*x))?;
+                let var = self.lookup(ty, *r)?;
+                self.check_settable(var)?;
+                check(var, *x)?;
             }
             for (r, x) in vr.iter().zip(val) {
-                let slot = self.lookup(VariableType::Real, *r)?.slot;
-                self.core.values.real[slot] = *x;
+                let slot = self.lookup(ty, *r)?.slot;
+                write(&mut self.core.values, slot, *x);
             }
         }
         self.core.dirty = true;
         Ok(())
+    }
+
+    fn get_real(&mut self, vr: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), String> {
+        self.get_values(VariableType::Real, vr, out, |v, s| v.real[s])
+    }
+
+    fn set_real(&mut self, vr: &[fmi2ValueReference], val: &[f64]) -> Result<(), String> {
+        self.set_values(
+            VariableType::Real,
+            vr,
+            val,
+            check_real_value::<M>,
+            |v, s, x| v.real[s] = x,
+        )
+    }
+
+    fn get_integer(
+        &mut self,
+        vr: &[fmi2ValueReference],
+        out: &mut [fmi2Integer],
+    ) -> Result<(), String> {
+        self.get_values(VariableType::Integer, vr, out, |v, s| v.integer[s])
+    }
+
+    fn set_integer(
+        &mut self,
+        vr: &[fmi2ValueReference],
+        val: &[fmi2Integer],
+    ) -> Result<(), String> {
+        self.set_values(
+            VariableType::Integer,
+            vr,
+            val,
+            check_integer_value::<M>,
+            |v, s, i| v.integer[s] = i,
+        )
     }
 
     fn get_boolean(
@@ -492,15 +621,9 @@ impl<M: Model> Instance<M> {
         vr: &[fmi2ValueReference],
         out: &mut [fmi2Boolean],
     ) -> Result<(), String> {
-        self.refresh_outputs()?;
-        for r in vr {
-            self.lookup(VariableType::Boolean, *r)?;
-        }
-        for (r, o) in vr.iter().zip(out.iter_mut()) {
-            let var = self.lookup(VariableType::Boolean, *r)?;
-            *o = self.core.values.boolean[var.slot] as fmi2Boolean;
-        }
-        Ok(())
+        self.get_values(VariableType::Boolean, vr, out, |v, s| {
+            v.boolean[s] as fmi2Boolean
+        })
     }
 
     fn set_boolean(
@@ -508,13 +631,63 @@ impl<M: Model> Instance<M> {
         vr: &[fmi2ValueReference],
         val: &[fmi2Boolean],
     ) -> Result<(), String> {
+        self.set_values(
+            VariableType::Boolean,
+            vr,
+            val,
+            |_, _| Ok(()),
+            |v, s, b| v.boolean[s] = b != fmi2False,
+        )
+    }
+
+    /// The pointers written to `out` point into [`Instance::strings_out`], which keeps them
+    /// until the next fmi2GetString on this instance (FMI 2.0, 2.1.7: valid at least until the
+    /// next call).
+    fn get_string(
+        &mut self,
+        vr: &[fmi2ValueReference],
+        out: &mut [fmi2String],
+    ) -> Result<(), String> {
+        self.refresh_outputs()?;
+        let mut copies = Vec::with_capacity(vr.len());
         for r in vr {
-            let var = self.lookup(VariableType::Boolean, *r)?;
-            self.check_set(var, None)?;
+            let var = self.lookup(VariableType::String, *r)?;
+            let text = &self.core.values.string[var.slot];
+            copies.push(CString::new(text.as_str()).map_err(|_| {
+                format!(
+                    "{} holds a NUL character, which a C string cannot",
+                    var.name
+                )
+            })?);
         }
-        for (r, x) in vr.iter().zip(val) {
-            let slot = self.lookup(VariableType::Boolean, *r)?.slot;
-            self.core.values.boolean[slot] = *x != fmi2False;
+        // A CString's bytes stay where they are when the Vec holding it moves.
+        self.strings_out = copies;
+        for (o, c) in out.iter_mut().zip(&self.strings_out) {
+            *o = c.as_ptr();
+        }
+        Ok(())
+    }
+
+    /// Each string is copied before any is stored: the importer may pass back pointers that
+    /// fmi2GetString handed out.
+    ///
+    /// # Safety
+    /// Every non-null `val[k]` must point to a NUL-terminated string.
+    unsafe fn set_string(
+        &mut self,
+        vr: &[fmi2ValueReference],
+        val: &[fmi2String],
+    ) -> Result<(), String> {
+        let mut texts = Vec::with_capacity(vr.len());
+        for (k, (r, p)) in vr.iter().zip(val).enumerate() {
+            let var = self.lookup(VariableType::String, *r)?;
+            self.check_settable(var)?;
+            // SAFETY: the importer passes NUL-terminated strings (c_str refuses NULL).
+            let text = unsafe { c_str(*p, &format!("value[{k}]")) }?;
+            texts.push((var.slot, text.to_string()));
+        }
+        for (slot, text) in texts {
+            self.core.values.string[slot] = text;
         }
         self.core.dirty = true;
         Ok(())
@@ -556,12 +729,14 @@ impl<M: Model> Instance<M> {
         let log_events = self.category_on(LOG_EVENTS);
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
-        M::do_step(
-            &mut self.core.values,
-            t,
-            h,
-            if log_events { Some(&mut sink) } else { None },
-        )?;
+        self.model
+            .do_step(
+                &mut self.core.values,
+                t,
+                h,
+                if log_events { Some(&mut sink) } else { None },
+            )
+            .map_err(|e| e.to_string())?;
         debug_assert!(
             self.core.values.real.iter().all(|x| x.is_finite()),
             "the model let an infinite value out of a step"
@@ -658,9 +833,9 @@ pub unsafe fn instantiate<M: Model>(
     instance_name: fmi2String,
     fmu_type: std::ffi::c_int,
     fmu_guid: fmi2String,
-    _fmu_resource_location: fmi2String,
+    fmu_resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
-    _visible: fmi2Boolean,
+    visible: fmi2Boolean,
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
     if functions.is_null() {
@@ -675,10 +850,66 @@ pub unsafe fn instantiate<M: Model>(
             Ok(_) => Err("instanceName is empty".to_string()),
             Err(e) => Err(e),
         };
-        let mut inst = Box::new(Instance::<M> {
+        let logger = Logger {
             name: CString::new(name.clone().unwrap_or_else(|_| "?".into())).unwrap_or_default(),
             logger: cb.logger,
             env: cb.componentEnvironment,
+        };
+        let refuse = |msg: String| {
+            logger.log(
+                fmi2Status::fmi2Error,
+                LOG_STATUS_ERROR,
+                &format!("fmi2Instantiate: {msg}; no instance was created"),
+            );
+            std::ptr::null_mut()
+        };
+        let name = match name {
+            Ok(n) => n,
+            Err(e) => return refuse(e),
+        };
+        if fmu_type != fmi2Type::fmi2CoSimulation as std::ffi::c_int {
+            let what = if fmu_type == fmi2Type::fmi2ModelExchange as std::ffi::c_int {
+                format!("Model Exchange (fmuType {fmu_type}) is not supported")
+            } else {
+                format!("fmuType {fmu_type} is not an fmi2Type")
+            };
+            return refuse(format!(
+                "{} is a Co-Simulation FMU; {what}",
+                M::INFO.model_identifier
+            ));
+        }
+        match unsafe { c_str(fmu_guid, "fmuGUID") } {
+            Ok(g) if g == M::INFO.guid => {}
+            Ok(g) => {
+                return refuse(format!(
+                    "fmuGUID {g} does not match this binary's {} (the modelDescription.xml \
+                     and the binary come from different builds)",
+                    M::INFO.guid
+                ));
+            }
+            Err(e) => return refuse(e),
+        }
+        // NULL is allowed: an FMU without resources needs no location.
+        let resource_location = if fmu_resource_location.is_null() {
+            None
+        } else {
+            match unsafe { c_str(fmu_resource_location, "fmuResourceLocation") } {
+                Ok(r) => Some(r),
+                Err(e) => return refuse(e),
+            }
+        };
+        let env = Environment {
+            instance_name: &name,
+            resource_location,
+            resource_dir: resource_location.and_then(crate::resource::file_uri_to_path),
+            visible: visible != fmi2False,
+        };
+        let model = match M::instantiate(&env) {
+            Ok(m) => m,
+            Err(e) => return refuse(e.to_string()),
+        };
+        let inst = Box::new(Instance::<M> {
+            logger,
             logging_on: logging_on != fmi2False,
             // As loggingOn: otherwise fmi2SetDebugLogging(true, ["logEvents"]) after
             // loggingOn = false would turn on every category, not just logEvents.
@@ -686,49 +917,14 @@ pub unsafe fn instantiate<M: Model>(
             fatal: false,
             core: fresh_core(M::INFO),
             states: HashSet::new(),
-            _model: std::marker::PhantomData,
+            model,
+            strings_out: Vec::new(),
         });
-        let refuse = |inst: &Instance<M>, msg: String| {
-            inst.error(&format!("fmi2Instantiate: {msg}; no instance was created"));
-            std::ptr::null_mut()
-        };
-        if let Err(e) = name {
-            return refuse(&inst, e);
-        }
-        if fmu_type != fmi2Type::fmi2CoSimulation as std::ffi::c_int {
-            let what = if fmu_type == fmi2Type::fmi2ModelExchange as std::ffi::c_int {
-                format!("Model Exchange (fmuType {fmu_type}) is not supported")
-            } else {
-                format!("fmuType {fmu_type} is not an fmi2Type")
-            };
-            return refuse(
-                &inst,
-                format!(
-                    "{} is a Co-Simulation FMU; {what}",
-                    M::INFO.model_identifier
-                ),
-            );
-        }
-        match unsafe { c_str(fmu_guid, "fmuGUID") } {
-            Ok(g) if g == M::INFO.guid => {}
-            Ok(g) => {
-                return refuse(
-                    &inst,
-                    format!(
-                        "fmuGUID {g} does not match this binary's {} (the modelDescription.xml \
-                         and the binary come from different builds)",
-                        M::INFO.guid
-                    ),
-                );
-            }
-            Err(e) => return refuse(&inst, e),
-        }
         inst.log(
             fmi2Status::fmi2OK,
             LOG_CALLS,
             "fmi2Instantiate: instance created",
         );
-        inst.core.dirty = true;
         Box::into_raw(inst) as fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
@@ -874,7 +1070,10 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             allowed::EXIT_INITIALIZATION_MODE,
             |inst| {
                 let mut values = inst.core.values.clone();
-                M::initialize(&mut values)?;
+                M::check_parameters(&values).map_err(|e| e.to_string())?;
+                inst.model
+                    .initialize(&mut values)
+                    .map_err(|e| e.to_string())?;
                 inst.core.values = values;
                 inst.core.phase = Phase::StepComplete;
                 inst.core.dirty = false;
@@ -965,6 +1164,15 @@ get_set!(
     set_real
 );
 get_set!(
+    get_integer,
+    set_integer,
+    fmi2Integer,
+    "fmi2GetInteger",
+    "fmi2SetInteger",
+    get_integer,
+    set_integer
+);
+get_set!(
     get_boolean,
     set_boolean,
     fmi2Boolean,
@@ -974,32 +1182,15 @@ get_set!(
     set_boolean
 );
 
-/// Get/set of a type the table has no variables of: only `nvr == 0` succeeds.
-///
-/// # Safety
-/// As [`with_instance`].
-pub unsafe fn no_such_type<M: Model>(
-    c: fmi2Component,
-    function: &'static str,
-    mask: u8,
-    ty: VariableType,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value_is_null: bool,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, function, mask, |_| {
-            let vr = slice_in(vr, nvr, "vr")?;
-            if nvr > 0 && value_is_null {
-                return Err(format!("value is NULL but {nvr} elements were announced"));
-            }
-            match vr.first() {
-                None => Ok(fmi2Status::fmi2OK),
-                Some(r) => Err(format!("no {} variable has value reference {r}", ty.name())),
-            }
-        })
-    }
-}
+get_set!(
+    get_string,
+    set_string,
+    fmi2String,
+    "fmi2GetString",
+    "fmi2SetString",
+    get_string,
+    set_string
+);
 
 /// `fmi2GetFMUstate`: a copy of the instance's state; reuses `*state` when it is one of ours.
 ///
@@ -1059,6 +1250,11 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
     unsafe {
         with_instance::<M>(c, "fmi2SetFMUstate", allowed::FMU_STATE, |inst| {
             let core = inst.our_state(state)?.clone();
+            let initialized =
+                !matches!(core.phase, Phase::Instantiated | Phase::InitializationMode);
+            inst.model
+                .restored(&core.values, initialized)
+                .map_err(|e| e.to_string())?;
             inst.core = core;
             Ok(fmi2Status::fmi2OK)
         })
@@ -1216,7 +1412,9 @@ pub unsafe fn get_directional_derivative<M: Model>(
                 let us = slots(unknown, &[Causality::Output])?;
                 let ks = slots(known, &[Causality::Input])?;
                 inst.refresh_outputs()?;
-                M::directional_derivative(&inst.core.values, &us, &ks, dk, du)?;
+                inst.model
+                    .directional_derivative(&inst.core.values, &us, &ks, dk, du)
+                    .map_err(|e| e.to_string())?;
                 Ok(fmi2Status::fmi2OK)
             },
         )
@@ -1294,6 +1492,11 @@ impl<M: Model> Instance<M> {
     /// The current communication point.
     pub fn time(&self) -> f64 {
         self.core.time
+    }
+
+    /// The model's per-instance data (for tests and diagnostics).
+    pub fn model(&self) -> &M {
+        &self.model
     }
 }
 

@@ -7,6 +7,7 @@
 //!   description.
 //! - [`glue`]: the state machine, argument checks, logging and FMU states; the [`glue::Model`]
 //!   trait.
+//! - [`resource`]: `fmuResourceLocation` (a `file:` URI) as a path.
 //! - [`state`]: the byte format of serialized FMU states.
 //! - `build` (feature `build`): for a model's `build.rs`, the table generator.
 //! - [`export`]: the [`export_fmi2!`] macro that emits the 34 `extern "C"` functions.
@@ -14,7 +15,11 @@
 pub mod build;
 pub mod export;
 pub mod glue;
+pub mod resource;
 pub mod state;
 pub mod table;
+
+#[cfg(test)]
+mod tests;
 
 pub use fmi2_sys as types;

@@ -8,7 +8,8 @@
 //! 16      g     GUID of the model description (a state of another FMU is refused)
 //! 16+g    8     payload length p (u64 LE)
 //! 24+g    p     payload: phase u8, time f64, start time f64, stop defined u8, stop f64,
-//!               dirty u8, n_real u32, reals f64 x n_real, n_boolean u32, booleans u8 x n
+//!               dirty u8, n_real u32, reals f64 x n_real, n_integer u32, integers i32 x n,
+//!               n_boolean u32, booleans u8 x n, n_string u32, strings (length u32, UTF-8) x n
 //! 24+g+p  8     FNV-1a 64 checksum of all bytes before it (u64 LE)
 //! ```
 //! All numbers little-endian; reals bit-exact.
@@ -18,7 +19,7 @@ use crate::table::ModelInfo;
 
 const MAGIC: &[u8; 8] = b"FMI2CORE";
 /// Bump when the layout changes; older states are then refused with a clear message.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 fn fnv1a(data: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -30,7 +31,20 @@ fn fnv1a(data: &[u8]) -> u64 {
 }
 
 fn payload_len(core: &Core) -> usize {
-    1 + 8 + 8 + 1 + 8 + 1 + 4 + 8 * core.values.real.len() + 4 + core.values.boolean.len()
+    let v = &core.values;
+    1 + 8
+        + 8
+        + 1
+        + 8
+        + 1
+        + 4
+        + 8 * v.real.len()
+        + 4
+        + 4 * v.integer.len()
+        + 4
+        + v.boolean.len()
+        + 4
+        + v.string.iter().map(|s| 4 + s.len()).sum::<usize>()
 }
 
 /// The number of bytes [`serialize`] writes for `core` of the model `info`.
@@ -56,8 +70,17 @@ pub fn serialize(info: &ModelInfo, core: &Core) -> Vec<u8> {
     for r in &core.values.real {
         out.extend_from_slice(&r.to_le_bytes());
     }
+    out.extend_from_slice(&(core.values.integer.len() as u32).to_le_bytes());
+    for i in &core.values.integer {
+        out.extend_from_slice(&i.to_le_bytes());
+    }
     out.extend_from_slice(&(core.values.boolean.len() as u32).to_le_bytes());
     out.extend(core.values.boolean.iter().map(|b| *b as u8));
+    out.extend_from_slice(&(core.values.string.len() as u32).to_le_bytes());
+    for s in &core.values.string {
+        out.extend_from_slice(&(s.len() as u32).to_le_bytes());
+        out.extend_from_slice(s.as_bytes());
+    }
     let sum = fnv1a(&out);
     out.extend_from_slice(&sum.to_le_bytes());
     debug_assert_eq!(out.len(), serialized_len(info, core));
@@ -94,6 +117,16 @@ impl<'a> Reader<'a> {
     }
     fn f64(&mut self, what: &str) -> Result<f64, String> {
         Ok(f64::from_bits(self.u64(what)?))
+    }
+    /// The number of values of type `ty`, which must be the model's `expected`.
+    fn count(&mut self, ty: &str, expected: usize) -> Result<usize, String> {
+        let n = self.u32(&format!("the number of {ty}s"))? as usize;
+        if n != expected {
+            return Err(format!(
+                "serialized state has {n} {ty} values; this FMU has {expected}"
+            ));
+        }
+        Ok(n)
     }
     fn flag(&mut self, what: &str) -> Result<bool, String> {
         match self.u8(what)? {
@@ -151,27 +184,31 @@ pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<Core, String> {
     let stop_defined = r.flag("the stop-time flag")?;
     let stop = r.f64("the stop time")?;
     let dirty = r.flag("the dirty flag")?;
-    let n_real = r.u32("the number of Reals")? as usize;
-    if n_real != info.n_real {
-        return Err(format!(
-            "serialized state has {n_real} Real values; this FMU has {}",
-            info.n_real
-        ));
-    }
+    let n_real = r.count("Real", info.n_real)?;
     let mut real = Vec::with_capacity(n_real);
     for _ in 0..n_real {
         real.push(r.f64("a Real value")?);
     }
-    let n_boolean = r.u32("the number of Booleans")? as usize;
-    if n_boolean != info.n_boolean {
-        return Err(format!(
-            "serialized state has {n_boolean} Boolean values; this FMU has {}",
-            info.n_boolean
-        ));
+    let n_integer = r.count("Integer", info.n_integer)?;
+    let mut integer = Vec::with_capacity(n_integer);
+    for _ in 0..n_integer {
+        integer.push(r.u32("an Integer value")? as i32);
     }
+    let n_boolean = r.count("Boolean", info.n_boolean)?;
     let mut boolean = Vec::with_capacity(n_boolean);
     for _ in 0..n_boolean {
         boolean.push(r.flag("a Boolean value")?);
+    }
+    let n_string = r.count("String", info.n_string)?;
+    let mut string = Vec::with_capacity(n_string);
+    for _ in 0..n_string {
+        let len = r.u32("a String length")? as usize;
+        let bytes = r.take(len, "a String value")?;
+        let text = std::str::from_utf8(bytes)
+            .ok()
+            .filter(|t| !t.contains('\0'))
+            .ok_or("serialized state is corrupt: a String value is not UTF-8 without NUL")?;
+        string.push(text.to_string());
     }
     if r.pos != body_end {
         return Err(
@@ -184,6 +221,11 @@ pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<Core, String> {
         start_time,
         stop_time: stop_defined.then_some(stop),
         dirty,
-        values: Values { real, boolean },
+        values: Values {
+            real,
+            integer,
+            boolean,
+            string,
+        },
     })
 }

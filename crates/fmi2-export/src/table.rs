@@ -95,21 +95,54 @@ impl ModelInfo {
 
     /// Start values of every Real slot (NaN for variables without a start value).
     pub fn real_starts(&self) -> Vec<f64> {
-        let mut out = vec![f64::NAN; self.n_real];
-        for v in self.variables {
-            if let Some(Start::Real(s)) = v.start {
-                out[v.slot] = s;
-            }
-        }
-        out
+        self.starts(VariableType::Real, f64::NAN, |s| match s {
+            Start::Real(x) => Some(x),
+            _ => None,
+        })
+    }
+
+    /// Start values of every Integer slot, Enumerations included (0 where none is declared).
+    pub fn integer_starts(&self) -> Vec<i32> {
+        self.starts(VariableType::Integer, 0, |s| match s {
+            Start::Integer(i) => Some(i),
+            _ => None,
+        })
     }
 
     /// Start values of every Boolean slot (false where none is declared).
     pub fn boolean_starts(&self) -> Vec<bool> {
-        let mut out = vec![false; self.n_boolean];
-        for v in self.variables {
-            if let Some(Start::Boolean(s)) = v.start {
-                out[v.slot] = s;
+        self.starts(VariableType::Boolean, false, |s| match s {
+            Start::Boolean(b) => Some(b),
+            _ => None,
+        })
+    }
+
+    /// Start values of every String slot (empty where none is declared).
+    pub fn string_starts(&self) -> Vec<String> {
+        self.starts(VariableType::String, String::new(), |s| match s {
+            Start::String(t) => Some(t.to_string()),
+            _ => None,
+        })
+    }
+
+    /// Slots of the storage type `ty` (Enumerations in Integer), filled with their start
+    /// values where `pick` finds one, else `none`.
+    fn starts<T: Clone>(
+        &self,
+        ty: VariableType,
+        none: T,
+        pick: impl Fn(Start) -> Option<T>,
+    ) -> Vec<T> {
+        let n = match ty {
+            VariableType::Real => self.n_real,
+            VariableType::Integer | VariableType::Enumeration => self.n_integer,
+            VariableType::Boolean => self.n_boolean,
+            VariableType::String => self.n_string,
+        };
+        let mut out = vec![none; n];
+        for v in self.variables.iter().filter(|v| v.ty.access_type() == ty) {
+            if let Some(x) = v.start.and_then(&pick) {
+                out[v.slot] = x;
             }
         }
         out

@@ -1,0 +1,646 @@
+//! The glue on its own, without the vehicle: a toy model with a hand-written table of all four
+//! variable types, exported with [`crate::export_fmi2!`] and driven through the exported
+//! `extern "C"` functions in-process. These run under Miri too (`scripts/miri`): the logger is
+//! then NULL (Miri refuses the transmuted C-variadic logger), and what the log would show is
+//! checked on the instance instead.
+use crate::glue::{self, Environment, Model, ModelError, Values};
+use crate::state;
+use crate::table::*;
+use crate::types::*;
+use std::ffi::{CStr, c_char, c_void};
+use std::path::PathBuf;
+use std::ptr::{null, null_mut};
+
+const OK: fmi2Status = fmi2Status::fmi2OK;
+const ERROR: fmi2Status = fmi2Status::fmi2Error;
+
+/// Slots, one module per storage type (as `fmi2_export::build` generates them).
+mod real {
+    pub const U: usize = 0;
+    pub const K: usize = 1;
+    pub const Y: usize = 2;
+}
+mod integer {
+    pub const N: usize = 0;
+    pub const COUNT: usize = 1;
+    pub const MODE: usize = 2;
+}
+mod boolean {
+    pub const ON: usize = 0;
+    pub const POSITIVE: usize = 1;
+}
+mod string {
+    pub const LABEL: usize = 0;
+    pub const ECHO: usize = 1;
+}
+
+/// One row of the table (the generator writes `VarSpec` literals; a function reads shorter).
+#[allow(clippy::too_many_arguments)]
+const fn var(
+    name: &'static str,
+    value_reference: u32,
+    ty: VariableType,
+    causality: Causality,
+    variability: Variability,
+    start: Option<Start>,
+    min: Option<f64>,
+    max: Option<f64>,
+    slot: usize,
+) -> VarSpec {
+    VarSpec {
+        name,
+        value_reference,
+        ty,
+        causality,
+        variability,
+        initial: match causality {
+            Causality::Output => Initial::Calculated,
+            _ => Initial::Exact,
+        },
+        start,
+        min,
+        max,
+        unit: None,
+        slot,
+    }
+}
+
+use Causality::{Input, Output, Parameter};
+use Variability::{Continuous, Discrete, Fixed, Tunable};
+use VariableType::{Boolean, Integer, Real, String as Str};
+
+static VARIABLES: [VarSpec; 10] = [
+    var(
+        "u",
+        0,
+        Real,
+        Input,
+        Continuous,
+        Some(Start::Real(0.0)),
+        Some(-1.0),
+        Some(1.0),
+        real::U,
+    ),
+    var(
+        "k",
+        1,
+        Real,
+        Parameter,
+        Fixed,
+        Some(Start::Real(2.0)),
+        Some(0.0),
+        None,
+        real::K,
+    ),
+    var("y", 2, Real, Output, Continuous, None, None, None, real::Y),
+    var(
+        "n",
+        0,
+        Integer,
+        Parameter,
+        Fixed,
+        Some(Start::Integer(1)),
+        Some(1.0),
+        Some(3.0),
+        integer::N,
+    ),
+    var(
+        "count",
+        1,
+        Integer,
+        Output,
+        Discrete,
+        None,
+        None,
+        None,
+        integer::COUNT,
+    ),
+    var(
+        "mode",
+        2,
+        Integer,
+        Input,
+        Discrete,
+        Some(Start::Integer(0)),
+        Some(0.0),
+        Some(2.0),
+        integer::MODE,
+    ),
+    var(
+        "on",
+        0,
+        Boolean,
+        Input,
+        Discrete,
+        Some(Start::Boolean(true)),
+        None,
+        None,
+        boolean::ON,
+    ),
+    var(
+        "positive",
+        1,
+        Boolean,
+        Output,
+        Discrete,
+        None,
+        None,
+        None,
+        boolean::POSITIVE,
+    ),
+    var(
+        "label",
+        0,
+        Str,
+        Parameter,
+        Tunable,
+        Some(Start::String("toy")),
+        None,
+        None,
+        string::LABEL,
+    ),
+    var(
+        "echo",
+        1,
+        Str,
+        Output,
+        Discrete,
+        None,
+        None,
+        None,
+        string::ECHO,
+    ),
+];
+
+const NONE: u16 = u16::MAX;
+static INFO: ModelInfo = ModelInfo {
+    model_name: "Toy",
+    model_identifier: "Toy",
+    guid: "{toy}",
+    log_categories: &[
+        glue::LOG_EVENTS,
+        glue::LOG_STATUS_WARNING,
+        glue::LOG_STATUS_ERROR,
+        glue::LOG_STATUS_FATAL,
+        glue::LOG_CALLS,
+    ],
+    variables: &VARIABLES,
+    real_by_vr: &[0, 1, 2],
+    integer_by_vr: &[3, 4, 5],
+    boolean_by_vr: &[6, 7],
+    string_by_vr: &[8, 9, NONE, NONE],
+    n_real: 3,
+    n_integer: 3,
+    n_boolean: 2,
+    n_string: 2,
+};
+
+/// `y' = k u` while `on`, `count` the steps taken, `echo` = "label:n:mode". Its per-instance
+/// data stands for what DriveCycle keeps: the resources directory and a table chosen by the
+/// Integer parameter `n` at initialization.
+struct Toy {
+    resource_dir: Option<PathBuf>,
+    /// The `n` whose "table" is loaded.
+    loaded: Option<i32>,
+    restored: usize,
+}
+
+impl Toy {
+    fn outputs(values: &mut Values) {
+        values.boolean[boolean::POSITIVE] = values.real[real::Y] > 0.0;
+        values.string[string::ECHO] = format!(
+            "{}:{}:{}",
+            values.string[string::LABEL],
+            values.integer[integer::N],
+            values.integer[integer::MODE]
+        );
+    }
+}
+
+impl Model for Toy {
+    const INFO: &'static ModelInfo = &INFO;
+
+    fn instantiate(env: &Environment<'_>) -> Result<Self, ModelError> {
+        if env.instance_name == "refuse" {
+            return Err("this toy refuses instances called \"refuse\"".into());
+        }
+        Ok(Toy {
+            resource_dir: env.resource_dir.clone(),
+            loaded: None,
+            restored: 0,
+        })
+    }
+
+    fn check_parameters(values: &Values) -> Result<(), ModelError> {
+        if values.integer[integer::N] == 2 && values.real[real::K] > 10.0 {
+            return Err("n = 2 allows k <= 10 only".into());
+        }
+        Ok(())
+    }
+
+    fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError> {
+        self.loaded = Some(values.integer[integer::N]);
+        values.real[real::Y] = 0.0;
+        values.integer[integer::COUNT] = 0;
+        Self::outputs(values);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, values: &mut Values) {
+        Self::outputs(values);
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        _t: f64,
+        h: f64,
+        _events: Option<&mut dyn FnMut(String)>,
+    ) -> Result<(), ModelError> {
+        if values.boolean[boolean::ON] {
+            values.real[real::Y] += values.real[real::K] * values.real[real::U] * h;
+        }
+        values.integer[integer::COUNT] += 1;
+        Self::outputs(values);
+        Ok(())
+    }
+
+    fn restored(&mut self, values: &Values, initialized: bool) -> Result<(), ModelError> {
+        self.restored += 1;
+        self.loaded = initialized.then_some(values.integer[integer::N]);
+        Ok(())
+    }
+}
+
+crate::export_fmi2!(Toy);
+use fmi2_exports::*;
+
+fn callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    }
+}
+
+fn instantiate_at(name: &CStr, resources: *const c_char) -> fmi2Component {
+    let cb = callbacks();
+    unsafe { fmi2Instantiate(name.as_ptr(), 1, c"{toy}".as_ptr(), resources, &cb, 0, 0) }
+}
+
+fn new_instance() -> fmi2Component {
+    let c = instantiate_at(c"toy", null());
+    assert!(!c.is_null());
+    c
+}
+
+/// The instance behind `c`, to look at the model's data. Only between calls: a reference held
+/// across a call would alias the glue's `&mut`.
+fn toy(c: fmi2Component) -> &'static glue::Instance<Toy> {
+    unsafe { &*(c as *const glue::Instance<Toy>) }
+}
+
+fn initialized() -> fmi2Component {
+    let c = new_instance();
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+    }
+    c
+}
+
+fn get_r(c: fmi2Component, vr: u32) -> f64 {
+    let mut x = f64::NAN;
+    assert_eq!(unsafe { fmi2GetReal(c, &vr, 1, &mut x) }, OK);
+    x
+}
+
+fn get_i(c: fmi2Component, vr: u32) -> i32 {
+    let mut x = i32::MIN;
+    assert_eq!(unsafe { fmi2GetInteger(c, &vr, 1, &mut x) }, OK);
+    x
+}
+
+fn get_b(c: fmi2Component, vr: u32) -> bool {
+    let mut x = -1;
+    assert_eq!(unsafe { fmi2GetBoolean(c, &vr, 1, &mut x) }, OK);
+    x != 0
+}
+
+fn get_s(c: fmi2Component, vr: u32) -> String {
+    let mut p: fmi2String = null();
+    assert_eq!(unsafe { fmi2GetString(c, &vr, 1, &mut p) }, OK);
+    unsafe { CStr::from_ptr(p) }.to_str().unwrap().to_string()
+}
+
+#[test]
+fn start_values_of_all_four_types() {
+    let c = initialized();
+    assert_eq!(get_r(c, 1), 2.0);
+    assert_eq!(get_i(c, 0), 1);
+    assert_eq!(get_i(c, 2), 0);
+    assert!(get_b(c, 0));
+    assert_eq!(get_s(c, 0), "toy");
+    assert_eq!(get_s(c, 1), "toy:1:0");
+    unsafe { fmi2FreeInstance(c) };
+}
+
+#[test]
+fn get_and_set_all_four_types() {
+    let c = new_instance();
+    unsafe {
+        assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [3].as_ptr()), OK);
+        assert_eq!(
+            fmi2SetString(c, [0].as_ptr(), 1, [c"été".as_ptr()].as_ptr()),
+            OK
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(
+            get_s(c, 1),
+            "été:3:0",
+            "outputs follow in initialization mode"
+        );
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+        assert_eq!(
+            toy(c).model().loaded,
+            Some(3),
+            "the model saw n at initialization"
+        );
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.5].as_ptr()), OK);
+        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [2].as_ptr()), OK);
+        assert_eq!(fmi2SetBoolean(c, [0].as_ptr(), 1, [1].as_ptr()), OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), OK);
+        assert_eq!(get_r(c, 2), 1.0);
+        assert_eq!(get_i(c, 1), 1);
+        assert!(get_b(c, 1));
+        assert_eq!(get_s(c, 1), "été:3:2");
+        // Several at once, in the order asked.
+        let mut ints = [0; 3];
+        assert_eq!(
+            fmi2GetInteger(c, [2, 0, 1].as_ptr(), 3, ints.as_mut_ptr()),
+            OK
+        );
+        assert_eq!(ints, [2, 3, 1]);
+        assert_eq!(fmi2SetBoolean(c, [0].as_ptr(), 1, [0].as_ptr()), OK);
+        assert_eq!(fmi2DoStep(c, 1.0, 1.0, 1), OK);
+        assert_eq!(get_r(c, 2), 1.0, "off: y holds");
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn integer_and_string_checks_refuse_and_change_nothing() {
+    let c = new_instance();
+    unsafe {
+        // Out of [1, 3], an output, no such reference, a fixed parameter once initialized.
+        for bad in [0, 4, i32::MIN, i32::MAX] {
+            assert_eq!(
+                fmi2SetInteger(c, [0].as_ptr(), 1, [bad].as_ptr()),
+                ERROR,
+                "n = {bad}"
+            );
+        }
+        assert_eq!(
+            fmi2SetInteger(c, [0, 1].as_ptr(), 2, [2, 5].as_ptr()),
+            ERROR
+        );
+        assert_eq!(fmi2SetInteger(c, [7].as_ptr(), 1, [1].as_ptr()), ERROR);
+        assert_eq!(
+            fmi2SetString(c, [1].as_ptr(), 1, [c"x".as_ptr()].as_ptr()),
+            ERROR
+        );
+        assert_eq!(
+            fmi2SetString(c, [3].as_ptr(), 1, [c"x".as_ptr()].as_ptr()),
+            ERROR
+        );
+        assert_eq!(fmi2SetString(c, [0].as_ptr(), 1, [null()].as_ptr()), ERROR);
+        let bad_utf8 = [b'a', 0xff, 0];
+        assert_eq!(
+            fmi2SetString(
+                c,
+                [0].as_ptr(),
+                1,
+                [bad_utf8.as_ptr() as *const c_char].as_ptr()
+            ),
+            ERROR
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(get_i(c, 0), 1, "n unchanged by the refused calls");
+        assert_eq!(get_s(c, 0), "toy", "label unchanged by the refused calls");
+        // The parameters together: n = 2 with k > 10 is refused at exit, which stays in
+        // initialization mode.
+        assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [2].as_ptr()), OK);
+        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [11.0].as_ptr()), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), ERROR);
+        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [10.0].as_ptr()), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+        assert_eq!(
+            fmi2SetInteger(c, [0].as_ptr(), 1, [3].as_ptr()),
+            ERROR,
+            "fixed"
+        );
+        // A tunable String parameter stays settable.
+        assert_eq!(
+            fmi2SetString(c, [0].as_ptr(), 1, [c"b".as_ptr()].as_ptr()),
+            OK
+        );
+        assert_eq!(get_s(c, 1), "b:2:0");
+        // Wrong type for a reference: vr 2 is a Real, not a Boolean.
+        assert_eq!(fmi2GetBoolean(c, [2].as_ptr(), 1, [0].as_mut_ptr()), ERROR);
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn get_string_pointers_stay_valid_until_the_next_get_string() {
+    let c = initialized();
+    unsafe {
+        let mut p = [null(); 3];
+        assert_eq!(fmi2GetString(c, [0, 1, 0].as_ptr(), 3, p.as_mut_ptr()), OK);
+        // Other calls in between leave them valid (FMI requires at least until the next call).
+        assert_eq!(get_r(c, 1), 2.0);
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.25].as_ptr()), OK);
+        let texts: Vec<&str> = p
+            .iter()
+            .map(|s| CStr::from_ptr(*s).to_str().unwrap())
+            .collect();
+        assert_eq!(texts, ["toy", "toy:1:0", "toy"]);
+        // The importer may hand a pointer it got back to fmi2SetString.
+        assert_eq!(fmi2SetString(c, [0].as_ptr(), 1, [p[1]].as_ptr()), OK);
+        assert_eq!(get_s(c, 0), "toy:1:0");
+        // A refused get writes nothing.
+        let mut q = [null(); 2];
+        assert_eq!(fmi2GetString(c, [0, 9].as_ptr(), 2, q.as_mut_ptr()), ERROR);
+        assert_eq!(q, [null(); 2]);
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn resource_location_reaches_the_model_as_a_path() {
+    let c = instantiate_at(c"toy", c"file:///tmp/a%20b/resources/".as_ptr());
+    assert!(!c.is_null());
+    assert_eq!(
+        toy(c).model().resource_dir.as_deref(),
+        Some(std::path::Path::new("/tmp/a b/resources/"))
+    );
+    unsafe { fmi2FreeInstance(c) };
+    let c = instantiate_at(c"toy", c"http://example.org/r".as_ptr());
+    assert_eq!(toy(c).model().resource_dir, None);
+    unsafe { fmi2FreeInstance(c) };
+    let c = new_instance();
+    assert_eq!(toy(c).model().resource_dir, None);
+    unsafe { fmi2FreeInstance(c) };
+    // The model may refuse an instance; the glue then returns NULL.
+    assert!(instantiate_at(c"refuse", null()).is_null());
+}
+
+#[test]
+fn fmu_states_keep_all_four_types() {
+    let c = initialized();
+    unsafe {
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [1.0].as_ptr()), OK);
+        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [1].as_ptr()), OK);
+        assert_eq!(
+            fmi2SetString(c, [0].as_ptr(), 1, [c"saved".as_ptr()].as_ptr()),
+            OK
+        );
+        assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), OK);
+        let mut s = null_mut();
+        assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
+        let mut n = 0;
+        assert_eq!(fmi2SerializedFMUstateSize(c, s, &mut n), OK);
+        let mut bytes = vec![0u8; n];
+        assert_eq!(
+            fmi2SerializeFMUstate(c, s, bytes.as_mut_ptr() as *mut c_char, n),
+            OK
+        );
+        let decoded = state::deserialize(&INFO, &bytes).unwrap();
+        assert_eq!(decoded.values.integer, [1, 1, 1]);
+        assert_eq!(decoded.values.string, ["saved", "saved:1:1"]);
+        // Change everything, then restore: through the pointer and through the bytes.
+        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [2].as_ptr()), OK);
+        assert_eq!(
+            fmi2SetString(c, [0].as_ptr(), 1, [c"later".as_ptr()].as_ptr()),
+            OK
+        );
+        assert_eq!(fmi2DoStep(c, 1.0, 1.0, 1), OK);
+        assert_eq!(fmi2SetFMUstate(c, s), OK);
+        assert_eq!(toy(c).model().restored, 1, "the model was told");
+        assert_eq!(
+            (get_i(c, 1), get_i(c, 2), get_s(c, 1)),
+            (1, 1, "saved:1:1".into())
+        );
+        let mut t = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, n, &mut t),
+            OK
+        );
+        assert_eq!(fmi2DoStep(c, 1.0, 1.0, 1), OK);
+        assert_eq!(fmi2SetFMUstate(c, t), OK);
+        assert_eq!(
+            (get_r(c, 2), get_i(c, 1), get_s(c, 0)),
+            (2.0, 1, "saved".into())
+        );
+        // A string that is not UTF-8, with a valid checksum, is refused.
+        let mut core = decoded.clone();
+        core.values.string[0] = "x\0y".into();
+        let forged = state::serialize(&INFO, &core);
+        let mut u = null_mut();
+        let got =
+            fmi2DeSerializeFMUstate(c, forged.as_ptr() as *const c_char, forged.len(), &mut u);
+        assert_eq!((got, u), (ERROR, null_mut()));
+        // An Integer input out of its range, with a valid checksum, is refused.
+        let mut core = decoded.clone();
+        core.values.integer[integer::N] = 9;
+        let forged = state::serialize(&INFO, &core);
+        let got =
+            fmi2DeSerializeFMUstate(c, forged.as_ptr() as *const c_char, forged.len(), &mut u);
+        assert_eq!((got, u), (ERROR, null_mut()));
+        // s and t are freed by fmi2FreeInstance (Miri checks for leaks).
+        fmi2FreeInstance(c);
+    }
+}
+
+/// Not under Miri: the transmuted C-variadic logger.
+#[cfg(not(miri))]
+mod logged {
+    use super::*;
+    use std::cell::RefCell;
+
+    #[derive(Debug)]
+    pub struct Rec {
+        pub status: fmi2Status,
+        pub category: String,
+        pub message: String,
+    }
+
+    thread_local! {
+        pub static LOG: RefCell<Vec<Rec>> = const { RefCell::new(Vec::new()) };
+    }
+
+    unsafe extern "C" fn capture(
+        _env: *mut c_void,
+        _name: *const c_char,
+        status: fmi2Status,
+        category: *const c_char,
+        message: *const c_char,
+    ) {
+        let text = |p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+        LOG.with(|l| {
+            l.borrow_mut().push(Rec {
+                status,
+                category: text(category),
+                message: text(message),
+            })
+        });
+    }
+
+    type Fixed =
+        unsafe extern "C" fn(*mut c_void, *const c_char, fmi2Status, *const c_char, *const c_char);
+
+    type Variadic = unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        ...
+    );
+
+    /// A toy instance whose log lands in [`LOG`] (see tests/common/robust.rs for why the
+    /// transmute is sound on the platforms we test on).
+    pub fn logged_instance(name: &CStr) -> fmi2Component {
+        let f: Fixed = capture;
+        let cb = fmi2CallbackFunctions {
+            logger: Some(unsafe { std::mem::transmute::<Fixed, Variadic>(f) }),
+            ..callbacks()
+        };
+        LOG.with(|l| l.borrow_mut().clear());
+        unsafe { fmi2Instantiate(name.as_ptr(), 1, c"{toy}".as_ptr(), null(), &cb, 0, 0) }
+    }
+
+    pub fn take() -> Vec<Rec> {
+        LOG.with(|l| std::mem::take(&mut *l.borrow_mut()))
+    }
+
+    #[test]
+    fn refusals_are_logged_as_errors() {
+        let c = logged_instance(c"toy");
+        unsafe {
+            assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [4].as_ptr()), ERROR);
+            let log = take();
+            assert_eq!(log.len(), 1, "{log:?}");
+            assert_eq!(log[0].status, ERROR);
+            assert_eq!(log[0].category, glue::LOG_STATUS_ERROR);
+            assert!(log[0].message.contains("fmi2SetInteger"), "{log:?}");
+            fmi2FreeInstance(c);
+        }
+        assert!(logged_instance(c"refuse").is_null());
+        let log = take();
+        assert!(log[0].message.contains("refuses"), "{log:?}");
+    }
+}
