@@ -36,8 +36,8 @@ fn run_digest(fmu: &Fmu, cycle: &Cycle, k: usize, step: f64) -> (u64, usize) {
             o.v,
             o.x,
             o.a,
-            o.f_traction,
-            o.f_brake,
+            o.f_traction_applied,
+            o.f_brake_applied,
             c.f_traction,
             c.f_brake,
         ] {

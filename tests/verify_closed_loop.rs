@@ -19,7 +19,8 @@ fn all_three_cycles_track_within_the_epa_tolerance_with_the_default_parameters()
     assert_eq!(resolved.params, Params::default());
     assert_eq!(resolved.limits, Limits::default());
     for cycle in Cycle::builtins() {
-        let r = verify::verify_cycle(&fmu, &resolved, &cycle, verify::DEFAULT_STEP_S).unwrap();
+        let r =
+            verify::verify_cycle(&fmu, &resolved, &cycle, verify::DEFAULT_STEP_S, false).unwrap();
         let cl = &r.closed_loop;
         assert!(
             cl.epa.violations.is_empty(),
@@ -38,19 +39,27 @@ fn all_three_cycles_track_within_the_epa_tolerance_with_the_default_parameters()
         );
         assert_eq!(cl.steps, r.trace.len() - 1);
         if r.key == "udds" {
-            // Demand 2501.3 N at 455 s: the verdict fails on the demand (no tolerance added),
-            // while the closed loop rides the limit for a fraction of a second and stays on track.
-            assert!(!r.pass);
-            assert_eq!(r.reasons.len(), 1, "{:?}", r.reasons);
-            assert!(r.reasons[0].contains("2501 N exceeds the 2500 N limit at t = 455 s"));
-            assert!(r.reasons[0].contains("by 1.3 N"), "{}", r.reasons[0]);
+            // Demand 2501.3 N at 455 s is a finding, not a failure: the closed loop rides the
+            // limit for a fraction of a second and stays on track, so the car drives the cycle.
+            assert!(r.pass(), "{:?}", r.reasons());
+            assert_eq!(r.findings().len(), 1, "{:?}", r.findings());
+            let f = &r.findings()[0];
+            assert_eq!(f.limit, vehicle_verify::demand::LimitKind::Traction);
+            assert_eq!(f.t_s, 455.0);
+            assert!((f.by_n.unwrap() - 1.256).abs() < 1e-3, "{f:?}");
+            assert_eq!(f.binding_s, cl.binding.traction_s);
             assert!(cl.binding.traction_s > 0.0 && cl.binding.traction_s < 1.0);
+            // Under --strict the same finding fails the cycle.
+            let strict = verify::verify_cycle(&fmu, &resolved, &cycle, 0.1, true).unwrap();
+            assert!(!strict.pass());
+            assert!(strict.reasons()[0].starts_with("--strict: demand peak traction 2501.3 N"));
             assert_eq!(cl.peak_traction_n, 2500.0);
             let at = &r.at_demand_peak;
             assert!(at.episodes.iter().any(|e| e.limit == Binding::Traction));
             assert!(at.min_epa_margin_kmh > 0.0);
         } else {
-            assert!(r.pass, "{}: {:?}", r.key, r.reasons);
+            assert!(r.pass(), "{}: {:?}", r.key, r.reasons());
+            assert!(r.findings().is_empty(), "{}: {:?}", r.key, r.findings());
             assert_eq!(
                 cl.binding.traction_s + cl.binding.power_s + cl.binding.brake_s,
                 0.0
@@ -69,12 +78,12 @@ fn the_printed_cr_fails_and_says_why() {
         "the demand model uses the FMU's value"
     );
     let cycle = Cycle::builtin("hwfet").unwrap();
-    let r = verify::verify_cycle(&fmu, &resolved, &cycle, 0.1).unwrap();
-    assert!(!r.pass);
-    let all = r.reasons.join("\n");
-    assert!(all.contains("rolling resistance alone"), "{all}");
+    let r = verify::verify_cycle(&fmu, &resolved, &cycle, 0.1, false).unwrap();
+    assert!(!r.pass());
+    let all = r.reasons().join("\n");
+    assert!(all.contains("cannot drive"), "{all}");
     assert!(
-        all.contains("4635 N, exceeds the 2500 N traction limit"),
+        all.contains("= 4635 N, reach the 2500 N traction limit"),
         "{all}"
     );
     assert!(all.contains("EPA tolerance violation"), "{all}");

@@ -42,7 +42,15 @@ enum Command {
     },
     /// Verify the FMU against drive cycles: the paper's force demand beside its Table 2, and a
     /// closed loop (feedforward + PI driver) through the FMU. Writes per cycle a CSV and a PNG,
-    /// report.md and summary.json; exit status 1 when a verdict fails.
+    /// report.md and summary.json.
+    ///
+    /// A cycle fails when the closed loop leaves the EPA speed tolerance (±2 mph within ±1 s)
+    /// or the car cannot drive at all. A demand peak above a limit is a finding
+    /// (limit_exceeded: where, by how much, how long the limit bound), not a failure, unless
+    /// --strict.
+    ///
+    /// Exit status: 0 every verdict passes; 1 a verdict fails; 2 bad input or usage, or the FMU
+    /// cannot be built or loaded.
     Verify {
         /// A drive cycle: udds, hwfet, wltc_class2, all, or a CSV file (repeatable).
         #[arg(long = "cycle", value_name = "udds|hwfet|wltc_class2|all|FILE.csv", default_values_t = ["all".to_string()])]
@@ -60,6 +68,13 @@ enum Command {
         /// Use this FMU as is instead of packaging fmus/VehicleBody.fmu when missing or stale.
         #[arg(long)]
         fmu: Option<PathBuf>,
+        /// Fail a cycle on any demand peak over a limit (the paper's open-loop reading).
+        #[arg(long)]
+        strict: bool,
+        /// Rows of the time-series CSV: `samples` (the cycle's own sample times), a step in
+        /// seconds, or `all` (every communication point).
+        #[arg(long, value_name = "samples|H|all", default_value = "samples")]
+        csv_step: verify::CsvStep,
     },
     /// The linear state-space model at constant speed V on slope theta, for controller design.
     Linearize {
@@ -122,6 +137,8 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             step,
             out,
             fmu,
+            strict,
+            csv_step,
         } => {
             let opts = verify::Options {
                 cycles,
@@ -129,10 +146,15 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
                 step,
                 out,
                 fmu,
+                strict,
+                csv_step,
             };
             let outcome = verify::run(&opts, &mut std::io::stderr())?;
             print!("{}", verify::report::terminal(&outcome));
-            Ok(outcome.pass())
+            if let Some(w) = &outcome.fmu.warning {
+                eprintln!("warning: {w}");
+            }
+            Ok(outcome.pass)
         }
         Command::Linearize {
             v,
@@ -242,13 +264,15 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
     }
 }
 
+/// Exit status 0: done and every verdict passed; 1: a verdict failed; 2: an error (bad input,
+/// the FMU cannot be built or loaded), as clap's usage errors are.
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::FAILURE,
+        Ok(true) => ExitCode::from(verify::EXIT_PASS),
+        Ok(false) => ExitCode::from(verify::EXIT_FAIL),
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(verify::EXIT_ERROR)
         }
     }
 }

@@ -26,42 +26,68 @@ fn summary(out: &Path) -> serde_json::Value {
 }
 
 #[test]
-fn all_cycles_write_everything_and_fail_on_the_udds_demand() {
+fn all_cycles_pass_by_default_with_one_finding_on_udds() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let o = verify(&out, &[]);
     let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
-    // UDDS needs 2501.3 N against a 2500 N limit: the verdict fails, honestly.
-    assert_eq!(o.status.code(), Some(1), "{stdout}\n{stderr}");
+    // UDDS needs 2501.3 N against a 2500 N limit: a finding, while the closed loop stays on
+    // the schedule, so every verdict passes.
+    assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
     for needle in [
         "Table 2",
-        "udds              2501.3     455     2300   +201.3",
+        "udds              2501.3     455    2501.3     2300   +201.3",
         "Closed loop",
-        "udds         FAIL: demand: peak traction 2501 N exceeds the 2500 N limit at t = 455 s",
+        "udds         pass",
+        "limit_exceeded: demand peak traction 2501.3 N exceeds the 2500.0 N limit by 1.3 N \
+         (0.05 %) at t = 455 s",
         "hwfet        pass",
         "wltc_class2  pass",
+        // The test FMU carries the host's binary only: the warning says what installs win64.
+        "platforms: linux64",
+        "Simulink on Windows cannot load it",
+        "package --platform all",
+        "summary.json",
+        " kB",
     ] {
         assert!(stdout.contains(needle), "missing {needle:?} in\n{stdout}");
     }
+    assert!(
+        stderr.contains("warning: the FMU carries no win64 binary"),
+        "{stderr}"
+    );
     let s = summary(&out);
-    let keys: Vec<&String> = s.as_object().unwrap().keys().collect();
+    assert_eq!(s["schema_version"], 1);
+    assert_eq!(s["pass"], true);
+    assert_eq!(s["fmu"]["platforms"], serde_json::json!(["linux64"]));
+    assert_eq!(s["fmu"]["sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(s["parameters"]["Cr"], 0.013);
+    let cycles = s["cycles"].as_object().unwrap();
+    let keys: Vec<&String> = cycles.keys().collect();
     assert_eq!(keys, ["hwfet", "udds", "wltc_class2"]);
-    for (key, c) in s.as_object().unwrap() {
+    for (key, c) in cycles {
         for path in [
             "/demand/peak_traction_N",
+            "/demand/peak_traction_sample_N",
             "/demand/peak_brake_N",
+            "/demand/peak_brake_sample_N",
             "/demand/peak_power_W",
-            "/closed_loop/rmsse_kmh",
+            "/demand/peak_power_sample_W",
+            "/closed_loop/j2951/rmsse_mps",
             "/closed_loop/max_error_kmh",
-            "/closed_loop/epa_violations",
+            "/closed_loop/epa/violations",
             "/closed_loop/peak_traction_N",
             "/closed_loop/peak_brake_N",
+            "/stats/distance_m",
             "/verdict",
+            "/findings",
             "/reasons",
         ] {
             assert!(c.pointer(path).is_some(), "{key}: no {path}");
         }
-        assert_eq!(c["closed_loop"]["epa_violations"], 0, "{key}");
+        assert_eq!(c["verdict"], "pass", "{key}");
+        assert_eq!(c["reasons"], serde_json::json!([]), "{key}");
+        assert_eq!(c["closed_loop"]["epa"]["violations"], serde_json::json!([]));
         for ext in ["csv", "png"] {
             let f = out.join(format!("{key}.{ext}"));
             assert!(
@@ -71,30 +97,41 @@ fn all_cycles_write_everything_and_fail_on_the_udds_demand() {
             );
         }
     }
-    assert_eq!(s["udds"]["verdict"], "fail");
-    assert_eq!(s["hwfet"]["verdict"], "pass");
-    assert_eq!(s["wltc_class2"]["verdict"], "pass");
-    let peak = s["udds"]["demand"]["peak_traction_N"].as_f64().unwrap();
-    assert!((peak - 2501.3).abs() < 0.05, "{peak}");
-    assert!(
-        s["udds"]["reasons"][0]
-            .as_str()
-            .unwrap()
-            .contains("by 1.3 N")
+    assert_eq!(s["cycles"]["hwfet"]["findings"], serde_json::json!([]));
+    assert_eq!(
+        s["cycles"]["wltc_class2"]["findings"],
+        serde_json::json!([])
     );
+    let f = &s["cycles"]["udds"]["findings"];
+    assert_eq!(f.as_array().unwrap().len(), 1, "{f}");
+    let f = &f[0];
+    assert_eq!(f["kind"], "limit_exceeded");
+    assert_eq!(f["limit"], "traction");
+    assert_eq!(f["t_s"], 455.0);
+    let by = f["by_N"].as_f64().unwrap();
+    assert!((by - 1.256).abs() < 1e-3, "{by}");
+    assert!(f.get("by_W").is_none());
+    let binding = f["binding_s"].as_f64().unwrap();
+    assert!(binding > 0.0 && binding < 1.0, "{binding}");
+    let peak = s["cycles"]["udds"]["demand"]["peak_traction_N"]
+        .as_f64()
+        .unwrap();
+    assert!((peak - 2501.3).abs() < 0.05, "{peak}");
     // The files.
     let png = std::fs::read(out.join("udds.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let csv = std::fs::read_to_string(out.join("hwfet.csv")).unwrap();
     let mut lines = csv.lines();
     assert!(lines.next().unwrap().starts_with(
-        "time_s,v_cycle_mps,v_mps,a_mps2,F_traction_N,F_brake_N,F_aero_N,F_roll_N,F_slope_N,P_traction_W"
+        "time_s,v_cycle_mps,v_mps,a_mps2,F_traction_applied_N,F_brake_applied_N,F_aero_N,\
+         F_roll_N,F_slope_N,P_traction_W"
     ));
     assert_eq!(
         csv.lines().count(),
-        1 + 76_501,
-        "one row per 0.01 s step and the end"
+        1 + 766,
+        "by default one row per cycle sample (HWFET: 0 to 765 s)"
     );
+    assert!(csv.lines().nth(2).unwrap().starts_with("1,"), "at t = 1 s");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     for needle in [
         "Table 2",
@@ -104,9 +141,37 @@ fn all_cycles_write_everything_and_fail_on_the_udds_demand() {
         "Table 2 fits no single Cr",
         "EPA",
         "J2951",
+        "limit_exceeded",
+        "1 finding in all",
+        "carries binaries for linux64",
+        "Simulink on Windows cannot load it",
     ] {
         assert!(md.contains(needle), "report.md lacks {needle:?}");
     }
+}
+
+#[test]
+fn strict_fails_on_the_udds_demand_peak() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = verify(
+        dir.path(),
+        &[
+            "--strict", "--cycle", "udds", "--cycle", "hwfet", "--step", "0.1",
+        ],
+    );
+    let stdout = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains("udds         FAIL: --strict: demand peak traction 2501.3 N"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("hwfet        pass"), "{stdout}");
+    let s = summary(dir.path());
+    assert_eq!(s["strict"], true);
+    assert_eq!(s["pass"], false);
+    assert_eq!(s["cycles"]["udds"]["verdict"], "fail");
+    assert_eq!(s["cycles"]["udds"]["findings"][0]["kind"], "limit_exceeded");
+    assert_eq!(s["cycles"]["hwfet"]["verdict"], "pass");
 }
 
 #[test]
@@ -115,8 +180,31 @@ fn one_passing_cycle_exits_zero() {
     let o = verify(dir.path(), &["--cycle", "hwfet", "--step", "0.1"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let s = summary(dir.path());
-    assert_eq!(s.as_object().unwrap().len(), 1);
-    assert_eq!(s["hwfet"]["closed_loop"]["step_s"], 0.1);
+    assert_eq!(s["cycles"].as_object().unwrap().len(), 1);
+    assert_eq!(s["cycles"]["hwfet"]["closed_loop"]["step_s"], 0.1);
+}
+
+#[test]
+fn the_csv_step_chooses_the_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = |args: &[&str]| {
+        let mut all = vec!["--cycle", "hwfet", "--step", "0.1"];
+        all.extend_from_slice(args);
+        let o = verify(dir.path(), &all);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let csv = std::fs::read_to_string(dir.path().join("hwfet.csv")).unwrap();
+        csv.lines().count() - 1
+    };
+    assert_eq!(rows(&[]), 766);
+    assert_eq!(
+        rows(&["--csv-step", "all"]),
+        7651,
+        "every 0.1 s step and the end"
+    );
+    assert_eq!(rows(&["--csv-step", "0.5"]), 1531);
+    assert_eq!(rows(&["--csv-step", "samples"]), 766);
+    let o = verify(dir.path(), &["--csv-step", "-1"]);
+    assert_eq!(o.status.code(), Some(2), "a usage error");
 }
 
 #[test]
@@ -126,12 +214,12 @@ fn a_cycle_file_is_keyed_by_its_stem() {
     let o = verify(dir.path(), &["--cycle", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let s = summary(dir.path());
-    assert_eq!(s["verify_short"]["verdict"], "pass");
+    assert_eq!(s["cycles"]["verify_short"]["verdict"], "pass");
     assert!(dir.path().join("verify_short.png").exists());
 }
 
 #[test]
-fn the_printed_cr_fails_with_the_reason() {
+fn the_printed_cr_fails_because_the_car_cannot_drive() {
     let dir = tempfile::tempdir().unwrap();
     let o = verify(
         dir.path(),
@@ -139,21 +227,23 @@ fn the_printed_cr_fails_with_the_reason() {
     );
     assert_eq!(o.status.code(), Some(1));
     let s = summary(dir.path());
-    assert_eq!(s["hwfet"]["verdict"], "fail");
-    assert_eq!(s["hwfet"]["parameters"]["Cr"], 0.31);
-    let reasons = s["hwfet"]["reasons"].to_string();
-    assert!(reasons.contains("rolling resistance alone"), "{reasons}");
+    assert_eq!(s["cycles"]["hwfet"]["verdict"], "fail");
+    assert_eq!(s["parameters"]["Cr"], 0.31);
+    assert_eq!(s["set"]["Cr"], 0.31);
+    let reasons = s["cycles"]["hwfet"]["reasons"].to_string();
+    assert!(reasons.contains("cannot drive"), "{reasons}");
     assert!(reasons.contains("4635 N"), "{reasons}");
     assert!(reasons.contains("EPA tolerance violation"), "{reasons}");
-    assert!(text(&o.stdout).contains("rolling resistance alone"));
+    assert!(text(&o.stdout).contains("cannot drive"));
+    assert!(text(&o.stdout).contains("parameters: Cr = 0.31"));
 }
 
 #[test]
-fn a_malformed_cycle_file_names_file_and_line() {
+fn a_malformed_cycle_file_names_file_and_line_and_exits_2() {
     let dir = tempfile::tempdir().unwrap();
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/verify_malformed.csv");
     let o = verify(dir.path(), &["--cycle", file.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     let err = text(&o.stderr);
     assert!(
         err.contains(&format!(
@@ -166,11 +256,11 @@ fn a_malformed_cycle_file_names_file_and_line() {
 }
 
 #[test]
-fn bad_options_get_clear_errors() {
+fn bad_options_get_clear_errors_and_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let run = |args: &[&str]| {
         let o = verify(dir.path(), args);
-        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
         text(&o.stderr)
     };
     assert!(run(&["--cycle", "ftp75"]).contains("--cycle \"ftp75\": no such built-in cycle"));
@@ -179,4 +269,25 @@ fn bad_options_get_clear_errors() {
     let e = run(&["--set", "m=-5"]);
     assert!(e.contains("the FMU refused"), "{e}");
     assert!(run(&["--step", "0"]).contains("--step 0: the communication step must be"));
+    assert!(run(&["--no-such-flag"]).contains("unexpected argument"));
+    let missing = dir.path().join("missing.fmu");
+    let o = Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
+        .args(["verify", "--cycle", "hwfet", "--fmu"])
+        .arg(&missing)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "an FMU that cannot be loaded");
+}
+
+#[test]
+fn help_states_the_exit_status() {
+    let o = Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
+        .args(["verify", "--help"])
+        .output()
+        .unwrap();
+    let help = text(&o.stdout);
+    assert!(help.contains("Exit status: 0 every verdict passes; 1 a verdict fails; 2 bad input"));
+    assert!(help.contains("--strict"));
 }

@@ -99,30 +99,61 @@ impl DemandSample {
         "time_s,v_mps,a_mps2,F_total_N,F_traction_N,F_brake_N,F_aero_N,F_roll_N,F_slope_N,power_W";
 }
 
-/// The exact peaks of a cycle's demand (over the continuous interpolant; see the
-/// [module documentation](self)). Peaks are magnitudes ≥ 0; a peak that is never reached (a cycle
-/// that never needs traction, say) is 0 at the cycle's start time. Ties go to the earliest time.
+/// The peaks of a cycle's demand, read two ways (see the [module documentation](self)):
+///
+/// - **exact** (`peak_*`): over the continuous interpolant, both one-sided limits at every sample
+///   and, for brake power, interior points;
+/// - **at the samples** (`peak_*_sample`): the paper's method, the backward difference at each
+///   1 Hz sample, as a Simulink Derivative block on the table sees it ([`series`]'s maxima).
+///
+/// The sample reading is never above the exact one. Peaks are magnitudes ≥ 0; a peak that is never
+/// reached (a cycle that never needs traction, say) is 0 at the cycle's start time. Ties go to the
+/// earliest time. Serialized with the unit in the key (`peak_traction_N`), as in `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DemandSummary {
     /// The cycle's name.
+    #[serde(skip)]
     pub cycle: String,
     /// Road slope used, rad.
     pub theta_rad: f64,
     /// Rolling resistance while moving, `Cr m g cos θ`, N.
+    #[serde(rename = "rolling_resistance_N")]
     pub f_roll_n: f64,
+    /// Slope force while moving, `m g sin θ`, N.
+    #[serde(rename = "slope_force_N")]
+    pub f_slope_n: f64,
     /// Largest traction force, N.
+    #[serde(rename = "peak_traction_N")]
     pub peak_traction_n: f64,
     /// Its time, s.
     pub peak_traction_t_s: f64,
+    /// Largest traction force at a sample (backward difference), N.
+    #[serde(rename = "peak_traction_sample_N")]
+    pub peak_traction_sample_n: f64,
+    /// Its time, s.
+    pub peak_traction_sample_t_s: f64,
     /// Largest brake force (magnitude), N.
+    #[serde(rename = "peak_brake_N")]
     pub peak_brake_n: f64,
     /// Its time, s.
     pub peak_brake_t_s: f64,
+    /// Largest brake force at a sample, N.
+    #[serde(rename = "peak_brake_sample_N")]
+    pub peak_brake_sample_n: f64,
+    /// Its time, s.
+    pub peak_brake_sample_t_s: f64,
     /// Largest traction power `max(F, 0)·v`, W.
+    #[serde(rename = "peak_power_W")]
     pub peak_power_w: f64,
     /// Its time, s.
     pub peak_power_t_s: f64,
+    /// Largest traction power at a sample, W.
+    #[serde(rename = "peak_power_sample_W")]
+    pub peak_power_sample_w: f64,
+    /// Its time, s.
+    pub peak_power_sample_t_s: f64,
     /// Largest braking power `max(−F, 0)·v`, W (may be inside an interval).
+    #[serde(rename = "peak_brake_power_W")]
     pub peak_brake_power_w: f64,
     /// Its time, s.
     pub peak_brake_power_t_s: f64,
@@ -158,6 +189,7 @@ pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummar
         t: t_start,
     };
     let (mut trac, mut brake, mut power, mut brake_power) = (zero, zero, zero, zero);
+    let (mut trac_s, mut brake_s, mut power_s) = (zero, zero, zero);
     for i in 1..ts.len() {
         let (t0, t1, v0, v1) = (ts[i - 1], ts[i], vs[i - 1], vs[i]);
         if v0 == 0.0 && v1 == 0.0 {
@@ -168,6 +200,16 @@ pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummar
         let f0 = c + co.drag_k * v0 * v0;
         let f1 = c + co.drag_k * v1 * v1;
         let (p0, p1) = (f0 * v0, f1 * v1);
+        // The samples' reading: sample i sees the interval ending at it (its left-hand limit
+        // f1), sample 0 the first interval (f0), exactly as `series` computes them.
+        if i == 1 {
+            trac_s.offer(f0, t0);
+            brake_s.offer(-f0, t0);
+            power_s.offer(p0, t0);
+        }
+        trac_s.offer(f1, t1);
+        brake_s.offer(-f1, t1);
+        power_s.offer(p1, t1);
         trac.offer(f0, t0);
         trac.offer(f1, t1);
         brake.offer(-f0, t0);
@@ -188,12 +230,19 @@ pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummar
         cycle: cycle.name().to_string(),
         theta_rad,
         f_roll_n: co.roll_n,
+        f_slope_n: co.slope_n,
         peak_traction_n: trac.value,
         peak_traction_t_s: trac.t,
+        peak_traction_sample_n: trac_s.value,
+        peak_traction_sample_t_s: trac_s.t,
         peak_brake_n: brake.value,
         peak_brake_t_s: brake.t,
+        peak_brake_sample_n: brake_s.value,
+        peak_brake_sample_t_s: brake_s.t,
         peak_power_w: power.value,
         peak_power_t_s: power.t,
+        peak_power_sample_w: power_s.value,
+        peak_power_sample_t_s: power_s.t,
         peak_brake_power_w: brake_power.value,
         peak_brake_power_t_s: brake_power.t,
     }
@@ -225,7 +274,8 @@ pub fn series_into(cycle: &Cycle, params: &Params, theta_rad: f64, out: &mut Vec
         };
         let f_aero_n = co.drag_k * v * v;
         let f_total_n = if moving {
-            m * a + f_roll_n + f_aero_n + f_slope_n
+            // In `summarize`'s order, so that the two readings agree bit for bit.
+            m * a + f_roll_n + f_slope_n + f_aero_n
         } else {
             0.0
         };
@@ -268,6 +318,7 @@ pub fn write_series_csv<W: Write>(mut w: W, series: &[DemandSample]) -> io::Resu
 
 /// Which limit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum LimitKind {
     /// [`Limits::f_traction_max`].
     Traction,
@@ -275,6 +326,17 @@ pub enum LimitKind {
     Brake,
     /// [`Limits::p_traction_max`].
     Power,
+}
+
+impl LimitKind {
+    /// `traction`, `brake`, `power`, as in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LimitKind::Traction => "traction",
+            LimitKind::Brake => "brake",
+            LimitKind::Power => "power",
+        }
+    }
 }
 
 /// A peak above its limit.
@@ -507,6 +569,34 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "peak traction power 95.3 kW exceeds the 92.5 kW limit at t = 300 s"
+        );
+    }
+
+    #[test]
+    fn the_sample_reading_is_the_series_maximum_and_never_above_the_exact_one() {
+        for c in Cycle::builtins() {
+            for theta in [0.0, 0.02] {
+                let p = Params::default();
+                let s = summarize(&c, &p, theta);
+                let series = series(&c, &p, theta);
+                let max =
+                    |f: &dyn Fn(&DemandSample) -> f64| series.iter().map(f).fold(0.0_f64, f64::max);
+                assert_eq!(s.peak_traction_sample_n, max(&|d| d.f_traction_n));
+                assert_eq!(s.peak_brake_sample_n, max(&|d| d.f_brake_n));
+                assert_eq!(s.peak_power_sample_w, max(&|d| d.power_w));
+                assert!(s.peak_traction_sample_n <= s.peak_traction_n);
+                assert!(s.peak_brake_sample_n <= s.peak_brake_n);
+                assert!(s.peak_power_sample_w <= s.peak_power_w);
+            }
+        }
+        // A right-hand limit the samples miss: a hard deceleration, then a gentle one. At t = 1 s
+        // the backward difference still sees the hard one; the exact peak is just after it.
+        let c = Cycle::new("coast", vec![0.0, 1.0, 2.0], vec![30.0, 29.0, 28.99], None).unwrap();
+        let s = summarize(&c, &Params::default(), 0.0);
+        assert!(s.peak_traction_sample_n < s.peak_traction_n, "{s:?}");
+        assert_eq!(
+            (s.peak_traction_t_s, s.peak_traction_sample_t_s),
+            (1.0, 2.0)
         );
     }
 

@@ -33,10 +33,10 @@ pub struct PlantOutputs {
     pub f_roll: f64,
     /// Slope force, N.
     pub f_slope: f64,
-    /// Traction force acting, N.
-    pub f_traction: f64,
-    /// Brake force acting (magnitude), N.
-    pub f_brake: f64,
+    /// Traction force applied (the FMU's `F_traction_applied`: the input after any clipping), N.
+    pub f_traction_applied: f64,
+    /// Brake force applied (magnitude, `F_brake_applied`), N.
+    pub f_brake_applied: f64,
     /// Traction power `F_traction · v`, W.
     pub p_traction: f64,
 }
@@ -105,8 +105,8 @@ impl Plant for ModelPlant {
             f_aero: 0.0 - f.f_aero,
             f_roll: 0.0 - f.f_roll,
             f_slope: 0.0 - f.f_slope,
-            f_traction: self.inputs.f_traction,
-            f_brake: self.inputs.f_brake,
+            f_traction_applied: self.inputs.f_traction,
+            f_brake_applied: self.inputs.f_brake,
             p_traction: self.inputs.f_traction * v,
         })
     }
@@ -135,16 +135,6 @@ pub struct Trace {
 }
 
 impl Trace {
-    /// Empty columns with room for `n` rows.
-    pub fn with_capacity(n: usize) -> Trace {
-        Trace {
-            t: Vec::with_capacity(n),
-            v_cycle: Vec::with_capacity(n),
-            out: Vec::with_capacity(n),
-            cmd: Vec::with_capacity(n),
-        }
-    }
-
     /// Clears and makes room for `n` rows.
     pub fn reset(&mut self, n: usize) {
         self.t.clear();
@@ -288,7 +278,7 @@ mod tests {
         let binding = |b| tr.cmd.iter().filter(|c| c.binding == b).count();
         assert!(binding(Binding::Traction) > 100);
         assert!(binding(Binding::Power) > 100);
-        assert!(tr.out.iter().all(|o| o.f_traction <= 2500.0 + 1e-9));
+        assert!(tr.out.iter().all(|o| o.f_traction_applied <= 2500.0 + 1e-9));
         assert!(
             tr.out
                 .iter()
@@ -321,7 +311,7 @@ mod tests {
         let mut tr = Trace::default();
         run(&mut plant, &mut driver, &c, 0.01, &mut tr).unwrap();
         assert!(tr.cmd.iter().any(|c| c.binding == Binding::Brake));
-        assert!(tr.out.iter().all(|o| o.f_brake <= 7460.0));
+        assert!(tr.out.iter().all(|o| o.f_brake_applied <= 7460.0));
         assert_eq!(tr.out.last().unwrap().v, 0.0);
         assert!(tr.out.iter().all(|o| o.v >= 0.0), "braking never reverses");
     }

@@ -36,8 +36,6 @@ pub struct Resolved {
     pub limits: Limits,
     /// theta (rad), a constant road slope.
     pub theta: f64,
-    /// v0, m/s.
-    pub v0: f64,
     /// Every parameter and `theta` as read back: (name, value).
     pub values: Vec<(String, Value)>,
 }
@@ -132,7 +130,6 @@ pub fn resolve(fmu: &Fmu, sets: &[(String, String)]) -> Result<Resolved, VerifyE
         p_traction_max: get("P_traction_max")?,
     };
     let theta = get("theta")?;
-    let v0 = get("v0")?;
     let names: Vec<String> = fmu
         .model_description()
         .model_variables
@@ -151,7 +148,6 @@ pub fn resolve(fmu: &Fmu, sets: &[(String, String)]) -> Result<Resolved, VerifyE
         params,
         limits,
         theta,
-        v0,
         values,
     })
 }
@@ -212,8 +208,8 @@ impl Plant for FmuPlant {
             f_aero: b[3],
             f_roll: b[4],
             f_slope: b[5],
-            f_traction: b[6],
-            f_brake: b[7],
+            f_traction_applied: b[6],
+            f_brake_applied: b[7],
             p_traction: b[8],
         })
     }

@@ -9,42 +9,58 @@
 //!    loader ([`fmu_plant`]) at the communication step; the trace is rated for speed tracking
 //!    (RMS and max error, the EPA ±2 mph / ±1 s tolerance, [`epa`]) and drive quality (SAE J2951,
 //!    [`j2951`]), with the peak applied forces and how long each limit was binding.
-//! 3. **Verdict**: fail if a demand peak exceeds its limit (traction, brake, power) or the closed
-//!    loop leaves the EPA tolerance; the reasons say which, by how much and when.
+//! 3. **Verdict** ([`verdict`]): a cycle fails when the closed loop leaves the EPA tolerance or
+//!    the car cannot drive at all; a demand peak above a limit is a finding (where, by how much,
+//!    how long the limit bound in closed loop), a failure only with `--strict`.
 //!
 //! The parameters are the FMU's (with `--set` applied and validated by the FMU, then read back),
-//! so the demand model, the driver and the FMU use the same values. Outputs: a terminal table,
-//! and in the output directory per cycle a CSV time series and a PNG ([`plot`]), plus `report.md`
-//! and `summary.json` ([`report`]).
+//! so the demand model, the driver and the FMU use the same values. [`run`] computes one typed
+//! result, [`Outcome`], first; [`report`] then renders it: the terminal table, and in the output
+//! directory per cycle a CSV time series and a PNG ([`plot`]), `report.md`, and `summary.json`,
+//! which is the [`Outcome`] serialized with serde (its JSON Schema: `summary.schema.json`).
 
 pub mod demand;
 pub mod driver;
 pub mod epa;
 pub mod fmu_plant;
 pub mod j2951;
+pub mod paper;
 pub mod plot;
 pub mod report;
+pub mod verdict;
 
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 use thiserror::Error;
 
 use demand::{DemandSample, DemandSummary, PaperRow};
 use drive_cycles::{BUILTIN_NAMES, Cycle, CycleError, CycleStats};
 use fmi2_loader::{self as loader, Fmu, VariableType};
-use vehicle_physics::Params;
+use vehicle_physics::{Limits, Params};
 
 use driver::{Binding, Driver, DriverConfig, Trace};
 use epa::EpaResult;
 use fmu_plant::{FmuPlant, Resolved};
 use j2951::{Ratings, RoadLoad};
+use verdict::{Finding, Judgement, Verdict};
 
 /// The default communication step, s.
 pub const DEFAULT_STEP_S: f64 = 0.01;
+
+/// The version of `summary.json`'s layout (`summary.schema.json`); raised on any change a reader
+/// could notice (a key renamed, moved or removed; a new required key).
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Process exit status: every verdict passed.
+pub const EXIT_PASS: u8 = 0;
+/// Process exit status: a verdict failed.
+pub const EXIT_FAIL: u8 = 1;
+/// Process exit status: bad input or usage, or the FMU could not be built or loaded.
+pub const EXIT_ERROR: u8 = 2;
 
 /// Why the verification could not run (a failed verdict is not an error).
 #[derive(Debug, Error)]
@@ -131,6 +147,10 @@ pub struct Options {
     pub out: PathBuf,
     /// An FMU to use as is; `None`: `fmus/VehicleBody.fmu`, packaged if missing or stale.
     pub fmu: Option<PathBuf>,
+    /// Any demand peak over a limit fails the cycle (the paper's open-loop reading).
+    pub strict: bool,
+    /// Rows of the time-series CSV.
+    pub csv_step: CsvStep,
 }
 
 impl Default for Options {
@@ -141,6 +161,50 @@ impl Default for Options {
             step: DEFAULT_STEP_S,
             out: PathBuf::from("out"),
             fmu: None,
+            strict: false,
+            csv_step: CsvStep::Samples,
+        }
+    }
+}
+
+/// Which rows of the closed loop's trace the CSV holds. The trace has one row per communication
+/// step (76 501 for HWFET at 0.01 s); the cycle's own samples are what most readers want.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum CsvStep {
+    /// The first communication point at or after each of the cycle's sample times.
+    #[default]
+    Samples,
+    /// The first communication point at or after every multiple of this many seconds.
+    Every(f64),
+    /// Every communication point.
+    All,
+}
+
+impl std::str::FromStr for CsvStep {
+    type Err = String;
+
+    /// `samples`, `all`, or a number of seconds > 0.
+    fn from_str(s: &str) -> Result<CsvStep, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "samples" => Ok(CsvStep::Samples),
+            "all" => Ok(CsvStep::All),
+            t => match t.parse::<f64>() {
+                Ok(h) if h.is_finite() && h > 0.0 => Ok(CsvStep::Every(h)),
+                _ => Err(format!(
+                    "{s:?} is not `samples`, `all` or a number of seconds > 0"
+                )),
+            },
+        }
+    }
+}
+
+impl Serialize for CsvStep {
+    /// `"samples"`, `"all"` or the step in seconds.
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            CsvStep::Samples => s.serialize_str("samples"),
+            CsvStep::All => s.serialize_str("all"),
+            CsvStep::Every(h) => s.serialize_f64(*h),
         }
     }
 }
@@ -190,6 +254,7 @@ pub struct BindingEpisode {
     /// End of the last step, s.
     pub end_s: f64,
     /// Largest request beyond the limit, N (positive).
+    #[serde(rename = "max_excess_N")]
     pub max_excess_n: f64,
 }
 
@@ -224,14 +289,17 @@ pub struct ClosedLoop {
     /// SAE J2951 ratings.
     pub j2951: Ratings,
     /// Largest applied traction force, N.
+    #[serde(rename = "peak_traction_N")]
     pub peak_traction_n: f64,
     /// When, s.
     pub peak_traction_t_s: f64,
     /// Largest applied brake force, N.
+    #[serde(rename = "peak_brake_N")]
     pub peak_brake_n: f64,
     /// When, s.
     pub peak_brake_t_s: f64,
     /// Largest traction power, W.
+    #[serde(rename = "peak_power_W")]
     pub peak_power_w: f64,
     /// When, s.
     pub peak_power_t_s: f64,
@@ -241,6 +309,8 @@ pub struct ClosedLoop {
     pub distance_m: f64,
     /// Distance of the cycle, m.
     pub cycle_distance_m: f64,
+    /// Wall time of the closed loop, s (not reproducible; for the log).
+    pub runtime_s: f64,
 }
 
 /// What the closed loop did around one instant (the demand's traction peak).
@@ -255,68 +325,169 @@ pub struct PeakContext {
     /// Smallest EPA margin over `[t − 5, t + 5]` s, km/h (negative: outside).
     pub min_epa_margin_kmh: f64,
     /// Largest applied traction over `[t − 2, t + 2]` s, N.
+    #[serde(rename = "applied_traction_N")]
     pub applied_traction_n: f64,
 }
 
-/// Everything about one cycle.
-#[derive(Clone, Debug)]
+/// Table 2's row beside our exact peaks.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PaperComparison {
+    /// The row.
+    #[serde(flatten)]
+    pub row: PaperRow,
+    /// Our peak traction minus Table 2's, N.
+    #[serde(rename = "traction_diff_N")]
+    pub traction_diff_n: f64,
+    /// Our peak brake minus Table 2's, N.
+    #[serde(rename = "brake_diff_N")]
+    pub brake_diff_n: f64,
+}
+
+/// The files written for one cycle, relative to the output directory.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CycleFiles {
+    /// The time series.
+    pub csv: String,
+    /// The figure.
+    pub png: String,
+}
+
+/// Everything about one cycle; `summary.json`'s `cycles.<key>` is its serialization.
+#[derive(Clone, Debug, Serialize)]
 pub struct CycleResult {
     /// Key in `summary.json`: the built-in name or the file's stem.
+    #[serde(skip)]
     pub key: String,
     /// The cycle.
+    #[serde(skip)]
     pub cycle: Cycle,
+    /// Pass or fail, the findings and the reasons.
+    #[serde(flatten)]
+    pub judgement: Judgement,
     /// Its statistics.
     pub stats: CycleStats,
-    /// Demand peaks.
+    /// Demand peaks, exact and at the samples.
     pub demand: DemandSummary,
-    /// Demand verdict against the limits.
-    pub demand_verdict: demand::Verdict,
-    /// The demand at each cycle sample (for the plot and the CSV's neighbour).
+    /// The demand at each cycle sample (for the plot).
+    #[serde(skip)]
     pub demand_series: Vec<DemandSample>,
     /// Table 2's row, if the cycle is one of the paper's.
-    pub paper: Option<PaperRow>,
+    pub paper_table2: Option<PaperComparison>,
     /// Closed-loop results.
     pub closed_loop: ClosedLoop,
     /// The closed loop around the demand's traction peak.
     pub at_demand_peak: PeakContext,
     /// The closed loop's record.
+    #[serde(skip)]
     pub trace: Trace,
-    /// Overall verdict.
-    pub pass: bool,
-    /// Why not (empty on a pass).
-    pub reasons: Vec<String>,
-    /// Wall time of this cycle's closed loop, s.
-    pub closed_loop_runtime_s: f64,
+    /// The files written for it.
+    pub files: CycleFiles,
 }
 
-/// The whole run.
-#[derive(Debug)]
+impl CycleResult {
+    /// True if the verdict is `pass`.
+    pub fn pass(&self) -> bool {
+        self.judgement.verdict == Verdict::Pass
+    }
+
+    /// Why it failed (empty on a pass).
+    pub fn reasons(&self) -> &[String] {
+        &self.judgement.reasons
+    }
+
+    /// Its findings.
+    pub fn findings(&self) -> &[Finding] {
+        &self.judgement.findings
+    }
+}
+
+/// A parameter's value as JSON: a number, a bool or a string.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    /// Real.
+    Real(f64),
+    /// Integer or Enumeration.
+    Integer(i32),
+    /// Boolean.
+    Boolean(bool),
+    /// String.
+    String(String),
+}
+
+impl From<&loader::Value> for ParamValue {
+    fn from(v: &loader::Value) -> ParamValue {
+        match v {
+            loader::Value::Real(x) => ParamValue::Real(*x),
+            loader::Value::Integer(x) => ParamValue::Integer(*x),
+            loader::Value::Boolean(x) => ParamValue::Boolean(*x),
+            loader::Value::String(x) => ParamValue::String(x.clone()),
+        }
+    }
+}
+
+/// The FMU verified.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FmuInfo {
+    /// Its path.
+    pub path: PathBuf,
+    /// SHA-256 of the `.fmu` file, hex.
+    pub sha256: String,
+    /// The platform folders under `binaries/` it carries (`linux64`, `win64`, ...).
+    pub platforms: Vec<String>,
+    /// How it was obtained.
+    pub packaging: String,
+    /// Set when it lacks win64: Simulink on Windows cannot load it; the line says how to add it.
+    pub warning: Option<String>,
+}
+
+/// The whole run: computed first, then rendered. `summary.json` is its serialization.
+#[derive(Debug, Serialize)]
 pub struct Outcome {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// True if every cycle passed.
+    pub pass: bool,
+    /// `--strict` was given.
+    pub strict: bool,
     /// The FMU used.
-    pub fmu: PathBuf,
-    /// How it was obtained: `None` when given with `--fmu` and used as is.
-    pub packaging: Option<fmu_package::Packaging>,
-    /// The parameters.
-    pub resolved: Resolved,
+    pub fmu: FmuInfo,
+    /// Every parameter and `theta` as the FMU holds them (read back after `--set`).
+    pub parameters: BTreeMap<String, ParamValue>,
+    /// The `--set` values, as accepted by the FMU.
+    pub set: BTreeMap<String, ParamValue>,
+    /// The limits judged against.
+    pub limits: Limits,
+    /// The model's road load, as J2951 terms.
+    pub road_load: RoadLoad,
+    /// The closed-loop driver's gains.
+    pub driver: DriverConfig,
     /// Communication step, s.
     pub step_s: f64,
-    /// Per cycle, in order.
+    /// The CSV's rows.
+    pub csv_step: CsvStep,
+    /// Per cycle, in order; in JSON an object keyed by [`CycleResult::key`].
+    #[serde(serialize_with = "cycles_by_key")]
     pub cycles: Vec<CycleResult>,
-    /// Output directory.
-    pub out: PathBuf,
-    /// Files written.
-    pub written: Vec<PathBuf>,
-    /// Wall time from start to the last file, s.
+    /// The figures of the report's notes on the paper.
+    pub paper: paper::PaperNotes,
+    /// Wall time of the computation, s (not reproducible).
     pub runtime_s: f64,
     /// Wall time of the closed loops alone, s.
     pub closed_loop_runtime_s: f64,
+    /// The parameters, as used in the computation.
+    #[serde(skip)]
+    pub resolved: Resolved,
+    /// Output directory.
+    #[serde(skip)]
+    pub out: PathBuf,
+    /// Files written, with their sizes in bytes (filled by [`report::write_all`]).
+    #[serde(skip)]
+    pub written: Vec<(PathBuf, u64)>,
 }
 
-impl Outcome {
-    /// True if every cycle passed.
-    pub fn pass(&self) -> bool {
-        self.cycles.iter().all(|c| c.pass)
-    }
+fn cycles_by_key<S: Serializer>(cycles: &[CycleResult], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_map(cycles.iter().map(|c| (&c.key, c)))
 }
 
 /// The model's road load as J2951 terms: `A = Cr m g cos θ + m g sin θ`, `B = 0`, `C = k`.
@@ -367,8 +538,8 @@ pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: 
         }
         (best, at)
     };
-    let (peak_traction_n, peak_traction_t_s) = peak(&|i| tr.out[i].f_traction);
-    let (peak_brake_n, peak_brake_t_s) = peak(&|i| tr.out[i].f_brake);
+    let (peak_traction_n, peak_traction_t_s) = peak(&|i| tr.out[i].f_traction_applied);
+    let (peak_brake_n, peak_brake_t_s) = peak(&|i| tr.out[i].f_brake_applied);
     let (peak_power_w, peak_power_t_s) = peak(&|i| tr.out[i].p_traction);
     let v: Vec<f64> = tr.out.iter().map(|o| o.v).collect();
     for ((&vi, &vc), &t) in v.iter().zip(&tr.v_cycle).zip(&tr.t) {
@@ -402,6 +573,7 @@ pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: 
         binding: binding_summary(tr),
         distance_m: tr.out[n - 1].x - tr.out[0].x,
         cycle_distance_m: cycle.stats().distance_m,
+        runtime_s: 0.0,
     }
 }
 
@@ -461,7 +633,7 @@ fn peak_context(cycle: &Cycle, tr: &Trace, cl: &ClosedLoop, t: f64) -> PeakConte
     let (mut max_e, mut min_margin, mut applied) = (0.0_f64, f64::INFINITY, 0.0_f64);
     for i in 0..tr.len() {
         if (tr.t[i] - t).abs() <= 2.0 {
-            applied = applied.max(tr.out[i].f_traction);
+            applied = applied.max(tr.out[i].f_traction_applied);
         }
         if (tr.t[i] - t).abs() <= 5.0 {
             let v = tr.out[i].v;
@@ -479,83 +651,98 @@ fn peak_context(cycle: &Cycle, tr: &Trace, cl: &ClosedLoop, t: f64) -> PeakConte
     }
 }
 
-/// The verdict's reasons: the demand's exceedances, then the closed loop's EPA violations.
-fn reasons(demand_verdict: &demand::Verdict, cl: &ClosedLoop) -> Vec<String> {
-    // The demand's reasons, each exceedance with its margin ("by 1.3 N, 0.05 %").
-    let mut r: Vec<String> = demand_verdict
-        .reasons
-        .iter()
-        .map(|s| {
-            let by = demand_verdict
-                .exceedances
-                .iter()
-                .find(|e| e.to_string() == *s)
-                .map(|e| {
-                    let (scale, unit) = match e.kind {
-                        demand::LimitKind::Power => (1e-3, "kW"),
-                        _ => (1.0, "N"),
-                    };
-                    format!(
-                        " (by {:.1} {unit}, {:.2} %)",
-                        (e.value - e.limit) * scale,
-                        100.0 * (e.value - e.limit) / e.limit
-                    )
-                })
-                .unwrap_or_default();
-            format!("demand: {s}{by}")
-        })
-        .collect();
-    let v = &cl.epa.violations;
-    if !v.is_empty() {
-        let worst = v
-            .iter()
-            .max_by(|a, b| a.worst_mps.total_cmp(&b.worst_mps))
-            .expect("non-empty");
-        r.push(format!(
-            "closed loop: {} EPA tolerance violation{} (±2 mph within ±1 s), {:.2} s in total; \
-             first {}; worst {}",
-            v.len(),
-            if v.len() == 1 { "" } else { "s" },
-            cl.epa.total_time_s,
-            v[0].describe(),
-            worst.describe()
-        ));
-    }
-    if !cl.max_error_kmh.is_finite() {
-        r.push("closed loop: the speed is not a finite number".into());
-    }
-    r
-}
-
-/// Verifies one cycle.
+/// Verifies one cycle: demand, closed loop, verdict (`strict`: a demand peak over a limit fails).
 pub fn verify_cycle(
     fmu: &Fmu,
     resolved: &Resolved,
     cycle: &Cycle,
     step: f64,
+    strict: bool,
 ) -> Result<CycleResult, VerifyError> {
     let demand = demand::summarize(cycle, &resolved.params, resolved.theta);
-    let demand_verdict = demand::check(&resolved.limits, &demand);
     let started = Instant::now();
-    let (cl, trace) = closed_loop(fmu, resolved, cycle, step)?;
-    let runtime = started.elapsed().as_secs_f64();
+    let (mut cl, trace) = closed_loop(fmu, resolved, cycle, step)?;
+    cl.runtime_s = started.elapsed().as_secs_f64();
     let at_demand_peak = peak_context(cycle, &trace, &cl, demand.peak_traction_t_s);
-    let reasons = reasons(&demand_verdict, &cl);
+    let judgement = verdict::judge(&demand, &cl, &resolved.limits, strict);
+    let paper_table2 = demand::paper_table2(cycle.name()).map(|row| PaperComparison {
+        row: *row,
+        traction_diff_n: demand.peak_traction_n - row.max_traction_n,
+        brake_diff_n: demand.peak_brake_n - row.max_brake_n,
+    });
+    let key = cycle.name().to_string();
     Ok(CycleResult {
-        key: cycle.name().to_string(),
+        files: CycleFiles {
+            csv: format!("{key}.csv"),
+            png: format!("{key}.png"),
+        },
+        key,
         stats: cycle.stats(),
         demand_series: demand::series(cycle, &resolved.params, resolved.theta),
-        paper: demand::paper_table2(cycle.name()).copied(),
-        pass: reasons.is_empty(),
-        reasons,
+        paper_table2,
+        judgement,
         demand,
-        demand_verdict,
         closed_loop: cl,
         at_demand_peak,
         trace,
         cycle: cycle.clone(),
-        closed_loop_runtime_s: runtime,
     })
+}
+
+/// Seconds with the decimals they need (`455`, `12.34`).
+pub fn fmt_t(t: f64) -> String {
+    if (t - t.round()).abs() < 1e-6 {
+        format!("{t:.0}")
+    } else {
+        format!("{t:.2}")
+    }
+}
+
+/// The platform folders under the FMU's `binaries/` (sorted), from its extracted directory.
+fn platforms(fmu: &Fmu) -> Vec<String> {
+    let mut out: Vec<String> = std::fs::read_dir(fmu.directory().join("binaries"))
+        .map(|dir| {
+            dir.filter_map(|e| e.ok())
+                .filter(|e| e.path().is_dir())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    out.sort();
+    out
+}
+
+/// The warning for an FMU without win64, with what installs it (`None` when it has win64).
+pub fn win64_warning(platforms: &[String]) -> Option<String> {
+    if platforms.iter().any(|p| p == fmu_package::WIN64.folder) {
+        return None;
+    }
+    let missing = fmu_package::missing_tools(fmu_package::WIN64);
+    let install = if missing.is_empty() {
+        String::new()
+    } else {
+        format!("install {}, then ", fmu_package::describe_missing(&missing))
+    };
+    Some(format!(
+        "the FMU carries no win64 binary ({}): Simulink on Windows cannot load it; {install}run          `cargo run --release -- package --platform all`",
+        if platforms.is_empty() {
+            "no binaries".to_string()
+        } else {
+            platforms.join(", ")
+        }
+    ))
+}
+
+fn sha256_hex(path: &Path) -> Result<String, VerifyError> {
+    use sha2::Digest;
+    let bytes = std::fs::read(path).map_err(|source| VerifyError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(sha2::Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// The VehicleBody FMU of this workspace: the root package `vehicle-body`.
@@ -567,18 +754,16 @@ pub fn vehicle_body_source() -> Result<fmu_package::FmuSource, fmu_package::Pack
     ))
 }
 
-impl Outcome {
-    /// How the FMU was obtained, in one line.
-    pub fn packaging_line(&self) -> String {
-        match &self.packaging {
-            None => "given with --fmu, used as is".into(),
-            Some(p) => p.describe(),
-        }
-    }
+/// Runs the whole verification: FMU, parameters, cycles; computes the [`Outcome`], then writes
+/// its renderings ([`report::write_all`]). Progress notes go to `log`.
+pub fn run(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyError> {
+    let mut outcome = compute(opts, log)?;
+    report::write_all(&mut outcome)?;
+    Ok(outcome)
 }
 
-/// Runs the whole verification: FMU, parameters, cycles, outputs. Progress notes go to `log`.
-pub fn run(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyError> {
+/// The computation of [`run`], writing nothing.
+pub fn compute(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyError> {
     let started = Instant::now();
     if !(opts.step.is_finite() && opts.step > 0.0) {
         return Err(VerifyError::BadStep(opts.step));
@@ -600,118 +785,49 @@ pub fn run(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyError> 
         path: fmu_path.clone(),
         source,
     })?;
+    let platforms = platforms(&fmu);
+    let info = FmuInfo {
+        sha256: sha256_hex(&fmu_path)?,
+        packaging: match &packaging {
+            None => "given with --fmu, used as is".into(),
+            Some(p) => p.describe(),
+        },
+        warning: win64_warning(&platforms),
+        platforms,
+        path: fmu_path,
+    };
     let resolved = fmu_plant::resolve(&fmu, &opts.sets)?;
     let mut results = Vec::with_capacity(cycles.len());
-    let mut cl_time = 0.0;
     for c in &cycles {
-        let r = verify_cycle(&fmu, &resolved, c, opts.step)?;
-        cl_time += r.closed_loop_runtime_s;
-        results.push(r);
+        results.push(verify_cycle(&fmu, &resolved, c, opts.step, opts.strict)?);
     }
-    let mut outcome = Outcome {
-        fmu: fmu_path,
-        packaging,
-        resolved,
+    let p = resolved.params;
+    Ok(Outcome {
+        schema_version: SCHEMA_VERSION,
+        pass: results.iter().all(CycleResult::pass),
+        strict: opts.strict,
+        fmu: info,
+        parameters: resolved
+            .values
+            .iter()
+            .map(|(n, v)| (n.clone(), v.into()))
+            .collect(),
+        set: resolved
+            .sets
+            .iter()
+            .map(|(n, v)| (n.clone(), v.into()))
+            .collect(),
+        limits: resolved.limits,
+        road_load: road_load(&p, resolved.theta),
+        driver: DriverConfig::for_mass_and_step(p.m, opts.step),
         step_s: opts.step,
+        csv_step: opts.csv_step,
+        closed_loop_runtime_s: results.iter().map(|r| r.closed_loop.runtime_s).sum(),
         cycles: results,
+        paper: paper::notes(&p, resolved.theta, &resolved.limits),
+        runtime_s: started.elapsed().as_secs_f64(),
+        resolved,
         out: opts.out.clone(),
         written: Vec::new(),
-        runtime_s: 0.0,
-        closed_loop_runtime_s: cl_time,
-    };
-    report::write_all(&mut outcome, started)?;
-    Ok(outcome)
-}
-
-/// `summary.json`'s object: one entry per cycle key.
-pub fn summary_json(o: &Outcome) -> serde_json::Value {
-    let mut map = BTreeMap::new();
-    let params: BTreeMap<String, serde_json::Value> = o
-        .resolved
-        .values
-        .iter()
-        .map(|(n, v)| {
-            let j = match v {
-                loader::Value::Real(x) => serde_json::json!(x),
-                loader::Value::Integer(x) => serde_json::json!(x),
-                loader::Value::Boolean(x) => serde_json::json!(x),
-                loader::Value::String(x) => serde_json::json!(x),
-            };
-            (n.clone(), j)
-        })
-        .collect();
-    for c in &o.cycles {
-        let d = &c.demand;
-        let cl = &c.closed_loop;
-        let j = &cl.j2951;
-        let paper = c.paper.map(|p| {
-            serde_json::json!({
-                "max_traction_N": p.max_traction_n,
-                "max_brake_N": p.max_brake_n,
-                "traction_diff_N": d.peak_traction_n - p.max_traction_n,
-                "brake_diff_N": d.peak_brake_n - p.max_brake_n,
-            })
-        });
-        let value = serde_json::json!({
-            "verdict": if c.pass { "pass" } else { "fail" },
-            "reasons": c.reasons,
-            "demand": {
-                "peak_traction_N": d.peak_traction_n,
-                "peak_traction_t_s": d.peak_traction_t_s,
-                "peak_brake_N": d.peak_brake_n,
-                "peak_brake_t_s": d.peak_brake_t_s,
-                "peak_power_W": d.peak_power_w,
-                "peak_power_t_s": d.peak_power_t_s,
-                "peak_brake_power_W": d.peak_brake_power_w,
-                "rolling_resistance_N": d.f_roll_n,
-                "pass": c.demand_verdict.pass,
-                "details": c.demand_verdict.details,
-                "paper_table2": paper,
-            },
-            "closed_loop": {
-                "step_s": cl.step_s,
-                "steps": cl.steps,
-                "rms_error_kmh": cl.rms_error_kmh,
-                "max_error_kmh": cl.max_error_kmh,
-                "max_error_t_s": cl.max_error_t_s,
-                "epa_violations": cl.epa.violations.len(),
-                "epa_violation_time_s": cl.epa.total_time_s,
-                "epa_min_margin_kmh": cl.epa.min_margin_mps * 3.6,
-                "epa_violation_list": cl.epa.violations,
-                "rmsse_kmh": j.rmsse_kmh(),
-                "rmsse_mph": j.rmsse_mph(),
-                "iwr_pct": j.iwr_pct,
-                "ascr_pct": j.ascr_pct,
-                "eer_pct": j.eer_pct,
-                "er_pct": j.er_pct,
-                "dr_pct": j.dr_pct,
-                "peak_traction_N": cl.peak_traction_n,
-                "peak_traction_t_s": cl.peak_traction_t_s,
-                "peak_brake_N": cl.peak_brake_n,
-                "peak_brake_t_s": cl.peak_brake_t_s,
-                "peak_power_W": cl.peak_power_w,
-                "binding_traction_s": cl.binding.traction_s,
-                "binding_power_s": cl.binding.power_s,
-                "binding_brake_s": cl.binding.brake_s,
-                "binding_episodes": cl.binding.episodes,
-                "at_demand_peak": c.at_demand_peak,
-                "distance_m": cl.distance_m,
-                "cycle_distance_m": cl.cycle_distance_m,
-                "runtime_s": c.closed_loop_runtime_s,
-            },
-            "cycle": {
-                "duration_s": c.stats.duration_s,
-                "distance_km": c.stats.distance_km(),
-                "max_speed_kmh": c.stats.max_speed_kmh(),
-                "mean_speed_kmh": c.stats.mean_speed_kmh(),
-                "stops": c.stats.stops,
-            },
-            "parameters": params,
-            "fmu": o.fmu.display().to_string(),
-            "csv": format!("{}.csv", c.key),
-            "png": format!("{}.png", c.key),
-        });
-        map.insert(c.key.clone(), value);
-    }
-    serde_json::to_value(map).expect("JSON of plain data")
+    })
 }

@@ -194,7 +194,11 @@ fn draw_into(
     // Force, N: positive traction, negative brake.
     let f_demand: Vec<f64> = r.demand_series.iter().map(|d| d.f_total_n).collect();
     let t_demand: Vec<f64> = r.demand_series.iter().map(|d| d.t_s).collect();
-    let f_applied: Vec<f64> = tr.out.iter().map(|o| o.f_traction - o.f_brake).collect();
+    let f_applied: Vec<f64> = tr
+        .out
+        .iter()
+        .map(|o| o.f_traction_applied - o.f_brake_applied)
+        .collect();
     let finite = |v: &f64| v.is_finite();
     let fmax = f_demand
         .iter()

@@ -1,17 +1,14 @@
-//! The outputs of `verify`: the terminal table, and in the output directory per cycle a CSV time
-//! series and a PNG, `report.md` and `summary.json`.
+//! The renderings of a computed [`Outcome`]: the terminal table, and in the output directory per
+//! cycle a CSV time series and a PNG, `report.md` and `summary.json` (the outcome serialized).
+//!
+//! Nothing here computes a figure: every number printed is a field of the outcome, so the
+//! terminal, the report and `summary.json` cannot disagree.
 
 use std::fmt::Write as _;
 use std::io::{BufWriter, Write};
-use std::path::Path;
-use std::time::Instant;
+use std::path::{Path, PathBuf};
 
-use crate::demand;
-use drive_cycles::Cycle;
-use vehicle_physics::Params;
-
-use super::driver::{Binding, DriverConfig};
-use super::{CycleResult, Outcome, VerifyError, plot, summary_json};
+use super::{CsvStep, CycleResult, Outcome, VerifyError, fmt_t, plot};
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> VerifyError + '_ {
     move |source| VerifyError::Io {
@@ -39,17 +36,15 @@ fn small(x: f64) -> String {
     }
 }
 
-/// `+201.3` / `-12.0`.
 /// The paper's Table 2 traction and brake for `r`'s cycle and our differences to them, as
 /// table cells (`-` for a cycle the paper does not have).
 fn paper_columns(r: &CycleResult) -> (String, String, String, String) {
-    let d = &r.demand;
-    match r.paper {
+    match &r.paper_table2 {
         Some(p) => (
-            format!("{:.0}", p.max_traction_n),
-            signed(d.peak_traction_n - p.max_traction_n),
-            format!("{:.0}", p.max_brake_n),
-            signed(d.peak_brake_n - p.max_brake_n),
+            format!("{:.0}", p.row.max_traction_n),
+            signed(p.traction_diff_n),
+            format!("{:.0}", p.row.max_brake_n),
+            signed(p.brake_diff_n),
         ),
         None => ("-".into(), "-".into(), "-".into(), "-".into()),
     }
@@ -59,28 +54,58 @@ fn signed(x: f64) -> String {
     format!("{x:+.1}")
 }
 
-/// Seconds with the decimals they need (`455`, `12.34`).
-fn fmt_t(t: f64) -> String {
-    if (t - t.round()).abs() < 1e-6 {
-        format!("{t:.0}")
-    } else {
-        format!("{t:.2}")
+/// The CSV header of the per-cycle time series.
+pub const CSV_HEADER: &str = "time_s,v_cycle_mps,v_mps,a_mps2,F_traction_applied_N,\
+F_brake_applied_N,F_aero_N,F_roll_N,F_slope_N,P_traction_W,F_request_N,F_feedforward_N,binding";
+
+/// The first index of `t` (increasing) at or after each target (increasing), without repeats.
+fn first_at_or_after(t: &[f64], targets: impl IntoIterator<Item = f64>) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    let mut i = 0;
+    for target in targets {
+        // A communication point within 1e-9 s of a target is on it (grid times are k·h sums).
+        while i < t.len() && t[i] < target - 1e-9 {
+            i += 1;
+        }
+        if i == t.len() {
+            break;
+        }
+        if out.last() != Some(&i) {
+            out.push(i);
+        }
+    }
+    out
+}
+
+/// The trace rows the CSV holds for `step` (see [`CsvStep`]).
+pub fn csv_rows(r: &CycleResult, step: CsvStep) -> Vec<usize> {
+    let t = &r.trace.t;
+    let (start, end) = (r.cycle.start_s(), r.cycle.end_s());
+    match step {
+        CsvStep::All => (0..t.len()).collect(),
+        CsvStep::Samples => first_at_or_after(t, r.cycle.time_s().iter().copied()),
+        CsvStep::Every(h) => {
+            let n = ((end - start) / h + 1e-9).floor() as usize;
+            first_at_or_after(
+                t,
+                (0..=n)
+                    .map(|k| start + k as f64 * h)
+                    .chain(std::iter::once(end)),
+            )
+        }
     }
 }
 
-/// The CSV header of the per-cycle time series.
-pub const CSV_HEADER: &str = "time_s,v_cycle_mps,v_mps,a_mps2,F_traction_N,F_brake_N,F_aero_N,\
-F_roll_N,F_slope_N,P_traction_W,F_request_N,F_feedforward_N,binding";
-
-/// Writes `r`'s closed-loop trace as CSV: one row per communication point; the forces are those
-/// applied over the step that starts there (the FMU's outputs after the driver set its inputs).
-pub fn write_csv(r: &CycleResult, path: &Path) -> Result<(), VerifyError> {
+/// Writes `r`'s closed-loop trace as CSV, the rows [`csv_rows`] picks; the forces are those
+/// applied over the step that starts at the row's time (the FMU's outputs after the driver set
+/// its inputs).
+pub fn write_csv(r: &CycleResult, step: CsvStep, path: &Path) -> Result<(), VerifyError> {
     let file = std::fs::File::create(path).map_err(io_err(path))?;
     let mut w = BufWriter::with_capacity(1 << 20, file);
     let tr = &r.trace;
     let mut write = || -> std::io::Result<()> {
         writeln!(w, "{CSV_HEADER}")?;
-        for i in 0..tr.len() {
+        for i in csv_rows(r, step) {
             let (o, c) = (&tr.out[i], &tr.cmd[i]);
             writeln!(
                 w,
@@ -89,8 +114,8 @@ pub fn write_csv(r: &CycleResult, path: &Path) -> Result<(), VerifyError> {
                 tr.v_cycle[i],
                 o.v,
                 o.a,
-                o.f_traction,
-                o.f_brake,
+                o.f_traction_applied,
+                o.f_brake_applied,
                 o.f_aero,
                 o.f_roll,
                 o.f_slope,
@@ -105,40 +130,66 @@ pub fn write_csv(r: &CycleResult, path: &Path) -> Result<(), VerifyError> {
     write().map_err(io_err(path))
 }
 
-/// Writes every output of `o` into `o.out`, fills `o.written` and the runtimes.
-pub fn write_all(o: &mut Outcome, started: Instant) -> Result<(), VerifyError> {
+/// `summary.json`'s text: the outcome serialized.
+pub fn summary_json(o: &Outcome) -> String {
+    let mut text = serde_json::to_string_pretty(o).expect("the outcome serializes");
+    text.push('\n');
+    text
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), VerifyError> {
+    std::fs::write(path, text).map_err(io_err(path))
+}
+
+/// Writes every rendering of `o` into `o.out` and records the files with their sizes.
+pub fn write_all(o: &mut Outcome) -> Result<(), VerifyError> {
     let dir = o.out.clone();
     std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
-    let (ft, fb) = (
-        o.resolved.limits.f_traction_max,
-        o.resolved.limits.f_brake_max,
-    );
-    let mut written = Vec::new();
+    let (ft, fb) = (o.limits.f_traction_max, o.limits.f_brake_max);
+    let mut written: Vec<PathBuf> = Vec::new();
     for r in &o.cycles {
-        let csv = dir.join(format!("{}.csv", r.key));
-        write_csv(r, &csv)?;
+        let csv = dir.join(&r.files.csv);
+        write_csv(r, o.csv_step, &csv)?;
         written.push(csv);
-        let png = dir.join(format!("{}.png", r.key));
+        let png = dir.join(&r.files.png);
         plot::draw(r, ft, fb, &png)?;
         written.push(png);
     }
-    // The runtime reported is up to here; writing the two text files takes microseconds.
-    o.runtime_s = started.elapsed().as_secs_f64();
     let md = dir.join("report.md");
-    std::fs::write(&md, markdown(o)).map_err(io_err(&md))?;
+    write_file(&md, &markdown(o))?;
     written.push(md);
     let json = dir.join("summary.json");
-    let mut text = serde_json::to_string_pretty(&summary_json(o)).expect("JSON of plain data");
-    text.push('\n');
-    std::fs::write(&json, text).map_err(io_err(&json))?;
+    write_file(&json, &summary_json(o))?;
     written.push(json);
-    o.written = written;
+    o.written = written
+        .into_iter()
+        .map(|p| {
+            let bytes = std::fs::metadata(&p).map_or(0, |m| m.len());
+            (p, bytes)
+        })
+        .collect();
     Ok(())
 }
 
+/// A size in bytes as people read it (`812 B`, `45.1 kB`, `3.20 MB`).
+pub fn human_size(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b < 1e3 {
+        format!("{bytes} B")
+    } else if b < 1e6 {
+        format!("{:.1} kB", b / 1e3)
+    } else {
+        format!("{:.2} MB", b / 1e6)
+    }
+}
+
 fn sets_line(o: &Outcome) -> String {
+    let cr = match o.parameters.get("Cr") {
+        Some(super::ParamValue::Real(cr)) => format!("Cr = {cr}"),
+        _ => "Cr unknown".into(),
+    };
     if o.resolved.sets.is_empty() {
-        "defaults (Cr = 0.013, see the README)".into()
+        format!("the FMU's defaults ({cr}, see the README)")
     } else {
         o.resolved
             .sets
@@ -147,6 +198,31 @@ fn sets_line(o: &Outcome) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     }
+}
+
+/// The FMU's platforms, and the win64 warning when it lacks it.
+fn platforms_line(o: &Outcome) -> String {
+    let p = if o.fmu.platforms.is_empty() {
+        "none".to_string()
+    } else {
+        o.fmu.platforms.join(", ")
+    };
+    match &o.fmu.warning {
+        None => format!("platforms: {p}"),
+        Some(w) => format!("platforms: {p}\nwarning: {w}"),
+    }
+}
+
+/// One finding in a sentence (its message), with what it means for `r`'s verdict.
+fn finding_line(o: &Outcome, r: &CycleResult, f: &super::verdict::Finding) -> String {
+    let meaning = if o.strict {
+        "a failure under --strict"
+    } else if r.pass() {
+        "a finding, not a failure: the closed loop stayed inside the EPA tolerance"
+    } else {
+        "a finding, not a failure by itself"
+    };
+    format!("{}: {} ({meaning})", f.kind.name(), f.message)
 }
 
 fn binding_line(r: &CycleResult) -> String {
@@ -193,23 +269,33 @@ pub fn peak_sentence(r: &CycleResult) -> String {
 /// The table printed on the terminal.
 pub fn terminal(o: &Outcome) -> String {
     let mut s = String::new();
-    let l = o.resolved.limits;
-    let _ = writeln!(s, "FMU {} ({})", o.fmu.display(), o.packaging_line());
+    let l = o.limits;
+    let _ = writeln!(
+        s,
+        "FMU {} ({}), sha256 {}",
+        o.fmu.path.display(),
+        o.fmu.packaging,
+        o.fmu.sha256
+    );
+    let _ = writeln!(s, "{}", platforms_line(o));
     let _ = writeln!(s, "parameters: {}", sets_line(o));
     let _ = writeln!(
         s,
-        "\nDemand: the force the cycle needs (paper's Fig. 8 method, exact over the cycle's interpolant) vs the paper's Table 2"
+        "\nDemand: the force the cycle needs (paper's Fig. 8 method), exact over the cycle's interpolant \
+         and at its samples (backward difference), vs the paper's Table 2"
     );
     let _ = writeln!(
         s,
-        "{:<12} {:>11} {:>7} {:>8} {:>8}   {:>9} {:>7} {:>8} {:>8}   {:>9} {:>7}",
+        "{:<12} {:>11} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7}",
         "cycle",
         "traction N",
         "at t s",
+        "sampled",
         "Table 2",
         "diff",
         "brake N",
         "at t s",
+        "sampled",
         "Table 2",
         "diff",
         "power kW",
@@ -220,14 +306,16 @@ pub fn terminal(o: &Outcome) -> String {
         let (pt, dt, pb, db) = paper_columns(r);
         let _ = writeln!(
             s,
-            "{:<12} {:>11.1} {:>7} {:>8} {:>8}   {:>9.1} {:>7} {:>8} {:>8}   {:>9.2} {:>7}",
+            "{:<12} {:>11.1} {:>7} {:>9.1} {:>8} {:>8}   {:>9.1} {:>7} {:>9.1} {:>8} {:>8}   {:>9.2} {:>7}",
             r.key,
             d.peak_traction_n,
             fmt_t(d.peak_traction_t_s),
+            d.peak_traction_sample_n,
             pt,
             dt,
             d.peak_brake_n,
             fmt_t(d.peak_brake_t_s),
+            d.peak_brake_sample_n,
             pb,
             db,
             d.peak_power_w / 1e3,
@@ -236,13 +324,15 @@ pub fn terminal(o: &Outcome) -> String {
     }
     let _ = writeln!(
         s,
-        "{:<12} {:>11.1} {:>7} {:>8} {:>8}   {:>9.1} {:>7} {:>8} {:>8}   {:>9.2}",
+        "{:<12} {:>11.1} {:>7} {:>9} {:>8} {:>8}   {:>9.1} {:>7} {:>9} {:>8} {:>8}   {:>9.2}",
         "limit",
         l.f_traction_max,
         "",
         "",
         "",
+        "",
         l.f_brake_max,
+        "",
         "",
         "",
         "",
@@ -297,44 +387,47 @@ pub fn terminal(o: &Outcome) -> String {
     }
     let _ = writeln!(
         s,
-        "\nVerdicts (fail: a demand peak above its limit, or any EPA violation)"
+        "\nVerdicts (fail: the closed loop leaves the EPA tolerance, ±2 mph within ±1 s, or the car \
+         cannot drive; {})",
+        if o.strict {
+            "--strict: a demand peak over a limit fails too"
+        } else {
+            "a demand peak over a limit is a finding"
+        }
     );
     for r in &o.cycles {
-        if r.pass {
+        if r.pass() {
             let _ = writeln!(s, "{:<12} pass", r.key);
         } else {
-            let _ = writeln!(s, "{:<12} FAIL: {}", r.key, r.reasons.join("; "));
+            let _ = writeln!(s, "{:<12} FAIL: {}", r.key, r.reasons().join("; "));
         }
-        if !r.demand_verdict.pass {
+        for f in r.findings() {
+            let _ = writeln!(s, "{:<12}   {}", "", finding_line(o, r, f));
+        }
+        if !r.findings().is_empty() {
             let _ = writeln!(s, "{:<12}   {}", "", peak_sentence(r));
         }
     }
     let _ = writeln!(
         s,
-        "\n{} cycle{} in {:.2} s (closed loops {:.2} s); wrote {} files to {}",
+        "\n{} cycle{} computed in {:.2} s (closed loops {:.2} s); wrote to {}:",
         o.cycles.len(),
         if o.cycles.len() == 1 { "" } else { "s" },
         o.runtime_s,
         o.closed_loop_runtime_s,
-        o.written.len(),
         o.out.display()
     );
+    for (path, bytes) in &o.written {
+        let name = path.file_name().map_or_else(
+            || path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        let _ = writeln!(s, "  {name:<20} {:>10}", human_size(*bytes));
+    }
     s
 }
 
-/// The Cr that would make each demand peak equal Table 2's value. Every moving interval's force
-/// contains the same `Cr m g cos θ`, so peak traction is `peak(Cr = 0) + Cr m g cos θ` and peak
-/// brake `peak(Cr = 0) − Cr m g cos θ` (exactly, while positive).
-fn cr_for_table2(cycle: &Cycle, p: &Params, theta: f64, row: &demand::PaperRow) -> (f64, f64) {
-    let p0 = Params { cr: 0.0, ..*p };
-    let s = demand::summarize(cycle, &p0, theta);
-    let mg = p.m * p.g * theta.cos();
-    (
-        (row.max_traction_n - s.peak_traction_n) / mg,
-        (s.peak_brake_n - row.max_brake_n) / mg,
-    )
-}
-
+/// `x` as a Cr cell: negative values fit no real tyre.
 fn cr_cell(cr: f64) -> String {
     if cr < 0.0 {
         format!("{cr:.4}, negative: none")
@@ -343,37 +436,36 @@ fn cr_cell(cr: f64) -> String {
     }
 }
 
-fn time_share(cycle: &Cycle, lo: f64, hi: f64) -> f64 {
-    // Share of the interpolant's time with lo ≤ v ≤ hi (m/s), at 10 Hz.
-    let n = ((cycle.end_s() - cycle.start_s()) * 10.0) as usize;
-    let inside = (0..n)
-        .filter(|&i| {
-            let v = cycle.speed_at(cycle.start_s() + (i as f64 + 0.5) * 0.1);
-            v >= lo && v <= hi
-        })
-        .count();
-    inside as f64 / n as f64
-}
-
 /// `report.md`.
 pub fn markdown(o: &Outcome) -> String {
     let mut s = String::new();
-    let p = o.resolved.params;
-    let l = o.resolved.limits;
-    let theta = o.resolved.theta;
+    let l = o.limits;
     let w = &mut s;
     let _ = writeln!(w, "# VehicleBody: drive-cycle verification\n");
     let _ = writeln!(
         w,
         "Produced by `vehicle-body verify` with the FMU `{}` ({}), communication step {} s, \
-         parameters: {}. The whole run took {:.2} s, of which the closed loops {:.2} s.\n",
-        o.fmu.display(),
-        o.packaging_line(),
+         parameters: {}. The computation took {:.2} s, of which the closed loops {:.2} s.\n",
+        o.fmu.path.display(),
+        o.fmu.packaging,
         o.step_s,
         sets_line(o),
         o.runtime_s,
         o.closed_loop_runtime_s
     );
+    let _ = writeln!(
+        w,
+        "The FMU's SHA-256 is `{}`; it carries binaries for {}.\n",
+        o.fmu.sha256,
+        if o.fmu.platforms.is_empty() {
+            "no platform".to_string()
+        } else {
+            o.fmu.platforms.join(", ")
+        }
+    );
+    if let Some(warn) = &o.fmu.warning {
+        let _ = writeln!(w, "> **Warning:** {warn}.\n");
+    }
     let _ = writeln!(
         w,
         "Parameters as the FMU holds them (read back after `--set`):\n"
@@ -382,30 +474,55 @@ pub fn markdown(o: &Outcome) -> String {
     for (n, v) in &o.resolved.values {
         let _ = writeln!(w, "| `{n}` | {v} |");
     }
+    let findings: usize = o.cycles.iter().map(|r| r.findings().len()).sum();
     let _ = writeln!(w, "\n## Verdicts\n");
     let _ = writeln!(
         w,
-        "A cycle fails if a demand peak exceeds its measured limit (traction {:.0} N, brake {:.0} N, \
-         power {:.1} kW) or if the FMU, driven in closed loop, leaves the EPA speed tolerance \
-         (±2 mph within ±1 s) at any communication point. No tolerance is added to the limits.\n",
+        "The question is the chassis dynamometer's: can this car drive the cycle? A cycle fails if \
+         the FMU, driven in closed loop, leaves the EPA speed tolerance (±2 mph within ±1 s) at any \
+         communication point, or if the car cannot drive at all. A demand peak above a measured \
+         limit (traction {:.0} N, brake {:.0} N, power {:.1} kW; no tolerance added) is a \
+         **finding**: where, by how much, and how long the limit bound in closed loop. {}\n",
         l.f_traction_max,
         l.f_brake_max,
-        l.p_traction_max / 1e3
+        l.p_traction_max / 1e3,
+        if o.strict {
+            "This run used `--strict`: every such finding is a failure too (the paper's open-loop reading)."
+        } else {
+            "With `--strict` every such finding is a failure too (the paper's open-loop reading)."
+        }
     );
-    let _ = writeln!(w, "| cycle | verdict | reasons |\n|---|---|---|");
+    let _ = writeln!(
+        w,
+        "| cycle | verdict | reasons | findings |\n|---|---|---|---|"
+    );
     for r in &o.cycles {
-        let _ = writeln!(
-            w,
-            "| {} | **{}** | {} |",
-            r.key,
-            if r.pass { "pass" } else { "FAIL" },
-            if r.reasons.is_empty() {
+        let cell = |v: Vec<String>| {
+            if v.is_empty() {
                 "-".to_string()
             } else {
-                r.reasons.join("<br>")
+                v.join("<br>")
             }
+        };
+        let _ = writeln!(
+            w,
+            "| {} | **{}** | {} | {} |",
+            r.key,
+            r.judgement.verdict.name(),
+            cell(r.reasons().to_vec()),
+            cell(
+                r.findings()
+                    .iter()
+                    .map(|f| format!("`{}`: {}", f.kind.name(), f.message))
+                    .collect()
+            )
         );
     }
+    let _ = writeln!(
+        w,
+        "\n{findings} finding{} in all.",
+        if findings == 1 { "" } else { "s" }
+    );
 
     let _ = writeln!(w, "\n## Demand beside the paper's Table 2\n");
     let _ = writeln!(
@@ -413,44 +530,50 @@ pub fn markdown(o: &Outcome) -> String {
         "The paper's method (its Fig. 8): the cycle's speed is differentiated and Eq. 1 solved for \
          the force, `F = m a + Cr m g cos θ + m g sin θ + ½ ρ_a C_d A_f v²`; positive is traction, \
          negative braking. Here the cycle is read as its linear interpolant and the peaks are \
-         exact over it (both one-sided limits at every sample, see `src/demand.rs`).\n"
+         exact over it (both one-sided limits at every sample, see \
+         `crates/vehicle-verify/src/demand.rs`); \"sampled\" is the paper's reading at the 1 Hz \
+         samples with a backward difference (what a Simulink Derivative block on the table \
+         outputs), never above the exact one.\n"
     );
     let _ = writeln!(
         w,
-        "| cycle | peak traction N (t) | Table 2 | difference | peak brake N (t) | Table 2 | difference | peak power kW (t) |\n|---|---|---|---|---|---|---|---|"
+        "| cycle | peak traction N (t) | sampled | Table 2 | difference | peak brake N (t) | sampled | Table 2 | difference | peak power kW (t) | sampled |\n|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &o.cycles {
         let d = &r.demand;
         let (pt, dt, pb, db) = paper_columns(r);
         let _ = writeln!(
             w,
-            "| {} | {:.1} ({} s) | {} | {} | {:.1} ({} s) | {} | {} | {:.2} ({} s) |",
+            "| {} | {:.1} ({} s) | {:.1} | {} | {} | {:.1} ({} s) | {:.1} | {} | {} | {:.2} ({} s) | {:.2} |",
             r.key,
             d.peak_traction_n,
             fmt_t(d.peak_traction_t_s),
+            d.peak_traction_sample_n,
             pt,
             dt,
             d.peak_brake_n,
             fmt_t(d.peak_brake_t_s),
+            d.peak_brake_sample_n,
             pb,
             db,
             d.peak_power_w / 1e3,
-            fmt_t(d.peak_power_t_s)
+            fmt_t(d.peak_power_t_s),
+            d.peak_power_sample_w / 1e3
         );
     }
     let _ = writeln!(
         w,
-        "| limit | {:.1} | | | {:.1} | | | {:.2} |",
+        "| limit | {:.1} | | | | {:.1} | | | | {:.2} | |",
         l.f_traction_max,
         l.f_brake_max,
         l.p_traction_max / 1e3
     );
 
     let _ = writeln!(w, "\n## Closed loop through the FMU\n");
-    let cfg = DriverConfig::for_mass_and_step(p.m, o.step_s);
+    let cfg = o.driver;
     let _ = writeln!(
         w,
-        "The paper never drives the model forward. Here a driver (`src/verify/driver.rs`) drives \
+        "The paper never drives the model forward. Here a driver (`crates/vehicle-driver`) drives \
          the FMU through our loader at a {} s communication step: feedforward from the demand \
          model over the coming step plus PI on the speed error (Kp = {:.0} N/(m/s), Ki = {:.0} \
          N/m, conditional-integration anti-windup), traction limited to min(F_traction_max, \
@@ -540,7 +663,7 @@ pub fn markdown(o: &Outcome) -> String {
     let any_binding = o
         .cycles
         .iter()
-        .any(|r| r.trace.cmd.iter().any(|c| c.binding != Binding::None));
+        .any(|r| !r.closed_loop.binding.episodes.is_empty());
     if any_binding {
         let _ = writeln!(
             w,
@@ -553,16 +676,14 @@ pub fn markdown(o: &Outcome) -> String {
         "\nDefinitions. **EPA tolerance** (40 CFR 86.115-78): the speed must lie within [min of \
          the schedule over [t−1 s, t+1 s] − 2 mph, max over the same window + 2 mph], checked at \
          every communication point, strictly (the regulation's allowance for excursions under 2 s \
-         is not used). **SAE J2951** (`src/verify/j2951.rs`; the definitions of the standard as implemented in the US EPA's ALPHA model, since the standard itself is not public): both traces at 10 Hz, filtered twice \
+         is not used). **SAE J2951** (`crates/vehicle-verify/src/j2951.rs`; the definitions of the standard as implemented in the US EPA's ALPHA model, since the standard itself is not public): both traces at 10 Hz, filtered twice \
          by a 5-point moving average, speeds ≤ 0.03 m/s set to 0; road load A = Cr m g cos θ + m g \
          sin θ = {:.1} N, B = 0, C = ½ ρ_a C_d A_f = {:.4} N/(m/s)², inertia mass m = {:.0} kg. \
          IWR = relative excess of positive inertial work Σ max(m a, 0)·v Δt; ASCR = relative \
          excess of Σ|a| Δt; EER = 1 − (1 + DR)/(1 + ER), with ER the relative excess of the \
          positive tractive energy Σ max(F_RL + m a, 0)·v Δt and DR that of the distance; RMSSE = \
          RMS of the speed difference.",
-        super::road_load(&p, theta).a_n,
-        p.drag_k(),
-        p.m
+        o.road_load.a_n, o.road_load.c_n_per_mps2, o.resolved.params.m
     );
 
     let _ = writeln!(w, "\n## Figures\n");
@@ -575,117 +696,129 @@ pub fn markdown(o: &Outcome) -> String {
     for r in &o.cycles {
         let _ = writeln!(
             w,
-            "### {}\n\n![{} speed and force]({}.png)\n\nData: [{}.csv]({}.csv)\n",
-            r.key, r.key, r.key, r.key, r.key
+            "### {}\n\n![{} speed and force]({})\n\nData: [{}]({})\n",
+            r.key, r.key, r.files.png, r.files.csv, r.files.csv
         );
     }
 
     let _ = writeln!(w, "## Where the paper cannot be reproduced, and why\n");
-    paper_notes(w, &p, theta, l.p_traction_max);
+    paper_notes(w, o);
     s
 }
 
-fn paper_notes(w: &mut String, p: &Params, theta: f64, p_max: f64) {
-    let printed = Params { cr: 0.31, ..*p };
-    let f_roll_printed = printed.cr * printed.m * printed.g * theta.cos();
-    let udds = Cycle::builtin("udds").expect("built in");
-    let hwfet = Cycle::builtin("hwfet").expect("built in");
-    let wltc = Cycle::builtin("wltc_class2").expect("built in");
-    let s031 = demand::summarize(&udds, &printed, theta);
+fn paper_notes(w: &mut String, o: &Outcome) {
+    let n = &o.paper;
+    let l = o.limits;
     let _ = writeln!(
         w,
-        "1. **Cr = 0.31 (Table 1) is impossible.** With m = {:.0} kg it gives a rolling \
-         resistance of {:.0} N, more than the measured peak traction of 2500 N: the car could not \
+        "1. **Cr = {} (Table 1) is impossible.** With m = {:.0} kg it gives a rolling \
+         resistance of {:.0} N, more than the measured peak traction of {:.0} N: the car could not \
          move off, let alone follow a cycle (with it the UDDS demand peaks at {:.0} N, and the \
-         closed loop stands still: run `verify --set Cr=0.31`). 0.31 is the drag coefficient's \
-         value, probably copied into the wrong row. The FMU defaults to Cr = 0.013.",
-        printed.m, f_roll_printed, s031.peak_traction_n
+         closed loop stands still: run `verify --set Cr={}`). {} is the drag coefficient's \
+         value, probably copied into the wrong row. The FMU defaults to Cr = 0.013; this run used \
+         Cr = {}.",
+        n.printed_cr,
+        o.resolved.params.m,
+        n.printed_cr_roll_n,
+        l.f_traction_max,
+        n.printed_cr_udds_peak_n,
+        n.printed_cr,
+        n.printed_cr,
+        o.resolved.params.cr
     );
-    let mg = p.m * p.g * theta.cos();
     let _ = writeln!(
         w,
         "2. **Table 2 fits no single Cr.** Every moving interval's force contains the same \
-         Cr m g cos θ = Cr × {mg:.0} N, so peak traction grows and peak brake shrinks by exactly \
+         Cr m g cos θ = Cr × {:.0} N, so peak traction grows and peak brake shrinks by exactly \
          that: each Table 2 entry fixes one Cr (the other parameters as used here). Allowing for \
-         Table 2's rounding to 100 N (±50 N) turns each into an interval:\n"
+         Table 2's rounding to 100 N (±{:.0} N) turns each into an interval:\n",
+        n.mg_n,
+        crate::paper::TABLE2_ROUNDING_N
     );
     let _ = writeln!(
         w,
-        "   | cycle | peak traction at Cr = 0 | Cr for Table 2's traction (±50 N) | peak brake at Cr = 0 | Cr for Table 2's brake (±50 N) |\n   |---|---|---|---|---|"
+        "   | cycle | peak traction at Cr = 0 | Cr for Table 2's traction (±{r:.0} N) | peak brake at Cr = 0 | Cr for Table 2's brake (±{r:.0} N) |\n   |---|---|---|---|---|",
+        r = crate::paper::TABLE2_ROUNDING_N
     );
-    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-    let (mut lo_at, mut hi_at) = (String::new(), String::new());
-    for c in [&udds, &hwfet, &wltc] {
-        let row = demand::paper_table2(c.name()).expect("paper cycle");
-        let (ct, cb) = cr_for_table2(c, p, theta, row);
-        let s0 = demand::summarize(c, &Params { cr: 0.0, ..*p }, theta);
-        let band = 50.0 / mg;
+    for f in &n.table2 {
         let _ = writeln!(
             w,
             "   | {} | {:.1} N | {} ({:.4} to {:.4}) | {:.1} N | {} ({:.4} to {:.4}) |",
-            c.name(),
-            s0.peak_traction_n,
-            cr_cell(ct),
-            ct - band,
-            ct + band,
-            s0.peak_brake_n,
-            cr_cell(cb),
-            cb - band,
-            cb + band
+            f.cycle,
+            f.peak_traction_cr0_n,
+            cr_cell(f.cr_traction),
+            f.cr_traction - f.cr_band,
+            f.cr_traction + f.cr_band,
+            f.peak_brake_cr0_n,
+            cr_cell(f.cr_brake),
+            f.cr_brake - f.cr_band,
+            f.cr_brake + f.cr_band
         );
-        for (x, what) in [(ct, "traction"), (cb, "brake")] {
-            if x - band > lo {
-                lo = x - band;
-                lo_at = format!("{} {what}", c.name());
-            }
-            if x + band < hi {
-                hi = x + band;
-                hi_at = format!("{} {what}", c.name());
-            }
-        }
     }
-    let verdict = if lo > hi {
+    let ov = &n.table2_overlap;
+    let verdict = if ov.fits {
         format!(
-            "The intervals do not overlap ({lo_at} needs Cr ≥ {lo:.4}, {hi_at} Cr ≤ {hi:.4}), so \
-             no single Cr reproduces Table 2, even with its rounding."
+            "With rounding, Cr between {:.4} and {:.4} fits every entry.",
+            ov.cr_low, ov.cr_high
         )
     } else {
-        format!("With rounding, Cr between {lo:.4} and {hi:.4} fits every entry.")
+        format!(
+            "The intervals do not overlap ({} needs Cr ≥ {:.4}, {} Cr ≤ {:.4}), so no single Cr \
+             reproduces Table 2, even with its rounding.",
+            ov.low_from, ov.cr_low, ov.high_from, ov.cr_high
+        )
     };
     let _ = writeln!(
         w,
         "\n   {verdict} Table 2's values look read off the plots (the prose says \"approximately \
-         +2400 N\" for HWFET, the table 2500 N); its UDDS traction, 2300 N, is what the model \
-         gives with no rolling resistance at all."
+         +2400 N\" for HWFET, the table 2500 N)."
     );
-    let u = udds.stats();
-    let series = demand::series(&udds, p, theta);
-    let sampled_max = series.iter().map(|d| d.f_traction_n).fold(0.0, f64::max);
-    let exact = demand::summarize(&udds, p, theta).peak_traction_n;
-    let sampling = if (sampled_max - exact).abs() < 0.05 {
+    let u = &n.udds;
+    let d = &u.demand;
+    let over = d.peak_traction_n - u.traction_limit_n;
+    let sampled = if d.peak_traction_sample_n == d.peak_traction_n {
         format!(
-            "the same {sampled_max:.1} N: the peak is at the end of an accelerating second, where \
-             the backward difference sees it too"
+            "the same {:.1} N: the peak is at the end of an accelerating second, where the \
+             backward difference sees it too",
+            d.peak_traction_sample_n
         )
     } else {
-        format!("{sampled_max:.1} N")
+        format!(
+            "{:.1} N at t = {} s",
+            d.peak_traction_sample_n,
+            fmt_t(d.peak_traction_sample_t_s)
+        )
+    };
+    let standing = if over > 0.0 {
+        format!(
+            "It is over the {:.0} N limit by {:.1} N ({:.2} %), a finding and not a failure: the \
+             verdicts above say how long the closed loop rode the limit and that it stayed on the \
+             schedule.",
+            u.traction_limit_n,
+            over,
+            100.0 * over / u.traction_limit_n
+        )
+    } else {
+        format!(
+            "It stays {:.1} N below the {:.0} N limit.",
+            -over, u.traction_limit_n
+        )
     };
     let _ = writeln!(
         w,
-        "3. **UDDS traction at the limit.** With Cr = {:.3} the exact demand peak is {exact:.1} N \
-         at t = {} s. Sampled at the cycle's 1 Hz samples with a backward difference (what a \
-         Simulink Derivative block on a 1 Hz table outputs) it is {sampling}. It is over the \
-         limit by a hair, and reported so; the closed loop above shows what it costs (a fraction \
-         of a second on the traction limit, no visible tracking error). The paper's UDDS figures \
-         match the data: {:.2} km, {:.0} s, {:.1} km/h mean, {} stops.",
-        p.cr,
-        fmt_t(demand::summarize(&udds, p, theta).peak_traction_t_s),
-        u.distance_km(),
-        u.duration_s,
-        u.mean_speed_kmh(),
-        u.stops
+        "3. **UDDS traction near the limit.** With Cr = {} the exact demand peak is {:.1} N at \
+         t = {} s. Sampled at the cycle's 1 Hz samples with a backward difference (what a \
+         Simulink Derivative block on a 1 Hz table outputs) it is {sampled}. {standing} The \
+         paper's UDDS figures match the data: {:.2} km, {:.0} s, {:.1} km/h mean, {} stops.",
+        u.cr,
+        d.peak_traction_n,
+        fmt_t(d.peak_traction_t_s),
+        u.stats.distance_km(),
+        u.stats.duration_s,
+        u.stats.mean_speed_kmh(),
+        u.stats.stops
     );
-    let h = hwfet.stats();
+    let h = &n.hwfet;
     let _ = writeln!(
         w,
         "4. **HWFET.** The paper's {:.1} km, {:.0} s, {:.1} km/h mean and 96.5 km/h top speed \
@@ -696,17 +829,16 @@ fn paper_notes(w: &mut String, p: &Params, theta: f64, p_max: f64) {
         h.duration_s,
         h.mean_speed_kmh(),
         h.max_speed_kmh(),
-        100.0 * time_share(&hwfet, 10.0, 20.0),
-        100.0 * time_share(&hwfet, 20.0 + 1e-9, f64::INFINITY)
+        100.0 * n.hwfet_share_10_20_mps,
+        100.0 * n.hwfet_share_above_20_mps
     );
-    let ws = wltc.stats();
-    let medium = ws.phase("medium").map_or(f64::NAN, |ph| ph.max_speed_kmh());
+    let ws = &n.wltc;
     let _ = writeln!(
         w,
         "5. **WLTC class 2 prose vs data.** The paper says 23.26 km over 30 minutes at 57.1 km/h \
          mean, with speeds \"up to 20 m/s\". The Class 2 cycle of GTR 15 is {:.2} km over {:.0} s \
          at {:.1} km/h mean, with a top speed of {:.1} km/h ({:.1} m/s) in its extra-high phase; \
-         only its low and medium phases stay near 20 m/s (medium phase top {:.1} km/h). 23.26 km \
+         only its low and medium phases stay near 20 m/s (medium phase top {}). 23.26 km \
          is close to the length of the Class 3 cycles (about 23.3 km), and Class 3 is what the \
          car itself would be: GTR 15 puts vehicles above 34 W/kg in Class 3, and even the measured \
          wheel power over the mass, {:.1} kW / {:.0} kg = {:.0} W/kg, is far above (the paper's \
@@ -717,16 +849,23 @@ fn paper_notes(w: &mut String, p: &Params, theta: f64, p_max: f64) {
         ws.mean_speed_kmh(),
         ws.max_speed_kmh(),
         ws.max_speed_mps,
-        medium,
-        p_max / 1e3,
-        p.m,
-        p_max / p.m
+        n.wltc_medium_max_kmh
+            .map_or("unknown: the data has no phases".into(), |v| format!(
+                "{v:.1} km/h"
+            )),
+        l.p_traction_max / 1e3,
+        o.resolved.params.m,
+        n.power_to_mass_w_per_kg
     );
     let _ = writeln!(
         w,
         "6. **Limits as stated.** The measured brake limit is 5850 + 1610 = 7460 N, which the \
          paper later rounds to −7500 N, and its conclusion writes \"± 2500 N for traction\". This \
-         verification uses 2500 N, 7460 N and 124.3 hp ≈ 92.5 kW as parameters of the FMU."
+         verification uses the FMU's limit parameters: {:.0} N traction, {:.0} N brake and \
+         {:.1} kW wheel power (the paper's 124.3 hp).",
+        l.f_traction_max,
+        l.f_brake_max,
+        l.p_traction_max / 1e3
     );
     let _ = writeln!(
         w,
