@@ -128,7 +128,7 @@ fn the_fmu_and_the_physics_give_the_same_closed_loop() {
     assert_eq!(tr.len(), tr_fmu.len());
     for (a, b) in tr.out.iter().zip(&tr_fmu.out) {
         assert_eq!(a.v, b.v, "the FMU is model::advance behind the C API");
-        assert_eq!(a.f_traction, b.f_traction);
+        assert_eq!(a.f_traction_applied, b.f_traction_applied);
     }
 }
 

@@ -3,7 +3,12 @@
 One piece of code per idea:
 
 * `read_cycle`: the three drive cycles of `cycles/` (1 Hz speed schedules);
-* `demand`: the paper's force demand, computed here in Python, independently of the Rust code;
+* `demand`: the force the driver feeds forward, held over each sample interval;
+* `demand_peaks`: the demand's peaks read the two ways `vehicle-body verify` reads them (exact
+  over the interpolant, and at the 1 Hz samples): one definition, written again here in Python
+  and held equal to verify's by `test_summary.py`;
+* `judge`: verify's verdict (fail on leaving the EPA tolerance or when the car cannot drive; a
+  demand peak over a limit is a `limit_exceeded` finding, a failure only with `strict`);
 * `hold`: a zero-order-hold input signal in the form `fmpy.simulate_fmu` expects;
 * `Slave`: one `fmpy.fmi2.FMU2Slave` instance, driven by name (set, doStep, get);
 * `Driver` and `drive`: a closed-loop driver (feedforward + PI with anti-windup, force limits);
@@ -22,8 +27,27 @@ import numpy as np
 
 from closed_form import Body
 
-ROOT = Path(__file__).resolve().parent.parent
-CYCLES_DIR = ROOT / "cycles"
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+
+def _cycles_dir() -> Path | None:
+    """Where the drive cycles are: $VEHICLE_BODY_CYCLES, a `cycles/` beside these files (a copy of
+    the suite outside the repo), or the repo's `cycles/`."""
+    import os
+
+    for d in (os.environ.get("VEHICLE_BODY_CYCLES"), HERE / "cycles", ROOT / "cycles"):
+        if d and (Path(d) / "udds.csv").is_file():
+            return Path(d)
+    return None
+
+
+CYCLES_DIR = _cycles_dir()
+
+
+class CycleNotFound(FileNotFoundError):
+    """A built-in cycle's CSV is not where `_cycles_dir` looks (the suite's conftest turns this
+    into a skip with the reason)."""
 
 #: The cycle names, in the paper's order, and their files in `cycles/`.
 CYCLES = {"udds": "udds.csv", "hwfet": "hwfet.csv", "wltc_class2": "wltc_class2.csv"}
@@ -74,11 +98,20 @@ def read_cycle(name_or_path) -> Cycle:
     """Read a cycle CSV of `cycles/` (columns `time_s`, `speed_kmh`, ...) by name or path."""
     path = Path(name_or_path)
     if not path.exists():
+        if str(name_or_path) not in CYCLES:
+            raise FileNotFoundError(f"{name_or_path}: no such file and no built-in cycle "
+                                    f"({', '.join(CYCLES)})")
+        if CYCLES_DIR is None:
+            raise CycleNotFound(f"the drive cycles are not here: copy the repo's cycles/ next "
+                                f"to {HERE.name}/ or set VEHICLE_BODY_CYCLES")
         path = CYCLES_DIR / CYCLES[str(name_or_path)]
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
-    t = np.array([float(r["time_s"]) for r in rows])
-    v = np.array([float(r["speed_kmh"]) for r in rows]) * KMH
+    try:
+        t = np.array([float(r["time_s"]) for r in rows])
+        v = np.array([float(r["speed_kmh"]) for r in rows]) * KMH
+    except (KeyError, ValueError, TypeError) as e:
+        raise ValueError(f"{path}: needs numeric columns time_s and speed_kmh ({e})") from e
     if not (np.all(np.diff(t) > 0) and np.all(v >= 0)):
         raise ValueError(f"{path}: times must increase and speeds be >= 0")
     return Cycle(path.stem, t, v)
@@ -116,8 +149,8 @@ class Demand:
         return float((j1 - j0) / (t1 - t0))
 
 
-def demand(cycle: Cycle, body: Body = TABLE1) -> Demand:
-    """Eq. 1 solved for the force, F = m a + F_roll + F_aero, on a flat road.
+def demand(cycle: Cycle, body: Body = TABLE1, theta: float = 0.0) -> Demand:
+    """Eq. 1 solved for the force, F = m a + F_roll + F_slope + F_aero: the driver's feedforward.
 
     Over each interval the schedule is the linear ramp u(s) from v_i to v_(i+1), so
     a = (v_(i+1) - v_i) / h, and the force held over the interval is the interval average of
@@ -129,10 +162,76 @@ def demand(cycle: Cycle, body: Body = TABLE1) -> Demand:
     h = np.diff(cycle.t)
     moving = np.maximum(v0, v1) > 0.0
     mean_v2 = (v0 * v0 + v0 * v1 + v1 * v1) / 3.0
-    force = np.where(moving, body.m * (v1 - v0) / h + body.Cr * body.m * body.g + body.k * mean_v2,
-                     0.0)
+    resist = body.Cr * body.m * body.g * np.cos(theta) + body.m * body.g * np.sin(theta)
+    force = np.where(moving, body.m * (v1 - v0) / h + resist + body.k * mean_v2, 0.0)
     power = np.maximum(force, 0.0) * np.maximum(v0, v1)
     return Demand(cycle.t.copy(), force, power)
+
+
+@dataclass(frozen=True)
+class Peak:
+    """A demand peak (N or W, >= 0) and its time (s)."""
+
+    value: float
+    t: float
+
+
+@dataclass(frozen=True)
+class DemandPeaks:
+    """The demand's peaks read two ways, as `vehicle-body verify` reads them.
+
+    `exact`: over the cycle's linear interpolant. On each interval the acceleration is the
+    constant slope and F = m a + F_roll + F_slope + k v^2 is monotone in t, so its extremes are the
+    one-sided limits at the interval's ends; every interval contributes both ends.
+    `sample`: the paper's method, F at each 1 Hz sample with the backward difference (the slope of
+    the interval ending there; sample 0 takes the first interval's), as a Simulink Derivative
+    block on the table sees it. Never above `exact`. An interval standing at both ends needs no
+    force. Ties go to the earliest time; a peak never reached is 0 at the cycle's start.
+    """
+
+    traction: Peak
+    brake: Peak
+    power: Peak
+    traction_sample: Peak
+    brake_sample: Peak
+    power_sample: Peak
+    roll: float  # Cr m g cos(theta) while moving, N
+    slope: float  # m g sin(theta) while moving, N
+
+
+def _peak(values: np.ndarray, times: np.ndarray, t_start: float) -> Peak:
+    i = int(np.argmax(values))  # the first of equal maxima: the earliest
+    if not values[i] > 0.0:
+        if np.isnan(values).any():
+            j = int(np.argmax(np.isnan(values)))
+            return Peak(float("nan"), float(times[j]))
+        return Peak(0.0, t_start)
+    return Peak(float(values[i]), float(times[i]))
+
+
+def demand_peaks(cycle: Cycle, body: Body = TABLE1, theta: float = 0.0) -> DemandPeaks:
+    """verify's two demand readings (crates/vehicle-verify/src/demand.rs) for `body` on slope
+    `theta` (rad): see `DemandPeaks`."""
+    t, v = cycle.t, cycle.v
+    m = body.m
+    roll = body.Cr * m * body.g * np.cos(theta)
+    slope = m * body.g * np.sin(theta)
+    v0, v1, t0, t1 = v[:-1], v[1:], t[:-1], t[1:]
+    moving = ~((v0 == 0.0) & (v1 == 0.0))
+    c = m * (v1 - v0) / (t1 - t0) + roll + slope
+    f0 = np.where(moving, c + body.k * v0 * v0, 0.0)
+    f1 = np.where(moving, c + body.k * v1 * v1, 0.0)
+    # Exact: both ends of every interval, in time order (start before end).
+    f = np.column_stack([f0, f1]).ravel()
+    p = np.column_stack([f0 * v0, f1 * v1]).ravel()
+    ft = np.column_stack([t0, t1]).ravel()
+    # Samples: sample 0 sees the first interval, sample i >= 1 the interval ending at it.
+    fs = np.concatenate([f0[:1], f1])
+    ps = np.concatenate([f0[:1] * v0[:1], f1 * v1])
+    start = float(t[0])
+    return DemandPeaks(_peak(f, ft, start), _peak(-f, ft, start), _peak(p, ft, start),
+                       _peak(fs, t, start), _peak(-fs, t, start), _peak(ps, t, start),
+                       float(roll), float(slope))
 
 
 def hold(t: np.ndarray, **columns: np.ndarray) -> np.ndarray:
@@ -224,6 +323,79 @@ class Slave:
         self.close()
 
 
+# --- parameters, as the FMU holds them -------------------------------------------------------------
+
+class UsageError(ValueError):
+    """Bad input: an unknown variable, a value that does not parse (exit status 2)."""
+
+
+#: The inputs the closed loop's driver owns.
+DRIVEN_INPUTS = ("F_traction", "F_brake")
+
+
+@dataclass(frozen=True)
+class Resolved:
+    """`--set` applied to the FMU, and the parameters read back from it (as verify does)."""
+
+    start_values: dict
+    body: Body
+    limits: Limits
+    theta: float
+    values: dict  # every parameter and theta as the FMU holds them
+
+
+def parse_sets(model_description, sets) -> dict:
+    """`NAME=VALUE` pairs parsed as each variable's type; only parameters and `theta`."""
+    variables = {v.name: v for v in model_description.modelVariables}
+    out = {}
+    for text in sets:
+        name, sep, value = text.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not name:
+            raise UsageError(f"--set {text!r}: not NAME=VALUE")
+        var = variables.get(name)
+        if var is None:
+            raise UsageError(f'--set: the FMU has no variable named "{name}"')
+        if name in DRIVEN_INPUTS or var.causality not in ("parameter", "input"):
+            raise UsageError(f"--set {name}: cannot be set (the driver commands it, or it is "
+                             f"not a parameter)")
+        try:
+            if var.type == "Real":
+                out[name] = float(value)
+            elif var.type in ("Integer", "Enumeration"):
+                out[name] = int(value)
+            elif var.type == "Boolean":
+                if value.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError(value)
+                out[name] = value.lower() in ("true", "1")
+            else:
+                out[name] = value
+        except ValueError:
+            raise UsageError(f'--set {name}={value}: "{value}" is not a valid {var.type} value '
+                             f"for {name}") from None
+    return out
+
+
+def resolve(unzipdir, model_description, start_values: dict) -> Resolved:
+    """Applies `start_values` to a probe instance and reads back what the demand and the driver
+    need, so that they use exactly the FMU's values."""
+    md = model_description
+    with Slave(unzipdir, md, start_values=start_values, instance_name="resolve") as fmu:
+        names = [v.name for v in md.modelVariables
+                 if (v.causality == "parameter" or v.name == "theta")
+                 and v.type in ("Real", "Boolean")]
+        values = {}
+        for n in names:
+            if fmu.variables[n].type == "Real":
+                values[n] = float(fmu.get(n)[0])
+            else:
+                values[n] = fmu.get_bool(n)[0]
+    body = Body(m=values["m"], g=values["g"], Cr=values["Cr"], rho_a=values["rho_a"],
+                A_f=values["A_f"], C_d=values["C_d"])
+    limits = Limits(values["F_traction_max"], values["F_brake_max"], values["P_traction_max"])
+    return Resolved(dict(start_values), body, limits, values["theta"], values)
+
+
 # --- the closed-loop driver ---------------------------------------------------------------------
 
 @dataclass
@@ -248,11 +420,14 @@ class Driver:
     Ti: float = 5.0  # s
     hold_brake: float = 500.0  # N
     integral: float = field(default=0.0, init=False)
+    #: The limit that cut the last command: "none", "traction", "power" or "brake".
+    binding: str = field(default="none", init=False)
 
     def command(self, t: float, h: float, v: float) -> tuple[float, float]:
         """(F_traction, F_brake) to hold over [t, t + h], given the speed v at t."""
         b, lim = self.body, self.limits
         r0, r1 = self.schedule.speed([t, t + h])
+        self.binding = "none"
         if r0 == 0.0 and r1 == 0.0 and v <= 0.0:
             self.integral = 0.0
             return 0.0, self.hold_brake
@@ -270,7 +445,11 @@ class Driver:
         if r1 == 0.0 and r0 == 0.0:
             u = min(u, -self.hold_brake)
         if u >= 0.0:
+            if u > traction_max:
+                self.binding = "traction" if traction_max >= lim.traction else "power"
             return min(u, traction_max), 0.0
+        if -u > lim.brake:
+            self.binding = "brake"
         return 0.0, min(-u, lim.brake)
 
 
@@ -287,6 +466,7 @@ class ClosedLoop:
     F_brake: np.ndarray
     P_traction: np.ndarray
     limit_exceeded: np.ndarray
+    binding: np.ndarray  # the limit that cut the command over [t[k], t[k+1]) (len(t) - 1)
 
     @property
     def error(self) -> np.ndarray:
@@ -304,9 +484,17 @@ class ClosedLoop:
     def epa_violations(self) -> int:
         return int(np.count_nonzero(epa_violations(self.cycle, self.t, self.v)))
 
+    def binding_time(self, limit: str, around: float | None = None) -> float:
+        """Seconds the driver's command was cut by `limit` (within +-2 s of `around`)."""
+        t0, t1 = self.t[:-1], self.t[1:]
+        if around is not None:
+            t0, t1 = np.maximum(t0, around - 2.0), np.minimum(t1, around + 2.0)
+        return float(np.sum(np.where(self.binding == limit, np.maximum(t1 - t0, 0.0), 0.0)))
+
 
 def drive(unzipdir, model_description, cycle: Cycle, step: float = 0.1,
-          body: Body = TABLE1, limits: Limits = LIMITS, start_values=None) -> ClosedLoop:
+          body: Body = TABLE1, limits: Limits = LIMITS, start_values=None,
+          theta: float = 0.0) -> ClosedLoop:
     """Drive the FMU through a cycle with `Driver`, stepping `FMU2Slave` by `step`.
 
     The FMU's limit parameters are set to `limits`, so that its limit_exceeded flag judges the
@@ -314,13 +502,14 @@ def drive(unzipdir, model_description, cycle: Cycle, step: float = 0.1,
     n = int(round(cycle.duration / step))
     if abs(n * step - cycle.duration) > 1e-9 * cycle.duration:
         raise ValueError(f"step {step} does not divide the cycle's {cycle.duration} s")
-    d = demand(cycle, body)
+    d = demand(cycle, body, theta)
     driver = Driver(body, limits, d, cycle)
     t = cycle.t[0] + step * np.arange(n + 1)
     t[-1] = cycle.t[-1]
     v = np.zeros(n + 1)
     ft, fb, p = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
     exceeded = np.zeros(n + 1, dtype=bool)
+    binding = np.full(n, "none", dtype=object)
     start = {"F_traction_max": limits.traction, "F_brake_max": limits.brake,
              "P_traction_max": limits.power, **(start_values or {})}
     with Slave(unzipdir, model_description, start_values=start,
@@ -328,12 +517,13 @@ def drive(unzipdir, model_description, cycle: Cycle, step: float = 0.1,
         v[0] = fmu.get("v")[0]
         for k in range(n):
             traction, brake = driver.command(t[k], t[k + 1] - t[k], v[k])
+            binding[k] = driver.binding
             fmu.set(F_traction=traction, F_brake=brake)
             fmu.step(t[k + 1] - t[k], t[k])
             v[k + 1], ft[k + 1], fb[k + 1], p[k + 1] = fmu.get(
                 "v", "F_traction_applied", "F_brake_applied", "P_traction")
             exceeded[k + 1] = fmu.get_bool("limit_exceeded")[0]
-    return ClosedLoop(cycle, step, t, v, cycle.speed(t), ft, fb, p, exceeded)
+    return ClosedLoop(cycle, step, t, v, cycle.speed(t), ft, fb, p, exceeded, binding)
 
 
 # --- the EPA speed tolerance ----------------------------------------------------------------------
@@ -367,70 +557,103 @@ def epa_violations(cycle: Cycle, t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return (v < lo) | (v > hi)
 
 
-# --- the per-cycle verdict and plot ---------------------------------------------------------------
+# --- the per-cycle verdict (verify's definition) and plot -------------------------------------------
+
+#: (kind, attribute of DemandPeaks, attribute of Limits, unit key of the finding)
+_LIMIT_CHECKS = (("traction", "traction", "traction", "N"), ("brake", "brake", "brake", "N"),
+                 ("power", "power", "power", "W"))
+
 
 @dataclass(frozen=True)
-class Verdict:
-    """The paper's verification for one cycle, plus the closed-loop tracking."""
+class Judgement:
+    """A cycle's verdict as `vehicle-body verify` defines it (crates/vehicle-verify/src/verdict.rs).
+
+    Fails when the closed loop leaves the EPA tolerance or the car cannot drive at all (rolling
+    resistance and slope reach the traction limit; a speed or demand that is not finite). A demand
+    peak (the exact reading) above a limit is a `limit_exceeded` finding; with `strict` it fails
+    the cycle too."""
 
     cycle: str
-    demand_traction: float
-    demand_brake: float
-    demand_power: float
-    rms_error: float
-    max_error: float
-    epa_violations: int
-    applied_traction: float
-    applied_brake: float
-    applied_power: float
-    limit_flagged: int
-    limits: Limits = LIMITS
-
-    @property
-    def failures(self) -> list[str]:
-        lim = self.limits
-        out = []
-        if self.demand_traction > lim.traction:
-            out.append(f"demand traction {self.demand_traction:.0f} N > {lim.traction:.0f} N")
-        if self.demand_brake > lim.brake:
-            out.append(f"demand brake {self.demand_brake:.0f} N > {lim.brake:.0f} N")
-        if self.demand_power > lim.power:
-            out.append(f"demand power {self.demand_power:.0f} W > {lim.power:.0f} W")
-        if self.applied_traction > lim.traction:
-            out.append(f"applied traction {self.applied_traction:.0f} N > {lim.traction:.0f} N")
-        if self.applied_brake > lim.brake:
-            out.append(f"applied brake {self.applied_brake:.0f} N > {lim.brake:.0f} N")
-        if self.applied_power > lim.power:
-            out.append(f"applied power {self.applied_power:.0f} W > {lim.power:.0f} W")
-        if self.limit_flagged:
-            out.append(f"limit_exceeded set at {self.limit_flagged} points")
-        if self.epa_violations:
-            out.append(f"{self.epa_violations} points outside the EPA tolerance")
-        return out
+    verdict: str  # "pass" or "fail"
+    findings: list
+    reasons: list
+    peaks: DemandPeaks
+    run: ClosedLoop
 
     @property
     def passed(self) -> bool:
-        return not self.failures
+        return self.verdict == "pass"
 
 
-def verdict(d: Demand, run: ClosedLoop, limits: Limits = LIMITS) -> Verdict:
-    return Verdict(run.cycle.name, float(d.traction.max()), float(d.brake.max()),
-                   float(d.power.max()), run.rms_error, run.max_error, run.epa_violations,
-                   float(run.F_traction.max()), float(run.F_brake.max()),
-                   float(run.P_traction.max()), int(np.count_nonzero(run.limit_exceeded)),
-                   limits)
+def judge(peaks: DemandPeaks, run: ClosedLoop, limits: Limits = LIMITS,
+          strict: bool = False) -> Judgement:
+    findings, reasons = [], []
+    for kind, attr, lim_attr, unit in _LIMIT_CHECKS:
+        peak, limit = getattr(peaks, attr), getattr(limits, lim_attr)
+        if not np.isfinite(peak.value):
+            reasons.append(f"cannot drive: the {kind} demand is {peak.value}, not a finite number")
+            continue
+        if peak.value <= limit:
+            continue
+        by = peak.value - limit
+        finding = {"kind": "limit_exceeded", "limit": kind, f"peak_{unit}": peak.value,
+                   f"limit_{unit}": limit, f"by_{unit}": by, "by_pct": 100.0 * by / limit,
+                   "t_s": peak.t, "binding_s": run.binding_time(kind),
+                   "binding_near_peak_s": run.binding_time(kind, peak.t)}
+        scale, shown = (1e-3, "kW") if unit == "W" else (1.0, "N")
+        finding["message"] = (f"demand peak {kind} {peak.value * scale:.1f} {shown} exceeds the "
+                              f"{limit * scale:.1f} {shown} limit by {by * scale:.1f} {shown} "
+                              f"at t = {peak.t:g} s")
+        findings.append(finding)
+        if strict:
+            reasons.append(f"--strict: {finding['message']}")
+    standstill = peaks.roll + peaks.slope
+    if standstill >= limits.traction:
+        reasons.append(f"cannot drive: rolling resistance and slope, {standstill:.0f} N, reach the "
+                       f"{limits.traction:.0f} N traction limit")
+    if not np.isfinite(run.max_error):
+        reasons.append("cannot drive: the closed loop's speed is not a finite number")
+    if run.epa_violations:
+        reasons.append(f"closed loop: {run.epa_violations} points outside the EPA tolerance "
+                       f"(+-2 mph within +-1 s)")
+    return Judgement(run.cycle.name, "fail" if reasons else "pass", findings, reasons, peaks, run)
 
 
-TABLE_HEADER = (f"{'cycle':<12} {'Ft dem N':>9} {'Fb dem N':>9} {'P dem kW':>9} "
+def peaks_json(peaks: DemandPeaks) -> dict:
+    """`DemandPeaks` under summary.json's `demand` keys."""
+    out = {"rolling_resistance_N": peaks.roll, "slope_force_N": peaks.slope}
+    for name, unit in (("traction", "N"), ("brake", "N"), ("power", "W")):
+        for suffix in ("", "_sample"):
+            p = getattr(peaks, name + suffix)
+            out[f"peak_{name}{suffix}_{unit}"] = p.value
+            out[f"peak_{name}{suffix}_t_s"] = p.t
+    return out
+
+
+def judgement_json(j: Judgement) -> dict:
+    """One cycle as in summary.json's `cycles.<name>`: the keys both implementations compute."""
+    r = j.run
+    return {"verdict": j.verdict, "findings": j.findings, "reasons": j.reasons,
+            "demand": peaks_json(j.peaks),
+            "closed_loop": {"step_s": r.step, "rms_error_kmh": r.rms_error * 3.6,
+                            "max_error_kmh": r.max_error * 3.6,
+                            "epa_violation_points": r.epa_violations,
+                            "peak_traction_N": float(r.F_traction.max()),
+                            "peak_brake_N": float(r.F_brake.max()),
+                            "peak_power_W": float(r.P_traction.max())}}
+
+
+TABLE_HEADER = (f"{'cycle':<12} {'Ft dem N':>9} {'sampled':>9} {'Fb dem N':>9} {'P dem kW':>9} "
                 f"{'RMS m/s':>9} {'max m/s':>9} {'EPA viol':>8} {'Ft app N':>9} "
-                f"{'Fb app N':>9} {'P app kW':>9}  verdict")
+                f"{'Fb app N':>9}  verdict")
 
 
-def table_row(r: Verdict) -> str:
-    return (f"{r.cycle:<12} {r.demand_traction:9.1f} {r.demand_brake:9.1f} "
-            f"{r.demand_power / 1e3:9.2f} {r.rms_error:9.2e} {r.max_error:9.2e} "
-            f"{r.epa_violations:8d} {r.applied_traction:9.1f} {r.applied_brake:9.1f} "
-            f"{r.applied_power / 1e3:9.2f}  {'PASS' if r.passed else 'FAIL'}")
+def table_row(j: Judgement) -> str:
+    p, r = j.peaks, j.run
+    return (f"{j.cycle:<12} {p.traction.value:9.1f} {p.traction_sample.value:9.1f} "
+            f"{p.brake.value:9.1f} {p.power.value / 1e3:9.2f} {r.rms_error:9.2e} "
+            f"{r.max_error:9.2e} {r.epa_violations:8d} {float(r.F_traction.max()):9.1f} "
+            f"{float(r.F_brake.max()):9.1f}  {j.verdict}")
 
 
 def plot_cycle(d: Demand, run: ClosedLoop, path, limits: Limits = LIMITS) -> None:
