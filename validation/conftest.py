@@ -1,17 +1,27 @@
-"""Shared fixtures: the packaged FMU (built by `scripts/test` before pytest runs)."""
+"""Shared fixtures: the FMU under test, and the optional pieces of the repo around the suite.
+
+The suite is a template: copy validation/ anywhere and run
+`VEHICLE_BODY_FMU=/path/other.fmu python -m pytest validation`. What needs more than the FMU
+skips with the reason: the Rust binary (`VEHICLE_BODY_BIN`, else target/release/vehicle-body of
+the repo), the XML source and the JSON Schema of the repo, and the drive cycles
+(`VEHICLE_BODY_CYCLES`, a cycles/ beside the suite, or the repo's cycles/).
+"""
 import os
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+import vehicle as V
+
+ROOT = V.ROOT
 
 
 @pytest.fixture(scope="session")
 def fmu_path() -> str:
     path = Path(os.environ.get("VEHICLE_BODY_FMU", ROOT / "fmus" / "VehicleBody.fmu"))
     if not path.exists():
-        pytest.fail(f"{path} does not exist: run `cargo run --release -- package` first")
+        pytest.fail(f"{path} does not exist: set VEHICLE_BODY_FMU, or in the repo run "
+                    f"`cargo run --release -- package` first")
     return str(path)
 
 
@@ -32,8 +42,63 @@ def fmu_dir(fmu_path, tmp_path_factory) -> str:
 
 @pytest.fixture(scope="session")
 def vehicle_body_bin() -> Path:
-    """The project's CLI (`cargo run --release -- package` builds it next to the FMU)."""
+    """The project's CLI (`cargo build --release`); skips outside the repo."""
     path = Path(os.environ.get("VEHICLE_BODY_BIN", ROOT / "target" / "release" / "vehicle-body"))
     if not path.exists():
-        pytest.fail(f"{path} does not exist: run `cargo build --release` first")
+        pytest.skip(f"needs the Rust binary {path} (set VEHICLE_BODY_BIN, or run "
+                    f"`cargo build --release` in the repo)")
     return path
+
+
+@pytest.fixture(scope="session")
+def repo_file():
+    """A file of the repo around the suite, or a skip saying which is missing."""
+    def get(relative: str) -> Path:
+        path = ROOT / relative
+        if not path.is_file():
+            pytest.skip(f"needs {relative} of the vehicle-body repo (not beside this copy)")
+        return path
+
+    return get
+
+
+# A built-in cycle that is not there (a copy of the suite without cycles/) skips, with the reason,
+# wherever the test or its fixture reads it.
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    try:
+        return (yield)
+    except V.CycleNotFound as e:
+        pytest.skip(str(e))
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    try:
+        return (yield)
+    except V.CycleNotFound as e:
+        pytest.skip(str(e))
+
+
+@pytest.fixture(scope="session")
+def verify_run(vehicle_body_bin, fmu_path, tmp_path_factory):
+    """`vehicle-body verify --fmu FMU ARGS...` once per argument list (cached):
+    (exit status, summary.json as a dict or None, stdout)."""
+    import json
+    import subprocess
+
+    cache = {}
+
+    def run(*args):
+        if args not in cache:
+            out = tmp_path_factory.mktemp("verify")
+            res = subprocess.run([str(vehicle_body_bin), "verify", "--fmu", fmu_path,
+                                  "--out", str(out), *args],
+                                 capture_output=True, text=True, timeout=600)
+            summary = out / "summary.json"
+            cache[args] = (res.returncode,
+                           json.loads(summary.read_text()) if summary.exists() else None,
+                           res.stdout + res.stderr)
+        return cache[args]
+
+    return run

@@ -11,7 +11,7 @@ import zipfile
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from vehicle import LIMITS, ROOT, TABLE1
+from vehicle import LIMITS, TABLE1
 
 GUID_RE = re.compile(r"^\{[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\}$")
 
@@ -143,11 +143,12 @@ def test_capabilities_and_identity(model_description, fmu_path):
     assert "binaries/linux64/VehicleBody.so" in names, "modelIdentifier.so, no lib prefix"
 
 
-def test_packaged_model_description_is_the_source(fmu_path):
+def test_packaged_model_description_is_the_source(fmu_path, repo_file):
     """The FMU carries modelDescription/modelDescription.xml byte for byte (one source of truth)."""
+    source = repo_file("modelDescription/modelDescription.xml")
     with zipfile.ZipFile(fmu_path) as z:
         packaged = z.read("modelDescription.xml")
-    assert packaged == (ROOT / "modelDescription" / "modelDescription.xml").read_bytes()
+    assert packaged == source.read_bytes()
 
 
 def test_instantiate_checks_the_guid(fmu_dir, model_description):
