@@ -522,7 +522,33 @@ impl Cycle {
         if t >= ts[last] {
             return vs[last];
         }
-        // The first index with ts[j] > t, in 1 ..= last (ts[last] > t ends the walk).
+        let j = self.interval_near(t, hint);
+        let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
+        v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+    }
+
+    /// The slope of the interpolant's interval that starts at or before `t` and ends after it,
+    /// m/s² (looking forward: at a sample time, the slope of the interval that begins there);
+    /// 0 before the first sample and from the last one on, where the speed is held. `hint` as
+    /// in [`Cycle::speed_at_near`].
+    pub fn slope_at_near(&self, t: f64, hint: &mut usize) -> f64 {
+        let (ts, vs) = (&self.time_s, &self.speed_mps);
+        if t.is_nan() {
+            return f64::NAN;
+        }
+        if t < ts[0] || t >= ts[ts.len() - 1] {
+            return 0.0;
+        }
+        let j = self.interval_near(t, hint);
+        (vs[j] - vs[j - 1]) / (ts[j] - ts[j - 1])
+    }
+
+    /// The first index `j` with `ts[j] > t`, for `ts[0] <= t < ts[last]` (so `1 ..= last`):
+    /// a walk from `*hint`, or a binary search when `t` is before the hint's interval.
+    fn interval_near(&self, t: f64, hint: &mut usize) -> usize {
+        let ts = &self.time_s;
+        let last = ts.len() - 1;
+        // ts[last] > t ends the walk.
         let mut j = (*hint).clamp(1, last);
         if ts[j - 1] > t {
             j = ts.partition_point(|&x| x <= t);
@@ -532,8 +558,7 @@ impl Cycle {
             }
         }
         *hint = j;
-        let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
-        v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+        j
     }
 
     /// The cycle's statistics; see [`CycleStats`] for the definitions.
@@ -936,6 +961,33 @@ fn phases(ts: &[f64], vs: &[f64], labels: &[String]) -> Vec<PhaseStats> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slope_looks_forward_and_steps_to_the_next_speed() {
+        let c = Cycle::new("s", vec![0.0, 1.0, 3.0], vec![0.0, 2.0, 1.0], None).unwrap();
+        let mut hint = 0;
+        let cases = [
+            (-1.0, 0.0),
+            (0.0, 2.0),
+            (0.5, 2.0),
+            (1.0, -0.5),
+            (2.9, -0.5),
+            (3.0, 0.0),
+        ];
+        for (t, want) in cases {
+            assert_eq!(c.slope_at_near(t, &mut hint), want, "t = {t}");
+        }
+        // Backwards after the walk: the binary search.
+        assert_eq!(c.slope_at_near(0.2, &mut hint), 2.0);
+        // speed + slope * dt is the speed dt later inside an interval.
+        let u = Cycle::builtin("udds").unwrap();
+        let (mut h1, mut h2) = (0, 0);
+        for k in 0..136_900 {
+            let t = k as f64 * 0.01;
+            let ahead = u.speed_at_near(t, &mut h1) + u.slope_at_near(t, &mut h2) * 0.01;
+            assert!((ahead - u.speed_at(t + 0.01)).abs() < 1e-12, "t = {t}");
+        }
+    }
 
     #[test]
     fn speed_at_near_is_speed_at() {

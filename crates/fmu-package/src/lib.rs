@@ -289,7 +289,8 @@ pub fn workspace_root() -> Result<PathBuf, PackageError> {
 /// One FMU of a workspace: the cargo package whose cdylib it carries, and where its files are.
 ///
 /// The package directory holds `modelDescription/modelDescription.xml` and, optionally,
-/// `resources/` (copied into the FMU's `resources/`).
+/// `resources/` (copied into the FMU's `resources/`; [`FmuSource::with_resources`] takes them
+/// from elsewhere).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FmuSource {
     /// The workspace root: where cargo runs and `target/` is (unless `CARGO_TARGET_DIR`).
@@ -300,6 +301,9 @@ pub struct FmuSource {
     pub lib_name: String,
     /// The package's directory.
     pub dir: PathBuf,
+    /// The folder whose files go into the FMU's `resources/` (default: the package's
+    /// `resources/`).
+    pub resources_dir: PathBuf,
 }
 
 impl FmuSource {
@@ -307,12 +311,22 @@ impl FmuSource {
     /// the package name with `-` as `_`, as cargo makes it.
     pub fn new(workspace: impl Into<PathBuf>, dir: impl AsRef<Path>, package: &str) -> FmuSource {
         let workspace = workspace.into();
+        let dir = workspace.join(dir);
         FmuSource {
-            dir: workspace.join(dir),
+            resources_dir: dir.join("resources"),
+            dir,
             workspace,
             package: package.into(),
             lib_name: package.replace('-', "_"),
         }
+    }
+
+    /// The same source with its FMU resources taken from `dir` (relative to the workspace): an
+    /// FMU that ships data kept elsewhere in the workspace (DriveCycle.fmu ships `cycles/`)
+    /// packs the one copy instead of a second one committed beside the crate.
+    pub fn with_resources(mut self, dir: impl AsRef<Path>) -> FmuSource {
+        self.resources_dir = self.workspace.join(dir);
+        self
     }
 
     /// `modelDescription/modelDescription.xml` of the package.
@@ -464,9 +478,9 @@ impl FmuSource {
         Ok(())
     }
 
-    /// The files of the package's `resources/` folder (not recursive), sorted by name.
+    /// The files of [`FmuSource::resources_dir`] (not recursive), sorted by name.
     fn resources(&self) -> Result<Vec<(String, PathBuf)>, PackageError> {
-        let dir = self.dir.join("resources");
+        let dir = self.resources_dir.clone();
         let Ok(entries) = std::fs::read_dir(&dir) else {
             return Ok(Vec::new());
         };

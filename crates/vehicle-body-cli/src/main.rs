@@ -31,9 +31,11 @@ enum PlatformArg {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Build the FMU's library in release mode and write fmus/VehicleBody.fmu.
+    /// Build the FMUs' libraries in release mode and write fmus/VehicleBody.fmu,
+    /// fmus/DriveCycle.fmu, fmus/Driver.fmu and the test bench fmus/VehicleTestBench.ssp.
     Package {
-        /// Where to write the FMU [default: fmus/VehicleBody.fmu in the workspace].
+        /// Write only VehicleBody.fmu, at this path [default: all of them, in fmus/ of the
+        /// workspace].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Which platform binaries to put in the FMU.
@@ -229,14 +231,19 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
                 PlatformArg::Win64 => vec![package::WIN64],
                 PlatformArg::All => package::PLATFORMS.to_vec(),
             };
-            let src = verify::vehicle_body_source()?;
-            let out = match out {
-                Some(out) => out,
-                None => src.default_fmu_path()?,
-            };
-            src.package(&out, &platforms)?;
             let folders: Vec<_> = platforms.iter().map(|p| p.folder).collect();
-            println!("wrote {} ({})", out.display(), folders.join(", "));
+            let folders = folders.join(", ");
+            if let Some(out) = out {
+                verify::vehicle_body_source()?.package(&out, &platforms)?;
+                println!("wrote {} ({folders})", out.display());
+                return Ok(true);
+            }
+            let root = package::workspace_root()?;
+            let written = test_bench::package(&root, &root.join("fmus"), &platforms)?;
+            for fmu in &written.fmus {
+                println!("wrote {} ({folders})", fmu.display());
+            }
+            println!("wrote {}", written.ssp.display());
             Ok(true)
         }
     }

@@ -140,6 +140,12 @@ impl Driver {
         self.integral
     }
 
+    /// Sets the integrator's state, N: `Driver.fmu` keeps it in its variables (which FMU states
+    /// save and restore) and rebuilds the driver from them each step.
+    pub fn set_integral(&mut self, integral: f64) {
+        self.integral = integral;
+    }
+
     /// Back to a zero integrator.
     pub fn reset(&mut self) {
         self.integral = 0.0;

@@ -1,0 +1,361 @@
+//! The paper's test bench (its Fig. 8) as connected FMUs: `DriveCycle.fmu` → `Driver.fmu` →
+//! `VehicleBody.fmu`, with the body's speed fed back to the driver, in the SSP 1.0 archive
+//! `fmus/VehicleTestBench.ssp` that co-simulation engines (fmpy's `fmpy.ssp`, libcosim) run.
+//!
+//! The archive:
+//!
+//! ```text
+//! SystemStructure.ssd          the system: components, connectors, connections, step size
+//! resources/DriveCycle.fmu     cycle   (parameter `cycle`: 1 UDDS, 2 HWFET, 3 WLTC class 2)
+//! resources/Driver.fmu         driver
+//! resources/VehicleBody.fmu    body
+//! resources/cycle.ssv, driver.ssv, body.ssv   the default parameters of each component
+//! ```
+//!
+//! Connector types and the default parameter values are read from each FMU's own
+//! `modelDescription.xml` (its start values), so the SSD restates nothing the FMUs define. The
+//! driver and the body are bound to the same vehicle: both `.ssv` files carry the body's XML
+//! values, which equal the driver's (a test says so).
+//!
+//! Generic packaging (building a cdylib, zipping an FMU) is [`fmu_package`]'s; this crate only
+//! says which FMUs make the bench and writes the SSP ([`ssd`]).
+
+pub mod ssd;
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use fmi2_schema::{Causality, ModelDescription, Value};
+use fmu_package::{FmuSource, PackageError, Platform};
+use thiserror::Error;
+
+use ssd::{Component, Connection, Connector, Kind, System};
+
+/// The communication step the archive declares, s (the step `verify` uses).
+pub const STEP_S: f64 = 0.01;
+/// The archive's file name in `fmus/`.
+pub const SSP_FILE: &str = "VehicleTestBench.ssp";
+
+/// Why the bench could not be written.
+#[derive(Debug, Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Package(#[from] PackageError),
+    #[error(
+        "{fmu}: the bench connects or binds `{variable}`, which its modelDescription.xml does not declare"
+    )]
+    NoSuchVariable { fmu: String, variable: String },
+    #[error("{fmu}: `{variable}` has no start value to bind as the default")]
+    NoStart { fmu: String, variable: String },
+    #[error(
+        "{fmu}: `{variable}` is an Enumeration or String; libcosim and fmpy cannot bind or connect it"
+    )]
+    UnsupportedType { fmu: String, variable: String },
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot write {path}: {source}")]
+    Zip {
+        path: PathBuf,
+        source: zip::result::ZipError,
+    },
+}
+
+/// One FMU of the bench: where it is built from, its instance name, which of its variables get
+/// a connector and which parameters the default `.ssv` binds.
+#[derive(Clone, Debug)]
+pub struct Member {
+    /// Instance name in the SSD.
+    pub instance: &'static str,
+    pub source: FmuSource,
+    /// Variables declared as connectors (every input among them must be connected: fmpy
+    /// requires it).
+    pub connectors: &'static [&'static str],
+    /// Parameters bound in `resources/<instance>.ssv`, with their XML start values.
+    pub bound: &'static [&'static str],
+}
+
+/// The vehicle's parameters, which the driver's feedforward assumes and the body simulates.
+const VEHICLE: [&str; 6] = ["m", "g", "Cr", "rho_a", "A_f", "C_d"];
+/// The measured limits, which the driver obeys and the body reports.
+const LIMITS: [&str; 3] = ["F_traction_max", "F_brake_max", "P_traction_max"];
+
+/// The three members, in the order of the signal flow.
+pub fn members(workspace: &Path) -> [Member; 3] {
+    const DRIVER_BOUND: [&str; 12] = [
+        "Kp", "Ki", VEHICLE[0], VEHICLE[1], VEHICLE[2], VEHICLE[3], VEHICLE[4], VEHICLE[5],
+        "theta", LIMITS[0], LIMITS[1], LIMITS[2],
+    ];
+    const BODY_BOUND: [&str; 9] = [
+        VEHICLE[0], VEHICLE[1], VEHICLE[2], VEHICLE[3], VEHICLE[4], VEHICLE[5], LIMITS[0],
+        LIMITS[1], LIMITS[2],
+    ];
+    [
+        Member {
+            instance: "cycle",
+            source: drive_cycle_source(workspace),
+            connectors: &["v_ref", "a_ref", "theta_ref", "done"],
+            bound: &["cycle"],
+        },
+        Member {
+            instance: "driver",
+            source: driver_source(workspace),
+            connectors: &["v_ref", "a_ref", "v", "F_traction", "F_brake", "F_request"],
+            bound: &DRIVER_BOUND,
+        },
+        Member {
+            instance: "body",
+            source: FmuSource::new(workspace, ".", "vehicle-body"),
+            connectors: &[
+                "F_traction",
+                "F_brake",
+                "theta",
+                "v",
+                "x",
+                "a",
+                "F_traction_applied",
+                "F_brake_applied",
+                "limit_exceeded",
+            ],
+            bound: &BODY_BOUND,
+        },
+    ]
+}
+
+/// `(from instance, output, to instance, input)`: cycle → driver → body → driver, and the
+/// cycle's grade to the body's slope input.
+pub const CONNECTIONS: [(&str, &str, &str, &str); 6] = [
+    ("cycle", "v_ref", "driver", "v_ref"),
+    ("cycle", "a_ref", "driver", "a_ref"),
+    ("driver", "F_traction", "body", "F_traction"),
+    ("driver", "F_brake", "body", "F_brake"),
+    ("body", "v", "driver", "v"),
+    ("cycle", "theta_ref", "body", "theta"),
+];
+
+/// `DriveCycle.fmu`: the crate `crates/drive-cycle-fmu`, shipping the workspace's `cycles/`
+/// (the one copy of the cycle data) as its resources.
+pub fn drive_cycle_source(workspace: &Path) -> FmuSource {
+    FmuSource::new(workspace, "crates/drive-cycle-fmu", "drive-cycle-fmu").with_resources("cycles")
+}
+
+/// `Driver.fmu`: the crate `crates/driver-fmu`.
+pub fn driver_source(workspace: &Path) -> FmuSource {
+    FmuSource::new(workspace, "crates/driver-fmu", "driver-fmu")
+}
+
+/// The SSC type element of a variable that may be connected or bound.
+fn ssc_type(md: &ModelDescription, fmu: &str, name: &str) -> Result<&'static str, BenchError> {
+    let v = md
+        .variable(name)
+        .ok_or_else(|| BenchError::NoSuchVariable {
+            fmu: fmu.into(),
+            variable: name.into(),
+        })?;
+    match v.variable_type().name() {
+        t @ ("Real" | "Integer" | "Boolean") => Ok(t),
+        _ => Err(BenchError::UnsupportedType {
+            fmu: fmu.into(),
+            variable: name.into(),
+        }),
+    }
+}
+
+/// The FMU file name of a member (`<modelIdentifier>.fmu`).
+fn fmu_file(md: &ModelDescription) -> String {
+    format!(
+        "{}.fmu",
+        md.co_simulation_identifier().unwrap_or(&md.model_name)
+    )
+}
+
+/// The system and the `.ssv` files (`(archive path, text)`) of the bench described by the
+/// members' model descriptions; the run stops at `stop_time` (the default cycle's end).
+pub fn system(
+    members: &[(Member, ModelDescription)],
+    stop_time: f64,
+) -> Result<(System, Vec<(String, String)>), BenchError> {
+    let mut components = Vec::new();
+    let mut ssv = Vec::new();
+    for (m, md) in members {
+        let fmu = fmu_file(md);
+        let mut connectors = Vec::new();
+        for &name in m.connectors {
+            let ty = ssc_type(md, &fmu, name)?;
+            let kind = match md.variable(name).map(|v| v.causality) {
+                Some(Causality::Input) => Kind::Input,
+                Some(Causality::Parameter) => Kind::Parameter,
+                _ => Kind::Output,
+            };
+            connectors.push(Connector {
+                name: name.into(),
+                kind,
+                ty,
+            });
+        }
+        let mut params = Vec::new();
+        for &name in m.bound {
+            ssc_type(md, &fmu, name)?;
+            let start =
+                md.variable(name)
+                    .and_then(|v| v.start())
+                    .ok_or_else(|| BenchError::NoStart {
+                        fmu: fmu.clone(),
+                        variable: name.into(),
+                    })?;
+            params.push((name.to_string(), start));
+        }
+        let binding = (!params.is_empty()).then(|| {
+            let path = format!("resources/{}.ssv", m.instance);
+            ssv.push((
+                path.clone(),
+                ssd::ssv_xml(&format!("{}_defaults", m.instance), &params),
+            ));
+            path
+        });
+        components.push(Component {
+            name: m.instance.into(),
+            source: format!("resources/{fmu}"),
+            connectors,
+            parameter_binding: binding,
+        });
+    }
+    let connections = CONNECTIONS
+        .iter()
+        .map(|(a, x, b, y)| Connection {
+            start: (a.to_string(), x.to_string()),
+            end: (b.to_string(), y.to_string()),
+        })
+        .collect();
+    let sys = System {
+        name: "VehicleTestBench".into(),
+        description: "The paper's test bench (Fig. 8): a drive cycle, a feedforward + PI \
+                      driver and the VehicleBody, the body's speed fed back to the driver"
+            .into(),
+        components,
+        connections,
+        start_time: 0.0,
+        stop_time,
+        step_size: STEP_S,
+    };
+    Ok((sys, ssv))
+}
+
+/// The members' default parameters: `(instance, parameter, value)` as the `.ssv` files bind
+/// them.
+pub fn default_bindings(members: &[(Member, ModelDescription)]) -> Vec<(String, String, Value)> {
+    let mut out = Vec::new();
+    for (m, md) in members {
+        for &name in m.bound {
+            if let Some(v) = md.variable(name).and_then(|v| v.start()) {
+                out.push((m.instance.to_string(), name.to_string(), v));
+            }
+        }
+    }
+    out
+}
+
+/// Writes the SSP archive at `out`: the SSD, the `.ssv` files, and the FMUs `fmus`
+/// (`(file name, path)`) under `resources/`.
+pub fn write_ssp(
+    out: &Path,
+    sys: &System,
+    ssv: &[(String, String)],
+    fmus: &[(String, PathBuf)],
+) -> Result<(), BenchError> {
+    let io = |source| BenchError::Io {
+        path: out.to_path_buf(),
+        source,
+    };
+    let zerr = |source| BenchError::Zip {
+        path: out.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let tmp = out.with_extension("ssp.partial");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&tmp).map_err(io)?);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    zip.start_file("SystemStructure.ssd", options)
+        .map_err(zerr)?;
+    zip.write_all(ssd::ssd_xml(sys).as_bytes()).map_err(io)?;
+    for (path, text) in ssv {
+        zip.start_file(path.as_str(), options).map_err(zerr)?;
+        zip.write_all(text.as_bytes()).map_err(io)?;
+    }
+    for (name, path) in fmus {
+        let bytes = std::fs::read(path).map_err(|source| BenchError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        // Already compressed: stored as is.
+        zip.start_file(
+            format!("resources/{name}"),
+            options.compression_method(zip::CompressionMethod::Stored),
+        )
+        .map_err(zerr)?;
+        zip.write_all(&bytes).map_err(io)?;
+    }
+    zip.finish().map_err(zerr)?;
+    std::fs::rename(&tmp, out).map_err(io)?;
+    Ok(())
+}
+
+/// What [`package`] wrote.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Written {
+    /// The three FMUs, in the order of [`members`].
+    pub fmus: Vec<PathBuf>,
+    /// The SSP archive.
+    pub ssp: PathBuf,
+}
+
+/// Builds and writes the three FMUs (for `platforms`) into `dir` and the SSP archive
+/// [`SSP_FILE`] beside them. The archive's default cycle is the DriveCycle FMU's start value of
+/// `cycle`, and its stop time that cycle's end.
+pub fn package(
+    workspace: &Path,
+    dir: &Path,
+    platforms: &[Platform],
+) -> Result<Written, BenchError> {
+    let mut described = Vec::new();
+    let mut fmus = Vec::new();
+    for m in members(workspace) {
+        let (_, md) = m.source.model_description()?;
+        let file = fmu_file(&md);
+        let path = dir.join(&file);
+        m.source.package(&path, platforms)?;
+        fmus.push((file, path));
+        described.push((m, md));
+    }
+    let stop = default_cycle_end(&described);
+    let (sys, ssv) = system(&described, stop)?;
+    let ssp = dir.join(SSP_FILE);
+    write_ssp(&ssp, &sys, &ssv, &fmus)?;
+    Ok(Written {
+        fmus: fmus.into_iter().map(|(_, p)| p).collect(),
+        ssp,
+    })
+}
+
+/// The end time of the cycle the DriveCycle FMU selects by default (`cycle` = k selects
+/// [`drive_cycles::BUILTIN_NAMES`]`[k - 1]`).
+fn default_cycle_end(members: &[(Member, ModelDescription)]) -> f64 {
+    let code = members
+        .iter()
+        .find(|(m, _)| m.instance == "cycle")
+        .and_then(|(_, md)| md.variable("cycle")?.start())
+        .and_then(|v| v.as_f64())
+        .unwrap_or(1.0) as usize;
+    drive_cycles::BUILTIN_NAMES
+        .get(code.saturating_sub(1))
+        .and_then(|n| drive_cycles::Cycle::builtin(n).ok())
+        .map(|c| c.end_s())
+        .unwrap_or(1.0)
+}
