@@ -18,7 +18,7 @@
 /// The variables this binding implements; `build.rs` checks the XML against them.
 pub mod interface;
 
-use fmi2_export::glue::{Model, Values};
+use fmi2_export::glue::{Environment, Model, ModelError, Values};
 use fmi2_export::table::{ModelInfo, Start, VarSpec, VariableType};
 use vehicle_driver::{Binding, Driver as DriverLaw, DriverConfig};
 use vehicle_physics::{Limits, Params};
@@ -65,18 +65,22 @@ fn driver(r: &[f64]) -> DriverLaw {
 impl Model for Driver {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
-    fn check_real(var: &VarSpec, value: f64) -> Result<(), String> {
+    fn instantiate(_: &Environment<'_>) -> Result<Self, ModelError> {
+        Ok(Driver)
+    }
+
+    fn check_real(var: &VarSpec, value: f64) -> Result<(), ModelError> {
         if var.ty == VariableType::Real && var.slot == real::M && value <= 0.0 {
             return Err("the mass must be > 0".into());
         }
         Ok(())
     }
 
-    fn initialize(values: &mut Values) -> Result<(), String> {
-        driver(&values.real)
-            .params
-            .check()
-            .map_err(|e| e.to_string())?;
+    fn check_parameters(values: &Values) -> Result<(), ModelError> {
+        Ok(driver(&values.real).params.check()?)
+    }
+
+    fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError> {
         let r = &mut values.real;
         for slot in [
             real::F_TRACTION,
@@ -90,14 +94,15 @@ impl Model for Driver {
     }
 
     /// The outputs are the command of the last step: nothing depends on the inputs now.
-    fn update_outputs(_values: &mut Values) {}
+    fn update_outputs(&mut self, _values: &mut Values) {}
 
     fn do_step(
+        &mut self,
         values: &mut Values,
         t: f64,
         h: f64,
         events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         let r = &values.real;
         let mut d = driver(r);
         let (v0, a, v) = (r[real::V_REF], r[real::A_REF], r[real::V]);
@@ -111,7 +116,8 @@ impl Model for Driver {
                  F_traction = {}, F_brake = {}, F_request = {}, integral = {}: the inputs exceed \
                  the range of the arithmetic; nothing was changed",
                 out[0], out[1], out[2], out[3]
-            ));
+            )
+            .into());
         }
         if let Some(log) = events {
             if cmd.binding != Binding::None {
@@ -191,11 +197,8 @@ mod tests {
     }
 
     fn values() -> Values {
-        let mut v = Values {
-            real: MODEL_INFO.real_starts(),
-            boolean: MODEL_INFO.boolean_starts(),
-        };
-        Driver::initialize(&mut v).unwrap();
+        let mut v = glue::fresh_core(&MODEL_INFO).values;
+        Driver.initialize(&mut v).unwrap();
         v
     }
 
@@ -214,7 +217,7 @@ mod tests {
             vals.real[real::V_REF] = v_ref;
             vals.real[real::A_REF] = a_ref;
             vals.real[real::V] = v;
-            Driver::do_step(&mut vals, k as f64 * h, h, None).unwrap();
+            Driver.do_step(&mut vals, k as f64 * h, h, None).unwrap();
             let cmd = law.command(v_ref, v_ref + a_ref * h, h, v);
             assert_eq!(vals.real[real::F_TRACTION], cmd.f_traction);
             assert_eq!(vals.real[real::F_BRAKE], cmd.f_brake);
@@ -241,7 +244,7 @@ mod tests {
     fn a_bad_mass_is_refused() {
         let mut vals = values();
         vals.real[real::M] = -1.0;
-        assert!(Driver::initialize(&mut vals).is_err());
+        assert!(Driver::check_parameters(&vals).is_err());
         let m = MODEL_INFO.by_name("m").unwrap();
         assert!(Driver::check_real(m, 0.0).is_err());
     }
