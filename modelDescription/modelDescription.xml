@@ -53,9 +53,9 @@
   <DefaultExperiment startTime="0" stopTime="60" stepSize="0.01"/>
 
   <ModelVariables>
-    <!-- 1 --><ScalarVariable name="F_traction" valueReference="0" causality="input" variability="continuous" description="Traction force at the wheels (>= 0)">
-      <Real unit="N" start="0" min="0"/></ScalarVariable>
-    <!-- 2 --><ScalarVariable name="F_brake" valueReference="1" causality="input" variability="continuous" description="Brake force magnitude (>= 0); opposes motion, static friction at standstill">
+    <!-- 1 --><ScalarVariable name="F_traction" valueReference="0" causality="input" variability="continuous" description="Net powertrain force at the wheels along the direction of travel, signed: negative for engine braking or regeneration while moving forward and for reverse drive from standstill (no min: the closed form integrates a signed force exactly, and F_traction_max and P_traction_max bound only the positive side)">
+      <Real unit="N" start="0"/></ScalarVariable>
+    <!-- 2 --><ScalarVariable name="F_brake" valueReference="1" causality="input" variability="continuous" description="Brake force magnitude (>= 0); opposes motion, static friction at standstill. A negative value (a controller's rounding) is clipped to 0 with one fmi2Warning per run">
       <Real unit="N" start="0" min="0"/></ScalarVariable>
     <!-- 3 --><ScalarVariable name="theta" valueReference="2" causality="input" variability="continuous" description="Road slope angle, positive uphill">
       <Real unit="rad" start="0" min="-1.5707963267948966" max="1.5707963267948966"/></ScalarVariable>

@@ -4,14 +4,15 @@
 //! sequences are in `tests/robustness*.rs`.
 use crate::MODEL_INFO;
 use crate::fmi2_exports::*;
-use fmi2_export::glue::{self, Core, Phase, fresh_core};
-use fmi2_export::state;
+use fmi2_export::glue;
+use fmi2_export::state::{self, ComponentState, Phase};
 use fmi2_export::types::*;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};
 
 const OK: fmi2Status = fmi2Status::fmi2OK;
 const ERROR: fmi2Status = fmi2Status::fmi2Error;
+const WARNING: fmi2Status = fmi2Status::fmi2Warning;
 const DISCARD: fmi2Status = fmi2Status::fmi2Discard;
 
 fn guid() -> std::ffi::CString {
@@ -75,12 +76,15 @@ fn lifecycle_values_and_steps() {
         assert_eq!(fmi2DoStep(c, 0.5, 0.5, 0), OK);
         let v = get(c, 14);
         assert!(v > 2.0 && v.is_finite());
-        // Fixed parameter after initialization, output, NaN, negative force: refused.
+        // Fixed parameter after initialization, output, NaN: refused.
         assert_eq!(fmi2SetReal(c, [3].as_ptr(), 1, [1.0].as_ptr()), ERROR);
         assert_eq!(fmi2SetReal(c, [14].as_ptr(), 1, [1.0].as_ptr()), ERROR);
         assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [f64::NAN].as_ptr()), ERROR);
-        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()), ERROR);
         assert_eq!(get(c, 0), 1500.0);
+        // A negative brake is clipped to 0: a warning the first time, then silently.
+        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()), WARNING);
+        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-2.0].as_ptr()), OK);
+        assert_eq!(get(c, 1), 0.0);
         // Booleans: the tunable flag is settable, the output flag not.
         assert_eq!(fmi2SetBoolean(c, [100].as_ptr(), 1, [7].as_ptr()), OK);
         assert_eq!(fmi2SetBoolean(c, [101].as_ptr(), 1, [1].as_ptr()), ERROR);
@@ -204,7 +208,7 @@ fn loggingon_false_then_one_category_turns_on_that_one() {
         );
     }
     // Only after the call: a reference held across it would alias the glue's &mut.
-    let inst = unsafe { &*(c as *const glue::Instance<crate::VehicleBody>) };
+    let inst = unsafe { &*(c as *const glue::Component<crate::VehicleBody>) };
     assert!(inst.category_on(glue::LOG_EVENTS));
     assert!(!inst.category_on(glue::LOG_CALLS));
     unsafe { fmi2FreeInstance(c) };
@@ -309,13 +313,13 @@ fn fmu_states_pointers_and_serialization() {
 #[test]
 fn forged_states_are_refused() {
     let c = new_instance(false);
-    let base = fresh_core(&MODEL_INFO);
-    let forged = |f: &dyn Fn(&mut Core)| {
+    let base = ComponentState::fresh(&MODEL_INFO);
+    let forged = |f: &dyn Fn(&mut ComponentState)| {
         let mut core = base.clone();
         f(&mut core);
         state::serialize(&MODEL_INFO, &core)
     };
-    let bad: [&dyn Fn(&mut Core); 6] = [
+    let bad: [&dyn Fn(&mut ComponentState); 6] = [
         &|k| k.phase = Phase::StepInProgress,
         // A phase the glue never enters: not a state this FMU wrote.
         &|k| k.phase = Phase::StepFailed,

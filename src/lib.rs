@@ -11,7 +11,7 @@
 /// The variables this binding implements; `build.rs` checks the XML against them.
 pub mod interface;
 
-use fmi2_export::glue::{Environment, Model, ModelError, Values};
+use fmi2_export::model::{Environment, Model, ModelError, Values};
 use fmi2_export::table::{ModelInfo, Start, VarSpec, VariableType};
 use vehicle_physics::{self as model, Inputs, Limits, Params, State};
 

@@ -23,8 +23,8 @@ use std::ffi::{CStr, CString, c_char, c_int};
 use std::ptr::{null, null_mut};
 
 use drive_cycles::Cycle;
-use fmi2_export::glue::{Core, Phase};
 use fmi2_export::state;
+use fmi2_export::state::{ComponentState, Phase};
 use fmi2_loader::{
     CallbackEnvironment, Causality, Error, Fmi2Functions, Fmu, Instance, LogMessage, Value,
     Variability, VariableType,
@@ -112,7 +112,7 @@ fn snapshot(inst: &mut Instance) -> Vec<u8> {
 }
 
 /// The FMU's own serialized state decoded (format of `src/fmi2/state.rs`), to observe the phase.
-fn decode(bytes: &[u8]) -> Core {
+fn decode(bytes: &[u8]) -> ComponentState {
     state::deserialize(&MODEL_INFO, bytes).expect("a state the FMU wrote decodes")
 }
 
@@ -663,7 +663,7 @@ fn refused_calls_may_fill_the_output_cache() {
             .filter(|v| v.ty == fmi2_export::table::VariableType::Real)
             .map(|v| v.slot)
             .collect();
-        let strip = |c: &Core| {
+        let strip = |c: &ComponentState| {
             let mut c = c.clone();
             c.dirty = false;
             for &i in &outputs {
@@ -1705,8 +1705,8 @@ fn sealed_but_inconsistent_states_are_refused() {
     g[l.guid + 1] ^= 0x01;
     cases.push(("another GUID".into(), g));
     let mut v = good.clone();
-    v[8] = 2;
-    cases.push(("format version 2".into(), v));
+    v[8..12].copy_from_slice(&(state::FORMAT_VERSION + 1).to_le_bytes());
+    cases.push(("the next format version".into(), v));
     let mut n = good.clone();
     n[l.n_real] -= 1;
     cases.push(("one Real fewer announced".into(), n));
@@ -2021,7 +2021,6 @@ fn every_bad_input_is_refused_and_changes_nothing() {
     let r = |name: &str| vr(&probe, name);
     let (ft, fb, th) = (r("F_traction"), r("F_brake"), r("theta"));
     let half_pi = std::f64::consts::FRAC_PI_2;
-    let above = f64::from_bits(half_pi.to_bits() + 1);
     let nan = f64::NAN;
     let inf = f64::INFINITY;
 
@@ -2035,13 +2034,7 @@ fn every_bad_input_is_refused_and_changes_nothing() {
             set(format!("{name} = {x}"), vec![vref], vec![x]);
         }
     }
-    for x in [-1.0, -1e-300, -f64::MIN_POSITIVE, -5000.0] {
-        set(format!("negative traction {x}"), vec![ft], vec![x]);
-        set(format!("negative brake {x}"), vec![fb], vec![x]);
-    }
-    for x in [above, -above, 2.0, -3.2] {
-        set(format!("theta = {x} beyond pi/2"), vec![th], vec![x]);
-    }
+    // Finite inputs outside their range are clipped, not refused (tests/input_policy.rs).
     for name in ["F_traction_max", "F_brake_max", "P_traction_max"] {
         for x in [nan, inf, -1.0] {
             set(format!("tunable {name} = {x}"), vec![r(name)], vec![x]);

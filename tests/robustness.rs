@@ -10,6 +10,9 @@
 #[path = "common/robust.rs"]
 mod robust;
 
+use fmi2_export::Error;
+use fmi2_export::glue::Phase;
+use fmi2_export::table::VariableType;
 use fmi2_sys::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use robust::*;
@@ -68,13 +71,14 @@ fn random_call_sequences_follow_the_reference_model() {
         "error",
     ];
     println!(
-        "random sequences (seed {seed}): {} sequences, {} FMI calls ({} OK, {} Error, {} Discard), \
-         {} instances, {} log records, in {:.2?}; longest call {:?}",
+        "random sequences (seed {seed}): {} sequences, {} FMI calls ({} OK, {} Error, {} Discard, \
+         {} Warning), {} instances, {} log records, in {:.2?}; longest call {:?}",
         s.sequences,
         s.calls,
         s.ok,
         s.error,
         s.discard,
+        s.warning,
         s.instances,
         s.log_records,
         t0.elapsed(),
@@ -120,6 +124,11 @@ fn random_call_sequences_follow_the_reference_model() {
         }
     }
     assert!(s.steps_ok > 1000 && s.states_restored > 100 && s.deserialized_ok > 100);
+    assert!(
+        s.warning > 10,
+        "the sequences clip inputs: {} warnings",
+        s.warning
+    );
 }
 
 /// The hard-coded reference table agrees with the variable table built from the XML.
@@ -248,10 +257,28 @@ fn null_instance_is_refused_by_every_function() {
 
 /// Asserts that the call returns fmi2Error and logs one error containing the needle.
 macro_rules! refused {
-    ($f:expr, $name:expr, $needle:expr, $call:expr) => {{
+    ($f:expr, $name:expr, $why:pat, $call:expr) => {{
         let got = $call;
         assert_eq!(got, fmi2Error, "{}", $name);
-        assert_error_logged($f, $name, $needle);
+        assert_refused!($f, $name, $why);
+    }};
+}
+
+/// The call logged one error naming `$function` ([`assert_error_logged`]) and the glue's reason
+/// (its typed error) matches `$why`.
+macro_rules! assert_refused {
+    ($f:expr, $function:expr, $why:pat) => {
+        assert_refused!($f, $function, $why if true)
+    };
+    ($f:expr, $function:expr, $why:pat if $guard:expr) => {{
+        assert_error_logged($f, $function);
+        let e = last_error($f);
+        assert!(
+            matches!(e, Some($why) if $guard),
+            "{}: refused with {e:?}, expected {}",
+            $function,
+            stringify!($why)
+        );
     }};
 }
 
@@ -267,16 +294,16 @@ fn initialized(name: &str) -> Fmu {
 }
 
 /// Asserts that the call logged exactly one error naming `function`, with a declared category
-/// and escaped text, containing `needle`.
-fn assert_error_logged(f: &Fmu, function: &str, needle: &str) {
+/// and escaped text; returns its message.
+fn assert_error_logged(f: &Fmu, function: &str) -> String {
     let recs = f.take_logs();
     let errors: Vec<_> = recs.iter().filter(|r| r.status == 3).collect();
     assert_eq!(errors.len(), 1, "{function}: {recs:?}");
     let e = errors[0];
     assert_eq!(e.category, "logStatusError", "{e:?}");
     assert!(e.message.starts_with(function), "{e:?}");
-    assert!(e.message.contains(needle), "{needle:?} not in {e:?}");
     assert!(escaped_ok(&e.message), "{e:?}");
+    e.message.clone()
 }
 
 #[test]
@@ -316,85 +343,85 @@ fn null_arrays_are_allowed_only_when_empty() {
         refused!(
             &f,
             "fmi2GetReal",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2GetReal(c, null_vr, 1, r.as_mut_ptr())
         );
         refused!(
             &f,
             "fmi2GetReal",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2GetReal(c, vr.as_ptr(), 1, std::ptr::null_mut())
         );
         refused!(
             &f,
             "fmi2SetReal",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2SetReal(c, null_vr, 1, r.as_ptr())
         );
         refused!(
             &f,
             "fmi2SetReal",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2SetReal(c, vr.as_ptr(), 1, std::ptr::null())
         );
         refused!(
             &f,
             "fmi2GetBoolean",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2GetBoolean(c, null_vr, 1, b.as_mut_ptr())
         );
         refused!(
             &f,
             "fmi2GetBoolean",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2GetBoolean(c, bvr.as_ptr(), 1, std::ptr::null_mut())
         );
         refused!(
             &f,
             "fmi2SetBoolean",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2SetBoolean(c, null_vr, 1, b.as_ptr())
         );
         refused!(
             &f,
             "fmi2SetBoolean",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2SetBoolean(c, bvr.as_ptr(), 1, std::ptr::null())
         );
         refused!(
             &f,
             "fmi2GetInteger",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2GetInteger(c, null_vr, 1, b.as_mut_ptr())
         );
         refused!(
             &f,
             "fmi2GetInteger",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2GetInteger(c, vr.as_ptr(), 1, std::ptr::null_mut())
         );
         refused!(
             &f,
             "fmi2SetInteger",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2SetInteger(c, vr.as_ptr(), 1, std::ptr::null())
         );
         refused!(
             &f,
             "fmi2GetString",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2GetString(c, vr.as_ptr(), 1, std::ptr::null_mut())
         );
         refused!(
             &f,
             "fmi2SetString",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2SetString(c, null_vr, 1, std::ptr::null())
         );
         refused!(
             &f,
             "fmi2SetDebugLogging",
-            "NULL",
+            Error::NullArray { .. },
             fmu::fmi2SetDebugLogging(c, 1, 2, std::ptr::null())
         );
         assert_eq!(r[0], 0.0);
@@ -514,35 +541,62 @@ fn wrong_type_value_references_and_duplicates() {
             fmu::fmi2GetString(c, real_vr.as_ptr(), 1, s.as_mut_ptr()),
             fmi2Error
         );
-        assert_error_logged(
+        assert_refused!(
             &f,
             "fmi2GetString",
-            "no String variable has value reference 0",
+            Error::NoSuchVariable {
+                ty: VariableType::String,
+                vr: 0
+            }
         );
         assert!(s[0].is_null());
         assert_eq!(
             fmu::fmi2GetInteger(c, real_vr.as_ptr(), 1, i.as_mut_ptr()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2GetInteger", "Integer");
+        assert_refused!(
+            &f,
+            "fmi2GetInteger",
+            Error::NoSuchVariable {
+                ty: VariableType::Integer,
+                ..
+            }
+        );
         assert_eq!(
             fmu::fmi2SetInteger(c, real_vr.as_ptr(), 1, i.as_ptr()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2SetInteger", "Integer");
+        assert_refused!(
+            &f,
+            "fmi2SetInteger",
+            Error::NoSuchVariable {
+                ty: VariableType::Integer,
+                ..
+            }
+        );
         assert_eq!(
             fmu::fmi2GetBoolean(c, real_vr.as_ptr(), 1, i.as_mut_ptr()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2GetBoolean", "Boolean");
+        assert_refused!(
+            &f,
+            "fmi2GetBoolean",
+            Error::NoSuchVariable {
+                ty: VariableType::Boolean,
+                ..
+            }
+        );
         assert_eq!(
             fmu::fmi2GetReal(c, [VR_CLIP].as_ptr(), 1, r.as_mut_ptr()),
             fmi2Error
         );
-        assert_error_logged(
+        assert_refused!(
             &f,
             "fmi2GetReal",
-            "no Real variable has value reference 100",
+            Error::NoSuchVariable {
+                ty: VariableType::Real,
+                vr: 100
+            }
         );
         assert_eq!(r[0], 7.0);
         for bad in [23u32, 99, 102, u32::MAX] {
@@ -550,12 +604,12 @@ fn wrong_type_value_references_and_duplicates() {
                 fmu::fmi2SetReal(c, [bad].as_ptr(), 1, [1.0].as_ptr()),
                 fmi2Error
             );
-            assert_error_logged(&f, "fmi2SetReal", &bad.to_string());
+            assert_refused!(&f, "fmi2SetReal", Error::NoSuchVariable { vr, .. } if *vr == bad);
             assert_eq!(
                 fmu::fmi2GetReal(c, [bad].as_ptr(), 1, r.as_mut_ptr()),
                 fmi2Error
             );
-            assert_error_logged(&f, "fmi2GetReal", &bad.to_string());
+            assert_refused!(&f, "fmi2GetReal", Error::NoSuchVariable { vr, .. } if *vr == bad);
         }
         // Duplicates: the last value wins; one bad element refuses the whole call.
         let vr = [VR_F_TRACTION, VR_F_TRACTION];
@@ -568,7 +622,7 @@ fn wrong_type_value_references_and_duplicates() {
             fmu::fmi2SetReal(c, vr3.as_ptr(), 3, [30.0, 40.0, 1.0].as_ptr()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2SetReal", "999");
+        assert_refused!(&f, "fmi2SetReal", Error::NoSuchVariable { vr: 999, .. });
         let mut out = [0.0; 3];
         let get = [VR_F_TRACTION, VR_F_BRAKE, VR_F_TRACTION];
         assert_eq!(
@@ -589,17 +643,24 @@ fn wrong_type_value_references_and_duplicates() {
             fmu::fmi2SetReal(c, [VR_V].as_ptr(), 1, [1.0].as_ptr()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2SetReal", "it is an output");
+        assert_refused!(&f, "fmi2SetReal", Error::NotSettable { name: "v", .. });
         assert_eq!(
             fmu::fmi2SetBoolean(c, [VR_LIMIT_EXCEEDED].as_ptr(), 1, [1].as_ptr()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2SetBoolean", "it is an output");
+        assert_refused!(
+            &f,
+            "fmi2SetBoolean",
+            Error::NotSettable {
+                name: "limit_exceeded",
+                ..
+            }
+        );
         assert_eq!(
             fmu::fmi2SetReal(c, [VR_M].as_ptr(), 1, [1000.0].as_ptr()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2SetReal", "fixed parameter");
+        assert_refused!(&f, "fmi2SetReal", Error::NotSettable { name: "m", .. });
     }
     f.free();
 }
@@ -618,61 +679,61 @@ fn huge_nvr_is_refused_before_any_read() {
             refused!(
                 &f,
                 "fmi2GetReal",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2GetReal(c, vr.as_ptr(), n, r.as_mut_ptr())
             );
             refused!(
                 &f,
                 "fmi2SetReal",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2SetReal(c, vr.as_ptr(), n, r.as_ptr())
             );
             refused!(
                 &f,
                 "fmi2GetBoolean",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2GetBoolean(c, vr.as_ptr(), n, i.as_mut_ptr())
             );
             refused!(
                 &f,
                 "fmi2SetBoolean",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2SetBoolean(c, vr.as_ptr(), n, i.as_ptr())
             );
             refused!(
                 &f,
                 "fmi2GetInteger",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2GetInteger(c, vr.as_ptr(), n, i.as_mut_ptr())
             );
             refused!(
                 &f,
                 "fmi2SetInteger",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2SetInteger(c, vr.as_ptr(), n, i.as_ptr())
             );
             refused!(
                 &f,
                 "fmi2GetString",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2GetString(c, vr.as_ptr(), n, s.as_mut_ptr())
             );
             refused!(
                 &f,
                 "fmi2SetString",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2SetString(c, vr.as_ptr(), n, s.as_ptr())
             );
             refused!(
                 &f,
                 "fmi2SetDebugLogging",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2SetDebugLogging(c, 1, n, cats.as_ptr())
             );
             refused!(
                 &f,
                 "fmi2GetDirectionalDerivative",
-                "more than the FMU accepts",
+                Error::TooManyElements { .. },
                 fmu::fmi2GetDirectionalDerivative(
                     c,
                     vr.as_ptr(),
@@ -697,27 +758,29 @@ fn status_functions_with_bad_kinds_and_states() {
     unsafe {
         // Not in step complete: refused.
         assert_eq!(fmu::fmi2GetRealStatus(c, 2, &mut r), fmi2Error);
-        assert_error_logged(&f, "fmi2GetRealStatus", "not allowed in state instantiated");
+        assert_refused!(
+            &f,
+            "fmi2GetRealStatus",
+            Error::NotAllowedInState {
+                phase: Phase::Instantiated
+            }
+        );
         assert_eq!(fmu::fmi2EnterInitializationMode(c), fmi2OK);
         assert_eq!(fmu::fmi2ExitInitializationMode(c), fmi2OK);
         assert_eq!(fmu::fmi2DoStep(c, 0.0, 0.5, 0), fmi2OK);
         f.take_logs();
         for kind in [-1, 4, 17, i32::MIN, i32::MAX] {
             assert_eq!(fmu::fmi2GetRealStatus(c, kind, &mut r), fmi2Error);
-            assert_error_logged(
-                &f,
-                "fmi2GetRealStatus",
-                &format!("{kind} is not an fmi2StatusKind"),
-            );
+            assert_refused!(&f, "fmi2GetRealStatus", Error::NotAStatusKind(k) if *k == kind);
             assert_eq!(fmu::fmi2GetBooleanStatus(c, kind, &mut b), fmi2Error);
-            assert_error_logged(&f, "fmi2GetBooleanStatus", "not an fmi2StatusKind");
+            assert_refused!(&f, "fmi2GetBooleanStatus", Error::NotAStatusKind(_));
         }
         assert_eq!((r, b), (0.0, 7));
         assert_eq!(
             fmu::fmi2GetRealStatus(c, 2, std::ptr::null_mut()),
             fmi2Error
         );
-        assert_error_logged(&f, "fmi2GetRealStatus", "NULL");
+        assert_refused!(&f, "fmi2GetRealStatus", Error::NullArgument { .. });
         assert_eq!(fmu::fmi2GetRealStatus(c, 2, &mut r), fmi2OK);
         assert_eq!(r, 0.5);
         assert_eq!(fmu::fmi2GetBooleanStatus(c, 3, &mut b), fmi2OK);
@@ -777,7 +840,7 @@ fn forged_states_are_refused() {
     let f = Fmu::new("forged", true);
     let c = f.c;
     let mut bad = Vec::new();
-    let base = Core::fresh();
+    let base = RefState::fresh();
     bad.push((8u8, base.clone(), "step in progress"));
     let mut k = base.clone();
     k.time = f64::NAN;
@@ -806,7 +869,7 @@ fn forged_states_are_refused() {
         };
         assert_eq!(got, fmi2Error, "forged state ({what}) accepted");
         assert!(t.is_null());
-        assert_error_logged(&f, "fmi2DeSerializeFMUstate", "");
+        assert_refused!(&f, "fmi2DeSerializeFMUstate", Error::ImpossibleState { .. });
     }
     // Inconsistent parameters are fine before initialization (exit-init will refuse them).
     let bytes = forge(1, &k, false);
@@ -837,7 +900,7 @@ fn step_end_time_overflow_is_refused() {
         assert_eq!(t, f64::MAX);
         f.take_logs();
         assert_eq!(fmu::fmi2DoStep(c, f64::MAX, f64::MAX, 0), fmi2Error);
-        assert_error_logged(&f, "fmi2DoStep", "");
+        assert_refused!(&f, "fmi2DoStep", Error::StepEndOverflows { .. });
         assert_eq!(fmu::fmi2GetRealStatus(c, 2, &mut t), fmi2OK);
         assert_eq!(t, f64::MAX);
     }
@@ -863,7 +926,13 @@ fn set_debug_logging_turns_on_only_the_categories_named() {
         // An unknown category: refused, named (escaped), and nothing changed.
         let cats = [c"logCalls".as_ptr(), c"log%d#r3#".as_ptr()];
         assert_eq!(fmu::fmi2SetDebugLogging(c, 1, 2, cats.as_ptr()), fmi2Error);
-        assert_error_logged(&f, "fmi2SetDebugLogging", "log%%d##r3##");
+        let message = assert_error_logged(&f, "fmi2SetDebugLogging");
+        // The message itself is the subject here: the unknown name reaches the log escaped.
+        assert!(message.contains("log%%d##r3##"), "{message}");
+        assert!(matches!(
+            last_error(&f),
+            Some(Error::UnknownLogCategory { name, .. }) if name == "log%d#r3#"
+        ));
         assert_eq!(fmu::fmi2ExitInitializationMode(c), fmi2OK);
         assert!(f.take_logs().is_empty());
     }

@@ -139,6 +139,9 @@ fn instantiate_free_cycles_leak_nothing() {
         }
         *sink.recs.borrow_mut() = Vec::new();
     });
+    // The refused ones were refused, and only they: every 10th cycle twice (k % 10 = 3, 7).
+    let expected = (0..n).filter(|k| matches!(k % 10, 3 | 7)).count();
+    assert_eq!(refused, expected, "refused instantiations");
     println!(
         "{n} instantiate/free cycles ({refused} refused instantiations) in {:.2?}, {} allocations, \
          0 bytes leaked",
@@ -162,8 +165,8 @@ fn error_calls() -> Vec<ErrorCall> {
             Box::new(|c| unsafe { fmu::fmi2SetReal(c, [0].as_ptr(), 1, [f64::NAN].as_ptr()) }),
         ),
         (
-            "SetReal negative force",
-            Box::new(|c| unsafe { fmu::fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()) }),
+            "SetReal negative mass",
+            Box::new(|c| unsafe { fmu::fmi2SetReal(c, [VR_M].as_ptr(), 1, [-1.0].as_ptr()) }),
         ),
         (
             "SetReal output",
@@ -239,7 +242,7 @@ fn error_calls() -> Vec<ErrorCall> {
         (
             "DeSerialize forged",
             Box::new(|c| unsafe {
-                let b = forge(8, &Core::fresh(), false);
+                let b = forge(8, &RefState::fresh(), false);
                 let mut s = std::ptr::null_mut();
                 fmu::fmi2DeSerializeFMUstate(c, b.as_ptr() as *const c_char, b.len(), &mut s)
             }),

@@ -161,18 +161,18 @@ fn run(p: &Params, v0: f64, h: f64, steps: u64, inputs: impl Fn(u64) -> Inputs) 
         let out = all_outputs(&f);
         let ctx = || format!("step {k}, h = {h:e}, {u:?}, {p:?}, from {before:?}");
         assert_eq!(
-            out[14].to_bits(),
+            out[VR_V as usize].to_bits(),
             s.v.to_bits(),
             "v: {} vs {} at {}",
-            out[14],
+            out[VR_V as usize],
             s.v,
             ctx()
         );
         assert_eq!(
-            out[15].to_bits(),
+            out[VR_X as usize].to_bits(),
             s.x.to_bits(),
             "x: {} vs {} at {}",
-            out[15],
+            out[VR_X as usize],
             s.x,
             ctx()
         );
@@ -337,7 +337,7 @@ fn overflowing_inputs_are_refused_never_nan() {
                     REALS[vr].name
                 );
                 assert!(
-                    x.is_finite() || (got != fmi2OK && vr != 14 && vr != 15),
+                    x.is_finite() || (got != fmi2OK && vr != VR_V as usize && vr != VR_X as usize),
                     "{} = {x} after F = {ft:e}, h = {h:e}",
                     REALS[vr].name
                 );
@@ -345,8 +345,8 @@ fn overflowing_inputs_are_refused_never_nan() {
             if got != fmi2OK {
                 assert_eq!(got, fmi2Error);
                 assert_eq!(
-                    (out[14], out[15]),
-                    (before[14], before[15]),
+                    (out[VR_V as usize], out[VR_X as usize]),
+                    (before[VR_V as usize], before[VR_X as usize]),
                     "a refused step moved"
                 );
                 refused += 1;

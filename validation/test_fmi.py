@@ -286,12 +286,12 @@ def test_simulate_fmu_resumes_from_a_serialized_state(fmu_dir, model_description
 # --- bad calls, feedthrough, reset, independent instances ----------------------------------------
 
 @pytest.mark.parametrize("call", [
-    dict(F_brake=-1.0), dict(F_traction=float("nan")), dict(F_traction=float("inf")),
-    dict(theta=2.0), dict(v=3.0), dict(m=100.0),
+    dict(F_traction=float("nan")), dict(F_traction=float("inf")), dict(F_brake=float("-inf")),
+    dict(v=3.0), dict(m=100.0),
     (-1.0, None), (0.0, None), (float("nan"), None), (1.0, 2.0), (1000.0, None),
 ])
 def test_bad_calls_are_refused_and_change_nothing(fmu_dir, model_description, call):
-    """Values outside min/max, NaN/inf, setting an output or a fixed parameter after
+    """NaN/inf, setting an output or a fixed parameter after
     initialization, bad step sizes, a step not starting at the current time or past the stop
     time: fmi2Error (fmpy raises), the state unchanged, and the instance goes on."""
     with V.Slave(fmu_dir, model_description, start_values={"v0": 10.0},
@@ -310,6 +310,62 @@ def test_bad_calls_are_refused_and_change_nothing(fmu_dir, model_description, ca
         s.step(1.0)
         x, v = cf.advance(V.TABLE1, 1000.0, 0.0, 0.0, 0.0, 10.0, 2.0)
         assert s.get("v", "x") == pytest.approx([v, x], rel=TOL)
+
+
+def test_an_input_outside_its_range_is_clipped_with_one_warning_and_the_run_goes_on(
+        fmu_dir, model_description):
+    """A PI controller's rounding (F_brake = -5 N) and a slope beyond +-pi/2 through fmpy's
+    FMU2Slave: fmi2Warning (fmpy does not raise), the value clipped to the range, one
+    logStatusWarning message per variable per run naming the variable, the value and the range,
+    and the simulation goes on. F_traction is signed: -5 N is taken as it is, with fmi2OK."""
+    from ctypes import c_double, c_uint
+    from fmpy.fmi2 import FMU2Slave, fmi2OK, fmi2Warning
+
+    messages = []
+
+    def logger(component, instance, status, category, message):
+        messages.append((status, category.decode(), message.decode()))
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    md = model_description
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(fmu_dir),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="clip")
+    fmu.instantiate(callbacks=callbacks)
+
+    def set_real(name, x):
+        return fmu.fmi2SetReal(fmu.component, (c_uint * 1)(vr[name]), 1, (c_double * 1)(x))
+
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setReal([vr["v0"]], [10.0])
+        fmu.exitInitializationMode()
+        t, h = 0.0, 0.5
+        for k in range(4):
+            assert set_real("F_brake", -5.0) == (fmi2Warning if k == 0 else fmi2OK)
+            assert set_real("F_traction", -5.0) == fmi2OK
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            t += h
+        assert fmu.getReal([vr["F_brake"], vr["F_brake_applied"], vr["F_traction_applied"]]) \
+            == [0.0, 0.0, -5.0]
+        warnings = [m for m in messages if m[0] == fmi2Warning]
+        assert len(warnings) == 1, messages
+        status, category, text = warnings[0]
+        assert category == "logStatusWarning"
+        assert "F_brake" in text and "-5" in text and "[0, inf]" in text, text
+        # The run went on with the clipped value: the closed form with F_traction = -5, no brake.
+        x, v = cf.advance(V.TABLE1, -5.0, 0.0, 0.0, 0.0, 10.0, t)
+        assert fmu.getReal([vr["v"], vr["x"]]) == pytest.approx([v, x], rel=TOL)
+        # theta is another variable: its first clip warns too; after fmi2Reset F_brake warns again.
+        assert set_real("theta", 2.0) == fmi2Warning
+        assert fmu.getReal([vr["theta"]]) == [math.pi / 2]
+        fmu.reset()
+        assert set_real("F_brake", -1e-9) == fmi2Warning
+        assert len([m for m in messages if m[0] == fmi2Warning]) == 3, messages
+    finally:
+        fmu.freeInstance()
 
 
 def test_outputs_follow_inputs_set_between_steps(fmu_dir, model_description):

@@ -18,7 +18,7 @@ GUID_RE = re.compile(r"^\{[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-
 # name: (type, causality, variability, unit, start, min, max); None = not declared.
 HALF_PI = "1.5707963267948966"
 VARIABLES = {
-    "F_traction": ("Real", "input", "continuous", "N", "0", "0", None),
+    "F_traction": ("Real", "input", "continuous", "N", "0", None, None),
     "F_brake": ("Real", "input", "continuous", "N", "0", "0", None),
     "theta": ("Real", "input", "continuous", "rad", "0", "-" + HALF_PI, HALF_PI),
     "m": ("Real", "parameter", "fixed", "kg", "1524", "0", None),

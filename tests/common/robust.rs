@@ -42,6 +42,15 @@ pub const fmi2Error: fmi2Status = fmi2Status::fmi2Error;
 /// The glue's bound on array lengths (README: huge `nvr` is refused).
 pub const MAX_NVR: usize = fmi2_export::glue::MAX_NVR;
 
+/// Why the glue refused the last refused call on `f`: the typed reason, so that tests match
+/// variants rather than message text.
+pub fn last_error(f: &Fmu) -> Option<&fmi2_export::Error> {
+    // SAFETY: `f.c` is a live VehicleBody instance of this process's glue, and no call on it is
+    // running while `f` is borrowed.
+    let inst = unsafe { &*(f.c as *const fmi2_export::glue::Component<vehicle_body::VehicleBody>) };
+    inst.last_error()
+}
+
 // ------------------------------------------------------------------------------------------
 // Logger
 // ------------------------------------------------------------------------------------------
@@ -313,7 +322,7 @@ const fn rv(vr: u32, name: &'static str, kind: Kind, min: f64, max: f64) -> RVar
 
 /// The Real variables, by value reference (0..=22), as in modelDescription.xml.
 pub const REALS: [RVar; 23] = [
-    rv(0, "F_traction", Kind::Input, 0.0, NO_MAX),
+    rv(0, "F_traction", Kind::Input, NO_MIN, NO_MAX),
     rv(1, "F_brake", Kind::Input, 0.0, NO_MAX),
     rv(2, "theta", Kind::Input, -HALF_PI, HALF_PI),
     rv(3, "m", Kind::Fixed, 0.0, NO_MAX),
@@ -358,14 +367,26 @@ pub fn real_starts() -> [f64; 23] {
     r
 }
 
-/// Why setting `x` into `var` in phase `ph` is refused, if it is.
+/// Why setting `x` into `var` in phase `ph` is refused, if it is. A finite input outside its
+/// range is not refused but clipped ([`clipped`]).
 pub fn set_refusal(var: &RVar, ph: Ph, x: f64) -> Option<&'static str> {
     match var.kind {
         Kind::Output => return Some("output"),
         Kind::Fixed if !matches!(ph, Ph::Instantiated | Ph::Init) => return Some("fixed"),
+        Kind::Input if x.is_finite() => return None,
         _ => {}
     }
     value_refusal(var, x)
+}
+
+/// What a set of `x` into `var` stores (the input policy: finite inputs are clipped to their
+/// range), and whether that is a clip.
+pub fn clipped(var: &RVar, x: f64) -> (f64, bool) {
+    if var.kind == Kind::Input && (x < var.min || x > var.max) {
+        (x.max(var.min).min(var.max), true)
+    } else {
+        (x, false)
+    }
 }
 
 /// Why `x` is not a value of `var` (finite, min/max, m > 0).
@@ -427,7 +448,7 @@ pub fn applied(r: &[f64; 23], clip: bool) -> (Inputs, bool) {
 
 /// The part of an instance an FMU state holds, as the reference sees it.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Core {
+pub struct RefState {
     pub phase: Ph,
     pub time: f64,
     pub start: f64,
@@ -437,9 +458,9 @@ pub struct Core {
     pub clip: bool,
 }
 
-impl Core {
-    pub fn fresh() -> Core {
-        Core {
+impl RefState {
+    pub fn fresh() -> RefState {
+        RefState {
             phase: Ph::Instantiated,
             time: 0.0,
             start: 0.0,
@@ -498,7 +519,7 @@ pub fn tol(t: f64) -> f64 {
 }
 
 /// Why a `fmi2DoStep(t, h)` in step complete is refused, if it is.
-pub fn step_refusal(core: &Core, t: f64, h: f64) -> Option<&'static str> {
+pub fn step_refusal(core: &RefState, t: f64, h: f64) -> Option<&'static str> {
     if !t.is_finite() {
         return Some("t not finite");
     }
@@ -524,7 +545,7 @@ pub fn step_refusal(core: &Core, t: f64, h: f64) -> Option<&'static str> {
 /// canceled, nor error: fmi2DoStep is synchronous and refused calls change nothing), finite
 /// times, every input and parameter a value a set would have accepted, and consistent
 /// parameters once initialization is over.
-pub fn restore_refusal(core: &Core) -> Option<&'static str> {
+pub fn restore_refusal(core: &RefState) -> Option<&'static str> {
     if !matches!(
         core.phase,
         Ph::Instantiated | Ph::Init | Ph::StepComplete | Ph::Terminated
@@ -580,7 +601,7 @@ pub fn boolean_slot(vr: u32) -> usize {
 
 /// Bytes in the FMU's format with a valid checksum: `phase` raw, reals by VR (written to their
 /// slots), `dirty` set so that the FMU recomputes the outputs before anyone reads them.
-pub fn forge(phase: u8, core: &Core, limit_exceeded: bool) -> Vec<u8> {
+pub fn forge(phase: u8, core: &RefState, limit_exceeded: bool) -> Vec<u8> {
     let mut reals = [0.0; 23];
     for vr in 0..23u32 {
         reals[real_slot(vr)] = core.r[vr as usize];
@@ -598,10 +619,12 @@ pub fn forge(phase: u8, core: &Core, limit_exceeded: bool) -> Vec<u8> {
     for x in reals {
         payload.extend_from_slice(&x.to_le_bytes());
     }
+    payload.extend_from_slice(&0u32.to_le_bytes()); // no Integers
     payload.extend_from_slice(&2u32.to_le_bytes());
     payload.extend_from_slice(&bools);
+    payload.extend_from_slice(&0u32.to_le_bytes()); // no Strings
     let mut out = b"FMI2CORE".to_vec();
-    out.extend_from_slice(&1u32.to_le_bytes());
+    out.extend_from_slice(&2u32.to_le_bytes()); // format version
     out.extend_from_slice(&(GUID.len() as u32).to_le_bytes());
     out.extend_from_slice(GUID.as_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
@@ -613,7 +636,7 @@ pub fn forge(phase: u8, core: &Core, limit_exceeded: bool) -> Vec<u8> {
 
 /// The length of every serialized state of this FMU.
 pub fn serialized_len() -> usize {
-    forge(1, &Core::fresh(), false).len()
+    forge(1, &RefState::fresh(), false).len()
 }
 
 // ------------------------------------------------------------------------------------------
@@ -1059,6 +1082,8 @@ pub struct Stats {
     pub ok: u64,
     pub error: u64,
     pub discard: u64,
+    /// fmi2Warning: an input clipped to its range, the first time in its run.
+    pub warning: u64,
     pub instances: u64,
     pub log_records: u64,
     /// Calls made in each state (by `Ph::index`).
@@ -1081,6 +1106,7 @@ impl Stats {
         self.ok += o.ok;
         self.error += o.error;
         self.discard += o.discard;
+        self.warning += o.warning;
         self.instances += o.instances;
         self.log_records += o.log_records;
         for i in 0..8 {
@@ -1130,21 +1156,25 @@ pub struct Harness {
     pub other: Fmu,
     other_state: fmi2FMUstate,
     /// The reference.
-    pub m: Core,
+    pub m: RefState,
     /// Logging categories on (reference of fmi2SetDebugLogging).
     pub cats: [bool; 5],
     /// FMU states handed out and not freed, as the importer holds them (addresses).
     held: Vec<usize>,
     stale: Vec<usize>,
     /// What each live FMU state holds, by address.
-    states: HashMap<usize, Core>,
+    states: HashMap<usize, RefState>,
     /// Serialized states with what they hold.
-    blobs: Vec<(Vec<u8>, Core)>,
+    blobs: Vec<(Vec<u8>, RefState)>,
     pub stats: Stats,
     /// The current call, for failure messages.
     at: String,
     /// A local the bogus state pointers point into (never dereferenced by a correct FMU).
     bogus: [u64; 4],
+    /// By value reference: a clip of that input was reported in this run (until fmi2Reset).
+    warned: [bool; 23],
+    /// The clip warnings the call just made must have logged.
+    clip_warnings: usize,
 }
 
 impl Harness {
@@ -1152,7 +1182,7 @@ impl Harness {
         let fmu = Fmu::new("robust %s #r0# instance", logging_on);
         let other = Fmu::new("other", false);
         // The other instance: F_traction = 5 set, in the instantiated state.
-        let mut other_core = Core::fresh();
+        let mut other_core = RefState::fresh();
         other_core.r[0] = 5.0;
         let mut other_state: fmi2FMUstate = std::ptr::null_mut();
         let mut blob = vec![0u8; serialized_len()];
@@ -1180,7 +1210,7 @@ impl Harness {
             fmu,
             other,
             other_state,
-            m: Core::fresh(),
+            m: RefState::fresh(),
             cats: [logging_on; 5],
             held: Vec::new(),
             stale: Vec::new(),
@@ -1193,6 +1223,8 @@ impl Harness {
             },
             at: "fmi2Instantiate".into(),
             bogus: [0; 4],
+            warned: [false; 23],
+            clip_warnings: 0,
         };
         // Instantiation logs a logCalls record when logging is on, nothing else.
         h.check_logs_of(logs, fmi2Status::fmi2OK, h.cats[CAT_CALLS], false, false);
@@ -1211,6 +1243,7 @@ impl Harness {
         self.stats.by_phase[self.m.phase.index()] += 1;
         match got {
             fmi2Status::fmi2OK => self.stats.ok += 1,
+            fmi2Status::fmi2Warning => self.stats.warning += 1,
             fmi2Status::fmi2Error => self.stats.error += 1,
             fmi2Status::fmi2Discard => self.stats.discard += 1,
             _ => {}
@@ -1236,6 +1269,7 @@ impl Harness {
         let mut errors = 0;
         let mut calls = 0;
         let mut warnings = 0;
+        let mut clip_warnings = 0;
         for r in &recs {
             if !CATEGORIES.contains(&r.category.as_str()) {
                 self.fail(format!("log record with undeclared category: {r:?}"));
@@ -1255,6 +1289,7 @@ impl Harness {
                 }
                 (0, "logCalls") => calls += 1,
                 (2, "logStatusWarning") => warnings += 1,
+                (1, "logStatusWarning") => clip_warnings += 1,
                 (0, "logEvents") if events_ok && self.cats[CAT_EVENTS] => {}
                 _ => self.fail(format!("unexpected log record {r:?}")),
             }
@@ -1274,6 +1309,12 @@ impl Harness {
         let want_warn = (got == fmi2Status::fmi2Discard && self.cats[CAT_WARNING]) as usize;
         if warnings != want_warn {
             self.fail(format!("{warnings} discard warnings, expected {want_warn}"));
+        }
+        let want_clips = std::mem::take(&mut self.clip_warnings);
+        if clip_warnings != want_clips {
+            self.fail(format!(
+                "{clip_warnings} clip warnings, expected {want_clips}: {recs:?}"
+            ));
         }
     }
 
@@ -1414,13 +1455,19 @@ impl Harness {
                             .get(*vr as usize)
                             .is_some_and(|var| set_refusal(var, self.m.phase, *x).is_none())
                     });
-                self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
-                self.logs(got, mask::SET, false);
+                let mut want = if ok { fmi2OK } else { fmi2Error };
                 if ok {
                     for (vr, x) in vrs.iter().zip(vals).take(n) {
-                        self.m.r[*vr as usize] = *x;
+                        let (stored, clip) = clipped(&REALS[*vr as usize], *x);
+                        self.m.r[*vr as usize] = stored;
+                        if clip && !std::mem::replace(&mut self.warned[*vr as usize], true) {
+                            self.clip_warnings += 1;
+                            want = fmi2Warning;
+                        }
                     }
                 }
+                self.status(got, want, t0);
+                self.logs(got, mask::SET, false);
             }
             Op::GetReal { vrs, ptrs } => {
                 self.at = format!("fmi2GetReal {op:?}");
@@ -1901,7 +1948,7 @@ impl Harness {
         bytes: Vec<u8>,
         size: usize,
         null_bytes: bool,
-        accepted: Option<Core>,
+        accepted: Option<RefState>,
         into: Slot,
         t0: Instant,
     ) {
@@ -2010,7 +2057,8 @@ impl Harness {
         self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
         self.logs(got, mask::RESET, false);
         if ok {
-            self.m = Core::fresh();
+            self.m = RefState::fresh();
+            self.warned = [false; 23];
         }
     }
 

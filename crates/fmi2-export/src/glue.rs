@@ -1,175 +1,26 @@
 //! The generic FMI 2.0 Co-Simulation glue: the standard's state machine, argument checks,
-//! logging, FMU states, and the [`Model`] trait a model implements to be exported.
+//! logging, the input policy and FMU states, for any [`Model`].
 //!
-//! The glue knows a model only through its variable table ([`ModelInfo`]) and the few
-//! functions of [`Model`]; [`crate::export_fmi2!`] turns a `Model` into the 34 `extern "C"`
+//! The glue knows a model only through its variable table ([`crate::table::ModelInfo`]) and the
+//! few functions of [`Model`]; [`crate::export_fmi2!`] turns a `Model` into the 34 `extern "C"`
 //! functions of the standard.
 //!
 //! Policy (documented in the README): a refused call (wrong state, bad argument) returns
-//! `fmi2Error`, logs why, and changes nothing, so the importer may go on with the instance.
-//! A panic inside the FMU is caught, logged, and puts the instance in the fatal state
-//! (`fmi2Fatal`); only `fmi2FreeInstance` is then accepted.
+//! `fmi2Error`, logs why ([`Error`]), and changes nothing, so the importer may go on with the
+//! instance. A finite input outside its [min, max] is clipped, with `fmi2Warning` and one message
+//! the first time per variable and run. A panic inside the FMU is caught, logged, and puts the
+//! instance in the fatal state (`fmi2Fatal`); only `fmi2FreeInstance` is then accepted.
 
+pub use crate::error::Error;
+// The model's side, re-exported: a binding names them through the glue.
+pub use crate::model::{Environment, Model, ModelError, Values};
 use crate::state;
-use crate::table::{Causality, ModelInfo, VarSpec, VariableType};
+pub use crate::state::{ComponentState, Phase};
+use crate::table::{Causality, VarSpec, VariableType};
 use fmi2_sys::*;
 use std::collections::HashSet;
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-
-/// The values of an instance, one typed array per storage type, indexed by [`VarSpec::slot`].
-/// Enumerations are stored with the Integers (FMI 2.0 accesses them with fmi2Get/SetInteger).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Values {
-    pub real: Vec<f64>,
-    pub integer: Vec<i32>,
-    pub boolean: Vec<bool>,
-    /// UTF-8, without NUL: fmi2SetString accepts only such strings, and fmi2GetString refuses a
-    /// model's string with a NUL in it.
-    pub string: Vec<String>,
-}
-
-/// Why a model refused something: its own error type, boxed (`?` converts any
-/// `std::error::Error`, and `"text".into()` or `format!(..).into()` make one from a message).
-/// The glue logs it with its `Display` and returns fmi2Error.
-pub type ModelError = Box<dyn std::error::Error + Send + Sync + 'static>;
-
-/// What fmi2Instantiate tells a model about where it runs.
-#[derive(Clone, Debug)]
-pub struct Environment<'a> {
-    /// `instanceName`, as the importer named this instance (not empty).
-    pub instance_name: &'a str,
-    /// `fmuResourceLocation` as the importer passed it (a URI), if it passed one.
-    pub resource_location: Option<&'a str>,
-    /// The FMU's `resources/` directory as a local path: `resource_location` decoded
-    /// ([`crate::resource::file_uri_to_path`]). `None` when the importer passed no location or
-    /// one that is not a local `file:` URI; a model that needs its resources refuses then.
-    pub resource_dir: Option<std::path::PathBuf>,
-    /// `visible`: the importer allows the FMU to interact with the user.
-    pub visible: bool,
-}
-
-/// What a model provides to be exported. Everything it sees is safe Rust.
-///
-/// A value of the type is the model's per-instance data (what it needs beyond [`Values`]:
-/// tables read from its resources, a cursor into them); a model without any is a unit struct.
-/// That data is not part of an FMU state: what depends on the values (a table chosen by a
-/// parameter) is rebuilt in [`Model::initialize`] and [`Model::restored`].
-pub trait Model: Sized + 'static {
-    /// The variable table generated from the model description.
-    const INFO: &'static ModelInfo;
-
-    /// The per-instance data of a new instance (fmi2Instantiate). On `Err` no instance is
-    /// created and the importer is told why.
-    fn instantiate(env: &Environment<'_>) -> Result<Self, ModelError>;
-
-    /// Checks a Real value beyond the `min`/`max` of the XML (which the glue checks itself).
-    fn check_real(_var: &VarSpec, _value: f64) -> Result<(), ModelError> {
-        Ok(())
-    }
-
-    /// Checks an Integer (or Enumeration) value beyond the XML's `min`/`max`.
-    fn check_integer(_var: &VarSpec, _value: i32) -> Result<(), ModelError> {
-        Ok(())
-    }
-
-    /// Checks that the parameters in `values` fit together (each already passed its own
-    /// checks). The glue calls it before every [`Model::initialize`] and on a deserialized
-    /// state past initialization.
-    fn check_parameters(_values: &Values) -> Result<(), ModelError> {
-        Ok(())
-    }
-
-    /// Computes the initial state and outputs from the start values (in initialization mode,
-    /// and at `fmi2ExitInitializationMode`); the parameters passed
-    /// [`Model::check_parameters`]. The place to load what depends on parameters (a table
-    /// chosen by an Integer parameter). On `Err` the glue keeps the values as they were.
-    fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError>;
-
-    /// Recomputes the outputs from the state and the current inputs (after inputs change).
-    fn update_outputs(&mut self, values: &mut Values);
-
-    /// Advances `h > 0` seconds from time `t` with the inputs held. `events`, present only when
-    /// the importer enabled the `logEvents` category, receives what happened inside the step.
-    ///
-    /// Reads the inputs, parameters and state, never the outputs: the glue does not recompute
-    /// them before the step (they may be stale after an input changed). On `Ok` the outputs must
-    /// be those of the new state, as [`Model::update_outputs`] computes them: the glue does not
-    /// recompute them after the step either. All or nothing: on `Err` nothing was changed, and
-    /// no step may let a non-finite value out (refuse it instead).
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), ModelError>;
-
-    /// fmi2SetFMUstate is about to put `values` back (`initialized`: the state is past
-    /// initialization). Rebuild the per-instance data that depends on them; on `Err` the state
-    /// is not set and nothing changes. The default keeps the data as it is.
-    fn restored(&mut self, _values: &Values, _initialized: bool) -> Result<(), ModelError> {
-        Ok(())
-    }
-
-    /// Directional derivatives of the unknowns `unknown` with respect to the knowns `known`,
-    /// `dv_unknown = J dv_known`, by Real slots. The default refuses.
-    fn directional_derivative(
-        &self,
-        _values: &Values,
-        _unknown: &[usize],
-        _known: &[usize],
-        _dv_known: &[f64],
-        _dv_unknown: &mut [f64],
-    ) -> Result<(), ModelError> {
-        Err("directional derivatives are not provided by this FMU".into())
-    }
-}
-
-/// The states of the FMI 2.0 Co-Simulation state machine (standard, section 4.2.4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Phase {
-    Instantiated = 1,
-    InitializationMode = 2,
-    StepComplete = 4,
-    StepInProgress = 8,
-    StepFailed = 16,
-    StepCanceled = 32,
-    Terminated = 64,
-    Error = 128,
-}
-
-impl Phase {
-    pub fn from_u8(b: u8) -> Option<Phase> {
-        use Phase::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-        ]
-        .into_iter()
-        .find(|p| *p as u8 == b)
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Phase::Instantiated => "instantiated",
-            Phase::InitializationMode => "initialization mode",
-            Phase::StepComplete => "step complete",
-            Phase::StepInProgress => "step in progress",
-            Phase::StepFailed => "step failed",
-            Phase::StepCanceled => "step canceled",
-            Phase::Terminated => "terminated",
-            Phase::Error => "error",
-        }
-    }
-}
 
 /// The states in which each function may be called (bit masks of [`Phase`]).
 pub mod allowed {
@@ -218,31 +69,24 @@ pub const LOG_CALLS: &str = "logCalls";
 /// turning into an out-of-bounds read.
 pub const MAX_NVR: usize = 1 << 20;
 
-/// The part of an instance that an FMU state saves and restores.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Core {
-    pub phase: Phase,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-    /// Outputs must be recomputed before they are read (an input changed).
-    pub dirty: bool,
-    pub values: Values,
-}
-
-/// One instance of a model: what `fmi2Component` points to.
-pub struct Instance<M: Model> {
+/// One instance of a model: what `fmi2Component` points to (the importer's "instance"; the
+/// loader's `Instance` is the importer side).
+pub struct Component<M: Model> {
     logger: Logger,
     logging_on: bool,
     /// One flag per category of `M::INFO.log_categories`.
     categories: Vec<bool>,
     /// Set after a panic: nothing but fmi2FreeInstance is accepted.
     fatal: bool,
-    core: Core,
+    core: ComponentState,
     /// FMU states handed out by this instance and not yet freed.
     states: HashSet<usize>,
     /// The model's per-instance data.
     model: M,
+    /// Per variable of `M::INFO.variables`: a clipped input was reported in this run.
+    warned: Vec<bool>,
+    /// The last refusal, for diagnostics and for tests that match its variant.
+    last_error: Option<Error>,
     /// The strings the last fmi2GetString handed out: FMI requires them to stay valid until the
     /// next call on the instance, so they live here until the next fmi2GetString replaces them.
     strings_out: Vec<CString>,
@@ -263,23 +107,6 @@ pub fn escape_log_message(msg: &str) -> CString {
     CString::new(s).unwrap_or_default()
 }
 
-/// The core of a freshly instantiated model: start values, phase Instantiated, time 0.
-pub fn fresh_core(info: &ModelInfo) -> Core {
-    Core {
-        phase: Phase::Instantiated,
-        time: 0.0,
-        start_time: 0.0,
-        stop_time: None,
-        dirty: true,
-        values: Values {
-            real: info.real_starts(),
-            integer: info.integer_starts(),
-            boolean: info.boolean_starts(),
-            string: info.string_starts(),
-        },
-    }
-}
-
 /// Relative tolerance on communication points: importers accumulate `t += h` in floating point.
 fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
@@ -289,17 +116,19 @@ fn time_tolerance(t: f64) -> f64 {
 ///
 /// # Safety
 /// A non-null `p` must point to `n` readable elements.
-unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&'a [T], Error> {
     if n == 0 {
         return Ok(&[]);
     }
     if p.is_null() {
-        return Err(format!("{what} is NULL but {n} elements were announced"));
+        return Err(Error::NullArray { what, n });
     }
     if n > MAX_NVR {
-        return Err(format!(
-            "{n} elements in {what} is more than the FMU accepts ({MAX_NVR})"
-        ));
+        return Err(Error::TooManyElements {
+            what,
+            n,
+            max: MAX_NVR,
+        });
     }
     // SAFETY: p is non-null and the caller guarantees n elements.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
@@ -309,56 +138,114 @@ unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], 
 ///
 /// # Safety
 /// A non-null `p` must point to `n` writable elements.
-unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &'static str) -> Result<&'a mut [T], Error> {
     if n == 0 {
         return Ok(&mut []);
     }
     if p.is_null() {
-        return Err(format!("{what} is NULL but {n} elements were announced"));
+        return Err(Error::NullArray { what, n });
     }
     if n > MAX_NVR {
-        return Err(format!(
-            "{n} elements in {what} is more than the FMU accepts ({MAX_NVR})"
-        ));
+        return Err(Error::TooManyElements {
+            what,
+            n,
+            max: MAX_NVR,
+        });
     }
     // SAFETY: p is non-null and the caller guarantees n writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
-/// Is `x` a value of the Real variable `var`: finite, within the XML's min/max, and accepted by
-/// the model?
-fn check_real_value<M: Model>(var: &VarSpec, x: f64) -> Result<(), String> {
+/// The value to store for `x` set on the Real variable `var`, and whether it was clipped.
+///
+/// The input policy (README, C API): a finite input outside the XML's [min, max] is clipped to
+/// it (a controller's rounding must not stop a co-simulation); a parameter outside is refused
+/// (a parameter is set once, by a person or a script, and clipping it would silently simulate
+/// another system); non-finite values are always refused. The model's own check sees the
+/// value as stored.
+fn checked_real<M: Model>(var: &VarSpec, x: f64) -> Result<(f64, bool), Error> {
     if !x.is_finite() {
-        return Err(format!("{} = {x} is not a finite number", var.name));
+        return Err(Error::NotFinite {
+            name: var.name,
+            value: x,
+        });
     }
-    if let Some(min) = var.min
-        && x < min
-    {
-        return Err(format!("{} = {x} is below its minimum {min}", var.name));
-    }
-    if let Some(max) = var.max
-        && x > max
-    {
-        return Err(format!("{} = {x} is above its maximum {max}", var.name));
-    }
-    M::check_real(var, x).map_err(|why| format!("{} = {x}: {why}", var.name))
+    let (stored, clipped) = within_range(var, x, x)?;
+    M::check_real(var, stored).map_err(|source| Error::ValueRefused {
+        name: var.name,
+        value: stored,
+        source,
+    })?;
+    Ok((stored, clipped))
 }
 
-/// Is `i` a value of the Integer (or Enumeration) variable `var`: within the XML's min/max, and
-/// accepted by the model?
-fn check_integer_value<M: Model>(var: &VarSpec, i: i32) -> Result<(), String> {
-    let x = f64::from(i);
+/// As [`checked_real`], for an Integer (or Enumeration) variable.
+fn checked_integer<M: Model>(var: &VarSpec, i: i32) -> Result<(i32, bool), Error> {
+    let (stored, clipped) = within_range(var, f64::from(i), i)?;
+    M::check_integer(var, stored).map_err(|source| Error::ValueRefused {
+        name: var.name,
+        value: f64::from(stored),
+        source,
+    })?;
+    Ok((stored, clipped))
+}
+
+/// A value inside the range must be exactly what is stored; so `value` is returned untouched
+/// and a bound only where it was crossed (bounds of Integers are integers: `T::from_bound`).
+fn within_range<T: Bound>(var: &VarSpec, x: f64, value: T) -> Result<(T, bool), Error> {
+    let clip = var.causality == Causality::Input;
     if let Some(min) = var.min
         && x < min
     {
-        return Err(format!("{} = {i} is below its minimum {min}", var.name));
+        if clip {
+            return Ok((T::from_bound(min), true));
+        }
+        return Err(Error::BelowMinimum {
+            name: var.name,
+            value: x,
+            min,
+        });
     }
     if let Some(max) = var.max
         && x > max
     {
-        return Err(format!("{} = {i} is above its maximum {max}", var.name));
+        if clip {
+            return Ok((T::from_bound(max), true));
+        }
+        return Err(Error::AboveMaximum {
+            name: var.name,
+            value: x,
+            max,
+        });
     }
-    M::check_integer(var, i).map_err(|why| format!("{} = {i}: {why}", var.name))
+    Ok((value, false))
+}
+
+/// A min/max of the table as a value of the variable's type.
+trait Bound: Copy {
+    fn from_bound(b: f64) -> Self;
+}
+
+impl Bound for f64 {
+    fn from_bound(b: f64) -> f64 {
+        b
+    }
+}
+
+impl Bound for i32 {
+    /// The table's bounds of an Integer are the XML's integers, exact in f64.
+    fn from_bound(b: f64) -> i32 {
+        b as i32
+    }
+}
+
+/// `[min, max]` for a message, `-inf`/`inf` where the XML declares no bound.
+fn range_text(var: &VarSpec) -> String {
+    format!(
+        "[{}, {}]",
+        var.min.unwrap_or(f64::NEG_INFINITY),
+        var.max.unwrap_or(f64::INFINITY)
+    )
 }
 
 /// A deserialized state must be one the instance could have been in: the checksum proves the
@@ -366,8 +253,8 @@ fn check_integer_value<M: Model>(var: &VarSpec, i: i32) -> Result<(), String> {
 /// enters (a step in progress could not even be reset), non-finite times, an
 /// input or parameter no set would have accepted, and inconsistent parameters in a state past
 /// initialization (fmi2ExitInitializationMode would have refused them).
-fn check_restored<M: Model>(core: &Core) -> Result<(), String> {
-    let bad = |what: String| Err(format!("serialized state is not a possible state: {what}"));
+fn check_restored<M: Model>(core: &ComponentState) -> Result<(), Error> {
+    let bad = |why: String| Err(Error::ImpossibleState { why });
     // The glue never enters the other phases (fmi2DoStep is synchronous, refused calls change
     // nothing), so a state in one of them was not written by this FMU; set, stepInProgress
     // would leave an instance that accepts nothing but fmi2FreeInstance.
@@ -399,13 +286,27 @@ fn check_restored<M: Model>(core: &Core) -> Result<(), String> {
             continue;
         }
         match var.ty.access_type() {
+            // The glue stores inputs clipped: a stored value outside the range was not stored
+            // by it.
             VariableType::Real => {
                 let x = core.values.real.get(var.slot).copied().unwrap_or(f64::NAN);
-                check_real_value::<M>(var, x).or_else(bad)?;
+                match checked_real::<M>(var, x) {
+                    Ok((_, false)) => {}
+                    Ok((_, true)) => {
+                        bad(format!("{} = {x} is outside {}", var.name, range_text(var)))?
+                    }
+                    Err(e) => bad(e.to_string())?,
+                }
             }
             VariableType::Integer => {
                 let i = core.values.integer.get(var.slot).copied().unwrap_or(0);
-                check_integer_value::<M>(var, i).or_else(bad)?;
+                match checked_integer::<M>(var, i) {
+                    Ok((_, false)) => {}
+                    Ok((_, true)) => {
+                        bad(format!("{} = {i} is outside {}", var.name, range_text(var)))?
+                    }
+                    Err(e) => bad(e.to_string())?,
+                }
             }
             _ => {}
         }
@@ -442,7 +343,7 @@ impl Logger {
     }
 }
 
-impl<M: Model> Instance<M> {
+impl<M: Model> Component<M> {
     /// Errors, warnings and fatal errors always reach the importer; other messages only when
     /// their category is on.
     fn log(&self, status: fmi2Status, category: &str, msg: &str) {
@@ -470,7 +371,7 @@ impl<M: Model> Instance<M> {
     }
 
     #[inline]
-    fn check_phase(&self, function: &str, mask: u8) -> Result<(), fmi2Status> {
+    fn check_phase(&mut self, function: &str, mask: u8) -> Result<(), fmi2Status> {
         if self.core.phase as u8 & mask != 0 {
             Ok(())
         } else {
@@ -480,22 +381,24 @@ impl<M: Model> Instance<M> {
 
     #[cold]
     #[inline(never)]
-    fn refuse_in_phase(&self, function: &str) -> fmi2Status {
-        self.error(&format!(
-            "{function}: not allowed in state {}; nothing was changed",
-            self.core.phase.name()
-        ))
+    fn refuse_in_phase(&mut self, function: &str) -> fmi2Status {
+        let e = Error::NotAllowedInState {
+            phase: self.core.phase,
+        };
+        let status = self.error(&format!("{function}: {e}"));
+        self.last_error = Some(e);
+        status
     }
 
-    fn refresh_outputs(&mut self) -> Result<(), String> {
+    fn refresh_outputs(&mut self) -> Result<(), Error> {
         if self.core.dirty {
             match self.core.phase {
                 Phase::Instantiated => {}
                 Phase::InitializationMode => {
-                    M::check_parameters(&self.core.values).map_err(|e| e.to_string())?;
+                    M::check_parameters(&self.core.values).map_err(Error::Model)?;
                     self.model
                         .initialize(&mut self.core.values)
-                        .map_err(|e| e.to_string())?
+                        .map_err(Error::Model)?
                 }
                 _ => self.model.update_outputs(&mut self.core.values),
             }
@@ -504,21 +407,23 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    fn lookup(&self, ty: VariableType, vr: fmi2ValueReference) -> Result<&'static VarSpec, String> {
+    fn lookup(&self, ty: VariableType, vr: fmi2ValueReference) -> Result<&'static VarSpec, Error> {
         M::INFO
             .lookup(ty, vr)
-            .ok_or_else(|| format!("no {} variable has value reference {vr}", ty.name()))
+            .ok_or(Error::NoSuchVariable { ty, vr })
     }
 
     /// May `var` be set now? `Err` says why not.
     #[inline(always)]
-    fn check_settable(&self, var: &VarSpec) -> Result<(), String> {
+    fn check_settable(&self, var: &VarSpec) -> Result<(), Error> {
         let initialized = !matches!(
             self.core.phase,
             Phase::Instantiated | Phase::InitializationMode
         );
-        var.settable(initialized)
-            .map_err(|why| format!("{} cannot be set: {why}", var.name))
+        var.settable(initialized).map_err(|why| Error::NotSettable {
+            name: var.name,
+            why,
+        })
     }
 
     /// Writes `out[k]` for each `vr[k]` of storage type `ty` with `read(values, slot)`, after
@@ -529,7 +434,7 @@ impl<M: Model> Instance<M> {
         vr: &[fmi2ValueReference],
         out: &mut [C],
         read: impl Fn(&Values, usize) -> C,
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         self.refresh_outputs()?;
         for r in vr {
             self.lookup(ty, *r)?;
@@ -542,28 +447,35 @@ impl<M: Model> Instance<M> {
     }
 
     /// Sets `vr[k]` of storage type `ty` to `val[k]`: `check` accepts each value (or says why
-    /// not) before any is written, so a refused call sets nothing, then `write` stores them.
-    fn set_values<X: Copy + Default>(
+    /// not) and gives the value to store and whether it was clipped, before any is written, so
+    /// a refused call sets nothing; then `write` stores them. A clipped input is reported once
+    /// per variable and run (see [`Component::clipped`]).
+    fn set_values<X: Copy + Default + std::fmt::Display>(
         &mut self,
+        function: &str,
         ty: VariableType,
         vr: &[fmi2ValueReference],
         val: &[X],
-        check: impl Fn(&VarSpec, X) -> Result<(), String>,
+        check: impl Fn(&VarSpec, X) -> Result<(X, bool), Error>,
         mut write: impl FnMut(&mut Values, usize, X),
-    ) -> Result<(), String> {
+    ) -> Result<fmi2Status, Error> {
+        let mut status = fmi2Status::fmi2OK;
         // A short call (a master setting its inputs) keeps the slots found by the check, so
         // each reference is looked up once.
         const SHORT: usize = 8;
         if vr.len() <= SHORT {
-            let mut slots = [0usize; SHORT];
+            let mut slots = [(0usize, X::default(), false); SHORT];
             for ((r, x), slot) in vr.iter().zip(val).zip(&mut slots) {
                 let var = self.lookup(ty, *r)?;
                 self.check_settable(var)?;
-                check(var, *x)?;
-                *slot = var.slot;
+                let (stored, clipped) = check(var, *x)?;
+                *slot = (var.slot, stored, clipped);
             }
-            for (slot, x) in slots.iter().zip(val) {
-                write(&mut self.core.values, *slot, *x);
+            for (k, (slot, stored, clipped)) in slots.iter().take(vr.len()).enumerate() {
+                write(&mut self.core.values, *slot, *stored);
+                if *clipped {
+                    status = self.clipped(function, ty, vr[k], val[k], *stored, status);
+                }
             }
         } else {
             for (r, x) in vr.iter().zip(val) {
@@ -572,24 +484,67 @@ impl<M: Model> Instance<M> {
                 check(var, *x)?;
             }
             for (r, x) in vr.iter().zip(val) {
-                let slot = self.lookup(ty, *r)?.slot;
-                write(&mut self.core.values, slot, *x);
+                let var = self.lookup(ty, *r)?;
+                let (stored, clipped) = check(var, *x)?;
+                write(&mut self.core.values, var.slot, stored);
+                if clipped {
+                    status = self.clipped(function, ty, *r, *x, stored, status);
+                }
             }
         }
         self.core.dirty = true;
-        Ok(())
+        Ok(status)
     }
 
-    fn get_real(&mut self, vr: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), String> {
+    /// The input `vr` of type `ty` was set to `value`, outside its range, and `stored` clipped.
+    /// The first time in a run (until fmi2Reset) for this variable: one fmi2Warning message in
+    /// logStatusWarning naming the variable, the value and the range, and the call returns
+    /// fmi2Warning. Later clips of the same variable are silent and return `status` (a
+    /// controller's rounding at every step must not flood the log; `*_applied` outputs or a get
+    /// show the value in use).
+    #[cold]
+    #[inline(never)]
+    fn clipped<X: std::fmt::Display>(
+        &mut self,
+        function: &str,
+        ty: VariableType,
+        vr: fmi2ValueReference,
+        value: X,
+        stored: X,
+        status: fmi2Status,
+    ) -> fmi2Status {
+        let Some(pos) = M::INFO.position(ty, vr) else {
+            return status;
+        };
+        if std::mem::replace(&mut self.warned[pos], true) {
+            return status;
+        }
+        let var = &M::INFO.variables[pos];
+        self.log(
+            fmi2Status::fmi2Warning,
+            LOG_STATUS_WARNING,
+            &format!(
+                "{function}: {} = {value} is outside its range {}; clipped to {stored} (further \
+                 values of {} outside the range are clipped without a message until fmi2Reset)",
+                var.name,
+                range_text(var),
+                var.name
+            ),
+        );
+        fmi2Status::fmi2Warning
+    }
+
+    fn get_real(&mut self, vr: &[fmi2ValueReference], out: &mut [f64]) -> Result<(), Error> {
         self.get_values(VariableType::Real, vr, out, |v, s| v.real[s])
     }
 
-    fn set_real(&mut self, vr: &[fmi2ValueReference], val: &[f64]) -> Result<(), String> {
+    fn set_real(&mut self, vr: &[fmi2ValueReference], val: &[f64]) -> Result<fmi2Status, Error> {
         self.set_values(
+            "fmi2SetReal",
             VariableType::Real,
             vr,
             val,
-            check_real_value::<M>,
+            checked_real::<M>,
             |v, s, x| v.real[s] = x,
         )
     }
@@ -598,7 +553,7 @@ impl<M: Model> Instance<M> {
         &mut self,
         vr: &[fmi2ValueReference],
         out: &mut [fmi2Integer],
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         self.get_values(VariableType::Integer, vr, out, |v, s| v.integer[s])
     }
 
@@ -606,12 +561,13 @@ impl<M: Model> Instance<M> {
         &mut self,
         vr: &[fmi2ValueReference],
         val: &[fmi2Integer],
-    ) -> Result<(), String> {
+    ) -> Result<fmi2Status, Error> {
         self.set_values(
+            "fmi2SetInteger",
             VariableType::Integer,
             vr,
             val,
-            check_integer_value::<M>,
+            checked_integer::<M>,
             |v, s, i| v.integer[s] = i,
         )
     }
@@ -620,7 +576,7 @@ impl<M: Model> Instance<M> {
         &mut self,
         vr: &[fmi2ValueReference],
         out: &mut [fmi2Boolean],
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         self.get_values(VariableType::Boolean, vr, out, |v, s| {
             v.boolean[s] as fmi2Boolean
         })
@@ -630,35 +586,33 @@ impl<M: Model> Instance<M> {
         &mut self,
         vr: &[fmi2ValueReference],
         val: &[fmi2Boolean],
-    ) -> Result<(), String> {
+    ) -> Result<fmi2Status, Error> {
         self.set_values(
+            "fmi2SetBoolean",
             VariableType::Boolean,
             vr,
             val,
-            |_, _| Ok(()),
+            |_, b| Ok((b, false)),
             |v, s, b| v.boolean[s] = b != fmi2False,
         )
     }
 
-    /// The pointers written to `out` point into [`Instance::strings_out`], which keeps them
+    /// The pointers written to `out` point into [`Component::strings_out`], which keeps them
     /// until the next fmi2GetString on this instance (FMI 2.0, 2.1.7: valid at least until the
     /// next call).
     fn get_string(
         &mut self,
         vr: &[fmi2ValueReference],
         out: &mut [fmi2String],
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         self.refresh_outputs()?;
         let mut copies = Vec::with_capacity(vr.len());
         for r in vr {
             let var = self.lookup(VariableType::String, *r)?;
             let text = &self.core.values.string[var.slot];
-            copies.push(CString::new(text.as_str()).map_err(|_| {
-                format!(
-                    "{} holds a NUL character, which a C string cannot",
-                    var.name
-                )
-            })?);
+            copies.push(
+                CString::new(text.as_str()).map_err(|_| Error::NulInString { name: var.name })?,
+            );
         }
         // A CString's bytes stay where they are when the Vec holding it moves.
         self.strings_out = copies;
@@ -677,50 +631,41 @@ impl<M: Model> Instance<M> {
         &mut self,
         vr: &[fmi2ValueReference],
         val: &[fmi2String],
-    ) -> Result<(), String> {
+    ) -> Result<fmi2Status, Error> {
         let mut texts = Vec::with_capacity(vr.len());
         for (k, (r, p)) in vr.iter().zip(val).enumerate() {
             let var = self.lookup(VariableType::String, *r)?;
             self.check_settable(var)?;
             // SAFETY: the importer passes NUL-terminated strings (c_str refuses NULL).
-            let text = unsafe { c_str(*p, &format!("value[{k}]")) }?;
+            let text = unsafe { c_str(*p, || format!("value[{k}]")) }?;
             texts.push((var.slot, text.to_string()));
         }
         for (slot, text) in texts {
             self.core.values.string[slot] = text;
         }
         self.core.dirty = true;
-        Ok(())
+        Ok(fmi2Status::fmi2OK)
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
         if !t.is_finite() {
-            return Err(format!("currentCommunicationPoint = {t} is not finite"));
+            return Err(Error::TimeNotFinite { t });
         }
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!(
-                "communicationStepSize = {h} must be finite and > 0"
-            ));
+            return Err(Error::BadStepSize { h });
         }
         if !(t + h).is_finite() {
             // The time would become infinite, and no step could ever follow.
-            return Err(format!(
-                "a step from {t} by {h} ends beyond the largest representable time"
-            ));
+            return Err(Error::StepEndOverflows { t, h });
         }
         let now = self.core.time;
         if (t - now).abs() > time_tolerance(now) {
-            return Err(format!(
-                "currentCommunicationPoint = {t} is not the current time {now}"
-            ));
+            return Err(Error::NotCurrentTime { t, now });
         }
         if let Some(stop) = self.core.stop_time
             && t + h > stop + time_tolerance(stop)
         {
-            return Err(format!(
-                "a step from {t} by {h} ends at {}, past the stop time {stop} set in fmi2SetupExperiment",
-                t + h
-            ));
+            return Err(Error::PastStopTime { t, h, stop });
         }
         // No refresh_outputs first: the model's do_step does not read the outputs and leaves
         // them up to date (see Model::do_step), so outputs pending after an input change would
@@ -736,7 +681,7 @@ impl<M: Model> Instance<M> {
                 h,
                 if log_events { Some(&mut sink) } else { None },
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(Error::Model)?;
         debug_assert!(
             self.core.values.real.iter().all(|x| x.is_finite()),
             "the model let an infinite value out of a step"
@@ -766,14 +711,14 @@ pub unsafe fn with_instance<M: Model>(
     c: fmi2Component,
     function: &str,
     mask: u8,
-    f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
+    f: impl FnOnce(&mut Component<M>) -> Result<fmi2Status, Error>,
 ) -> fmi2Status {
     if c.is_null() {
         return fmi2Status::fmi2Error;
     }
-    // SAFETY: per the contract above, c is a live Instance<M> that no one else is using
+    // SAFETY: per the contract above, c is a live Component<M> that no one else is using
     // (FMI forbids concurrent calls on one instance).
-    let inst = unsafe { &mut *(c as *mut Instance<M>) };
+    let inst = unsafe { &mut *(c as *mut Component<M>) };
     if inst.fatal {
         return fmi2Status::fmi2Fatal;
     }
@@ -785,7 +730,11 @@ pub unsafe fn with_instance<M: Model>(
     }
     match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
         Ok(Ok(status)) => status,
-        Ok(Err(msg)) => inst.error(&format!("{function}: {msg}")),
+        Ok(Err(e)) => {
+            let status = inst.error(&format!("{function}: {e}"));
+            inst.last_error = Some(e);
+            status
+        }
         Err(panic) => {
             let what = panic
                 .downcast_ref::<&str>()
@@ -807,14 +756,14 @@ pub unsafe fn with_instance<M: Model>(
 ///
 /// # Safety
 /// A non-null `s` must point to a NUL-terminated string.
-unsafe fn c_str<'a>(s: fmi2String, what: &str) -> Result<&'a str, String> {
+unsafe fn c_str<'a>(s: fmi2String, what: impl FnOnce() -> String) -> Result<&'a str, Error> {
     if s.is_null() {
-        return Err(format!("{what} is NULL"));
+        return Err(Error::NullArgument { what: what() });
     }
     // SAFETY: non-null, NUL-terminated per the contract.
     unsafe { CStr::from_ptr(s) }
         .to_str()
-        .map_err(|_| format!("{what} is not valid UTF-8"))
+        .map_err(|_| Error::NotUtf8 { what: what() })
 }
 
 pub fn get_types_platform() -> *const c_char {
@@ -845,21 +794,21 @@ pub unsafe fn instantiate<M: Model>(
     let cb = unsafe { *functions };
     let result = catch_unwind(AssertUnwindSafe(|| {
         // Log through a throw-away instance so that even a refused instantiation is explained.
-        let name = match unsafe { c_str(instance_name, "instanceName") } {
+        let name = match unsafe { c_str(instance_name, || "instanceName".into()) } {
             Ok(n) if !n.is_empty() => Ok(n.to_string()),
-            Ok(_) => Err("instanceName is empty".to_string()),
+            Ok(_) => Err(Error::EmptyInstanceName),
             Err(e) => Err(e),
         };
         let logger = Logger {
-            name: CString::new(name.clone().unwrap_or_else(|_| "?".into())).unwrap_or_default(),
+            name: CString::new(name.as_deref().unwrap_or("?")).unwrap_or_default(),
             logger: cb.logger,
             env: cb.componentEnvironment,
         };
-        let refuse = |msg: String| {
+        let refuse = |e: Error| {
             logger.log(
                 fmi2Status::fmi2Error,
                 LOG_STATUS_ERROR,
-                &format!("fmi2Instantiate: {msg}; no instance was created"),
+                &format!("fmi2Instantiate: {e}; no instance was created"),
             );
             std::ptr::null_mut()
         };
@@ -868,24 +817,19 @@ pub unsafe fn instantiate<M: Model>(
             Err(e) => return refuse(e),
         };
         if fmu_type != fmi2Type::fmi2CoSimulation as std::ffi::c_int {
-            let what = if fmu_type == fmi2Type::fmi2ModelExchange as std::ffi::c_int {
-                format!("Model Exchange (fmuType {fmu_type}) is not supported")
-            } else {
-                format!("fmuType {fmu_type} is not an fmi2Type")
-            };
-            return refuse(format!(
-                "{} is a Co-Simulation FMU; {what}",
-                M::INFO.model_identifier
-            ));
+            return refuse(Error::NotCoSimulation {
+                model_identifier: M::INFO.model_identifier,
+                fmu_type,
+                model_exchange: fmu_type == fmi2Type::fmi2ModelExchange as std::ffi::c_int,
+            });
         }
-        match unsafe { c_str(fmu_guid, "fmuGUID") } {
+        match unsafe { c_str(fmu_guid, || "fmuGUID".into()) } {
             Ok(g) if g == M::INFO.guid => {}
             Ok(g) => {
-                return refuse(format!(
-                    "fmuGUID {g} does not match this binary's {} (the modelDescription.xml \
-                     and the binary come from different builds)",
-                    M::INFO.guid
-                ));
+                return refuse(Error::GuidMismatch {
+                    got: g.to_string(),
+                    expected: M::INFO.guid,
+                });
             }
             Err(e) => return refuse(e),
         }
@@ -893,7 +837,7 @@ pub unsafe fn instantiate<M: Model>(
         let resource_location = if fmu_resource_location.is_null() {
             None
         } else {
-            match unsafe { c_str(fmu_resource_location, "fmuResourceLocation") } {
+            match unsafe { c_str(fmu_resource_location, || "fmuResourceLocation".into()) } {
                 Ok(r) => Some(r),
                 Err(e) => return refuse(e),
             }
@@ -906,18 +850,20 @@ pub unsafe fn instantiate<M: Model>(
         };
         let model = match M::instantiate(&env) {
             Ok(m) => m,
-            Err(e) => return refuse(e.to_string()),
+            Err(e) => return refuse(Error::Model(e)),
         };
-        let inst = Box::new(Instance::<M> {
+        let inst = Box::new(Component::<M> {
             logger,
             logging_on: logging_on != fmi2False,
             // As loggingOn: otherwise fmi2SetDebugLogging(true, ["logEvents"]) after
             // loggingOn = false would turn on every category, not just logEvents.
             categories: vec![logging_on != fmi2False; M::INFO.log_categories.len()],
             fatal: false,
-            core: fresh_core(M::INFO),
+            core: ComponentState::fresh(M::INFO),
             states: HashSet::new(),
             model,
+            warned: vec![false; M::INFO.variables.len()],
+            last_error: None,
             strings_out: Vec::new(),
         });
         inst.log(
@@ -941,10 +887,10 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: per the contract, c came from Box::into_raw in instantiate.
-        let inst = unsafe { Box::from_raw(c as *mut Instance<M>) };
+        let inst = unsafe { Box::from_raw(c as *mut Component<M>) };
         for s in &inst.states {
-            // SAFETY: every registered pointer came from Box::into_raw of a Core.
-            drop(unsafe { Box::from_raw(*s as *mut Core) });
+            // SAFETY: every registered pointer came from Box::into_raw of a ComponentState.
+            drop(unsafe { Box::from_raw(*s as *mut ComponentState) });
         }
     }));
 }
@@ -969,16 +915,14 @@ pub unsafe fn set_debug_logging<M: Model>(
                 let on = logging_on != fmi2False;
                 let mut idx = Vec::with_capacity(n);
                 for (k, cat) in cats.iter().enumerate() {
-                    let name = c_str(*cat, &format!("categories[{k}]"))?;
+                    let name = c_str(*cat, || format!("categories[{k}]"))?;
                     let i = M::INFO
                         .log_categories
                         .iter()
                         .position(|c| *c == name)
-                        .ok_or_else(|| {
-                            format!(
-                                "unknown log category {name:?}; the FMU declares {:?}",
-                                M::INFO.log_categories
-                            )
+                        .ok_or_else(|| Error::UnknownLogCategory {
+                            name: name.to_string(),
+                            declared: M::INFO.log_categories,
                         })?;
                     idx.push(i);
                 }
@@ -1016,13 +960,14 @@ pub unsafe fn setup_experiment<M: Model>(
             allowed::SETUP_EXPERIMENT,
             |inst| {
                 if !start_time.is_finite() {
-                    return Err(format!("startTime = {start_time} is not finite"));
+                    return Err(Error::StartTimeNotFinite { start: start_time });
                 }
                 let stop = if stop_time_defined != fmi2False {
                     if !(stop_time.is_finite() && stop_time >= start_time) {
-                        return Err(format!(
-                            "stopTime = {stop_time} must be finite and >= startTime = {start_time}"
-                        ));
+                        return Err(Error::BadStopTime {
+                            start: start_time,
+                            stop: stop_time,
+                        });
                     }
                     Some(stop_time)
                 } else {
@@ -1070,10 +1015,8 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             allowed::EXIT_INITIALIZATION_MODE,
             |inst| {
                 let mut values = inst.core.values.clone();
-                M::check_parameters(&values).map_err(|e| e.to_string())?;
-                inst.model
-                    .initialize(&mut values)
-                    .map_err(|e| e.to_string())?;
+                M::check_parameters(&values).map_err(Error::Model)?;
+                inst.model.initialize(&mut values).map_err(Error::Model)?;
                 inst.core.values = values;
                 inst.core.phase = Phase::StepComplete;
                 inst.core.dirty = false;
@@ -1104,7 +1047,9 @@ pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2Reset", allowed::RESET, |inst| {
-            inst.core = fresh_core(M::INFO);
+            inst.core = ComponentState::fresh(M::INFO);
+            // A new run: a clipped input is reported again.
+            inst.warned.iter_mut().for_each(|w| *w = false);
             Ok(fmi2Status::fmi2OK)
         })
     }
@@ -1146,8 +1091,7 @@ macro_rules! get_set {
                 with_instance::<M>(c, $sname, allowed::SET, |inst| {
                     let vr = slice_in(vr, nvr, "vr")?;
                     let val = slice_in(value, nvr, "value")?;
-                    inst.$setm(vr, val)?;
-                    Ok(fmi2Status::fmi2OK)
+                    inst.$setm(vr, val)
                 })
             }
         }
@@ -1200,7 +1144,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     unsafe {
         with_instance::<M>(c, "fmi2GetFMUstate", allowed::FMU_STATE, |inst| {
             if state.is_null() {
-                return Err("FMUstate is NULL".into());
+                return Err(Error::NullArgument {
+                    what: "FMUstate".into(),
+                });
             }
             inst.store_state(state, inst.core.clone())?;
             Ok(fmi2Status::fmi2OK)
@@ -1208,12 +1154,16 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     }
 }
 
-impl<M: Model> Instance<M> {
+impl<M: Model> Component<M> {
     /// Writes `core` into the state `*slot` (reusing it when it is ours, else a new one).
     ///
     /// # Safety
     /// `slot` must point to a writable `fmi2FMUstate`.
-    unsafe fn store_state(&mut self, slot: *mut fmi2FMUstate, core: Core) -> Result<(), String> {
+    unsafe fn store_state(
+        &mut self,
+        slot: *mut fmi2FMUstate,
+        core: ComponentState,
+    ) -> Result<(), Error> {
         // SAFETY: non-null per the caller.
         let existing = unsafe { *slot };
         if existing.is_null() {
@@ -1228,17 +1178,19 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    fn our_state(&mut self, s: fmi2FMUstate) -> Result<&mut Core, String> {
+    fn our_state(&mut self, s: fmi2FMUstate) -> Result<&mut ComponentState, Error> {
         if s.is_null() {
-            return Err("FMUstate is NULL".into());
+            return Err(Error::NullArgument {
+                what: "FMUstate".into(),
+            });
         }
         if !self.states.contains(&(s as usize)) {
-            return Err(format!(
-                "FMUstate {s:p} was not handed out by this instance, or was freed already"
-            ));
+            return Err(Error::ForeignFmuState {
+                address: s as usize,
+            });
         }
-        // SAFETY: registered pointers are live Boxes of Core owned by this instance.
-        Ok(unsafe { &mut *(s as *mut Core) })
+        // SAFETY: registered pointers are live Boxes of ComponentState owned by this instance.
+        Ok(unsafe { &mut *(s as *mut ComponentState) })
     }
 }
 
@@ -1254,7 +1206,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
                 !matches!(core.phase, Phase::Instantiated | Phase::InitializationMode);
             inst.model
                 .restored(&core.values, initialized)
-                .map_err(|e| e.to_string())?;
+                .map_err(Error::Model)?;
             inst.core = core;
             Ok(fmi2Status::fmi2OK)
         })
@@ -1273,7 +1225,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
             }
             inst.our_state(*state)?;
             inst.states.remove(&(*state as usize));
-            drop(Box::from_raw(*state as *mut Core));
+            drop(Box::from_raw(*state as *mut ComponentState));
             *state = std::ptr::null_mut();
             Ok(fmi2Status::fmi2OK)
         })
@@ -1297,7 +1249,9 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
             |inst| {
                 let core = inst.our_state(state)?;
                 if size.is_null() {
-                    return Err("size is NULL".into());
+                    return Err(Error::NullArgument {
+                        what: "size".into(),
+                    });
                 }
                 *size = state::serialized_len(M::INFO, core);
                 Ok(fmi2Status::fmi2OK)
@@ -1321,13 +1275,15 @@ pub unsafe fn serialize_fmu_state<M: Model>(
             let core = inst.our_state(state)?;
             let data = state::serialize(M::INFO, core);
             if size < data.len() {
-                return Err(format!(
-                    "size = {size} is too small; fmi2SerializedFMUstateSize says {}",
-                    data.len()
-                ));
+                return Err(Error::BufferTooSmall {
+                    size,
+                    needed: data.len(),
+                });
             }
             if bytes.is_null() {
-                return Err("serializedState is NULL".into());
+                return Err(Error::NullArgument {
+                    what: "serializedState".into(),
+                });
             }
             std::ptr::copy_nonoverlapping(data.as_ptr(), bytes as *mut u8, data.len());
             Ok(fmi2Status::fmi2OK)
@@ -1350,15 +1306,19 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     unsafe {
         with_instance::<M>(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |inst| {
             if state.is_null() {
-                return Err("FMUstate is NULL".into());
+                return Err(Error::NullArgument {
+                    what: "FMUstate".into(),
+                });
             }
             if bytes.is_null() {
-                return Err("serializedState is NULL".into());
+                return Err(Error::NullArgument {
+                    what: "serializedState".into(),
+                });
             }
             if size > isize::MAX as usize {
                 // No buffer is this large; a slice of it would be undefined behaviour (and
                 // aborts the process in debug builds).
-                return Err(format!("size = {size} cannot be the size of a buffer"));
+                return Err(Error::ImpossibleSize { size });
             }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
             let core = state::deserialize(M::INFO, data)?;
@@ -1392,29 +1352,29 @@ pub unsafe fn get_directional_derivative<M: Model>(
                 let known = slice_in(v_known, n_known, "vKnown_ref")?;
                 let dk = slice_in(dv_known, n_known, "dvKnown")?;
                 let du = slice_out(dv_unknown, n_unknown, "dvUnknown")?;
-                let slots = |vrs: &[u32], want: &[Causality]| -> Result<Vec<usize>, String> {
+                let slots = |vrs: &[u32], wanted: Causality| -> Result<Vec<usize>, Error> {
                     vrs.iter()
                         .map(|r| {
                             let var = inst.lookup(VariableType::Real, *r)?;
-                            if want.contains(&var.causality) {
+                            if var.causality == wanted {
                                 Ok(var.slot)
                             } else {
-                                Err(format!(
-                                    "{} (value reference {r}) is a {}, not one of {:?}",
-                                    var.name,
-                                    var.causality.name(),
-                                    want.iter().map(|c| c.name()).collect::<Vec<_>>()
-                                ))
+                                Err(Error::WrongCausality {
+                                    name: var.name,
+                                    vr: *r,
+                                    causality: var.causality,
+                                    wanted,
+                                })
                             }
                         })
                         .collect()
                 };
-                let us = slots(unknown, &[Causality::Output])?;
-                let ks = slots(known, &[Causality::Input])?;
+                let us = slots(unknown, Causality::Output)?;
+                let ks = slots(known, Causality::Input)?;
                 inst.refresh_outputs()?;
                 inst.model
                     .directional_derivative(&inst.core.values, &us, &ks, dk, du)
-                    .map_err(|e| e.to_string())?;
+                    .map_err(Error::Model)?;
                 Ok(fmi2Status::fmi2OK)
             },
         )
@@ -1431,7 +1391,7 @@ pub unsafe fn unsupported<M: Model>(
     mask: u8,
     why: &'static str,
 ) -> fmi2Status {
-    unsafe { with_instance::<M>(c, function, mask, |_| Err(why.to_string())) }
+    unsafe { with_instance::<M>(c, function, mask, |_| Err(Error::Unsupported(why))) }
 }
 
 /// `fmi2DoStep`: synchronous; the inputs are held over the step.
@@ -1461,15 +1421,16 @@ pub unsafe fn get_status<M: Model, T>(
     function: &'static str,
     kind: std::ffi::c_int,
     value: *mut T,
-    answer: impl FnOnce(&Instance<M>, fmi2StatusKind) -> Option<T>,
+    answer: impl FnOnce(&Component<M>, fmi2StatusKind) -> Option<T>,
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, function, allowed::GET_STATUS, |inst| {
             if value.is_null() {
-                return Err("value is NULL".into());
+                return Err(Error::NullArgument {
+                    what: "value".into(),
+                });
             }
-            let kind =
-                status_kind(kind).ok_or_else(|| format!("{kind} is not an fmi2StatusKind"))?;
+            let kind = status_kind(kind).ok_or(Error::NotAStatusKind(kind))?;
             match answer(inst, kind) {
                 Some(v) => {
                     *value = v;
@@ -1488,10 +1449,15 @@ pub unsafe fn get_status<M: Model, T>(
     }
 }
 
-impl<M: Model> Instance<M> {
+impl<M: Model> Component<M> {
     /// The current communication point.
     pub fn time(&self) -> f64 {
         self.core.time
+    }
+
+    /// Why the last refused call on this instance was refused (its message went to the log).
+    pub fn last_error(&self) -> Option<&Error> {
+        self.last_error.as_ref()
     }
 
     /// The model's per-instance data (for tests and diagnostics).

@@ -1,20 +1,23 @@
 //! The exported FMI 2.0 Co-Simulation C API, generic over a model. It knows no vehicle: a model
-//! brings its equations (a [`glue::Model`]), its XML and a short binding.
+//! brings its equations (a [`model::Model`]), its XML and a short binding.
 //!
 //! - [`types`]: the C types of the standard headers (the `fmi2-sys` crate, shared with the
 //!   importer).
 //! - [`table`]: the variable table that a model's `build.rs` generates from its model
 //!   description.
-//! - [`glue`]: the state machine, argument checks, logging and FMU states; the [`glue::Model`]
-//!   trait.
+//! - [`model`]: the [`model::Model`] trait a model implements, its [`model::Values`].
+//! - [`glue`]: the state machine, argument checks, logging, the input policy and FMU states.
 //! - [`resource`]: `fmuResourceLocation` (a `file:` URI) as a path.
-//! - [`state`]: the byte format of serialized FMU states.
+//! - [`state`]: a component's state ([`state::Phase`], time, values) and its serialized bytes.
 //! - `build` (feature `build`): for a model's `build.rs`, the table generator.
+//! - [`error`]: why a call was refused ([`Error`]), by kind.
 //! - [`export`]: the [`export_fmi2!`] macro that emits the 34 `extern "C"` functions.
 #[cfg(feature = "build")]
 pub mod build;
+pub mod error;
 pub mod export;
 pub mod glue;
+pub mod model;
 pub mod resource;
 pub mod state;
 pub mod table;
@@ -22,4 +25,5 @@ pub mod table;
 #[cfg(test)]
 mod tests;
 
+pub use error::Error;
 pub use fmi2_sys as types;

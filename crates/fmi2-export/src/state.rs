@@ -1,4 +1,5 @@
-//! Serialized FMU states: a versioned, length- and checksum-protected byte format.
+//! The state of a component ([`ComponentState`]: its [`Phase`] in the state machine, time and
+//! values) and its serialized form: a versioned, length- and checksum-protected byte format.
 //!
 //! ```text
 //! offset  size  field
@@ -14,8 +15,84 @@
 //! ```
 //! All numbers little-endian; reals bit-exact.
 
-use crate::glue::{Core, Phase, Values};
+use crate::model::Values;
 use crate::table::ModelInfo;
+
+/// The states of the FMI 2.0 Co-Simulation state machine (standard, section 4.2.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Phase {
+    Instantiated = 1,
+    InitializationMode = 2,
+    StepComplete = 4,
+    StepInProgress = 8,
+    StepFailed = 16,
+    StepCanceled = 32,
+    Terminated = 64,
+    Error = 128,
+}
+
+impl Phase {
+    pub fn from_u8(b: u8) -> Option<Phase> {
+        use Phase::*;
+        [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepInProgress,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+        ]
+        .into_iter()
+        .find(|p| *p as u8 == b)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Instantiated => "instantiated",
+            Phase::InitializationMode => "initialization mode",
+            Phase::StepComplete => "step complete",
+            Phase::StepInProgress => "step in progress",
+            Phase::StepFailed => "step failed",
+            Phase::StepCanceled => "step canceled",
+            Phase::Terminated => "terminated",
+            Phase::Error => "error",
+        }
+    }
+}
+
+/// The part of a component that an FMU state saves and restores, and fmi2Reset starts afresh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComponentState {
+    pub phase: Phase,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    /// Outputs must be recomputed before they are read (an input changed).
+    pub dirty: bool,
+    pub values: Values,
+}
+
+impl ComponentState {
+    /// The state of a freshly instantiated model: start values, phase Instantiated, time 0.
+    pub fn fresh(info: &ModelInfo) -> ComponentState {
+        ComponentState {
+            phase: Phase::Instantiated,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            dirty: true,
+            values: Values {
+                real: info.real_starts(),
+                integer: info.integer_starts(),
+                boolean: info.boolean_starts(),
+                string: info.string_starts(),
+            },
+        }
+    }
+}
 
 const MAGIC: &[u8; 8] = b"FMI2CORE";
 /// Bump when the layout changes; older states are then refused with a clear message.
@@ -30,7 +107,7 @@ fn fnv1a(data: &[u8]) -> u64 {
     h
 }
 
-fn payload_len(core: &Core) -> usize {
+fn payload_len(core: &ComponentState) -> usize {
     let v = &core.values;
     1 + 8
         + 8
@@ -48,12 +125,12 @@ fn payload_len(core: &Core) -> usize {
 }
 
 /// The number of bytes [`serialize`] writes for `core` of the model `info`.
-pub fn serialized_len(info: &ModelInfo, core: &Core) -> usize {
+pub fn serialized_len(info: &ModelInfo, core: &ComponentState) -> usize {
     8 + 4 + 4 + info.guid.len() + 8 + payload_len(core) + 8
 }
 
 /// `core` as bytes.
-pub fn serialize(info: &ModelInfo, core: &Core) -> Vec<u8> {
+pub fn serialize(info: &ModelInfo, core: &ComponentState) -> Vec<u8> {
     let mut out = Vec::with_capacity(serialized_len(info, core));
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -87,98 +164,190 @@ pub fn serialize(info: &ModelInfo, core: &Core) -> Vec<u8> {
     out
 }
 
+/// Why bytes are not a serialized state of this FMU.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum StateError {
+    /// Fewer bytes than the field `what` needs.
+    Truncated {
+        len: usize,
+        what: &'static str,
+        missing: usize,
+    },
+    /// Not the magic number: not a serialized FMU state of this glue.
+    BadMagic,
+    /// Another format version.
+    Version { found: u32 },
+    /// A state of another FMU (its GUID).
+    OtherFmu {
+        guid: String,
+        expected: &'static str,
+    },
+    /// The total length is not what the header announces (`None`: more than can exist).
+    LengthMismatch { len: usize, announced: Option<u64> },
+    /// The checksum does not match.
+    Checksum,
+    /// A phase byte that is no phase.
+    BadPhase(u8),
+    /// A flag byte that is neither 0 nor 1.
+    BadFlag { what: &'static str, byte: u8 },
+    /// Another number of values of a type than the model has.
+    Count {
+        ty: &'static str,
+        found: usize,
+        expected: usize,
+    },
+    /// A String value that is not UTF-8 without NUL.
+    BadString,
+    /// The payload's fields do not fill its announced length.
+    PayloadMismatch,
+}
+
+impl std::fmt::Display for StateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use StateError::*;
+        match self {
+            Truncated { len, what, missing } => write!(
+                f,
+                "serialized state is truncated: {len} bytes, {what} needs {missing} more"
+            ),
+            BadMagic => {
+                f.write_str("these bytes are not a serialized FMU state of this FMU (bad magic)")
+            }
+            Version { found } => write!(
+                f,
+                "serialized state has format version {found}; this FMU reads version \
+                 {FORMAT_VERSION}"
+            ),
+            OtherFmu { guid, expected } => {
+                write!(
+                    f,
+                    "serialized state belongs to FMU {guid:?}, not {expected}"
+                )
+            }
+            LengthMismatch { len, announced } => {
+                write!(
+                    f,
+                    "serialized state is {len} bytes, but its header announces "
+                )?;
+                match announced {
+                    Some(n) => write!(f, "{n}"),
+                    None => f.write_str("more than can exist"),
+                }
+            }
+            Checksum => f.write_str("serialized state is corrupt (checksum mismatch)"),
+            BadPhase(p) => write!(f, "serialized state is corrupt: phase {p}"),
+            BadFlag { what, byte } => write!(
+                f,
+                "serialized state is corrupt: {what} is {byte}, not 0 or 1"
+            ),
+            Count {
+                ty,
+                found,
+                expected,
+            } => write!(
+                f,
+                "serialized state has {found} {ty} values; this FMU has {expected}"
+            ),
+            BadString => {
+                f.write_str("serialized state is corrupt: a String value is not UTF-8 without NUL")
+            }
+            PayloadMismatch => f.write_str(
+                "serialized state is corrupt: payload length does not match its content",
+            ),
+        }
+    }
+}
+
+impl std::error::Error for StateError {}
+
 struct Reader<'a> {
     data: &'a [u8],
     pos: usize,
 }
 
 impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize, what: &'static str) -> Result<&'a [u8], StateError> {
         let end = self.pos.checked_add(n).filter(|e| *e <= self.data.len());
         let Some(end) = end else {
-            return Err(format!(
-                "serialized state is truncated: {} bytes, {what} needs {} more",
-                self.data.len(),
-                (self.pos + n).saturating_sub(self.data.len())
-            ));
+            return Err(StateError::Truncated {
+                len: self.data.len(),
+                what,
+                missing: self.pos.saturating_add(n).saturating_sub(self.data.len()),
+            });
         };
         let s = &self.data[self.pos..end];
         self.pos = end;
         Ok(s)
     }
-    fn u8(&mut self, what: &str) -> Result<u8, String> {
+    fn u8(&mut self, what: &'static str) -> Result<u8, StateError> {
         Ok(self.take(1, what)?[0])
     }
-    fn u32(&mut self, what: &str) -> Result<u32, String> {
+    fn u32(&mut self, what: &'static str) -> Result<u32, StateError> {
         Ok(u32::from_le_bytes(self.take(4, what)?.try_into().unwrap()))
     }
-    fn u64(&mut self, what: &str) -> Result<u64, String> {
+    fn u64(&mut self, what: &'static str) -> Result<u64, StateError> {
         Ok(u64::from_le_bytes(self.take(8, what)?.try_into().unwrap()))
     }
-    fn f64(&mut self, what: &str) -> Result<f64, String> {
+    fn f64(&mut self, what: &'static str) -> Result<f64, StateError> {
         Ok(f64::from_bits(self.u64(what)?))
     }
     /// The number of values of type `ty`, which must be the model's `expected`.
-    fn count(&mut self, ty: &str, expected: usize) -> Result<usize, String> {
-        let n = self.u32(&format!("the number of {ty}s"))? as usize;
-        if n != expected {
-            return Err(format!(
-                "serialized state has {n} {ty} values; this FMU has {expected}"
-            ));
+    fn count(&mut self, ty: &'static str, expected: usize) -> Result<usize, StateError> {
+        let found = self.u32("a number of values")? as usize;
+        if found != expected {
+            return Err(StateError::Count {
+                ty,
+                found,
+                expected,
+            });
         }
-        Ok(n)
+        Ok(found)
     }
-    fn flag(&mut self, what: &str) -> Result<bool, String> {
+    fn flag(&mut self, what: &'static str) -> Result<bool, StateError> {
         match self.u8(what)? {
             0 => Ok(false),
             1 => Ok(true),
-            b => Err(format!(
-                "serialized state is corrupt: {what} is {b}, not 0 or 1"
-            )),
+            byte => Err(StateError::BadFlag { what, byte }),
         }
     }
 }
 
 /// Bytes back into a state of the model `info`, or why they are not one.
-pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<Core, String> {
+pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<ComponentState, StateError> {
     let mut r = Reader { data, pos: 0 };
     if r.take(8, "the magic number")? != MAGIC {
-        return Err("these bytes are not a serialized FMU state of this FMU (bad magic)".into());
+        return Err(StateError::BadMagic);
     }
     let version = r.u32("the format version")?;
     if version != FORMAT_VERSION {
-        return Err(format!(
-            "serialized state has format version {version}; this FMU reads version {FORMAT_VERSION}"
-        ));
+        return Err(StateError::Version { found: version });
     }
     let glen = r.u32("the GUID length")? as usize;
     let guid = r.take(glen, "the GUID")?;
     if guid != info.guid.as_bytes() {
-        return Err(format!(
-            "serialized state belongs to FMU {:?}, not {}",
-            String::from_utf8_lossy(guid),
-            info.guid
-        ));
+        return Err(StateError::OtherFmu {
+            guid: String::from_utf8_lossy(guid).into_owned(),
+            expected: info.guid,
+        });
     }
     let plen = r.u64("the payload length")?;
     let expected_total = (r.pos as u64)
         .checked_add(plen)
         .and_then(|n| n.checked_add(8));
     if expected_total != Some(data.len() as u64) {
-        return Err(format!(
-            "serialized state is {} bytes, but its header announces {}",
-            data.len(),
-            expected_total.map_or("more than can exist".into(), |n| n.to_string())
-        ));
+        return Err(StateError::LengthMismatch {
+            len: data.len(),
+            announced: expected_total,
+        });
     }
     let body_end = data.len() - 8;
     let sum = u64::from_le_bytes(data[body_end..].try_into().unwrap());
     if fnv1a(&data[..body_end]) != sum {
-        return Err("serialized state is corrupt (checksum mismatch)".into());
+        return Err(StateError::Checksum);
     }
     let phase_byte = r.u8("the phase")?;
-    let phase = Phase::from_u8(phase_byte)
-        .ok_or_else(|| format!("serialized state is corrupt: phase {phase_byte}"))?;
+    let phase = Phase::from_u8(phase_byte).ok_or(StateError::BadPhase(phase_byte))?;
     let time = r.f64("the time")?;
     let start_time = r.f64("the start time")?;
     let stop_defined = r.flag("the stop-time flag")?;
@@ -207,15 +376,13 @@ pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<Core, String> {
         let text = std::str::from_utf8(bytes)
             .ok()
             .filter(|t| !t.contains('\0'))
-            .ok_or("serialized state is corrupt: a String value is not UTF-8 without NUL")?;
+            .ok_or(StateError::BadString)?;
         string.push(text.to_string());
     }
     if r.pos != body_end {
-        return Err(
-            "serialized state is corrupt: payload length does not match its content".into(),
-        );
+        return Err(StateError::PayloadMismatch);
     }
-    Ok(Core {
+    Ok(ComponentState {
         phase,
         time,
         start_time,

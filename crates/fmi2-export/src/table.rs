@@ -78,6 +78,12 @@ impl ModelInfo {
     /// The variable of type `ty` with value reference `vr`.
     #[inline]
     pub fn lookup(&self, ty: VariableType, vr: u32) -> Option<&'static VarSpec> {
+        self.variables.get(self.position(ty, vr)?)
+    }
+
+    /// The position in `variables` of the variable of type `ty` with value reference `vr`.
+    #[inline]
+    pub fn position(&self, ty: VariableType, vr: u32) -> Option<usize> {
         let by_vr = match ty {
             VariableType::Real => self.real_by_vr,
             VariableType::Integer | VariableType::Enumeration => self.integer_by_vr,
@@ -85,7 +91,7 @@ impl ModelInfo {
             VariableType::String => self.string_by_vr,
         };
         let pos = *by_vr.get(vr as usize)?;
-        self.variables.get(pos as usize)
+        (usize::from(pos) < self.variables.len()).then_some(usize::from(pos))
     }
 
     /// The variable called `name`.

@@ -13,6 +13,7 @@ use std::ptr::{null, null_mut};
 
 const OK: fmi2Status = fmi2Status::fmi2OK;
 const ERROR: fmi2Status = fmi2Status::fmi2Error;
+const WARNING: fmi2Status = fmi2Status::fmi2Warning;
 
 /// Slots, one module per storage type (as `fmi2_export::build` generates them).
 mod real {
@@ -298,8 +299,8 @@ fn new_instance() -> fmi2Component {
 
 /// The instance behind `c`, to look at the model's data. Only between calls: a reference held
 /// across a call would alias the glue's `&mut`.
-fn toy(c: fmi2Component) -> &'static glue::Instance<Toy> {
-    unsafe { &*(c as *const glue::Instance<Toy>) }
+fn toy(c: fmi2Component) -> &'static glue::Component<Toy> {
+    unsafe { &*(c as *const glue::Component<Toy>) }
 }
 
 fn initialized() -> fmi2Component {
@@ -565,6 +566,99 @@ fn fmu_states_keep_all_four_types() {
     }
 }
 
+#[test]
+fn inputs_outside_their_range_are_clipped_and_reported_once_per_run() {
+    let c = initialized();
+    unsafe {
+        // Real input u in [-1, 1], Integer input mode in [0, 2].
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [5.0].as_ptr()), WARNING);
+        assert_eq!(get_r(c, 0), 1.0);
+        assert_eq!(
+            fmi2SetReal(c, [0].as_ptr(), 1, [-5.0].as_ptr()),
+            OK,
+            "reported already"
+        );
+        assert_eq!(get_r(c, 0), -1.0);
+        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [9].as_ptr()), WARNING);
+        assert_eq!(get_i(c, 2), 2);
+        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [i32::MIN].as_ptr()), OK);
+        assert_eq!(get_i(c, 2), 0);
+        // Inside the range: stored exactly, no report.
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.75].as_ptr()), OK);
+        assert_eq!(get_r(c, 0), 0.75);
+        // The state is consistent: the step uses the clipped value.
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [3.0].as_ptr()), OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.5, 1), OK);
+        assert_eq!(get_r(c, 2), 2.0 * 1.0 * 0.5);
+        // Non-finite: refused, nothing set (also not the clipped value before it).
+        let got = fmi2SetReal(c, [0, 0].as_ptr(), 2, [0.5, f64::NAN].as_ptr());
+        assert_eq!(got, ERROR);
+        assert_eq!(get_r(c, 0), 1.0);
+        // A new run reports again.
+        assert_eq!(fmi2Reset(c), OK);
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [2.0].as_ptr()), WARNING);
+        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [-1].as_ptr()), WARNING);
+        // Parameters are refused, not clipped (n in [1, 3], k >= 0).
+        assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [4].as_ptr()), ERROR);
+        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()), ERROR);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!((get_i(c, 0), get_r(c, 1)), (1, 2.0));
+        // Long calls (more than the short path's 8) follow the same rule.
+        let vrs = [0u32; 9];
+        let xs = [9.0; 9];
+        assert_eq!(
+            fmi2SetReal(c, vrs.as_ptr(), 9, xs.as_ptr()),
+            OK,
+            "u reported already"
+        );
+        let is = [2u32; 9];
+        let ns = [5; 9];
+        assert_eq!(fmi2Reset(c), OK);
+        assert_eq!(fmi2SetInteger(c, is.as_ptr(), 9, ns.as_ptr()), WARNING);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(get_i(c, 2), 2);
+        fmi2FreeInstance(c);
+    }
+}
+
+/// The state machine of FMI 2.0 Co-Simulation as the glue enforces it, on the toy: each call in
+/// each state the glue enters is allowed or refused as the standard's table says, and a refused
+/// call changes nothing.
+#[test]
+fn the_state_machine_allows_what_the_standard_allows() {
+    let c = new_instance();
+    unsafe {
+        // Instantiated: no get, no step, no terminate.
+        assert_eq!(fmi2GetReal(c, [2].as_ptr(), 1, [0.0].as_mut_ptr()), ERROR);
+        assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), ERROR);
+        assert_eq!(fmi2Terminate(c), ERROR);
+        assert_eq!(fmi2ExitInitializationMode(c), ERROR);
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 10.0), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        // Initialization mode: gets and sets, no step, no second setup.
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), ERROR);
+        assert_eq!(fmi2EnterInitializationMode(c), ERROR);
+        assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), ERROR);
+        assert_eq!(get_i(c, 0), 1);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+        // Step complete: steps, sets of inputs, no initialization.
+        assert_eq!(fmi2EnterInitializationMode(c), ERROR);
+        assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), ERROR, "not the current time");
+        assert_eq!(fmi2DoStep(c, 1.0, 10.0, 1), ERROR, "past the stop time");
+        assert_eq!(get_i(c, 1), 1, "the refused steps changed nothing");
+        assert_eq!(fmi2Terminate(c), OK);
+        // Terminated: gets, no sets, no steps; reset goes back to instantiated.
+        assert_eq!(get_i(c, 1), 1);
+        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.5].as_ptr()), ERROR);
+        assert_eq!(fmi2DoStep(c, 1.0, 1.0, 1), ERROR);
+        assert_eq!(fmi2Reset(c), OK);
+        assert_eq!(fmi2GetInteger(c, [1].as_ptr(), 1, [0].as_mut_ptr()), ERROR);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        fmi2FreeInstance(c);
+    }
+}
+
 /// Not under Miri: the transmuted C-variadic logger.
 #[cfg(not(miri))]
 mod logged {
@@ -637,6 +731,29 @@ mod logged {
             assert_eq!(log[0].status, ERROR);
             assert_eq!(log[0].category, glue::LOG_STATUS_ERROR);
             assert!(log[0].message.contains("fmi2SetInteger"), "{log:?}");
+            fmi2FreeInstance(c);
+        }
+        // A clip: one warning naming the variable, the value and the range, once per run.
+        let c = logged_instance(c"toy");
+        unsafe {
+            assert_eq!(fmi2EnterInitializationMode(c), OK);
+            assert_eq!(fmi2ExitInitializationMode(c), OK);
+            take();
+            for _ in 0..3 {
+                fmi2SetReal(c, [0].as_ptr(), 1, [-1.5].as_ptr());
+            }
+            let log = take();
+            assert_eq!(log.len(), 1, "{log:?}");
+            assert_eq!(
+                (log[0].status, log[0].category.as_str()),
+                (WARNING, glue::LOG_STATUS_WARNING)
+            );
+            assert!(
+                log[0].message.starts_with(
+                    "fmi2SetReal: u = -1.5 is outside its range [-1, 1]; clipped to -1"
+                ),
+                "{log:?}"
+            );
             fmi2FreeInstance(c);
         }
         assert!(logged_instance(c"refuse").is_null());

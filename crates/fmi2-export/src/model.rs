@@ -1,0 +1,114 @@
+//! What a model provides to be exported ([`Model`]), what it computes on ([`Values`]) and what
+//! it learns at instantiation ([`Environment`]). The glue ([`crate::glue`]) calls these; they
+//! know nothing of the glue.
+
+use crate::table::{ModelInfo, VarSpec};
+
+/// The values of an instance, one typed array per storage type, indexed by [`VarSpec::slot`].
+/// Enumerations are stored with the Integers (FMI 2.0 accesses them with fmi2Get/SetInteger).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Values {
+    pub real: Vec<f64>,
+    pub integer: Vec<i32>,
+    pub boolean: Vec<bool>,
+    /// UTF-8, without NUL: fmi2SetString accepts only such strings, and fmi2GetString refuses a
+    /// model's string with a NUL in it.
+    pub string: Vec<String>,
+}
+
+/// Why a model refused something: its own error type, boxed (`?` converts any
+/// `std::error::Error`, and `"text".into()` or `format!(..).into()` make one from a message).
+/// The glue logs it with its `Display` and returns fmi2Error.
+pub type ModelError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// What fmi2Instantiate tells a model about where it runs.
+#[derive(Clone, Debug)]
+pub struct Environment<'a> {
+    /// `instanceName`, as the importer named this instance (not empty).
+    pub instance_name: &'a str,
+    /// `fmuResourceLocation` as the importer passed it (a URI), if it passed one.
+    pub resource_location: Option<&'a str>,
+    /// The FMU's `resources/` directory as a local path: `resource_location` decoded
+    /// ([`crate::resource::file_uri_to_path`]). `None` when the importer passed no location or
+    /// one that is not a local `file:` URI; a model that needs its resources refuses then.
+    pub resource_dir: Option<std::path::PathBuf>,
+    /// `visible`: the importer allows the FMU to interact with the user.
+    pub visible: bool,
+}
+
+/// What a model provides to be exported. Everything it sees is safe Rust.
+///
+/// A value of the type is the model's per-instance data (what it needs beyond [`Values`]:
+/// tables read from its resources, a cursor into them); a model without any is a unit struct.
+/// That data is not part of an FMU state: what depends on the values (a table chosen by a
+/// parameter) is rebuilt in [`Model::initialize`] and [`Model::restored`].
+pub trait Model: Sized + 'static {
+    /// The variable table generated from the model description.
+    const INFO: &'static ModelInfo;
+
+    /// The per-instance data of a new instance (fmi2Instantiate). On `Err` no instance is
+    /// created and the importer is told why.
+    fn instantiate(env: &Environment<'_>) -> Result<Self, ModelError>;
+
+    /// Checks a Real value beyond the `min`/`max` of the XML (which the glue checks itself).
+    fn check_real(_var: &VarSpec, _value: f64) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Checks an Integer (or Enumeration) value beyond the XML's `min`/`max`.
+    fn check_integer(_var: &VarSpec, _value: i32) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Checks that the parameters in `values` fit together (each already passed its own
+    /// checks). The glue calls it before every [`Model::initialize`] and on a deserialized
+    /// state past initialization.
+    fn check_parameters(_values: &Values) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Computes the initial state and outputs from the start values (in initialization mode,
+    /// and at `fmi2ExitInitializationMode`); the parameters passed
+    /// [`Model::check_parameters`]. The place to load what depends on parameters (a table
+    /// chosen by an Integer parameter). On `Err` the glue keeps the values as they were.
+    fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError>;
+
+    /// Recomputes the outputs from the state and the current inputs (after inputs change).
+    fn update_outputs(&mut self, values: &mut Values);
+
+    /// Advances `h > 0` seconds from time `t` with the inputs held. `events`, present only when
+    /// the importer enabled the `logEvents` category, receives what happened inside the step.
+    ///
+    /// Reads the inputs, parameters and state, never the outputs: the glue does not recompute
+    /// them before the step (they may be stale after an input changed). On `Ok` the outputs must
+    /// be those of the new state, as [`Model::update_outputs`] computes them: the glue does not
+    /// recompute them after the step either. All or nothing: on `Err` nothing was changed, and
+    /// no step may let a non-finite value out (refuse it instead).
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        events: Option<&mut dyn FnMut(String)>,
+    ) -> Result<(), ModelError>;
+
+    /// fmi2SetFMUstate is about to put `values` back (`initialized`: the state is past
+    /// initialization). Rebuild the per-instance data that depends on them; on `Err` the state
+    /// is not set and nothing changes. The default keeps the data as it is.
+    fn restored(&mut self, _values: &Values, _initialized: bool) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Directional derivatives of the unknowns `unknown` with respect to the knowns `known`,
+    /// `dv_unknown = J dv_known`, by Real slots. The default refuses.
+    fn directional_derivative(
+        &self,
+        _values: &Values,
+        _unknown: &[usize],
+        _known: &[usize],
+        _dv_known: &[f64],
+        _dv_unknown: &mut [f64],
+    ) -> Result<(), ModelError> {
+        Err("directional derivatives are not provided by this FMU".into())
+    }
+}
