@@ -7,9 +7,10 @@
 //! which [`crate::demand`] computes exact force peaks.
 //!
 //! # File format
-//! A CSV file (comma separated, no quoting) with a header line and one sample per line:
+//! A CSV file with a header line and one sample per line, read by [`timeseries_csv`] (the
+//! workspace's one CSV reader; its column convention is this one):
 //!
-//! - `time_s` (required): time in s, finite and strictly increasing.
+//! - `time` or `time_s` (required, one of them): time in s, finite and strictly increasing.
 //! - one or more speed columns whose name says the unit: `speed_kmh`, `speed_mps`, `speed_mph`.
 //!   If several are present the cycle is read from the first of **kmh, mps, mph** (in that order
 //!   of preference): the EPA schedules in `cycles/` carry `speed_mph` (the regulation's value) and
@@ -20,9 +21,10 @@
 //!   other (swapped, or mislabelled) is refused rather than silently read one way.
 //! - `phase` (optional): a non-empty label per sample, e.g. WLTC's `low`, `medium`, ...
 //!
-//! Any other column is refused (a typo such as `speed_kph` must not make a file read wrongly).
-//! Whitespace around fields, a UTF-8 byte-order mark, CRLF line ends and blank lines before the
-//! header or after the last row are accepted; a blank line between rows is refused.
+//! Any other column is refused, naming the accepted ones and the closest (a typo such as
+//! `speed_kph` must not make a file read wrongly). Quoted fields, whitespace around fields, a UTF-8
+//! byte-order mark, CRLF line ends and blank lines before the header or after the last row are
+//! accepted; a blank line between rows is refused.
 //!
 //! Every refusal is a [`CycleError`] whose message names the file, the line and the problem, e.g.
 //! `cycles/x.csv:17: speed_kmh is "abc", not a number`.
@@ -31,13 +33,23 @@ use std::path::Path;
 
 use serde::Serialize;
 use thiserror::Error;
+use timeseries_csv::{ParseError, Table, TableError};
+pub use timeseries_csv::{Problem as TableProblem, SpeedUnit, TIME_COLUMNS};
 
-/// The time column's name.
+/// The time column's name in the messages about a [`Cycle::new`] sample.
 pub const TIME_COLUMN: &str = "time_s";
 /// The optional phase column's name.
 pub const PHASE_COLUMN: &str = "phase";
-/// Every column a cycle file may have.
-pub const ACCEPTED_COLUMNS: [&str; 5] = ["time_s", "speed_kmh", "speed_mps", "speed_mph", "phase"];
+/// Every column a cycle file may have: [`TIME_COLUMNS`], the speed columns of [`SpeedUnit`] and
+/// [`PHASE_COLUMN`].
+pub const ACCEPTED_COLUMNS: [&str; 6] = [
+    TIME_COLUMNS[0],
+    TIME_COLUMNS[1],
+    "speed_kmh",
+    "speed_mps",
+    "speed_mph",
+    PHASE_COLUMN,
+];
 /// How far (km/h) the speed columns of one file may disagree. A schedule printed in mph to 0.1
 /// and converted to km/h rounded to 0.1 differs by at most 0.05 + 0.08 = 0.13 km/h; any real
 /// contradiction (mph labelled km/h, swapped columns) is far larger at any speed above 1 km/h.
@@ -49,95 +61,18 @@ const UDDS_CSV: &str = include_str!("../../../cycles/udds.csv");
 const HWFET_CSV: &str = include_str!("../../../cycles/hwfet.csv");
 const WLTC_CLASS2_CSV: &str = include_str!("../../../cycles/wltc_class2.csv");
 
-/// The unit of a speed column, named by its header.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub enum SpeedUnit {
-    /// `speed_kmh`, km/h.
-    Kmh,
-    /// `speed_mps`, m/s.
-    Mps,
-    /// `speed_mph`, international mile per hour (exactly 0.44704 m/s).
-    Mph,
-}
-
-impl SpeedUnit {
-    /// All units, in the order of preference when a file has several speed columns.
-    pub const PREFERENCE: [SpeedUnit; 3] = [SpeedUnit::Kmh, SpeedUnit::Mps, SpeedUnit::Mph];
-
-    /// The column header that carries this unit.
-    pub fn column(self) -> &'static str {
-        match self {
-            SpeedUnit::Kmh => "speed_kmh",
-            SpeedUnit::Mps => "speed_mps",
-            SpeedUnit::Mph => "speed_mph",
-        }
-    }
-
-    /// Metres per second in one of this unit.
-    pub fn mps_per_unit(self) -> f64 {
-        match self {
-            SpeedUnit::Kmh => 1.0 / 3.6,
-            SpeedUnit::Mps => 1.0,
-            SpeedUnit::Mph => 0.44704,
-        }
-    }
-
-    /// Converts a speed in this unit to m/s.
-    pub fn to_mps(self, x: f64) -> f64 {
-        match self {
-            // Divide rather than multiply by 1/3.6, so that km/h values round-trip exactly.
-            SpeedUnit::Kmh => x / 3.6,
-            SpeedUnit::Mps => x,
-            SpeedUnit::Mph => x * 0.44704,
-        }
-    }
-
-    fn from_column(name: &str) -> Option<SpeedUnit> {
-        SpeedUnit::PREFERENCE
-            .into_iter()
-            .find(|u| u.column() == name)
-    }
-}
-
 /// Why a cycle was refused. Wrapped in a [`CycleError`] that says where.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum Problem {
-    /// No header line at all.
-    #[error("the file is empty; expected a header line such as `time_s,speed_kmh`")]
-    Empty,
+    /// What the CSV reader refused: the file's syntax, its header, a field that is not a number.
+    #[error(transparent)]
+    Table(#[from] TableProblem),
     /// A header but no sample.
     #[error("the header is not followed by any data row")]
     NoData,
     /// One sample: no interval, no duration.
     #[error("only one sample; a cycle needs at least two")]
     TooFewSamples,
-    /// Header columns that are not in [`ACCEPTED_COLUMNS`].
-    #[error(
-        "unknown column{} {} (columns found: {}; accepted: {})",
-        if .unknown.len() == 1 { "" } else { "s" },
-        quoted(.unknown),
-        .found.join(", "),
-        ACCEPTED_COLUMNS.join(", ")
-    )]
-    UnknownColumns {
-        /// The offending names, in header order.
-        unknown: Vec<String>,
-        /// The whole header.
-        found: Vec<String>,
-    },
-    /// A column named twice.
-    #[error("column \"{0}\" appears more than once")]
-    DuplicateColumn(String),
-    /// No `time_s` column.
-    #[error(
-        "no time_s column (columns found: {}; accepted: {})",
-        .found.join(", "),
-        ACCEPTED_COLUMNS.join(", ")
-    )]
-    NoTimeColumn {
-        /// The whole header.
-        found: Vec<String>,
-    },
     /// No speed column.
     #[error(
         "no speed column (columns found: {}; accepted speed columns: speed_kmh, speed_mps, speed_mph)",
@@ -146,39 +81,6 @@ pub enum Problem {
     NoSpeedColumn {
         /// The whole header.
         found: Vec<String>,
-    },
-    /// An empty line between data rows.
-    #[error("blank line between data rows")]
-    BlankLine,
-    /// A row with a different number of fields than the header.
-    #[error("{got} field{}, but the header has {expected} columns", if *.got == 1 { "" } else { "s" })]
-    Ragged {
-        /// Columns in the header.
-        expected: usize,
-        /// Fields in this row.
-        got: usize,
-    },
-    /// An empty field.
-    #[error("{column} is missing (empty field)")]
-    Missing {
-        /// The column.
-        column: &'static str,
-    },
-    /// A field that does not parse as a number.
-    #[error("{column} is \"{value}\", not a number")]
-    NotANumber {
-        /// The column.
-        column: &'static str,
-        /// The field as written.
-        value: String,
-    },
-    /// `inf`, `NaN` and the like.
-    #[error("{column} is \"{value}\", not a finite number")]
-    NotFinite {
-        /// The column.
-        column: &'static str,
-        /// The field as written.
-        value: String,
     },
     /// A speed below zero (a drive cycle never reverses).
     #[error("{column} is {value}, a negative speed")]
@@ -223,14 +125,6 @@ pub enum Problem {
         /// Labels.
         got: usize,
     },
-}
-
-fn quoted(names: &[String]) -> String {
-    names
-        .iter()
-        .map(|n| format!("\"{n}\""))
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// A cycle that could not be read or built.
@@ -324,16 +218,12 @@ impl Cycle {
         let n = time_s.len();
         if speed_mps.len() != n {
             let index = n.min(speed_mps.len());
-            let problem = if speed_mps.len() < n {
-                Problem::Missing {
-                    column: "speed_mps",
-                }
+            let column = if speed_mps.len() < n {
+                "speed_mps"
             } else {
-                Problem::Missing {
-                    column: TIME_COLUMN,
-                }
+                TIME_COLUMN
             };
-            return Err(invalid(index, problem));
+            return Err(invalid(index, missing(column)));
         }
         if n == 0 {
             return Err(invalid(0, Problem::NoData));
@@ -343,9 +233,7 @@ impl Cycle {
         }
         for (i, (&t, &v)) in time_s.iter().zip(&speed_mps).enumerate() {
             if !t.is_finite() {
-                let value = t.to_string();
-                let column = TIME_COLUMN;
-                return Err(invalid(i, Problem::NotFinite { column, value }));
+                return Err(invalid(i, not_finite(TIME_COLUMN, t)));
             }
             if i > 0 && t <= time_s[i - 1] {
                 let previous = time_s[i - 1];
@@ -355,9 +243,7 @@ impl Cycle {
                 ));
             }
             if !v.is_finite() {
-                let value = v.to_string();
-                let column = "speed_mps";
-                return Err(invalid(i, Problem::NotFinite { column, value }));
+                return Err(invalid(i, not_finite("speed_mps", v)));
             }
             if v < 0.0 {
                 let column = "speed_mps";
@@ -373,12 +259,7 @@ impl Cycle {
                 return Err(invalid(p.len().min(n), problem));
             }
             if let Some(i) = p.iter().position(|s| s.trim().is_empty()) {
-                return Err(invalid(
-                    i,
-                    Problem::Missing {
-                        column: PHASE_COLUMN,
-                    },
-                ));
+                return Err(invalid(i, missing(PHASE_COLUMN)));
             }
         }
         let mut speed_mps = speed_mps;
@@ -396,21 +277,20 @@ impl Cycle {
     /// named after the file's stem (`cycles/udds.csv` → `udds`); errors name the path as given.
     pub fn from_csv_path(path: impl AsRef<Path>) -> Result<Cycle, CycleError> {
         let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| CycleError::Io {
-            file: file.clone(),
-            source,
+        let table = Table::read(path).map_err(|e| match e {
+            TableError::Io { file, source } => CycleError::Io { file, source },
+            TableError::Parse(e) => e.into(),
         })?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| file.clone());
-        parse_csv(&file, name, &text)
+            .unwrap_or_else(|| table.file().to_owned());
+        from_table(&table, name)
     }
 
     /// Reads a cycle from CSV text. `name` names the cycle and stands for the file in errors.
     pub fn from_csv_str(name: &str, text: &str) -> Result<Cycle, CycleError> {
-        parse_csv(name, name.to_string(), text)
+        from_table(&Table::parse(name, text)?, name.to_string())
     }
 
     /// One of the cycles shipped in `cycles/` and embedded in the binary: `udds`, `hwfet` or
@@ -426,11 +306,8 @@ impl Cycle {
                 });
             }
         };
-        parse_csv(
-            &format!("cycles/{canonical}.csv"),
-            canonical.to_string(),
-            text,
-        )
+        let table = Table::parse(&format!("cycles/{canonical}.csv"), text)?;
+        from_table(&table, canonical.to_string())
     }
 
     /// All built-in cycles, in the order of [`BUILTIN_NAMES`].
@@ -559,92 +436,76 @@ enum Col {
     Phase,
 }
 
-fn parse_csv(file: &str, name: String, text: &str) -> Result<Cycle, CycleError> {
+impl From<ParseError> for CycleError {
+    fn from(e: ParseError) -> CycleError {
+        CycleError::Parse {
+            file: e.file,
+            line: e.line,
+            problem: Problem::Table(e.problem),
+        }
+    }
+}
+
+fn missing(column: &str) -> Problem {
+    Problem::Table(TableProblem::Missing {
+        column: column.to_owned(),
+    })
+}
+
+fn not_finite(column: &str, x: f64) -> Problem {
+    Problem::Table(TableProblem::NotFinite {
+        column: column.to_owned(),
+        value: x.to_string(),
+    })
+}
+
+fn from_table(table: &Table, name: String) -> Result<Cycle, CycleError> {
     let err = |line: usize, problem: Problem| CycleError::Parse {
-        file: file.to_string(),
+        file: table.file().to_owned(),
         line,
         problem,
     };
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    // `lines()` also strips the `\r` of CRLF line ends.
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-
-    // The header: the first non-blank line.
-    let (header_line, header) = loop {
-        match lines.next() {
-            None => return Err(err(1, Problem::Empty)),
-            Some((_, l)) if l.trim().is_empty() => continue,
-            Some(h) => break h,
-        }
-    };
-    let found: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
-    let unknown: Vec<String> = found
-        .iter()
-        .filter(|c| !ACCEPTED_COLUMNS.contains(&c.as_str()))
-        .cloned()
-        .collect();
-    if !unknown.is_empty() {
-        return Err(err(header_line, Problem::UnknownColumns { unknown, found }));
-    }
-    for (i, c) in found.iter().enumerate() {
-        if found[..i].contains(c) {
-            return Err(err(header_line, Problem::DuplicateColumn(c.clone())));
-        }
-    }
+    let header_line = table.header_line();
+    table.check_columns(&ACCEPTED_COLUMNS)?;
+    let time_col = table.time_column()?;
+    let found = table.header();
     let cols: Vec<Col> = found
         .iter()
-        .map(|c| match c.as_str() {
-            TIME_COLUMN => Col::Time,
+        .enumerate()
+        .map(|(i, c)| match c.as_str() {
+            _ if i == time_col => Col::Time,
             PHASE_COLUMN => Col::Phase,
             s => Col::Speed(SpeedUnit::from_column(s).expect("checked against ACCEPTED_COLUMNS")),
         })
         .collect();
-    if !cols.contains(&Col::Time) {
-        return Err(err(header_line, Problem::NoTimeColumn { found }));
-    }
     let Some(unit) = SpeedUnit::PREFERENCE
         .into_iter()
         .find(|u| cols.contains(&Col::Speed(*u)))
     else {
+        let found = found.to_vec();
         return Err(err(header_line, Problem::NoSpeedColumn { found }));
     };
+    let time_name = found[time_col].as_str();
     let has_phase = cols.contains(&Col::Phase);
 
     let mut time_s = Vec::new();
     let mut speed_mps = Vec::new();
     let mut phase = has_phase.then(Vec::new);
-    let mut blank: Option<usize> = None;
-    let mut last_line = header_line;
     // The other speed columns of a row, for the agreement check: (unit, value in its unit).
     let mut others: Vec<(SpeedUnit, f64)> = Vec::with_capacity(2);
 
-    for (ln, line) in lines {
-        if line.trim().is_empty() {
-            blank.get_or_insert(ln);
-            continue;
-        }
-        if let Some(b) = blank {
-            return Err(err(b, Problem::BlankLine));
-        }
-        last_line = ln;
+    for row in table.rows() {
+        let row = row?;
+        let ln = row.line();
         let mut t = f64::NAN;
         let mut v = f64::NAN;
         let mut label = None;
         others.clear();
-        let got = line.bytes().filter(|&b| b == b',').count() + 1;
-        if got != cols.len() {
-            let problem = Problem::Ragged {
-                expected: cols.len(),
-                got,
-            };
-            return Err(err(ln, problem));
-        }
-        for (&col, field) in cols.iter().zip(line.split(',')) {
-            let field = field.trim();
+        for (i, &col) in cols.iter().enumerate() {
             match col {
-                Col::Time => t = number(TIME_COLUMN, field).map_err(|p| err(ln, p))?,
+                Col::Time => t = row.real(i, time_name).map_err(|p| err(ln, p.into()))?,
                 Col::Speed(u) => {
-                    let x = number(u.column(), field).map_err(|p| err(ln, p))?;
+                    let x = row.real(i, u.column()).map_err(|p| err(ln, p.into()))?;
                     if x < 0.0 {
                         let problem = Problem::NegativeSpeed {
                             column: u.column(),
@@ -659,13 +520,9 @@ fn parse_csv(file: &str, name: String, text: &str) -> Result<Cycle, CycleError> 
                     }
                 }
                 Col::Phase => {
+                    let field = row.field(i);
                     if field.is_empty() {
-                        return Err(err(
-                            ln,
-                            Problem::Missing {
-                                column: PHASE_COLUMN,
-                            },
-                        ));
+                        return Err(err(ln, missing(PHASE_COLUMN)));
                     }
                     label = Some(field.to_string());
                 }
@@ -698,7 +555,7 @@ fn parse_csv(file: &str, name: String, text: &str) -> Result<Cycle, CycleError> 
     }
     match time_s.len() {
         0 => return Err(err(header_line, Problem::NoData)),
-        1 => return Err(err(last_line, Problem::TooFewSamples)),
+        1 => return Err(err(table.last_line(), Problem::TooFewSamples)),
         _ => {}
     }
     normalise_zero(&mut speed_mps);
@@ -709,24 +566,6 @@ fn parse_csv(file: &str, name: String, text: &str) -> Result<Cycle, CycleError> 
         phase,
         source_unit: unit,
     })
-}
-
-/// A finite number, or why not.
-fn number(column: &'static str, field: &str) -> Result<f64, Problem> {
-    if field.is_empty() {
-        return Err(Problem::Missing { column });
-    }
-    match field.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        Ok(_) => Err(Problem::NotFinite {
-            column,
-            value: field.to_string(),
-        }),
-        Err(_) => Err(Problem::NotANumber {
-            column,
-            value: field.to_string(),
-        }),
-    }
 }
 
 /// Statistics of a cycle's linear interpolant.

@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use drive_cycles::{Cycle, CycleError, Problem, SpeedUnit};
+use drive_cycles::{Cycle, CycleError, Problem, SpeedUnit, TableProblem};
 
 fn manifest(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -291,10 +291,7 @@ fn non_numeric_speed_names_file_line_and_value() {
     assert_eq!(msg, "cycles/x.csv:3: speed_kmh is \"abc\", not a number");
     assert!(matches!(
         p,
-        Problem::NotANumber {
-            column: "speed_kmh",
-            ..
-        }
+        Problem::Table(TableProblem::NotANumber { column, .. }) if column == "speed_kmh"
     ));
 }
 
@@ -309,10 +306,7 @@ fn non_numeric_and_non_finite_time() {
     );
     assert!(matches!(
         p,
-        Problem::NotFinite {
-            column: "time_s",
-            ..
-        }
+        Problem::Table(TableProblem::NotFinite { column, .. }) if column == "time_s"
     ));
     let (msg, _) = refuse("time_s,speed_mps\n0,0\n1,NaN\n");
     assert_eq!(
@@ -327,9 +321,9 @@ fn missing_values() {
     assert_eq!(msg, "cycles/x.csv:3: speed_kmh is missing (empty field)");
     assert_eq!(
         p,
-        Problem::Missing {
-            column: "speed_kmh"
-        }
+        Problem::Table(TableProblem::Missing {
+            column: "speed_kmh".into()
+        })
     );
     let (msg, _) = refuse("time_s,speed_kmh\n0,0\n ,1\n");
     assert_eq!(msg, "cycles/x.csv:3: time_s is missing (empty field)");
@@ -380,10 +374,10 @@ fn ragged_rows() {
     );
     assert_eq!(
         p,
-        Problem::Ragged {
+        Problem::Table(TableProblem::Ragged {
             expected: 3,
             got: 2
-        }
+        })
     );
     let (msg, _) = refuse("time_s,speed_kmh\n0,0\n1,1,\n");
     assert_eq!(
@@ -400,15 +394,18 @@ fn unknown_columns_say_what_exists_and_what_is_accepted() {
     let (msg, p) = refuse("time_s,speed_kph\n0,0\n1,1\n");
     assert_eq!(
         msg,
-        "cycles/x.csv:1: unknown column \"speed_kph\" (columns found: time_s, speed_kph; \
-         accepted: time_s, speed_kmh, speed_mps, speed_mph, phase)"
+        "cycles/x.csv:1: unknown column \"speed_kph\" (did you mean \"speed_kmh\"?) (columns \
+         found: time_s, speed_kph; accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase)"
     );
-    assert!(matches!(p, Problem::UnknownColumns { .. }));
+    assert!(matches!(
+        p,
+        Problem::Table(TableProblem::UnknownColumns { .. })
+    ));
     let (msg, _) = refuse("t,v,phase\n0,0,a\n");
     assert_eq!(
         msg,
         "cycles/x.csv:1: unknown columns \"t\", \"v\" (columns found: t, v, phase; \
-         accepted: time_s, speed_kmh, speed_mps, speed_mph, phase)"
+         accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase)"
     );
 }
 
@@ -417,8 +414,7 @@ fn missing_columns() {
     let (msg, _) = refuse("speed_kmh,phase\n0,a\n1,a\n");
     assert_eq!(
         msg,
-        "cycles/x.csv:1: no time_s column (columns found: speed_kmh, phase; \
-         accepted: time_s, speed_kmh, speed_mps, speed_mph, phase)"
+        "cycles/x.csv:1: no time column: expected time or time_s (columns found: speed_kmh, phase)"
     );
     let (msg, p) = refuse("time_s,phase\n0,a\n1,a\n");
     assert_eq!(
@@ -432,6 +428,26 @@ fn missing_columns() {
         msg,
         "cycles/x.csv:1: column \"time_s\" appears more than once"
     );
+    // Two names for the time column are one column twice.
+    let (msg, _) = refuse("time,speed_kmh,time_s\n0,0,0\n");
+    assert_eq!(
+        msg,
+        "cycles/x.csv:1: column \"time_s\" appears more than once"
+    );
+}
+
+#[test]
+fn time_may_be_named_time_and_fields_may_be_quoted() {
+    let a =
+        Cycle::from_csv_str("a", "time,speed_kmh,phase\n0,0,\"low, urban\"\n1,3.6,low\n").unwrap();
+    let b = Cycle::from_csv_str("a", "time_s,speed_mps\n0,0\n1,1\n").unwrap();
+    assert_eq!(a.time_s(), b.time_s());
+    assert_eq!(a.speed_mps(), b.speed_mps());
+    assert_eq!(a.phase().unwrap()[0], "low, urban");
+    let (msg, _) = refuse("time,speed_kmh\n0,0\n1,x\n");
+    assert_eq!(msg, "cycles/x.csv:3: speed_kmh is \"x\", not a number");
+    let (msg, _) = refuse("time,speed_kmh\n0,0\nnope,1\n");
+    assert_eq!(msg, "cycles/x.csv:3: time is \"nope\", not a number");
 }
 
 #[test]
@@ -442,7 +458,7 @@ fn empty_files_and_too_few_rows() {
             msg,
             "cycles/x.csv:1: the file is empty; expected a header line such as `time_s,speed_kmh`"
         );
-        assert_eq!(p, Problem::Empty);
+        assert_eq!(p, Problem::Table(TableProblem::Empty));
     }
     let (msg, _) = refuse("time_s,speed_kmh\n");
     assert_eq!(
@@ -460,7 +476,7 @@ fn empty_files_and_too_few_rows() {
 fn blank_line_between_rows() {
     let (msg, p) = refuse("time_s,speed_kmh\n0,0\n\n1,0\n");
     assert_eq!(msg, "cycles/x.csv:3: blank line between data rows");
-    assert_eq!(p, Problem::BlankLine);
+    assert_eq!(p, Problem::Table(TableProblem::BlankLine));
 }
 
 #[test]
