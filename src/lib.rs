@@ -30,15 +30,50 @@ pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelD
 /// The VehicleBody FMU.
 pub struct VehicleBody;
 
-fn params(r: &[f64]) -> Params {
-    Params {
-        m: r[real::M],
-        g: r[real::G],
-        cr: r[real::CR],
-        rho_a: r[real::RHO_A],
-        a_f: r[real::A_F],
-        c_d: r[real::C_D],
+/// The Real slots of [`Params::NAMES`], found by name in the generated table at compile time: the
+/// physics' name table is the one mapping from a parameter's name to its field, and the hot path
+/// still reads constant slots.
+const PARAM_SLOTS: [usize; 6] = {
+    let mut slots = [0; 6];
+    let mut k = 0;
+    while k < slots.len() {
+        slots[k] = real_slot(Params::NAMES[k]);
+        k += 1;
     }
+    slots
+};
+
+/// The slot of the Real variable `name`; a compile error if the XML has none.
+const fn real_slot(name: &str) -> usize {
+    let vars = MODEL_INFO.variables;
+    let mut i = 0;
+    while i < vars.len() {
+        if matches!(vars[i].ty, VariableType::Real) && same(vars[i].name, name) {
+            return vars[i].slot;
+        }
+        i += 1;
+    }
+    panic!("a parameter of Params::NAMES is not a Real variable of the model description");
+}
+
+/// `a == b` in a const context.
+const fn same(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+fn params(r: &[f64]) -> Params {
+    Params::from_array(PARAM_SLOTS.map(|slot| r[slot]))
 }
 
 /// The value arrays have the table's sizes (the glue makes them so). Said once up front, it lets
@@ -293,16 +328,25 @@ mod tests {
     #[test]
     fn xml_start_values_are_the_physics_defaults() {
         let p = Params::default();
-        for (name, value) in [
-            ("m", p.m),
-            ("g", p.g),
-            ("Cr", p.cr),
-            ("rho_a", p.rho_a),
-            ("A_f", p.a_f),
-            ("C_d", p.c_d),
-        ] {
+        for (name, value) in Params::NAMES.into_iter().zip(p.to_array()) {
             assert_eq!(real_start(name), Some(value), "start value of {name}");
         }
+        // The slots the binding reads are those of the parameters' names.
+        let mut r: Vec<f64> = (0..MODEL_INFO.n_real).map(|k| k as f64).collect();
+        assert_eq!(params(&r).to_array(), PARAM_SLOTS.map(|s| s as f64));
+        r[real::CR] = 0.5;
+        assert_eq!(params(&r).cr, 0.5);
+        assert_eq!(
+            PARAM_SLOTS,
+            [
+                real::M,
+                real::G,
+                real::CR,
+                real::RHO_A,
+                real::A_F,
+                real::C_D
+            ]
+        );
     }
 
     #[test]

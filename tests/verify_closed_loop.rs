@@ -164,8 +164,9 @@ fn a_bad_set_gets_a_clear_error() {
     };
     assert_eq!(
         err("Crr", "0.01"),
-        "--set: the FMU has no variable named \"Crr\""
+        "--set Crr: the FMU has no variable named \"Crr\"; did you mean \"Cr\"?"
     );
+    assert!(err("cr", "0.01").ends_with("did you mean \"Cr\"?"));
     assert!(err("Cr", "abc").contains("\"abc\" is not a valid Real value for Cr"));
     let e = err("m", "-5");
     assert!(e.contains("the FMU refused") && e.contains("m"), "{e}");

@@ -27,7 +27,8 @@ pub enum LoadError {
         path: PathBuf,
         source: zip::result::ZipError,
     },
-    #[error("the FMU has no modelDescription.xml at {0}")]
+    /// The FMU (archive or directory, as given) has no `modelDescription.xml` at its top level.
+    #[error("{0} is not an FMU: it has no modelDescription.xml at its top level")]
     MissingModelDescription(PathBuf),
     #[error("modelDescription.xml is not valid UTF-8")]
     NotUtf8,
@@ -40,18 +41,47 @@ pub enum LoadError {
         os: &'static str,
         arch: &'static str,
     },
-    #[error("the FMU has no binary for this platform: {0} does not exist")]
-    MissingBinary(PathBuf),
+    #[error(
+        "the FMU has no binary for this platform: {} is missing (binaries it has: {})",
+        .expected.display(),
+        if .found.is_empty() { "none".to_owned() } else { .found.join(", ") }
+    )]
+    MissingBinary {
+        /// The library this platform needs, relative to the FMU's root.
+        expected: PathBuf,
+        /// The platform folders under `binaries/`.
+        found: Vec<String>,
+    },
     #[error("cannot load the shared library {path}: {source}")]
     Library {
         path: PathBuf,
         source: libloading::Error,
     },
-    #[error("the shared library {path} lacks the FMI 2.0 function(s) {}", .symbols.join(", "))]
+    /// Functions that every FMU must export, or that a capability flag of the model description
+    /// promises ([`Fmi2Functions::requirement`](crate::Fmi2Functions::requirement)).
+    #[error(
+        "the shared library {path} lacks the FMI 2.0 function(s) {}",
+        required_by(.symbols, .flags)
+    )]
     MissingSymbols {
         path: PathBuf,
         symbols: Vec<&'static str>,
+        /// Per symbol: the capability flag that requires it, `None` if every FMU must export it.
+        flags: Vec<Option<&'static str>>,
     },
+}
+
+/// Each missing function with what requires it.
+fn required_by(symbols: &[&'static str], flags: &[Option<&'static str>]) -> String {
+    symbols
+        .iter()
+        .zip(flags)
+        .map(|(s, flag)| match flag {
+            Some(flag) => format!("{s} (which {flag}=\"true\" in modelDescription.xml requires)"),
+            None => format!("{s} (which every Co-Simulation FMU must export)"),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// An FMI function returned `fmi2Discard`, `fmi2Error`, `fmi2Fatal` or (where not expected)
@@ -94,7 +124,16 @@ pub enum Error {
     Load(#[from] LoadError),
     #[error(transparent)]
     Fmi(#[from] FmiError),
-    #[error("fmi2Instantiate returned NULL for instance \"{instance_name}\"{}", LogLines(.log))]
+    #[error(
+        "fmi2Instantiate returned NULL for instance \"{instance_name}\"{}",
+        if .log.is_empty() {
+            " and logged nothing (a guid in modelDescription.xml that differs from the binary's \
+             is a common cause)"
+                .to_owned()
+        } else {
+            LogLines(.log).to_string()
+        }
+    )]
     InstantiateFailed {
         instance_name: String,
         log: Vec<LogMessage>,
@@ -126,6 +165,13 @@ pub enum Error {
     },
     #[error("the FMU state belongs to another instance")]
     ForeignState,
+    /// An optional function that the FMU's library does not export (allowed when no capability
+    /// flag of its model description promises it).
+    #[error(
+        "{function} is not provided by this FMU (its library does not export it, and no \
+         capability flag in its model description promises it)"
+    )]
+    NotProvided { function: &'static str },
 }
 
 impl Error {

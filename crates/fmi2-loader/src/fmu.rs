@@ -4,11 +4,12 @@
 use std::ffi::{CStr, c_char};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use super::error::{Error, LoadError};
 use super::functions::Fmi2Functions;
 use super::instance::Instance;
+use super::library::Library;
 use fmi2_schema::ModelDescription;
 
 /// The FMI 2.0 platform folder under `binaries/` for the platform this crate is built for, or
@@ -39,37 +40,6 @@ pub fn library_file_name(model_identifier: &str) -> String {
         "so"
     };
     format!("{model_identifier}.{ext}")
-}
-
-/// The loaded library, shared (`Arc`) by the [`Fmu`] and all its instances so it outlives
-/// every instance: fields drop in order, so the library is unloaded before the extracted
-/// directory is removed (Windows cannot delete a loaded DLL).
-pub(crate) struct Library {
-    pub(crate) functions: Fmi2Functions,
-    /// Set once any call returned `fmi2Fatal`: the standard then forbids every further call
-    /// into any instance of the FMU, even `fmi2FreeInstance`; the library is then never
-    /// unloaded (instances are leaked and may still reference its code).
-    pub(crate) fatal: AtomicBool,
-    /// Live instances, for `canBeInstantiatedOnlyOncePerProcess`.
-    pub(crate) live_instances: AtomicUsize,
-    lib: Option<libloading::Library>,
-    _dir: Option<tempfile::TempDir>,
-}
-
-impl Drop for Library {
-    fn drop(&mut self) {
-        if self.fatal.load(Ordering::SeqCst) {
-            if let Some(lib) = self.lib.take() {
-                std::mem::forget(lib);
-            }
-        }
-    }
-}
-
-impl Library {
-    pub(crate) fn is_fatal(&self) -> bool {
-        self.fatal.load(Ordering::SeqCst)
-    }
 }
 
 /// An opened FMU: its model description and loaded binary.
@@ -123,7 +93,7 @@ impl Fmu {
                 source,
             })?;
         let root = dir.path().to_owned();
-        Fmu::load(root, Some(dir))
+        Fmu::load(path, root, Some(dir))
     }
 
     /// Opens an already extracted FMU directory (not removed on drop).
@@ -133,15 +103,21 @@ impl Fmu {
             path: dir.to_owned(),
             source,
         })?;
-        Fmu::load(root, None)
+        Fmu::load(dir, root, None)
     }
 
-    fn load(root: PathBuf, tempdir: Option<tempfile::TempDir>) -> Result<Fmu, LoadError> {
+    /// Loads the FMU extracted at `root`; `origin` (the archive or directory given) names it in
+    /// errors.
+    fn load(
+        origin: &Path,
+        root: PathBuf,
+        tempdir: Option<tempfile::TempDir>,
+    ) -> Result<Fmu, LoadError> {
         let md_path = root.join("modelDescription.xml");
         let bytes = match std::fs::read(&md_path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(LoadError::MissingModelDescription(md_path));
+                return Err(LoadError::MissingModelDescription(origin.to_owned()));
             }
             Err(source) => {
                 return Err(LoadError::Io {
@@ -152,6 +128,10 @@ impl Fmu {
         };
         let text = String::from_utf8(bytes).map_err(|_| LoadError::NotUtf8)?;
         let md = ModelDescription::from_xml(text.trim_start_matches('\u{feff}'))?;
+        let cs = md
+            .co_simulation
+            .as_ref()
+            .ok_or(LoadError::NotCoSimulation)?;
         let identifier = md
             .co_simulation_identifier()
             .ok_or(LoadError::NotCoSimulation)?;
@@ -159,12 +139,22 @@ impl Fmu {
             os: std::env::consts::OS,
             arch: std::env::consts::ARCH,
         })?;
-        let binary = root
-            .join("binaries")
+        let relative = Path::new("binaries")
             .join(folder)
             .join(library_file_name(identifier));
+        let binary = root.join(&relative);
         if !binary.is_file() {
-            return Err(LoadError::MissingBinary(binary));
+            let mut found: Vec<String> = std::fs::read_dir(root.join("binaries"))
+                .into_iter()
+                .flatten()
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect();
+            found.sort();
+            return Err(LoadError::MissingBinary {
+                expected: relative,
+                found,
+            });
         }
         // SAFETY: loading runs the library's initialisers: trusting the FMU's native code is
         // inherent in importing an FMU (see the type's documentation).
@@ -173,10 +163,11 @@ impl Fmu {
             source,
         })?;
         // SAFETY: an FMI 2.0 binary exports these names with the standard's signatures.
-        let functions = unsafe { Fmi2Functions::resolve(&lib, &binary) }?;
+        let (functions, absent) = unsafe { Fmi2Functions::resolve(&lib, &binary, cs) }?;
         Ok(Fmu {
             lib: Arc::new(Library {
                 functions,
+                absent,
                 fatal: AtomicBool::new(false),
                 live_instances: AtomicUsize::new(0),
                 lib: Some(lib),
@@ -207,6 +198,13 @@ impl Fmu {
         file_uri(&self.root.join("resources"))
     }
 
+    /// Whether the FMU's library exports `function` (e.g. `"fmi2GetFMUstate"`). The functions
+    /// every FMU needs and those its capability flags promise always are (else it would not have
+    /// loaded); another one that is absent gives [`Error::NotProvided`] when called.
+    pub fn provides(&self, function: &str) -> bool {
+        self.lib.provides(function)
+    }
+
     /// The resolved FMI functions, for conformance tests that call any function in any state
     /// with raw arguments. The reference borrows the `Fmu`, which keeps the library loaded;
     /// a copied-out pointer must not be called after the `Fmu` and its instances are dropped.
@@ -228,7 +226,7 @@ impl Fmu {
 
     /// A Co-Simulation instance, not visible (batch mode).
     pub fn instantiate(&self, instance_name: &str, logging_on: bool) -> Result<Instance, Error> {
-        Instance::new(self, instance_name, false, logging_on)
+        self.instantiate_with(instance_name, false, logging_on)
     }
 
     /// A Co-Simulation instance with the `visible` flag.
@@ -238,7 +236,14 @@ impl Fmu {
         visible: bool,
         logging_on: bool,
     ) -> Result<Instance, Error> {
-        Instance::new(self, instance_name, visible, logging_on)
+        Instance::new(
+            self.lib.clone(),
+            self.md.clone(),
+            &self.resource_uri(),
+            instance_name,
+            visible,
+            logging_on,
+        )
     }
 }
 

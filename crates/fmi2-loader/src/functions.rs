@@ -1,14 +1,26 @@
 //! The 34 FMI 2.0 Co-Simulation functions of a loaded shared library, resolved once at load
-//! time to the function-pointer types of [`crate::fmi2::types`].
+//! time to the function-pointer types of `fmi2-sys`.
+//!
+//! # What is required
+//! The loader is as liberal as FMI Library: a function is **required** at load only if every
+//! Co-Simulation FMU needs it (instantiate, set up, step, get and set values, ...) or if a
+//! capability flag of `<CoSimulation>` says the FMU has it (`canGetAndSetFMUstate="true"` requires
+//! `fmi2GetFMUstate`, `fmi2SetFMUstate` and `fmi2FreeFMUstate`; see [`Fmi2Functions::requirement`]).
+//! A missing required function refuses the FMU at load ([`LoadError::MissingSymbols`]), naming
+//! the function and the flag. Any other function may be missing (FMI Library's `BouncingBall2`
+//! exports none of the state functions): the safe API then answers
+//! [`Error::NotProvided`](crate::Error::NotProvided) when it is called, and the raw table holds
+//! a placeholder that returns `fmi2Error` and touches no argument.
 
 use std::path::Path;
 
+use fmi2_schema::CoSimulation;
 use fmi2_sys::*;
 
 use super::error::LoadError;
 
 macro_rules! fmi2_functions {
-    ($($name:ident: $ty:ty,)*) => {
+    ($($name:ident: $ty:ty $(= $flag:literal ($($arg:ty),*))?,)*) => {
         /// The resolved entry points, one field per FMI function, named as in C.
         ///
         /// The pointers are valid only while the library they came from is loaded: use them
@@ -16,7 +28,9 @@ macro_rules! fmi2_functions {
         /// [`Instance::with_raw`](super::Instance::with_raw), which tie them to a live
         /// library. Calling any of them is `unsafe`: the caller must satisfy the FMI 2.0
         /// contract (valid component, array lengths, state machine) or accept whatever the
-        /// FMU does with invalid arguments.
+        /// FMU does with invalid arguments. A function the FMU does not export (and need not:
+        /// see the [module documentation](self)) is a placeholder that returns `fmi2Error`;
+        /// [`Fmu::provides`](super::Fmu::provides) tells which.
         #[allow(non_snake_case)]
         #[derive(Clone, Copy, Debug)]
         pub struct Fmi2Functions {
@@ -27,35 +41,86 @@ macro_rules! fmi2_functions {
             /// The C names in field order (the order of [`FUNCTION_NAMES`]).
             pub const NAMES: &'static [&'static str] = &[$(stringify!($name),)*];
 
-            /// Resolves every function; all missing names are reported together.
+            /// The capability flag of `<CoSimulation>` that makes `function` required, `None`
+            /// for the functions every FMU must export, `Some("")` for those that no flag
+            /// requires (the status functions).
+            pub fn requirement(function: &str) -> Option<&'static str> {
+                match function {
+                    $($(stringify!($name) => Some($flag),)?)*
+                    _ => None,
+                }
+            }
+
+            /// Resolves the functions; all missing required ones are reported together. Also
+            /// returns the names of the optional functions the library does not export.
             ///
             /// # Safety
             /// The library's symbols of these names must have the FMI 2.0 signatures (the
-            /// types of [`crate::fmi2::types`]): this cannot be checked at run time.
+            /// types of `fmi2-sys`): this cannot be checked at run time.
             #[allow(non_snake_case)]
             pub(crate) unsafe fn resolve(
                 lib: &libloading::Library,
                 path: &Path,
-            ) -> Result<Fmi2Functions, LoadError> {
+                cs: &CoSimulation,
+            ) -> Result<(Fmi2Functions, Vec<&'static str>), LoadError> {
                 let mut missing = Vec::new();
+                let mut absent = Vec::new();
                 $(
                     // SAFETY: the symbol's type is the FMI declaration (caller's contract).
                     let $name: Option<$ty> =
                         match unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) } {
                             Ok(sym) => Some(*sym),
                             Err(_) => {
-                                missing.push(stringify!($name));
+                                let name = stringify!($name);
+                                match Fmi2Functions::requirement(name) {
+                                    Some(flag) if !capability(cs, flag) => absent.push(name),
+                                    flag => missing.push((name, flag)),
+                                }
                                 None
                             }
                         };
                 )*
                 if !missing.is_empty() {
-                    return Err(LoadError::MissingSymbols { path: path.to_owned(), symbols: missing });
+                    return Err(LoadError::MissingSymbols {
+                        path: path.to_owned(),
+                        symbols: missing.iter().map(|m| m.0).collect(),
+                        flags: missing.iter().map(|m| m.1).collect(),
+                    });
                 }
-                Ok(Fmi2Functions { $($name: $name.expect("checked above"),)* })
+                let functions = Fmi2Functions {
+                    $($name: fmi2_functions!(@field $name $(, $($arg),*)?),)*
+                };
+                Ok((functions, absent))
             }
         }
     };
+    // A required function: resolved, or the load failed above.
+    (@field $name:ident) => {
+        $name.expect("a missing required function fails the load")
+    };
+    // An optional function: resolved, or a placeholder of its exact type (the coercion to the
+    // field's type checks the signature written here against fmi2-sys).
+    (@field $name:ident, $($arg:ty),*) => {
+        $name.unwrap_or({
+            unsafe extern "C" fn absent($(_: $arg),*) -> fmi2Status {
+                fmi2Status::fmi2Error
+            }
+            absent
+        })
+    };
+}
+
+/// Whether the capability `flag` of [`Fmi2Functions::requirement`] is declared.
+fn capability(cs: &CoSimulation, flag: &str) -> bool {
+    match flag {
+        "canGetAndSetFMUstate" => cs.can_get_and_set_fmu_state,
+        "canSerializeFMUstate" => cs.can_serialize_fmu_state,
+        "providesDirectionalDerivative" => cs.provides_directional_derivative,
+        "canInterpolateInputs" => cs.can_interpolate_inputs,
+        "maxOutputDerivativeOrder" => cs.max_output_derivative_order > 0,
+        "canRunAsynchronuously" => cs.can_run_asynchronuously,
+        _ => false,
+    }
 }
 
 fmi2_functions! {
@@ -77,22 +142,51 @@ fmi2_functions! {
     fmi2SetInteger: fmi2SetIntegerTYPE,
     fmi2SetBoolean: fmi2SetBooleanTYPE,
     fmi2SetString: fmi2SetStringTYPE,
-    fmi2GetFMUstate: fmi2GetFMUstateTYPE,
-    fmi2SetFMUstate: fmi2SetFMUstateTYPE,
-    fmi2FreeFMUstate: fmi2FreeFMUstateTYPE,
-    fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE,
-    fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE,
-    fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE,
-    fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE,
-    fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE,
-    fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE,
+    fmi2GetFMUstate: fmi2GetFMUstateTYPE = "canGetAndSetFMUstate" (fmi2Component, *mut fmi2FMUstate),
+    fmi2SetFMUstate: fmi2SetFMUstateTYPE = "canGetAndSetFMUstate" (fmi2Component, fmi2FMUstate),
+    fmi2FreeFMUstate: fmi2FreeFMUstateTYPE = "canGetAndSetFMUstate" (fmi2Component, *mut fmi2FMUstate),
+    fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE =
+        "canSerializeFMUstate" (fmi2Component, fmi2FMUstate, *mut usize),
+    fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE =
+        "canSerializeFMUstate" (fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize),
+    fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE =
+        "canSerializeFMUstate" (fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate),
+    fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE =
+        "providesDirectionalDerivative" (
+            fmi2Component,
+            *const fmi2ValueReference,
+            usize,
+            *const fmi2ValueReference,
+            usize,
+            *const fmi2Real,
+            *mut fmi2Real
+        ),
+    fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE =
+        "canInterpolateInputs" (
+            fmi2Component,
+            *const fmi2ValueReference,
+            usize,
+            *const fmi2Integer,
+            *const fmi2Real
+        ),
+    fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE =
+        "maxOutputDerivativeOrder" (
+            fmi2Component,
+            *const fmi2ValueReference,
+            usize,
+            *const fmi2Integer,
+            *mut fmi2Real
+        ),
     fmi2DoStep: fmi2DoStepTYPE,
-    fmi2CancelStep: fmi2CancelStepTYPE,
-    fmi2GetStatus: fmi2GetStatusTYPE,
-    fmi2GetRealStatus: fmi2GetRealStatusTYPE,
-    fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE,
-    fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE,
-    fmi2GetStringStatus: fmi2GetStringStatusTYPE,
+    fmi2CancelStep: fmi2CancelStepTYPE = "canRunAsynchronuously" (fmi2Component),
+    fmi2GetStatus: fmi2GetStatusTYPE = "" (fmi2Component, fmi2StatusKind, *mut fmi2Status),
+    fmi2GetRealStatus: fmi2GetRealStatusTYPE = "" (fmi2Component, fmi2StatusKind, *mut fmi2Real),
+    fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE =
+        "" (fmi2Component, fmi2StatusKind, *mut fmi2Integer),
+    fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE =
+        "" (fmi2Component, fmi2StatusKind, *mut fmi2Boolean),
+    fmi2GetStringStatus: fmi2GetStringStatusTYPE =
+        "" (fmi2Component, fmi2StatusKind, *mut fmi2String),
 }
 
 #[cfg(test)]
@@ -102,5 +196,34 @@ mod tests {
     #[test]
     fn fields_are_the_standard_functions_in_order() {
         assert_eq!(Fmi2Functions::NAMES, &FUNCTION_NAMES[..]);
+    }
+
+    #[test]
+    fn requirements() {
+        assert_eq!(Fmi2Functions::requirement("fmi2DoStep"), None);
+        assert_eq!(
+            Fmi2Functions::requirement("fmi2FreeFMUstate"),
+            Some("canGetAndSetFMUstate")
+        );
+        assert_eq!(Fmi2Functions::requirement("fmi2GetRealStatus"), Some(""));
+        let all = CoSimulation {
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: true,
+            can_interpolate_inputs: true,
+            max_output_derivative_order: 1,
+            can_run_asynchronuously: true,
+            ..CoSimulation::default()
+        };
+        for name in Fmi2Functions::NAMES {
+            match Fmi2Functions::requirement(name) {
+                Some("") => assert!(!capability(&all, ""), "{name}"),
+                Some(flag) => {
+                    assert!(capability(&all, flag), "{name}: {flag}");
+                    assert!(!capability(&CoSimulation::default(), flag), "{name}");
+                }
+                None => {}
+            }
+        }
     }
 }

@@ -24,8 +24,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use fmi2_sys::*;
 
 use super::error::{Error, FmiError};
-use super::fmu::{Fmu, Library};
 use super::functions::Fmi2Functions;
+use super::library::Library;
 use super::logger::{CallbackEnvironment, LogMessage};
 use fmi2_schema::{ModelDescription, Value, VariableType};
 
@@ -122,17 +122,10 @@ impl std::fmt::Debug for FmuState {
     }
 }
 
-impl FmuState {
-    /// The raw `fmi2FMUstate`, for conformance tests; owned by this value.
-    pub fn as_raw(&self) -> fmi2FMUstate {
-        self.state
-    }
-}
-
 impl Drop for FmuState {
     fn drop(&mut self) {
         let core = lock(&self.core);
-        if !core.lib.is_fatal() && !self.state.is_null() {
+        if !core.lib.is_fatal() && !self.state.is_null() && core.lib.provides("fmi2FreeFMUstate") {
             // SAFETY: the state was returned by this component's fmi2GetFMUstate or
             // fmi2DeSerializeFMUstate and is freed once; the component is alive (we hold it).
             // A failure cannot be reported from drop; the FMU has logged it.
@@ -152,21 +145,23 @@ fn c_string(s: &str) -> Result<CString, Error> {
 }
 
 impl Instance {
+    /// `fmi2Instantiate` of the library's Co-Simulation interface, with `resource_uri` as the
+    /// resource location.
     pub(crate) fn new(
-        fmu: &Fmu,
+        lib: Arc<Library>,
+        md: Arc<ModelDescription>,
+        resource_uri: &str,
         instance_name: &str,
         visible: bool,
         logging_on: bool,
     ) -> Result<Instance, Error> {
-        let lib = fmu.lib.clone();
         if lib.is_fatal() {
             return Err(Error::FatalEarlier);
         }
         let c_name = c_string(instance_name)?;
-        let guid = c_string(&fmu.md.guid)?;
-        let uri = c_string(&fmu.resource_uri())?;
-        let once = fmu
-            .md
+        let guid = c_string(&md.guid)?;
+        let uri = c_string(resource_uri)?;
+        let once = md
             .co_simulation
             .as_ref()
             .is_some_and(|c| c.can_be_instantiated_only_once_per_process);
@@ -210,7 +205,7 @@ impl Instance {
             core: Arc::new(Mutex::new(core)),
             direct,
             env,
-            md: fmu.md.clone(),
+            md,
             name: instance_name.to_owned(),
         })
     }
@@ -287,12 +282,14 @@ impl Instance {
         })
     }
 
-    /// Calls `f`; `fmi2OK` and `fmi2Warning` are success, anything else an [`FmiError`].
+    /// Calls `f`; `fmi2OK` and `fmi2Warning` are success, anything else an [`FmiError`]. A
+    /// `function` the library does not export is [`Error::NotProvided`], without a call.
     fn call(
         &mut self,
         function: &'static str,
         f: impl FnOnce(&Fmi2Functions, fmi2Component) -> fmi2Status,
     ) -> Result<(), Error> {
+        self.direct.lib.require(function)?;
         let (status, seq) = self.call_raw(f)?;
         match status {
             fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
@@ -672,6 +669,7 @@ impl Instance {
 
     pub fn get_string_status(&mut self, kind: fmi2StatusKind) -> Result<String, Error> {
         let mut p: fmi2String = std::ptr::null();
+        self.direct.lib.require("fmi2GetStringStatus")?;
         let core = lock(&self.core);
         if core.lib.is_fatal() {
             return Err(Error::FatalEarlier);

@@ -18,18 +18,23 @@
 //! - the typed `modelDescription.xml` is `fmi2-schema`'s, re-exported here.
 //! - [`instance`]: the safe API of one instance ([`Instance`], [`FmuState`]).
 //! - [`logger`]: the callbacks given to the FMU; how the variadic logger works and its limits.
-//! - [`functions`]: the 34 resolved entry points, for raw conformance calls.
+//! - [`functions`]: the 34 entry points, resolved at load; which are required and which may be
+//!   missing (they then give [`Error::NotProvided`] when called).
 //! - [`run`]: an fmusim-like simulation run ([`run::run_fmu`]).
+//! - [`assignment`]: `NAME=VALUE`, the one `--set` parser, with "did you mean".
 //!
 //! The C types are those of `fmi2-sys`, shared with the exporter.
 
+pub mod assignment;
 pub mod error;
 pub mod fmu;
 pub mod functions;
 pub mod instance;
+mod library;
 pub mod logger;
 pub mod run;
 
+pub use assignment::{Assignment, SetError};
 pub use error::{Error, FmiError, LoadError};
 pub use fmi2_schema::{
     Causality, Initial, ModelDescription, ModelDescriptionError, ScalarVariable, Value,

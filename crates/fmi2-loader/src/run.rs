@@ -4,22 +4,23 @@
 //! The sequence is the standard's: instantiate; start values of non-inputs (`--set`);
 //! `fmi2SetupExperiment` (tolerance from `DefaultExperiment`); enter initialization mode; start
 //! values of inputs and the input table at the start time; exit initialization mode; record the
-//! outputs; then per communication step: inputs at the step's start time (zero-order hold: the
+//! variables ([`Record`]: the outputs unless asked otherwise); then per communication step: inputs at the step's start time (zero-order hold: the
 //! last row whose time is not after it), `fmi2DoStep`, record. A final step shorter than the
 //! step size is made only if the FMU declares `canHandleVariableCommunicationStepSize`; otherwise
 //! the run ends at the last full step. `fmi2Discard` from `fmi2DoStep` ends the run early at
 //! `fmi2LastSuccessfulTime` (as fmusim does).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use fmi2_sys::{fmi2StatusKind, fmi2ValueReference};
 
+use super::assignment::{Assignment, SetError};
 use super::error::{Error, LoadError};
 use super::fmu::Fmu;
 use super::instance::{Instance, StepOutcome};
 use super::logger::LogMessage;
 use fmi2_schema::{Causality, ModelDescription, ScalarVariable, Value, VariableType};
+use timeseries_csv::{Cell, TIME_COLUMNS, Table, TableError, TableWriter, WRITTEN_TIME_COLUMN};
 
 /// What to run and how.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -31,14 +32,60 @@ pub struct RunOptions {
     pub stop_time: Option<f64>,
     /// Default: `DefaultExperiment.stepSize`, else (stop - start) / 500.
     pub step_size: Option<f64>,
-    /// `(name, value)`, the value parsed as the variable's type (`--set name=value`).
-    pub start_values: Vec<(String, String)>,
-    /// CSV: a first column `time`, then one column per input variable.
+    /// Start values (`--set NAME=VALUE`), each parsed as its variable's type.
+    pub start_values: Vec<Assignment>,
+    /// CSV: a time column (`time` or `time_s`) and one column per input variable.
     pub input_csv: Option<PathBuf>,
-    /// Where to write `time` + every output, one row per communication point.
+    /// Where to write `time` + the recorded variables, one row per communication point.
     pub output_csv: Option<PathBuf>,
+    /// Which variables to record (default: the outputs).
+    pub record: Record,
     /// `loggingOn` of `fmi2Instantiate`; the messages end up in [`RunReport::log`].
     pub logging_on: bool,
+}
+
+/// Which variables a run records at every communication point.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum Record {
+    /// Every variable of causality output, in model-description order (as fmusim does).
+    #[default]
+    Outputs,
+    /// Every variable but the independent one (time is the first column anyway), in
+    /// model-description order: parameters, inputs, locals and outputs alike.
+    All,
+    /// These variables, in this order.
+    Names(Vec<String>),
+}
+
+impl Record {
+    /// `all`, or a comma-separated list of names (as `--record` takes it).
+    pub fn parse(text: &str) -> Record {
+        if text.trim() == "all" {
+            Record::All
+        } else {
+            Record::Names(text.split(',').map(|n| n.trim().to_owned()).collect())
+        }
+    }
+
+    fn variables<'a>(&self, md: &'a ModelDescription) -> Result<Vec<&'a ScalarVariable>, RunError> {
+        Ok(match self {
+            Record::Outputs => md.variables_with_causality(Causality::Output).collect(),
+            Record::All => md
+                .model_variables
+                .iter()
+                .filter(|v| v.causality != Causality::Independent)
+                .collect(),
+            Record::Names(names) => names
+                .iter()
+                .map(|n| {
+                    md.variable(n).ok_or_else(|| RunError::UnknownRecord {
+                        name: n.clone(),
+                        suggestion: crate::assignment::suggest(md, n),
+                    })
+                })
+                .collect::<Result<_, _>>()?,
+        })
+    }
 }
 
 impl RunOptions {
@@ -50,7 +97,7 @@ impl RunOptions {
     }
 }
 
-/// The result of a run: the recorded outputs at every communication point.
+/// The result of a run: the recorded variables at every communication point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunReport {
     pub model_name: String,
@@ -61,8 +108,8 @@ pub struct RunReport {
     pub steps: usize,
     /// `Some(time)` if the FMU discarded a step and the run ended at that time.
     pub terminated_early: Option<f64>,
-    /// The output variables' names, in model-description order (the CSV's columns after time).
-    pub outputs: Vec<String>,
+    /// The recorded variables' names ([`RunOptions::record`]; the CSV's columns after time).
+    pub recorded: Vec<String>,
     pub time: Vec<f64>,
     /// One row per entry of `time`, one value per output.
     pub rows: Vec<Vec<Value>>,
@@ -73,7 +120,7 @@ pub struct RunReport {
 impl RunReport {
     /// The recorded values of one output.
     pub fn series(&self, name: &str) -> Option<Vec<&Value>> {
-        let i = self.outputs.iter().position(|n| n == name)?;
+        let i = self.recorded.iter().position(|n| n == name)?;
         Some(self.rows.iter().map(|r| &r[i]).collect())
     }
 
@@ -90,24 +137,33 @@ pub enum RunError {
     Load(#[from] LoadError),
     #[error(transparent)]
     Fmu(#[from] Error),
-    #[error("the FMU has no variable named \"{0}\"")]
-    UnknownVariable(String),
-    #[error("\"{value}\" is not a valid {expected} value for variable \"{name}\"")]
-    InvalidValue {
+    /// A start value the FMU cannot take.
+    #[error(transparent)]
+    Set(#[from] SetError),
+    /// `--record` of a variable the FMU does not have.
+    #[error(
+        "--record {name}: the FMU has no variable named \"{name}\"{}",
+        .suggestion.as_ref().map_or(String::new(), |s| format!("; did you mean \"{s}\"?"))
+    )]
+    UnknownRecord {
         name: String,
-        value: String,
-        expected: VariableType,
+        suggestion: Option<String>,
     },
     #[error(
-        "input file column \"{column}\" is not an input of the FMU (its causality is {causality:?})"
+        "{file}: column \"{column}\" is not an input of the FMU (its causality is {causality:?})"
     )]
     NotAnInput {
+        file: String,
         column: String,
         causality: Causality,
     },
-    #[error("{path}, line {line}: {message}")]
-    Csv {
-        path: PathBuf,
+    /// The input table could not be read, or its header names no input.
+    #[error(transparent)]
+    Table(#[from] TableError),
+    /// A row of the input table with a value the FMU's variable cannot take.
+    #[error("{file}:{line}: {message}")]
+    InputRow {
+        file: String,
         line: usize,
         message: String,
     },
@@ -149,19 +205,17 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
         .is_some_and(|c| c.can_handle_variable_communication_step_size);
 
     // Parse everything before instantiating, so bad options fail fast and clearly.
-    let mut start_values = Vec::with_capacity(opts.start_values.len());
-    for (name, text) in &opts.start_values {
-        let var = md
-            .variable(name)
-            .ok_or_else(|| RunError::UnknownVariable(name.clone()))?;
-        start_values.push((var, parse_for(var, text, md)?));
-    }
+    let start_values = opts
+        .start_values
+        .iter()
+        .map(|a| a.resolve(md))
+        .collect::<Result<Vec<_>, _>>()?;
     let inputs = match &opts.input_csv {
         Some(path) => Some(InputTable::read(path, md)?),
         None => None,
     };
-    let outputs: Vec<&ScalarVariable> = md.variables_with_causality(Causality::Output).collect();
-    let recorder = Recorder::new(&outputs);
+    let recorded = opts.record.variables(md)?;
+    let recorder = Recorder::new(&recorded);
 
     let mut inst = fmu.instantiate(&md.model_name, opts.logging_on)?;
     for (var, value) in start_values
@@ -192,7 +246,7 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
         step_size: step,
         steps: 0,
         terminated_early: None,
-        outputs: outputs.iter().map(|v| v.name.clone()).collect(),
+        recorded: recorded.iter().map(|v| v.name.clone()).collect(),
         time: Vec::new(),
         rows: Vec::new(),
         log: Vec::new(),
@@ -250,16 +304,7 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
     Ok(report)
 }
 
-fn parse_for(var: &ScalarVariable, text: &str, md: &ModelDescription) -> Result<Value, RunError> {
-    var.parse_value(text, md)
-        .ok_or_else(|| RunError::InvalidValue {
-            name: var.name.clone(),
-            value: text.to_owned(),
-            expected: var.variable_type(),
-        })
-}
-
-/// Reads the outputs in one get call per type.
+/// Reads the recorded variables in one get call per type.
 struct Recorder {
     /// Per access type: (value references, positions in the row).
     groups: Vec<(VariableType, Vec<fmi2ValueReference>, Vec<usize>)>,
@@ -322,72 +367,64 @@ struct InputTable {
 
 impl InputTable {
     fn read(path: &Path, md: &ModelDescription) -> Result<InputTable, RunError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RunError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        let csv_err = |line: usize, message: String| RunError::Csv {
-            path: path.to_owned(),
+        let table = Table::read(path)?;
+        let parse_error = |e: timeseries_csv::ParseError| RunError::Table(e.into());
+        let time_col = table.time_column().map_err(parse_error)?;
+        // A variable that is not an input gets the precise reason; anything else unknown gets
+        // the list of accepted names.
+        for (i, name) in table.header().iter().enumerate() {
+            match md.variable(name) {
+                Some(var) if i != time_col && var.causality != Causality::Input => {
+                    return Err(RunError::NotAnInput {
+                        file: table.file().to_owned(),
+                        column: name.clone(),
+                        causality: var.causality,
+                    });
+                }
+                _ => {}
+            }
+        }
+        let accepted: Vec<&str> = TIME_COLUMNS
+            .into_iter()
+            .chain(
+                md.variables_with_causality(Causality::Input)
+                    .map(|v| v.name.as_str()),
+            )
+            .collect();
+        table.check_columns(&accepted).map_err(parse_error)?;
+        let time_name = table.header()[time_col].clone();
+        let columns: Vec<(usize, &ScalarVariable)> = table
+            .header()
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != time_col)
+            .map(|(i, name)| (i, md.variable(name).expect("checked: an input")))
+            .collect();
+        let row_error = |line: usize, message: String| RunError::InputRow {
+            file: table.file().to_owned(),
             line,
             message,
         };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (header_line, header) = lines
-            .next()
-            .ok_or_else(|| csv_err(1, "the file is empty".into()))?;
-        let header = split_csv(header).map_err(|m| csv_err(header_line, m))?;
-        if header.first().map(String::as_str) != Some("time") {
-            return Err(csv_err(
-                header_line,
-                "the first column must be \"time\"".into(),
-            ));
-        }
-        let mut vars = Vec::new();
-        for name in &header[1..] {
-            let var = md
-                .variable(name)
-                .ok_or_else(|| RunError::UnknownVariable(name.clone()))?;
-            if var.causality != Causality::Input {
-                return Err(RunError::NotAnInput {
-                    column: name.clone(),
-                    causality: var.causality,
-                });
-            }
-            if vars.iter().any(|v: &&ScalarVariable| v.name == var.name) {
-                return Err(csv_err(
-                    header_line,
-                    format!("column \"{name}\" appears twice"),
-                ));
-            }
-            vars.push(var);
-        }
         let mut rows: Vec<(f64, Vec<Value>)> = Vec::new();
-        for (line, l) in lines {
-            let fields = split_csv(l).map_err(|m| csv_err(line, m))?;
-            if fields.len() != header.len() {
-                return Err(csv_err(
-                    line,
-                    format!("{} fields, the header has {}", fields.len(), header.len()),
-                ));
+        for row in table.rows() {
+            let row = row.map_err(parse_error)?;
+            let line = row.line();
+            let time = row
+                .real(time_col, &time_name)
+                .map_err(|p| parse_error(table.error(line, p)))?;
+            if let Some((previous, _)) = rows.last() {
+                if time < *previous {
+                    return Err(row_error(
+                        line,
+                        format!("{time_name} {time} is before the previous row's {previous}"),
+                    ));
+                }
             }
-            let time: f64 = fields[0]
-                .trim()
-                .parse()
-                .map_err(|_| csv_err(line, format!("time \"{}\" is not a number", fields[0])))?;
-            if rows.last().is_some_and(|(t, _)| time < *t) || !time.is_finite() {
-                return Err(csv_err(
-                    line,
-                    format!("time {time} is before the previous row's"),
-                ));
-            }
-            let mut values = Vec::with_capacity(vars.len());
-            for (var, text) in vars.iter().zip(&fields[1..]) {
+            let mut values = Vec::with_capacity(columns.len());
+            for &(i, var) in &columns {
+                let text = row.field(i);
                 let value = var.parse_value(text, md).ok_or_else(|| {
-                    csv_err(
+                    row_error(
                         line,
                         format!(
                             "\"{text}\" is not a valid {} value for \"{}\"",
@@ -401,7 +438,7 @@ impl InputTable {
             rows.push((time, values));
         }
         Ok(InputTable {
-            columns: header[1..].to_vec(),
+            columns: columns.iter().map(|(_, v)| v.name.clone()).collect(),
             rows,
         })
     }
@@ -428,118 +465,47 @@ impl InputTable {
     }
 }
 
-/// Splits one CSV line: comma-separated, fields optionally in double quotes with `""` for a
-/// quote; unquoted fields are trimmed. (No newlines inside quoted fields.)
-fn split_csv(line: &str) -> Result<Vec<String>, String> {
-    let mut fields = Vec::new();
-    let mut chars = line.chars().peekable();
-    loop {
-        while chars.peek().is_some_and(|c| *c == ' ' || *c == '\t') {
-            chars.next();
-        }
-        let mut field = String::new();
-        if chars.peek() == Some(&'"') {
-            chars.next();
-            loop {
-                match chars.next() {
-                    None => return Err("unterminated quoted field".into()),
-                    Some('"') if chars.peek() == Some(&'"') => {
-                        chars.next();
-                        field.push('"');
-                    }
-                    Some('"') => break,
-                    Some(c) => field.push(c),
-                }
-            }
-            while chars.peek().is_some_and(|c| *c == ' ' || *c == '\t') {
-                chars.next();
-            }
-            match chars.next() {
-                None => {
-                    fields.push(field);
-                    return Ok(fields);
-                }
-                Some(',') => fields.push(field),
-                Some(c) => return Err(format!("unexpected '{c}' after a quoted field")),
-            }
-        } else {
-            loop {
-                match chars.next() {
-                    None => {
-                        fields.push(field.trim().to_owned());
-                        return Ok(fields);
-                    }
-                    Some(',') => break,
-                    Some(c) => field.push(c),
-                }
-            }
-            fields.push(field.trim().to_owned());
-        }
-    }
-}
-
-fn csv_quote(s: &str) -> String {
-    format!("\"{}\"", s.replace('"', "\"\""))
-}
-
-fn csv_name(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
-        csv_quote(s)
-    } else {
-        s.to_owned()
-    }
-}
-
-/// Writes `time` + outputs: Reals in shortest round-trip form, Booleans as 1/0, Strings quoted.
 impl RunReport {
-    /// `time` and every output as CSV, one row per communication point; Reals in the shortest
-    /// form that reads back bit-exactly, Booleans as 0/1.
-    pub fn to_csv(&self) -> String {
-        let mut out = String::from("time");
-        for name in &self.outputs {
-            out.push(',');
-            out.push_str(&csv_name(name));
-        }
-        out.push('\n');
+    /// Writes the time and every recorded variable as CSV, one row per communication point:
+    /// Reals in the shortest form that reads back bit-exactly, Booleans as 1/0.
+    pub fn write_csv<W: std::io::Write>(&self, w: W) -> std::io::Result<W> {
+        let mut out = TableWriter::new(w);
+        let mut header = vec![WRITTEN_TIME_COLUMN];
+        header.extend(self.recorded.iter().map(String::as_str));
+        out.header(&header)?;
+        let mut cells = Vec::with_capacity(header.len());
         for (t, row) in self.time.iter().zip(&self.rows) {
-            let _ = write!(out, "{t:?}");
-            for v in row {
-                out.push(',');
-                match v {
-                    Value::Real(x) => {
-                        let _ = write!(out, "{x:?}");
-                    }
-                    Value::Integer(i) => {
-                        let _ = write!(out, "{i}");
-                    }
-                    Value::Boolean(b) => out.push(if *b { '1' } else { '0' }),
-                    Value::String(s) => out.push_str(&csv_quote(s)),
-                }
-            }
-            out.push('\n');
+            cells.clear();
+            cells.push(Cell::Real(*t));
+            cells.extend(row.iter().map(|v| match v {
+                Value::Real(x) => Cell::Real(*x),
+                Value::Integer(i) => Cell::Integer(i64::from(*i)),
+                Value::Boolean(b) => Cell::Boolean(*b),
+                Value::String(s) => Cell::Text(s),
+            }));
+            out.row(&cells)?;
         }
-        out
+        out.finish()
+    }
+
+    /// [`RunReport::write_csv`] into a string.
+    pub fn to_csv(&self) -> String {
+        let bytes = self
+            .write_csv(Vec::new())
+            .expect("writing into memory cannot fail");
+        String::from_utf8(bytes).expect("the table is UTF-8")
     }
 }
 
 fn write_csv(path: &Path, report: &RunReport) -> Result<(), RunError> {
-    std::fs::write(path, report.to_csv()).map_err(|source| RunError::Io {
+    let io = |source| RunError::Io {
         path: path.to_owned(),
         source,
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn splits_csv() {
-        assert_eq!(
-            split_csv("time, u ,\"a,\"\"b\"\"\"").unwrap(),
-            ["time", "u", "a,\"b\""]
-        );
-        assert_eq!(split_csv("1,,2").unwrap(), ["1", "", "2"]);
-        assert!(split_csv("\"open").is_err());
-    }
+    };
+    let file = std::fs::File::create(path).map_err(io)?;
+    report
+        .write_csv(std::io::BufWriter::new(file))
+        .and_then(|w| w.into_inner().map_err(|e| e.into_error()))
+        .map(drop)
+        .map_err(io)
 }

@@ -13,11 +13,12 @@ use std::sync::OnceLock;
 
 use fmi2_loader::run::{RunError, RunOptions, run_fmu};
 use fmi2_loader::{
-    CallbackEnvironment, Causality, Error, Fmu, Initial, LoadError, ModelDescriptionError,
-    StepOutcome, Value, Variability, VariableType,
+    Assignment, CallbackEnvironment, Causality, Error, Fmu, Initial, LoadError,
+    ModelDescriptionError, SetError, StepOutcome, Value, Variability, VariableType,
 };
 use fmi2_schema::{DependencyKind, SimpleTypeKind};
 use fmi2_sys::{fmi2Status, fmi2StatusKind, fmi2Type};
+use timeseries_csv::{ParseError, Problem, TableError};
 
 const FIXTURE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -62,9 +63,46 @@ fn library() -> &'static Path {
     LIB.get_or_init(|| build_library("full", &[]))
 }
 
-fn library_without_cancel_step() -> &'static Path {
+/// The library with only the functions every Co-Simulation FMU needs (19 of the 34).
+fn library_required_only() -> &'static Path {
     static LIB: OnceLock<PathBuf> = OnceLock::new();
-    LIB.get_or_init(|| build_library("no_cancel_step", &["-DOMIT_CANCEL_STEP"]))
+    LIB.get_or_init(|| build_library("required_only", &["-DREQUIRED_ONLY"]))
+}
+
+/// As [`library_required_only`], and without `fmi2Reset`, which every FMU must export.
+fn library_without_reset() -> &'static Path {
+    static LIB: OnceLock<PathBuf> = OnceLock::new();
+    LIB.get_or_init(|| build_library("no_reset", &["-DREQUIRED_ONLY", "-DOMIT_RESET"]))
+}
+
+/// The fixture's model description with the capability flags of an FMU that has no FMU state
+/// functions (FMI Library's BouncingBall2 declares the same).
+fn model_description_without_state() -> String {
+    model_description_xml()
+        .replace(
+            "canGetAndSetFMUstate=\"true\"",
+            "canGetAndSetFMUstate=\"false\"",
+        )
+        .replace(
+            "canSerializeFMUstate=\"true\"",
+            "canSerializeFMUstate=\"false\"",
+        )
+}
+
+/// The symbols a shared library exports, by `nm -D` (binutils, next to the C compiler).
+fn exported_fmi2_functions(lib: &Path) -> Vec<String> {
+    let out = Command::new("nm")
+        .args(["-D", "--defined-only"])
+        .arg(lib)
+        .output()
+        .expect("run nm");
+    assert!(out.status.success());
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().last())
+        .filter(|s| s.starts_with("fmi2"))
+        .map(str::to_owned)
+        .collect()
 }
 
 fn model_description_xml() -> String {
@@ -693,22 +731,137 @@ fn raw_access_for_conformance_tests() {
 }
 
 #[test]
-fn missing_symbol_is_named() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = zip_fmu(
-        dir.path(),
-        "NoCancel.fmu",
-        &entries(library_without_cancel_step()),
-    );
-    let err = Fmu::open(&path).unwrap_err();
-    match &err {
-        LoadError::MissingSymbols { symbols, .. } => assert_eq!(symbols, &["fmi2CancelStep"]),
-        e => panic!("{e}"),
+fn an_fmu_with_only_the_required_functions_loads_and_runs() {
+    let lib = library_required_only();
+    let exported = exported_fmi2_functions(lib);
+    assert_eq!(exported.len(), 19, "{exported:?}");
+    assert_eq!(exported_fmi2_functions(library()).len(), 34);
+    // What the library leaves out is what the loader counts as optional.
+    let optional: Vec<&str> = fmi2_loader::Fmi2Functions::NAMES
+        .iter()
+        .copied()
+        .filter(|n| !exported.iter().any(|e| e == n))
+        .collect();
+    for name in &optional {
+        assert!(
+            fmi2_loader::Fmi2Functions::requirement(name).is_some(),
+            "{name} is required"
+        );
     }
+    let dir = tempfile::tempdir().unwrap();
+    let mut e = entries(lib);
+    e[0].1 = model_description_without_state().into_bytes();
+    let path = zip_fmu(dir.path(), "Required.fmu", &e);
+    let fmu = Fmu::open(&path).unwrap();
+    for name in fmi2_loader::Fmi2Functions::NAMES {
+        assert_eq!(fmu.provides(name), !optional.contains(name), "{name}");
+    }
+
+    // It simulates as the full library does.
+    let mut inst = initialized(&fmu, false);
+    for k in 0..4 {
+        assert_eq!(
+            inst.do_step(f64::from(k) * 0.25, 0.25, true).unwrap(),
+            StepOutcome::Completed
+        );
+    }
+    assert_eq!(
+        inst.get_real(&[1, 2]).unwrap(),
+        [0.0, 1.0],
+        "the bounce at t = 1"
+    );
+    inst.reset().unwrap();
+
+    // Each optional function answers "not provided", without calling into the FMU.
+    let not_provided = |e: Error, function: &str| {
+        assert!(
+            matches!(&e, Error::NotProvided { function: f } if *f == function),
+            "{e}"
+        );
+        assert!(e.to_string().contains("is not provided by this FMU"), "{e}");
+    };
+    not_provided(inst.get_fmu_state().unwrap_err(), "fmi2GetFMUstate");
+    not_provided(
+        inst.deserialize_fmu_state(b"BNCE0001").unwrap_err(),
+        "fmi2DeSerializeFMUstate",
+    );
+    not_provided(inst.cancel_step().unwrap_err(), "fmi2CancelStep");
+    not_provided(
+        inst.get_real_status(fmi2StatusKind::fmi2LastSuccessfulTime)
+            .unwrap_err(),
+        "fmi2GetRealStatus",
+    );
+    not_provided(
+        inst.get_string_status(fmi2StatusKind::fmi2PendingStatus)
+            .unwrap_err(),
+        "fmi2GetStringStatus",
+    );
+    not_provided(
+        inst.get_directional_derivative(&[1], &[3], &[1.0])
+            .unwrap_err(),
+        "fmi2GetDirectionalDerivative",
+    );
+    // The raw table holds a placeholder that refuses without touching its arguments.
+    let status = inst.with_raw(|f, c| {
+        // SAFETY: the placeholder reads no argument.
+        unsafe { (f.fmi2GetFMUstate)(c, std::ptr::null_mut()) }
+    });
+    assert_eq!(status, fmi2Status::fmi2Error);
     assert!(
-        err.to_string()
-            .contains("lacks the FMI 2.0 function(s) fmi2CancelStep"),
-        "{err}"
+        inst.log().is_empty(),
+        "nothing reached the FMU: {:?}",
+        inst.log()
+    );
+
+    // run-fmu, with an early end that it cannot ask the time of: the run ends where the
+    // discarded step began.
+    let mut opts = RunOptions::new(&path);
+    opts.stop_time = Some(1.0);
+    opts.step_size = Some(0.3);
+    opts.start_values = vec![
+        Assignment::new("g", "2"),
+        Assignment::new("h0", "0.25"),
+        Assignment::new("max_bounces", "1"),
+    ];
+    let report = run_fmu(&opts).unwrap();
+    assert_eq!(report.steps, 1);
+    assert_eq!(report.terminated_early, Some(0.3));
+}
+
+#[test]
+fn missing_required_functions_are_named_with_their_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    // The library lacks fmi2Reset, and the model description promises the FMU state functions.
+    let path = zip_fmu(dir.path(), "NoReset.fmu", &entries(library_without_reset()));
+    let err = Fmu::open(&path).unwrap_err();
+    let LoadError::MissingSymbols { symbols, flags, .. } = &err else {
+        panic!("{err}")
+    };
+    assert_eq!(
+        symbols,
+        &[
+            "fmi2Reset",
+            "fmi2GetFMUstate",
+            "fmi2SetFMUstate",
+            "fmi2FreeFMUstate",
+            "fmi2SerializedFMUstateSize",
+            "fmi2SerializeFMUstate",
+            "fmi2DeSerializeFMUstate"
+        ]
+    );
+    assert_eq!(flags[0], None);
+    assert_eq!(flags[1], Some("canGetAndSetFMUstate"));
+    assert_eq!(flags[6], Some("canSerializeFMUstate"));
+    let msg = err.to_string();
+    assert!(
+        msg.contains("fmi2Reset (which every Co-Simulation FMU must export)"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains(
+            "fmi2GetFMUstate (which canGetAndSetFMUstate=\"true\" in modelDescription.xml requires)"
+        ),
+        "{msg}"
     );
 }
 
@@ -723,12 +876,13 @@ fn broken_fmus_give_clear_errors() {
     e.push(("binaries/win64/BouncingCounter.dll".into(), b"MZ".to_vec()));
     let err = Fmu::open(zip_fmu(dir.path(), "nobin.fmu", &e)).unwrap_err();
     assert!(
-        matches!(&err, LoadError::MissingBinary(p) if p.ends_with("binaries/linux64/BouncingCounter.so")),
+        matches!(&err, LoadError::MissingBinary { expected, found } if expected.ends_with("binaries/linux64/BouncingCounter.so") && found == &["win64"]),
         "{err}"
     );
-    assert!(
-        err.to_string().contains("no binary for this platform"),
-        "{err}"
+    assert_eq!(
+        err.to_string(),
+        "the FMU has no binary for this platform: binaries/linux64/BouncingCounter.so is missing \
+         (binaries it has: win64)"
     );
 
     // A binary that is not a shared library.
@@ -754,9 +908,15 @@ fn broken_fmus_give_clear_errors() {
     // No modelDescription.xml.
     let mut e = entries(lib);
     e.remove(0);
-    let err = Fmu::open(zip_fmu(dir.path(), "nomd.fmu", &e)).unwrap_err();
+    let nomd = zip_fmu(dir.path(), "nomd.fmu", &e);
+    let err = Fmu::open(&nomd).unwrap_err();
     assert!(
-        matches!(err, LoadError::MissingModelDescription(_)),
+        matches!(&err, LoadError::MissingModelDescription(p) if p == &nomd),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .ends_with("nomd.fmu is not an FMU: it has no modelDescription.xml at its top level"),
         "{err}"
     );
 
@@ -920,9 +1080,9 @@ fn run_with_input_csv_and_start_values() {
     let output = dir.path().join("out.csv");
     let mut opts = RunOptions::new(&fmu_path);
     opts.start_values = vec![
-        ("g".into(), "2".into()),
-        ("e".into(), "0.5".into()),
-        ("label".into(), "pong".into()),
+        Assignment::new("g", "2"),
+        Assignment::new("e", "0.5"),
+        Assignment::new("label", "pong"),
     ];
     opts.input_csv = Some(input);
     opts.output_csv = Some(output.clone());
@@ -941,7 +1101,7 @@ fn run_with_input_csv_and_start_values() {
         (0..=8).map(|k| f64::from(k) * 0.25).collect::<Vec<_>>()
     );
     assert_eq!(
-        report.outputs,
+        report.recorded,
         [
             "h", "v", "integral", "doubled", "bounces", "total", "falling", "status"
         ]
@@ -1000,11 +1160,9 @@ fn run_with_input_csv_and_start_values() {
         lines[0],
         "time,h,v,integral,doubled,bounces,total,falling,status"
     );
-    assert_eq!(lines[1], "0.0,1.0,0.0,0.0,2.0,0,0,0,\"pong: 0 bounces\"");
-    assert_eq!(
-        lines[9],
-        "2.0,0.1875,-0.5,2.5,0.0,1,6,1,\"pong: 1 bounces\""
-    );
+    // Strings are quoted only where CSV needs it.
+    assert_eq!(lines[1], "0.0,1.0,0.0,0.0,2.0,0,0,0,pong: 0 bounces");
+    assert_eq!(lines[9], "2.0,0.1875,-0.5,2.5,0.0,1,6,1,pong: 1 bounces");
 }
 
 #[test]
@@ -1013,7 +1171,7 @@ fn run_with_explicit_times_and_early_termination() {
     let mut opts = RunOptions::new(&fmu_path);
     opts.stop_time = Some(1.0);
     opts.step_size = Some(0.3);
-    opts.start_values = vec![("g".into(), "2".into()), ("h0".into(), "0.25".into())];
+    opts.start_values = vec![Assignment::new("g", "2"), Assignment::new("h0", "0.25")];
     // h0 = 0.25, g = 2: contact at t = 0.5; last step shortened to 0.1 (variable step size).
     let report = run_fmu(&opts).unwrap();
     assert_eq!(report.steps, 4);
@@ -1023,7 +1181,7 @@ fn run_with_explicit_times_and_early_termination() {
         report.time
     );
 
-    opts.start_values.push(("max_bounces".into(), "1".into()));
+    opts.start_values.push(Assignment::new("max_bounces", "1"));
     let report = run_fmu(&opts).unwrap();
     assert_eq!(
         report.steps, 1,
@@ -1042,7 +1200,7 @@ fn run_reports_bad_options_clearly() {
         let mut opts = RunOptions::new(&fmu_path);
         opts.start_values = set
             .into_iter()
-            .map(|(a, b)| (a.to_owned(), b.to_owned()))
+            .map(|(a, b)| Assignment::new(a, b))
             .collect();
         if let Some(text) = csv {
             let p = dir.path().join("in.csv");
@@ -1053,22 +1211,27 @@ fn run_reports_bad_options_clearly() {
     };
     let e = run(vec![("gravity", "2")], None);
     assert!(
-        matches!(&e, RunError::UnknownVariable(n) if n == "gravity"),
+        matches!(&e, RunError::Set(SetError::UnknownVariable { name, suggestion: None }) if name == "gravity"),
         "{e}"
+    );
+    let e = run(vec![("G", "2")], None);
+    assert_eq!(
+        e.to_string(),
+        "--set G: the FMU has no variable named \"G\"; did you mean \"g\"?"
     );
     let e = run(vec![("g", "fast")], None);
     assert_eq!(
         e.to_string(),
-        "\"fast\" is not a valid Real value for variable \"g\""
+        "--set g=fast: \"fast\" is not a valid Real value for g"
     );
     let e = run(vec![("max_bounces", "1.5")], None);
     assert!(
         matches!(
             &e,
-            RunError::InvalidValue {
+            RunError::Set(SetError::InvalidValue {
                 expected: VariableType::Integer,
                 ..
-            }
+            })
         ),
         "{e}"
     );
@@ -1076,10 +1239,10 @@ fn run_reports_bad_options_clearly() {
     assert!(
         matches!(
             &e,
-            RunError::InvalidValue {
+            RunError::Set(SetError::InvalidValue {
                 expected: VariableType::Boolean,
                 ..
-            }
+            })
         ),
         "{e}"
     );
@@ -1089,28 +1252,59 @@ fn run_reports_bad_options_clearly() {
 
     let e = run(vec![], Some("time,h\n0,1\n"));
     assert!(
-        matches!(&e, RunError::NotAnInput { column, causality: Causality::Output } if column == "h"),
+        matches!(&e, RunError::NotAnInput { column, causality: Causality::Output, .. } if column == "h"),
         "{e}"
     );
     assert!(e.to_string().contains("\"h\" is not an input"), "{e}");
-    let e = run(vec![], Some("time,speed\n0,1\n"));
+    // An unknown column: the accepted names, and the closest.
+    let e = run(vec![], Some("time,U\n0,1\n"));
+    let RunError::Table(TableError::Parse(ParseError {
+        line: 1,
+        problem: Problem::UnknownColumns {
+            unknown, accepted, ..
+        },
+        ..
+    })) = &e
+    else {
+        panic!("{e}")
+    };
+    assert_eq!(unknown, &[("U".to_string(), Some("u".to_string()))]);
+    assert_eq!(accepted, &["time", "time_s", "u", "inc", "frozen"]);
     assert!(
-        matches!(&e, RunError::UnknownVariable(n) if n == "speed"),
+        e.to_string()
+            .contains("in.csv:1: unknown column \"U\" (did you mean \"u\"?)"),
         "{e}"
     );
     let e = run(vec![], Some("t,u\n0,1\n"));
     assert!(
-        e.to_string().contains("the first column must be \"time\""),
+        e.to_string()
+            .contains("in.csv:1: no time column: expected time or time_s"),
         "{e}"
     );
     let e = run(vec![], Some("time,u\n0,1\n1,x\n"));
     assert!(
         e.to_string()
-            .contains("line 3: \"x\" is not a valid Real value for \"u\""),
+            .contains("in.csv:3: \"x\" is not a valid Real value for \"u\""),
+        "{e}"
+    );
+    let e = run(vec![], Some("time_s,u\n0,1\nlater,2\n"));
+    assert!(
+        e.to_string()
+            .contains("in.csv:3: time_s is \"later\", not a number"),
         "{e}"
     );
     let e = run(vec![], Some("time,u\n1,1\n0,1\n"));
-    assert!(e.to_string().contains("before the previous row"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("in.csv:3: time 0 is before the previous row's 1"),
+        "{e}"
+    );
+    let e = run(vec![], Some("time,u\n0,1\n\n1,2\n"));
+    assert!(
+        e.to_string()
+            .contains("in.csv:3: blank line between data rows"),
+        "{e}"
+    );
 }
 
 #[test]

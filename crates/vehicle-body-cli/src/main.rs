@@ -1,6 +1,8 @@
 //! `vehicle-body`: package the FMU, run FMUs, verify the drive cycles.
 
 use clap::{Parser, Subcommand, ValueEnum};
+use fmi2_loader::run::Record;
+use fmi2_loader::{Assignment, ModelDescription};
 use fmu_package as package;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -49,8 +51,8 @@ enum Command {
         cycles: Vec<String>,
         /// A parameter of the FMU, NAME=VALUE (repeatable); validated by the FMU, and used by
         /// the demand model too. `theta` (a constant road slope, rad) is accepted as well.
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
-        set: Vec<(String, String)>,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
         /// Communication step of the closed loop, s.
         #[arg(long, default_value_t = verify::DEFAULT_STEP_S)]
         step: f64,
@@ -62,6 +64,8 @@ enum Command {
         fmu: Option<PathBuf>,
     },
     /// The linear state-space model at constant speed V on slope theta, for controller design.
+    ///
+    /// Exit status: 0, or 2 when the model cannot be linearized (one line on stderr says why).
     Linearize {
         /// Speed of the operating point, m/s (> 0: at standstill the model is not differentiable).
         #[arg(long = "v", value_name = "V", allow_negative_numbers = true)]
@@ -69,14 +73,19 @@ enum Command {
         /// Road slope, rad (positive uphill).
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         theta: f64,
-        /// A parameter, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d (repeatable).
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
-        set: Vec<(String, String)>,
+        /// A parameter of the FMU's model description, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d
+        /// (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
         /// Print JSON: {"A": [[...]], "B": ..., "C": ..., "D": ..., ...}.
         #[arg(long)]
         json: bool,
     },
     /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
+    ///
+    /// Exit status: 0, or 2 when the FMU cannot be run (one line on stderr says why: not a zip,
+    /// no modelDescription.xml, not FMI 2.0 Co-Simulation, no binary for this platform, a
+    /// refused instantiation such as a wrong GUID, ...).
     RunFmu {
         /// The .fmu file.
         fmu: PathBuf,
@@ -90,31 +99,65 @@ enum Command {
         #[arg(long)]
         step: Option<f64>,
         /// A start value, NAME=VALUE, parsed as the variable's type (repeatable).
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
-        set: Vec<(String, String)>,
-        /// Input CSV: a `time` column, then one column per input, held constant between rows.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
+        /// Input CSV: a time column (`time` or `time_s`) and one column per input, held
+        /// constant between rows.
         #[arg(long)]
         input: Option<PathBuf>,
-        /// Output CSV: `time` and every output (default: standard output).
+        /// Output CSV: `time` and the recorded variables (default: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// What to record at every communication point: NAME,NAME,... (any variables: inputs,
+        /// parameters, locals, outputs) or `all` (every variable). Default: the outputs.
+        #[arg(long, value_name = "NAME,...|all")]
+        record: Option<String>,
         /// Turn the FMU's debug logging on and print its messages.
         #[arg(long)]
         log: bool,
     },
 }
 
-/// `NAME=VALUE` for `--set`.
-fn parse_assignment(s: &str) -> Result<(String, String), String> {
-    match s.split_once('=') {
-        Some((name, value)) if !name.trim().is_empty() => {
-            Ok((name.trim().to_string(), value.trim().to_string()))
-        }
-        _ => Err(format!("{s:?} is not NAME=VALUE")),
-    }
+/// The VehicleBody model description, against which `linearize --set` is checked like every
+/// other `--set` (the FMU's parameters are the linear model's).
+const VEHICLE_BODY_XML: &str = include_str!("../../../modelDescription/modelDescription.xml");
+
+type Failure = Box<dyn std::error::Error>;
+
+/// How a command failed: the error, and the exit status it gets.
+struct Exit {
+    error: Failure,
+    status: u8,
 }
 
-fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
+/// Errors of `verify` and `package` exit with 1 (as a failed verdict does); those of `run-fmu`
+/// and `linearize` with 2, so that a script can tell "could not run" from a result.
+fn exit_with(status: u8) -> impl FnOnce(Failure) -> Exit {
+    move |error| Exit { error, status }
+}
+
+/// `linearize`'s parameters: `--set` through the one parser, against VehicleBody's model
+/// description, then the one name → field table of [`Params`].
+fn linear_model_params(set: &[Assignment]) -> Result<Params, Failure> {
+    let md = ModelDescription::from_xml(VEHICLE_BODY_XML)?;
+    let mut p = Params::default();
+    for a in set {
+        let (var, value) = a.resolve(&md)?;
+        let field = p.get_mut(&var.name).ok_or_else(|| {
+            format!(
+                "--set {}: not a parameter of the linear model ({})",
+                a.name,
+                Params::NAMES.join(", ")
+            )
+        })?;
+        *field = value
+            .as_f64()
+            .expect("the linear model's parameters are Reals");
+    }
+    Ok(p)
+}
+
+fn run(cli: Cli) -> Result<bool, Exit> {
     match cli.command {
         Command::Verify {
             cycles,
@@ -125,12 +168,13 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
         } => {
             let opts = verify::Options {
                 cycles,
-                sets: set,
+                sets: set.into_iter().map(|a| (a.name, a.value)).collect(),
                 step,
                 out,
                 fmu,
             };
-            let outcome = verify::run(&opts, &mut std::io::stderr())?;
+            let outcome =
+                verify::run(&opts, &mut std::io::stderr()).map_err(|e| exit_with(1)(e.into()))?;
             print!("{}", verify::report::terminal(&outcome));
             Ok(outcome.pass())
         }
@@ -140,33 +184,13 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             set,
             json,
         } => {
-            let mut p = Params::default();
-            for (name, value) in &set {
-                let x: f64 = value
-                    .parse()
-                    .map_err(|_| format!("--set {name}={value}: {value:?} is not a number"))?;
-                let field = match name.as_str() {
-                    "m" => &mut p.m,
-                    "g" => &mut p.g,
-                    "Cr" => &mut p.cr,
-                    "rho_a" => &mut p.rho_a,
-                    "A_f" => &mut p.a_f,
-                    "C_d" => &mut p.c_d,
-                    _ => {
-                        return Err(format!(
-                            "--set {name}: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d)"
-                        )
-                        .into());
-                    }
-                };
-                *field = x;
-            }
-            let l = vehicle_linearize::linearize(&p, v, theta)?;
+            let p = linear_model_params(&set).map_err(exit_with(2))?;
+            let l =
+                vehicle_linearize::linearize(&p, v, theta).map_err(|e| exit_with(2)(e.into()))?;
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))?
-                );
+                let text = serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))
+                    .map_err(|e| exit_with(2)(e.into()))?;
+                println!("{text}");
             } else {
                 print!("{}", vehicle_linearize::to_text(&l));
             }
@@ -180,6 +204,7 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             set,
             input,
             out,
+            record,
             log,
         } => {
             let opts = fmi2_loader::run::RunOptions {
@@ -190,9 +215,10 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
                 start_values: set,
                 input_csv: input,
                 output_csv: out.clone(),
+                record: record.as_deref().map_or(Record::Outputs, Record::parse),
                 logging_on: log,
             };
-            let report = fmi2_loader::run::run_fmu(&opts)?;
+            let report = fmi2_loader::run::run_fmu(&opts).map_err(|e| exit_with(2)(e.into()))?;
             for line in &report.log {
                 eprintln!("{line}");
             }
@@ -229,12 +255,16 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
                 PlatformArg::Win64 => vec![package::WIN64],
                 PlatformArg::All => package::PLATFORMS.to_vec(),
             };
-            let src = verify::vehicle_body_source()?;
-            let out = match out {
-                Some(out) => out,
-                None => src.default_fmu_path()?,
+            let build_fmu = || -> Result<PathBuf, Failure> {
+                let src = verify::vehicle_body_source()?;
+                let out = match out {
+                    Some(out) => out,
+                    None => src.default_fmu_path()?,
+                };
+                src.package(&out, &platforms)?;
+                Ok(out)
             };
-            src.package(&out, &platforms)?;
+            let out = build_fmu().map_err(exit_with(1))?;
             let folders: Vec<_> = platforms.iter().map(|p| p.folder).collect();
             println!("wrote {} ({})", out.display(), folders.join(", "));
             Ok(true)
@@ -246,9 +276,16 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
+        Err(Exit { error, status }) => {
+            // One line: an FMU's log lines, which some errors carry, are joined with "; ".
+            let text = error.to_string();
+            let lines: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect();
+            eprintln!("error: {}", lines.join("; "));
+            ExitCode::from(status)
         }
     }
 }

@@ -77,6 +77,44 @@ impl Default for Params {
     }
 }
 
+impl Params {
+    /// The parameters' names as Table 1 writes them, which the FMU's variables carry too, in the
+    /// order of [`Params::to_array`]. This is the one table from a name to a field: the FMU
+    /// binding, verify's parameter read-back and `linearize --set` all go through it.
+    pub const NAMES: [&'static str; 6] = ["m", "g", "Cr", "rho_a", "A_f", "C_d"];
+
+    /// The fields in the order of [`Params::NAMES`].
+    pub fn to_array(&self) -> [f64; 6] {
+        [self.m, self.g, self.cr, self.rho_a, self.a_f, self.c_d]
+    }
+
+    /// The parameters from values in the order of [`Params::NAMES`].
+    pub fn from_array([m, g, cr, rho_a, a_f, c_d]: [f64; 6]) -> Params {
+        Params {
+            m,
+            g,
+            cr,
+            rho_a,
+            a_f,
+            c_d,
+        }
+    }
+
+    /// The field called `name` (one of [`Params::NAMES`]).
+    pub fn get_mut(&mut self, name: &str) -> Option<&mut f64> {
+        let i = Params::NAMES.iter().position(|n| *n == name)?;
+        let fields = [
+            &mut self.m,
+            &mut self.g,
+            &mut self.cr,
+            &mut self.rho_a,
+            &mut self.a_f,
+            &mut self.c_d,
+        ];
+        fields.into_iter().nth(i)
+    }
+}
+
 /// A parameter that [`Params::check`] refuses: which one, its value, and what it must satisfy.
 ///
 /// It carries the name and value so that the FMU can log a message the user can act on
@@ -663,6 +701,27 @@ fn one_minus_expm1_over(x: f64) -> f64 {
         acc = acc * x + ci;
     }
     -x * acc
+}
+
+#[cfg(test)]
+mod params_names_tests {
+    use super::Params;
+
+    #[test]
+    fn names_fields_and_arrays_agree() {
+        let p = Params::from_array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        assert_eq!(
+            (p.m, p.g, p.cr, p.rho_a, p.a_f, p.c_d),
+            (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+        );
+        assert_eq!(p.to_array(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let mut q = p;
+        for (k, name) in Params::NAMES.iter().enumerate() {
+            *q.get_mut(name).unwrap() = -(k as f64);
+        }
+        assert_eq!(q.to_array(), [0.0, -1.0, -2.0, -3.0, -4.0, -5.0]);
+        assert_eq!(q.get_mut("cr"), None, "names are case-sensitive, as in FMI");
+    }
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! `VehicleBody.fmu` as a [`Plant`], through our loader, and the `--set` parameters.
 
-use fmi2_loader::{Causality, Error, Fmu, Instance, ScalarVariable, Value, VariableType};
+use fmi2_loader::{Assignment, Causality, Error, Fmu, Instance, Value, VariableType};
 use fmi2_sys::fmi2ValueReference;
 use vehicle_physics::Limits;
 use vehicle_physics::Params;
@@ -42,14 +42,9 @@ pub struct Resolved {
     pub values: Vec<(String, Value)>,
 }
 
-fn variable<'a>(fmu: &'a Fmu, name: &str) -> Result<&'a ScalarVariable, VerifyError> {
-    fmu.model_description()
-        .variable(name)
-        .ok_or_else(|| VerifyError::UnknownVariable(name.to_string()))
-}
-
-/// Parses `--set` pairs against the model description: the variable must exist, be a parameter
-/// or the `theta` input (a constant slope), and the text must parse as its type.
+/// Parses `--set` pairs with the one `--set` parser ([`Assignment::resolve`]: the variable must
+/// exist, else "did you mean", and the text must parse as its type); verify also requires a
+/// parameter or the `theta` input (a constant slope).
 pub fn parse_sets(
     fmu: &Fmu,
     sets: &[(String, String)],
@@ -57,7 +52,7 @@ pub fn parse_sets(
     let md = fmu.model_description();
     let mut out = Vec::with_capacity(sets.len());
     for (name, text) in sets {
-        let var = variable(fmu, name)?;
+        let (var, value) = Assignment::new(name, text).resolve(md)?;
         if DRIVEN_INPUTS.contains(&name.as_str()) {
             return Err(VerifyError::NotSettable {
                 name: name.clone(),
@@ -73,13 +68,6 @@ pub fn parse_sets(
                 });
             }
         }
-        let value = var
-            .parse_value(text, md)
-            .ok_or_else(|| VerifyError::InvalidValue {
-                name: name.clone(),
-                value: text.clone(),
-                expected: var.variable_type(),
-            })?;
         out.push((name.clone(), value));
     }
     Ok(out)
@@ -118,14 +106,11 @@ pub fn resolve(fmu: &Fmu, sets: &[(String, String)]) -> Result<Resolved, VerifyE
     let sets = parse_sets(fmu, sets)?;
     let mut inst = instantiate(fmu, "verify-parameters", &sets, 0.0, 1.0)?;
     let mut get = |n: &str| inst.get_real_by_name(n);
-    let params = Params {
-        m: get("m")?,
-        g: get("g")?,
-        cr: get("Cr")?,
-        rho_a: get("rho_a")?,
-        a_f: get("A_f")?,
-        c_d: get("C_d")?,
-    };
+    let mut params = [0.0; 6];
+    for (slot, name) in params.iter_mut().zip(Params::NAMES) {
+        *slot = get(name)?;
+    }
+    let params = Params::from_array(params);
     let limits = Limits {
         f_traction_max: get("F_traction_max")?,
         f_brake_max: get("F_brake_max")?,

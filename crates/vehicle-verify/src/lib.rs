@@ -35,7 +35,7 @@ use thiserror::Error;
 
 use demand::{DemandSample, DemandSummary, PaperRow};
 use drive_cycles::{BUILTIN_NAMES, Cycle, CycleError, CycleStats};
-use fmi2_loader::{self as loader, Fmu, VariableType};
+use fmi2_loader::{self as loader, Fmu};
 use vehicle_physics::Params;
 
 use driver::{Binding, Driver, DriverConfig, Trace};
@@ -72,19 +72,10 @@ pub enum VerifyError {
     /// An FMI call failed (e.g. the FMU refused a `--set` value; its log says why).
     #[error("the FMU refused: {0}")]
     Fmu(#[from] loader::Error),
-    /// `--set` with a name the FMU does not have.
-    #[error("--set: the FMU has no variable named \"{0}\"")]
-    UnknownVariable(String),
-    /// `--set` with a value that does not parse as the variable's type.
-    #[error("--set {name}={value}: \"{value}\" is not a valid {expected} value for {name}")]
-    InvalidValue {
-        /// The variable.
-        name: String,
-        /// The text.
-        value: String,
-        /// Its type.
-        expected: VariableType,
-    },
+    /// `--set` with a name the FMU does not have (with "did you mean"), or a value that does not
+    /// parse as the variable's type.
+    #[error(transparent)]
+    Set(#[from] loader::SetError),
     /// `--set` of a variable the verification does not let the user set.
     #[error("--set {name}: cannot be set: {why}")]
     NotSettable {

@@ -1,0 +1,217 @@
+//! `vehicle-body run-fmu` end to end: what it records, and one line with the reason and exit
+//! status 2 for each kind of FMU it cannot run.
+mod common;
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run_fmu(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
+        .arg("run-fmu")
+        .args(args)
+        .output()
+        .expect("run vehicle-body")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// The entries of the packaged VehicleBody FMU.
+fn entries() -> Vec<(String, Vec<u8>)> {
+    let file = std::fs::File::open(common::fmu()).unwrap();
+    let mut zip = zip::ZipArchive::new(file).unwrap();
+    (0..zip.len())
+        .map(|i| {
+            let mut f = zip.by_index(i).unwrap();
+            let mut bytes = Vec::new();
+            f.read_to_end(&mut bytes).unwrap();
+            (f.name().unwrap().into_owned(), bytes)
+        })
+        .collect()
+}
+
+/// A copy of the FMU with its entries changed by `edit`.
+fn broken(dir: &Path, name: &str, edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> PathBuf {
+    let mut e = entries();
+    edit(&mut e);
+    let path = dir.join(name);
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    for (name, bytes) in &e {
+        zip.start_file(name.as_str(), zip::write::SimpleFileOptions::default())
+            .unwrap();
+        zip.write_all(bytes).unwrap();
+    }
+    zip.finish().unwrap();
+    path
+}
+
+/// Replaces `from` by `to` in the model description.
+fn edit_xml(from: &'static str, to: &'static str) -> impl FnOnce(&mut Vec<(String, Vec<u8>)>) {
+    move |e| {
+        let md = e
+            .iter_mut()
+            .find(|(n, _)| n == "modelDescription.xml")
+            .unwrap();
+        let xml = String::from_utf8(md.1.clone()).unwrap();
+        assert!(xml.contains(from), "{from}");
+        md.1 = xml.replace(from, to).into_bytes();
+    }
+}
+
+/// Runs the FMU and returns its one-line error, checking exit status 2 and that nothing else
+/// (no backtrace, no CSV) was printed.
+fn refused(fmu: &Path) -> String {
+    let o = run_fmu(&[fmu.to_str().unwrap(), "--stop", "0.1"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{err}"
+    );
+    err
+}
+
+#[test]
+fn not_a_zip() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("text.fmu");
+    std::fs::write(&path, "this is not an FMU").unwrap();
+    let err = refused(&path);
+    assert!(
+        err.contains("text.fmu is not a valid FMU (zip) archive"),
+        "{err}"
+    );
+}
+
+#[test]
+fn no_model_description() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken(dir.path(), "nomd.fmu", |e| {
+        e.retain(|(n, _)| n != "modelDescription.xml")
+    });
+    let err = refused(&path);
+    assert!(
+        err.contains("nomd.fmu is not an FMU: it has no modelDescription.xml at its top level"),
+        "{err}"
+    );
+}
+
+#[test]
+fn wrong_fmi_version() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken(
+        dir.path(),
+        "fmi3.fmu",
+        edit_xml("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\""),
+    );
+    let err = refused(&path);
+    assert!(
+        err.contains("unsupported fmiVersion \"3.0\": this importer reads FMI 2.0 only"),
+        "{err}"
+    );
+}
+
+#[test]
+fn no_co_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken(
+        dir.path(),
+        "me.fmu",
+        edit_xml("<CoSimulation", "<ModelExchange"),
+    );
+    let err = refused(&path);
+    assert!(
+        err.contains("does not implement FMI 2.0 Co-Simulation (no <CoSimulation> element)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn no_binary_for_this_platform() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken(dir.path(), "nobin.fmu", |e| {
+        e.retain(|(n, _)| !n.starts_with("binaries/linux64/"))
+    });
+    let err = refused(&path);
+    assert!(
+        err.contains(
+            "the FMU has no binary for this platform: binaries/linux64/VehicleBody.so is missing"
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn wrong_guid() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken(
+        dir.path(),
+        "guid.fmu",
+        edit_xml(
+            "guid=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"",
+            "guid=\"{00000000-0000-0000-0000-000000000000}\"",
+        ),
+    );
+    let err = refused(&path);
+    assert!(err.contains("fmi2Instantiate returned NULL"), "{err}");
+    assert!(err.to_lowercase().contains("guid"), "{err}");
+    assert!(
+        err.contains("{00000000-0000-0000-0000-000000000000}"),
+        "{err}"
+    );
+}
+
+#[test]
+fn records_the_outputs_by_default_any_variables_on_request() {
+    let fmu = common::fmu().to_str().unwrap();
+    let header = |extra: &[&str]| {
+        let mut args = vec![fmu, "--stop", "0.02", "--step", "0.01"];
+        args.extend(extra);
+        let o = run_fmu(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let out = text(&o.stdout);
+        let lines: Vec<String> = out.lines().map(str::to_owned).collect();
+        assert_eq!(lines.len(), 4, "header and t = 0, 0.01, 0.02: {out}");
+        lines
+    };
+    let outputs = header(&[]);
+    assert_eq!(
+        outputs[0],
+        "time,v,x,a,F_aero,F_roll,F_slope,F_traction_applied,F_brake_applied,P_traction,\
+         limit_exceeded"
+    );
+    let picked = header(&["--record", "Cr,theta,v,clip_to_limits", "--set", "Cr=0.02"]);
+    assert_eq!(picked[0], "time,Cr,theta,v,clip_to_limits");
+    assert_eq!(picked[3], "0.02,0.02,0.0,0.0,0");
+    let all = header(&["--record", "all"]);
+    assert!(
+        all[0].starts_with("time,F_traction,F_brake,theta,m,g,Cr,"),
+        "{}",
+        all[0]
+    );
+    assert_eq!(all[0].split(',').count(), 1 + 25);
+
+    let o = run_fmu(&[fmu, "--record", "V"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        text(&o.stderr).trim(),
+        "error: --record V: the FMU has no variable named \"V\"; did you mean \"v\"?"
+    );
+    let help = text(&run_fmu(&["--help"]).stdout);
+    assert!(help.contains("Default: the outputs"), "{help}");
+}
+
+#[test]
+fn an_unknown_set_name_gets_did_you_mean() {
+    let o = run_fmu(&[common::fmu().to_str().unwrap(), "--set", "cr=0.02"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        text(&o.stderr).trim(),
+        "error: --set cr: the FMU has no variable named \"cr\"; did you mean \"Cr\"?"
+    );
+}
