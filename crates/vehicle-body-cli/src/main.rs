@@ -1,6 +1,8 @@
 //! `vehicle-body`: package the FMU, run FMUs, verify the drive cycles.
 
 use clap::{Parser, Subcommand, ValueEnum};
+use fmi2_loader::run::Record;
+use fmi2_loader::{Assignment, ModelDescription};
 use fmu_package as package;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -59,8 +61,8 @@ enum Command {
         cycles: Vec<String>,
         /// A parameter of the FMU, NAME=VALUE (repeatable); validated by the FMU, and used by
         /// the demand model too. `theta` (a constant road slope, rad) is accepted as well.
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
-        set: Vec<(String, String)>,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
         /// Communication step of the closed loop, s.
         #[arg(long, default_value_t = verify::DEFAULT_STEP_S)]
         step: f64,
@@ -79,6 +81,8 @@ enum Command {
         csv_step: verify::CsvStep,
     },
     /// The linear state-space model at constant speed V on slope theta, for controller design.
+    ///
+    /// Exit status: 0, or 2 when the model cannot be linearized (one line on stderr says why).
     Linearize {
         /// Speed of the operating point, m/s (> 0: at standstill the model is not differentiable).
         #[arg(long = "v", value_name = "V", allow_negative_numbers = true)]
@@ -86,14 +90,19 @@ enum Command {
         /// Road slope, rad (positive uphill).
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         theta: f64,
-        /// A parameter, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d (repeatable).
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
-        set: Vec<(String, String)>,
+        /// A parameter of the FMU's model description, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d
+        /// (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
         /// Print JSON: {"A": [[...]], "B": ..., "C": ..., "D": ..., ...}.
         #[arg(long)]
         json: bool,
     },
     /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
+    ///
+    /// Exit status: 0, or 2 when the FMU cannot be run (one line on stderr says why: not a zip,
+    /// no modelDescription.xml, not FMI 2.0 Co-Simulation, no binary for this platform, a
+    /// refused instantiation such as a wrong GUID, ...).
     RunFmu {
         /// The .fmu file.
         fmu: PathBuf,
@@ -107,31 +116,53 @@ enum Command {
         #[arg(long)]
         step: Option<f64>,
         /// A start value, NAME=VALUE, parsed as the variable's type (repeatable).
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
-        set: Vec<(String, String)>,
-        /// Input CSV: a `time` column, then one column per input, held constant between rows.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
+        /// Input CSV: a time column (`time` or `time_s`) and one column per input, held
+        /// constant between rows.
         #[arg(long)]
         input: Option<PathBuf>,
-        /// Output CSV: `time` and every output (default: standard output).
+        /// Output CSV: `time` and the recorded variables (default: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// What to record at every communication point: NAME,NAME,... (any variables: inputs,
+        /// parameters, locals, outputs) or `all` (every variable). Default: the outputs.
+        #[arg(long, value_name = "NAME,...|all")]
+        record: Option<String>,
         /// Turn the FMU's debug logging on and print its messages.
         #[arg(long)]
         log: bool,
     },
 }
 
-/// `NAME=VALUE` for `--set`.
-fn parse_assignment(s: &str) -> Result<(String, String), String> {
-    match s.split_once('=') {
-        Some((name, value)) if !name.trim().is_empty() => {
-            Ok((name.trim().to_string(), value.trim().to_string()))
-        }
-        _ => Err(format!("{s:?} is not NAME=VALUE")),
+/// The VehicleBody model description, against which `linearize --set` is checked like every
+/// other `--set` (the FMU's parameters are the linear model's).
+const VEHICLE_BODY_XML: &str = include_str!("../../../modelDescription/modelDescription.xml");
+
+type Failure = Box<dyn std::error::Error>;
+
+/// `linearize`'s parameters: `--set` through the one parser, against VehicleBody's model
+/// description, then the one name → field table of [`Params`].
+fn linear_model_params(set: &[Assignment]) -> Result<Params, Failure> {
+    let md = ModelDescription::from_xml(VEHICLE_BODY_XML)?;
+    let mut p = Params::default();
+    for a in set {
+        let (var, value) = a.resolve(&md)?;
+        let field = p.get_mut(&var.name).ok_or_else(|| {
+            format!(
+                "--set {}: not a parameter of the linear model ({})",
+                a.name,
+                Params::NAMES.join(", ")
+            )
+        })?;
+        *field = value
+            .as_f64()
+            .expect("the linear model's parameters are Reals");
     }
+    Ok(p)
 }
 
-fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
+fn run(cli: Cli) -> Result<bool, Failure> {
     match cli.command {
         Command::Verify {
             cycles,
@@ -144,14 +175,15 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
         } => {
             let opts = verify::Options {
                 cycles,
-                sets: set,
+                sets: set.into_iter().map(|a| (a.name, a.value)).collect(),
                 step,
                 out,
                 fmu,
                 strict,
                 csv_step,
             };
-            let outcome = verify::run(&opts, &mut std::io::stderr())?;
+            let outcome =
+                verify::run(&opts, &mut std::io::stderr())?;
             print!("{}", verify::report::terminal(&outcome));
             if let Some(w) = &outcome.fmu.warning {
                 eprintln!("warning: {w}");
@@ -164,33 +196,13 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             set,
             json,
         } => {
-            let mut p = Params::default();
-            for (name, value) in &set {
-                let x: f64 = value
-                    .parse()
-                    .map_err(|_| format!("--set {name}={value}: {value:?} is not a number"))?;
-                let field = match name.as_str() {
-                    "m" => &mut p.m,
-                    "g" => &mut p.g,
-                    "Cr" => &mut p.cr,
-                    "rho_a" => &mut p.rho_a,
-                    "A_f" => &mut p.a_f,
-                    "C_d" => &mut p.c_d,
-                    _ => {
-                        return Err(format!(
-                            "--set {name}: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d)"
-                        )
-                        .into());
-                    }
-                };
-                *field = x;
-            }
-            let l = vehicle_linearize::linearize(&p, v, theta)?;
+            let p = linear_model_params(&set)?;
+            let l =
+                vehicle_linearize::linearize(&p, v, theta)?;
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))?
-                );
+                let text = serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))
+                    ?;
+                println!("{text}");
             } else {
                 print!("{}", vehicle_linearize::to_text(&l));
             }
@@ -204,6 +216,7 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             set,
             input,
             out,
+            record,
             log,
         } => {
             let opts = fmi2_loader::run::RunOptions {
@@ -214,6 +227,7 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
                 start_values: set,
                 input_csv: input,
                 output_csv: out.clone(),
+                record: record.as_deref().map_or(Record::Outputs, Record::parse),
                 logging_on: log,
             };
             let report = fmi2_loader::run::run_fmu(&opts)?;
@@ -277,8 +291,15 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(true) => ExitCode::from(verify::EXIT_PASS),
         Ok(false) => ExitCode::from(verify::EXIT_FAIL),
-        Err(e) => {
-            eprintln!("error: {e}");
+        Err(error) => {
+            // One line: an FMU's log lines, which some errors carry, are joined with "; ".
+            let text = error.to_string();
+            let lines: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect();
+            eprintln!("error: {}", lines.join("; "));
             ExitCode::from(verify::EXIT_ERROR)
         }
     }
