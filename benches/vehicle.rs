@@ -91,6 +91,19 @@ fn physics<M: Measurement>(c: &mut Criterion<M>) {
             model::forces(black_box(&p), black_box(&STEADY), s.v)
         })
     });
+    g.bench_function("advance_with_energy/steady_10ms", |b| {
+        // The step with its closed-form energy flows: what the FMU's E_* outputs cost.
+        let mut s = State {
+            x: 0.0,
+            v: STEADY_V0,
+        };
+        b.iter(|| {
+            let (s1, e) =
+                model::advance_with_energy(black_box(&p), black_box(&STEADY), s, black_box(H));
+            s = s1;
+            e
+        })
+    });
     let trace = udds_trace();
     g.throughput(Throughput::Elements(trace.len() as u64));
     g.bench_function("advance/udds_trace_10ms", |b| {
@@ -98,6 +111,16 @@ fn physics<M: Measurement>(c: &mut Criterion<M>) {
             let mut acc = 0.0;
             for (u, s) in &trace {
                 acc += model::advance(&p, black_box(u), *s, black_box(H)).v;
+            }
+            acc
+        })
+    });
+    g.bench_function("advance_with_energy/udds_trace_10ms", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (u, s) in &trace {
+                let (s1, e) = model::advance_with_energy(&p, black_box(u), *s, black_box(H));
+                acc += s1.v + e.aero;
             }
             acc
         })

@@ -40,6 +40,7 @@
     <Unit name="m2"><BaseUnit m="2"/></Unit>
     <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
   </UnitDefinitions>
 
   <LogCategories>
@@ -103,6 +104,16 @@
       <Real unit="W"/></ScalarVariable>
     <!-- 25 --><ScalarVariable name="limit_exceeded" valueReference="101" causality="output" variability="discrete" initial="calculated" description="True while an input exceeds F_traction_max, F_brake_max or P_traction_max">
       <Boolean/></ScalarVariable>
+    <!-- 26 --><ScalarVariable name="E_traction" valueReference="23" causality="output" variability="continuous" initial="calculated" description="Work of the applied traction force on the car since initialization, the integral of F_traction_applied * v (negative while rolling back against traction); exact over every step">
+      <Real unit="J"/></ScalarVariable>
+    <!-- 27 --><ScalarVariable name="E_brake" valueReference="24" causality="output" variability="continuous" initial="calculated" description="Energy the brake took from the car since initialization, the integral of F_brake_applied * |v| (>= 0; nothing while it holds the car at rest); exact over every step">
+      <Real unit="J"/></ScalarVariable>
+    <!-- 28 --><ScalarVariable name="E_aero" valueReference="25" causality="output" variability="continuous" initial="calculated" description="Energy aerodynamic drag took from the car since initialization, the integral of 1/2 rho_a C_d A_f |v|^3 (>= 0); exact over every step">
+      <Real unit="J"/></ScalarVariable>
+    <!-- 29 --><ScalarVariable name="E_roll" valueReference="26" causality="output" variability="continuous" initial="calculated" description="Energy rolling resistance took from the car since initialization, the integral of Cr m g cos(theta) |v| (>= 0); exact over every step">
+      <Real unit="J"/></ScalarVariable>
+    <!-- 30 --><ScalarVariable name="E_slope" valueReference="27" causality="output" variability="continuous" initial="calculated" description="Potential energy gained since initialization, the integral of m g sin(theta) dx (positive when climbing). With the others: 1/2 m (v^2 - v0^2) = E_traction - E_brake - E_aero - E_roll - E_slope">
+      <Real unit="J"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -117,6 +128,11 @@
       <Unknown index="23" dependencies="2"/>
       <Unknown index="24" dependencies="1"/>
       <Unknown index="25" dependencies="1 2"/>
+      <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies=""/>
+      <Unknown index="28" dependencies=""/>
+      <Unknown index="29" dependencies=""/>
+      <Unknown index="30" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="16" dependencies="10"/>
@@ -129,6 +145,11 @@
       <Unknown index="23" dependencies="2 13 15"/>
       <Unknown index="24" dependencies="1 10 12 14 15"/>
       <Unknown index="25" dependencies="1 2 10 12 13 14"/>
+      <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies=""/>
+      <Unknown index="28" dependencies=""/>
+      <Unknown index="29" dependencies=""/>
+      <Unknown index="30" dependencies=""/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -31,4 +31,9 @@ pub const EXPECTED_VARIABLES: &[(&str, &str, &str, &str)] = &[
     ("F_brake_applied", "Real", "output", "continuous"),
     ("P_traction", "Real", "output", "continuous"),
     ("limit_exceeded", "Boolean", "output", "discrete"),
+    ("E_traction", "Real", "output", "continuous"),
+    ("E_brake", "Real", "output", "continuous"),
+    ("E_aero", "Real", "output", "continuous"),
+    ("E_roll", "Real", "output", "continuous"),
+    ("E_slope", "Real", "output", "continuous"),
 ];

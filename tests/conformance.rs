@@ -1251,7 +1251,7 @@ fn sixteen_threads_run_udds_bit_identical_to_single_threaded() {
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     let parallel = t0.elapsed();
-    let n_out = 9;
+    let n_out = output_vrs(&fmu.instantiate("count", false).unwrap()).len();
     for (i, (a, b)) in alone.iter().zip(&threaded).enumerate() {
         assert_eq!(a.len(), forces.len() * UDDS_SUBSTEPS * n_out);
         assert!(
@@ -1439,7 +1439,8 @@ fn reset_restores_every_start_value() {
             run == fresh_run,
             "run after reset from {from:?} differs from a fresh run"
         );
-        let t = f64::from_bits(run[run.len() - 10]);
+        // Each step wrote its end time, then the outputs: the time of the last one.
+        let t = f64::from_bits(run[run.len() - 1 - output_vrs(&inst).len()]);
         inst.do_step(t, 200.0, true)
             .unwrap_or_else(|e| panic!("reset from {from:?} kept a stop time: {e}"));
     }
@@ -1762,7 +1763,8 @@ fn init_with(fmu: &Fmu, p: &Params, v0: f64, x0: f64) -> Instance {
 
 /// Random piecewise-constant traction, brake and slope, each piece held over 1 to 5 random
 /// steps of 1e-4 s to 100 s: every output after every step equals the physics called directly
-/// on the same sequence (`model::advance`, `model::forces`), bit for bit.
+/// on the same sequence (`model::advance`, `model::forces`, the energies summed from
+/// `model::advance_with_energy`), bit for bit.
 #[test]
 fn random_sequences_match_the_physics_bit_exactly() {
     let fmu = open();
@@ -1786,6 +1788,8 @@ fn random_sequences_match_the_physics_bit_exactly() {
         );
         let outs = output_vrs(&inst);
         let mut s = State { x: x0, v: v0 };
+        // The energies, accumulated step by step as the FMU does (same order, so bit for bit).
+        let mut e = [0.0; 5];
         let mut t = 0.0;
         for _piece in 0..120 {
             let u = Inputs {
@@ -1812,7 +1816,18 @@ fn random_sequences_match_the_physics_bit_exactly() {
                 inst.do_step(t, h, true).unwrap();
                 t += h;
                 let before = s;
-                s = model::advance(&p, &u, s, h);
+                let flows;
+                (s, flows) = model::advance_with_energy(&p, &u, s, h);
+                assert_eq!(s, model::advance(&p, &u, before, h), "one step, one state");
+                for (acc, de) in e.iter_mut().zip([
+                    flows.traction,
+                    flows.brake,
+                    flows.aero,
+                    flows.roll,
+                    flows.potential,
+                ]) {
+                    *acc += de;
+                }
                 if before.v != 0.0 && s.v == 0.0 {
                     stops += 1;
                 }
@@ -1830,6 +1845,11 @@ fn random_sequences_match_the_physics_bit_exactly() {
                     u.f_traction,
                     u.f_brake,
                     u.f_traction * s.v,
+                    e[0],
+                    e[1],
+                    e[2],
+                    e[3],
+                    e[4],
                 ];
                 let got = inst.get_real(&outs).unwrap();
                 assert_eq!(

@@ -151,7 +151,7 @@ fn reference_table_is_the_model_description() {
     assert_eq!(info.guid, GUID);
     assert_eq!(info.log_categories, CATEGORIES);
     let starts = real_starts();
-    for vr in 0..23u32 {
+    for vr in 0..N_REAL as u32 {
         let a = info.real_starts()[real_slot(vr)];
         let b = starts[vr as usize];
         assert!(
@@ -545,7 +545,7 @@ fn wrong_type_value_references_and_duplicates() {
             "no Real variable has value reference 100",
         );
         assert_eq!(r[0], 7.0);
-        for bad in [23u32, 99, 102, u32::MAX] {
+        for bad in [N_REAL as u32, 99, 102, u32::MAX] {
             assert_eq!(
                 fmu::fmi2SetReal(c, [bad].as_ptr(), 1, [1.0].as_ptr()),
                 fmi2Error

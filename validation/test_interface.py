@@ -43,6 +43,11 @@ VARIABLES = {
     "F_brake_applied": ("Real", "output", "continuous", "N", None, None, None),
     "P_traction": ("Real", "output", "continuous", "W", None, None, None),
     "limit_exceeded": ("Boolean", "output", "discrete", None, None, None, None),
+    "E_traction": ("Real", "output", "continuous", "J", None, None, None),
+    "E_brake": ("Real", "output", "continuous", "J", None, None, None),
+    "E_aero": ("Real", "output", "continuous", "J", None, None, None),
+    "E_roll": ("Real", "output", "continuous", "J", None, None, None),
+    "E_slope": ("Real", "output", "continuous", "J", None, None, None),
 }
 
 # The SI base-unit exponents of every unit used (kg, m, s, rad).
@@ -56,6 +61,7 @@ UNITS = {
     "m2": dict(m=2),
     "kg/m3": dict(kg=1, m=-3),
     "rad": dict(rad=1),
+    "J": dict(kg=1, m=2, s=-2),
 }
 
 

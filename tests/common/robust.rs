@@ -311,8 +311,11 @@ const fn rv(vr: u32, name: &'static str, kind: Kind, min: f64, max: f64) -> RVar
     }
 }
 
-/// The Real variables, by value reference (0..=22), as in modelDescription.xml.
-pub const REALS: [RVar; 23] = [
+/// Number of Real variables (value references 0..N_REAL).
+pub const N_REAL: usize = 28;
+
+/// The Real variables, by value reference (0..N_REAL), as in modelDescription.xml.
+pub const REALS: [RVar; N_REAL] = [
     rv(0, "F_traction", Kind::Input, 0.0, NO_MAX),
     rv(1, "F_brake", Kind::Input, 0.0, NO_MAX),
     rv(2, "theta", Kind::Input, -HALF_PI, HALF_PI),
@@ -336,7 +339,15 @@ pub const REALS: [RVar; 23] = [
     rv(20, "F_traction_applied", Kind::Output, NO_MIN, NO_MAX),
     rv(21, "F_brake_applied", Kind::Output, NO_MIN, NO_MAX),
     rv(22, "P_traction", Kind::Output, NO_MIN, NO_MAX),
+    rv(23, "E_traction", Kind::Output, NO_MIN, NO_MAX),
+    rv(24, "E_brake", Kind::Output, NO_MIN, NO_MAX),
+    rv(25, "E_aero", Kind::Output, NO_MIN, NO_MAX),
+    rv(26, "E_roll", Kind::Output, NO_MIN, NO_MAX),
+    rv(27, "E_slope", Kind::Output, NO_MIN, NO_MAX),
 ];
+/// The energy outputs (E_traction, E_brake, E_aero, E_roll, E_slope): accumulated over the
+/// steps like the state, so they are kept in the reference's core, not derived.
+pub const ENERGY: std::ops::Range<usize> = 23..28;
 pub const VR_F_TRACTION: u32 = 0;
 pub const VR_F_BRAKE: u32 = 1;
 pub const VR_THETA: u32 = 2;
@@ -349,8 +360,8 @@ pub const VR_CLIP: u32 = 100;
 pub const VR_LIMIT_EXCEEDED: u32 = 101;
 
 /// The start values of the XML (NaN for the calculated outputs, which have none).
-pub fn real_starts() -> [f64; 23] {
-    let mut r = [f64::NAN; 23];
+pub fn real_starts() -> [f64; N_REAL] {
+    let mut r = [f64::NAN; N_REAL];
     let starts = [
         0.0, 0.0, 0.0, 1524.0, 9.81, 0.013, 1.202, 2.26, 0.31, 0.0, 0.0, 2500.0, 7460.0, 92500.0,
     ];
@@ -383,7 +394,7 @@ pub fn value_refusal(var: &RVar, x: f64) -> Option<&'static str> {
     }
 }
 
-pub fn params_of(r: &[f64; 23]) -> Params {
+pub fn params_of(r: &[f64; N_REAL]) -> Params {
     Params {
         m: r[3],
         g: r[4],
@@ -395,13 +406,13 @@ pub fn params_of(r: &[f64; 23]) -> Params {
 }
 
 /// The physics' own consistency check of the parameters (`fmi2ExitInitializationMode` uses it).
-pub fn params_ok(r: &[f64; 23]) -> bool {
+pub fn params_ok(r: &[f64; N_REAL]) -> bool {
     params_of(r).check().is_ok()
 }
 
 /// The forces acting after the optional clipping, and the limit flag, as the model description
 /// documents them (clip_to_limits, limit_exceeded).
-pub fn applied(r: &[f64; 23], clip: bool) -> (Inputs, bool) {
+pub fn applied(r: &[f64; N_REAL], clip: bool) -> (Inputs, bool) {
     let (ft, fb, v) = (r[0], r[1], r[14]);
     let (ft_max, fb_max, p_max) = (r[11], r[12], r[13]);
     let exceeded = ft > ft_max || fb > fb_max || ft * v.abs() > p_max;
@@ -432,8 +443,9 @@ pub struct Core {
     pub time: f64,
     pub start: f64,
     pub stop: Option<f64>,
-    /// By value reference. `v`, `x` (14, 15) are the state; the other outputs are derived.
-    pub r: [f64; 23],
+    /// By value reference. `v`, `x` (14, 15) and the energies ([`ENERGY`]) are the state; the
+    /// other outputs are derived.
+    pub r: [f64; N_REAL],
     pub clip: bool,
 }
 
@@ -451,11 +463,13 @@ impl Core {
 
     /// The values a get returns: in initialization mode the state is (v0, x0); the outputs are
     /// the forces at the current state and inputs.
-    pub fn visible(&self) -> ([f64; 23], bool) {
+    pub fn visible(&self) -> ([f64; N_REAL], bool) {
         let mut r = self.r;
         if self.phase == Ph::Init {
             r[14] = r[9];
             r[15] = r[10];
+            // Energy since initialization: none yet.
+            r[ENERGY].fill(0.0);
         }
         let p = params_of(&r);
         let (u, exceeded) = applied(&r, self.clip);
@@ -477,7 +491,7 @@ impl Core {
     pub fn step(&mut self, t: f64, h: f64) {
         let p = params_of(&self.r);
         let (u, _) = applied(&self.r, self.clip);
-        let s = model::advance(
+        let (s, e) = model::advance_with_energy(
             &p,
             &u,
             State {
@@ -488,6 +502,13 @@ impl Core {
         );
         self.r[14] = s.v;
         self.r[15] = s.x;
+        for (acc, de) in
+            self.r[ENERGY]
+                .iter_mut()
+                .zip([e.traction, e.brake, e.aero, e.roll, e.potential])
+        {
+            *acc += de;
+        }
         self.time = t + h;
     }
 }
@@ -581,8 +602,8 @@ pub fn boolean_slot(vr: u32) -> usize {
 /// Bytes in the FMU's format with a valid checksum: `phase` raw, reals by VR (written to their
 /// slots), `dirty` set so that the FMU recomputes the outputs before anyone reads them.
 pub fn forge(phase: u8, core: &Core, limit_exceeded: bool) -> Vec<u8> {
-    let mut reals = [0.0; 23];
-    for vr in 0..23u32 {
+    let mut reals = [0.0; N_REAL];
+    for vr in 0..N_REAL as u32 {
         reals[real_slot(vr)] = core.r[vr as usize];
     }
     let mut bools = [0u8; 2];
@@ -594,7 +615,7 @@ pub fn forge(phase: u8, core: &Core, limit_exceeded: bool) -> Vec<u8> {
     payload.push(core.stop.is_some() as u8);
     payload.extend_from_slice(&core.stop.unwrap_or(0.0).to_le_bytes());
     payload.push(1);
-    payload.extend_from_slice(&23u32.to_le_bytes());
+    payload.extend_from_slice(&(N_REAL as u32).to_le_bytes());
     for x in reals {
         payload.extend_from_slice(&x.to_le_bytes());
     }
@@ -816,10 +837,10 @@ pub fn any_real() -> impl Strategy<Value = f64> {
 
 pub fn any_vr() -> impl Strategy<Value = u32> {
     prop_oneof![
-        8 => 0u32..23,
+        8 => 0u32..N_REAL as u32,
         1 => Just(VR_CLIP),
         1 => Just(VR_LIMIT_EXCEEDED),
-        1 => 23u32..200,
+        1 => N_REAL as u32..200,
         1 => any::<u32>(),
     ]
 }
@@ -1026,7 +1047,7 @@ pub fn any_op() -> impl Strategy<Value = Op> {
         )
             .prop_map(|(which, kind, null_value)| Op::Status { which, kind, null_value }),
         2 => (
-            prop::collection::vec(prop_oneof![4 => 14u32..23, 1 => any_vr()], 0..4),
+            prop::collection::vec(prop_oneof![4 => 14u32..N_REAL as u32, 1 => any_vr()], 0..4),
             prop::collection::vec(prop_oneof![4 => 0u32..3, 1 => any_vr()], 0..4)
         )
             .prop_map(|(unknown, known)| Op::DirectionalDerivative { unknown, known }),
@@ -1369,6 +1390,7 @@ impl Harness {
                     self.m.phase = Ph::StepComplete;
                     self.m.r[14] = self.m.r[9];
                     self.m.r[15] = self.m.r[10];
+                    self.m.r[ENERGY].fill(0.0);
                 }
             }
             Op::Boot {
@@ -1545,7 +1567,7 @@ impl Harness {
                     let (vis, _) = self.m.visible();
                     if vis.iter().any(|x| !x.is_finite()) {
                         if std::env::var("VB_DIAG").is_ok() {
-                            let bad: Vec<_> = (0..23)
+                            let bad: Vec<_> = (0..N_REAL)
                                 .filter(|i| !vis[*i].is_finite())
                                 .map(|i| (REALS[i].name, vis[i]))
                                 .collect();
@@ -1787,7 +1809,8 @@ impl Harness {
                 }
                 core.r[14] = *v;
                 core.r[15] = *x;
-                for o in &mut core.r[16..] {
+                // The derived outputs (the energies are kept: they are state).
+                for o in &mut core.r[16..ENERGY.start] {
                     *o = f64::NAN;
                 }
                 core.clip = *clip;
@@ -1831,7 +1854,7 @@ impl Harness {
                 // limit): then either status, with the error explained.
                 let structurally_ok = self.allowed(mask::DIRECTIONAL_DERIVATIVE)
                     && self.refresh_ok()
-                    && unknown.iter().all(|vr| (14..23).contains(vr))
+                    && unknown.iter().all(|vr| (14..N_REAL as u32).contains(vr))
                     && known.iter().all(|vr| *vr <= VR_THETA);
                 let want = if structurally_ok && got == fmi2OK {
                     fmi2OK
@@ -1842,9 +1865,11 @@ impl Harness {
                 self.logs(got, mask::DIRECTIONAL_DERIVATIVE, false);
                 if got == fmi2OK {
                     self.stats.derivatives_ok += 1;
-                    // v and x are states: they do not depend on the inputs at the same instant.
+                    // v, x and the energies are states: they do not depend on the inputs at the
+                    // same instant.
                     for (vr, d) in unknown.iter().zip(&du) {
-                        if (*vr == VR_V || *vr == VR_X) && *d != 0.0 {
+                        let state = *vr == VR_V || *vr == VR_X || ENERGY.contains(&(*vr as usize));
+                        if state && *d != 0.0 {
                             self.fail(format!("d{vr}/d(inputs) = {d}, not 0"));
                         }
                     }
@@ -2031,16 +2056,16 @@ impl Harness {
     /// Gets every variable and compares them with the reference, bit for bit.
     pub fn probe(&mut self) {
         self.at = "fmi2GetReal (probe: all)".into();
-        let vrs: Vec<u32> = (0..23).collect();
-        let mut out = [0.0; 23];
+        let vrs: Vec<u32> = (0..N_REAL as u32).collect();
+        let mut out = [0.0; N_REAL];
         let t0 = Instant::now();
-        let got = unsafe { fmu::fmi2GetReal(self.fmu.c, vrs.as_ptr(), 23, out.as_mut_ptr()) };
+        let got = unsafe { fmu::fmi2GetReal(self.fmu.c, vrs.as_ptr(), N_REAL, out.as_mut_ptr()) };
         let ok = self.allowed(mask::GET) && self.refresh_ok();
         self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
         self.logs(got, mask::GET, false);
         if ok {
             let (vis, exceeded) = self.m.visible();
-            for vr in 0..23 {
+            for vr in 0..N_REAL as u32 {
                 self.same(vr, out[vr as usize], vis[vr as usize]);
             }
             self.at = "fmi2GetBoolean (probe: all)".into();

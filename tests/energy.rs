@@ -1,0 +1,407 @@
+//! The energy outputs `E_traction`, `E_brake`, `E_aero`, `E_roll`, `E_slope` of the packaged FMU,
+//! through our loader, against formulas written here and never taken from the physics crate:
+//!
+//! 1. the work-energy balance `1/2 m (v² - v0²) = E_traction - E_brake - E_aero - E_roll -
+//!    E_slope` after every step of random drives (random inputs, slopes, stops, roll-backs,
+//!    clipping, step sizes from 1e-4 s to 100 s), to 1e-9 relative;
+//! 2. closed forms for constant forces: drag-free constant acceleration, `tanh` from rest and
+//!    a braked coast-down to a stop with drag (the `∫ tanh³` and `∫ tan³` integrals);
+//! 3. a numeric quadrature of the FMU's own force outputs times its speed at 1 ms steps, against
+//!    the energies of the same drive taken in 1 s steps;
+//! 4. the energies start at 0, fmi2Reset clears them, and FMU states (get/set, serialized) carry
+//!    them.
+mod common;
+
+use fmi2_loader::{Fmu, Instance};
+
+/// The five energy outputs, in this order everywhere below.
+const E_NAMES: [&str; 5] = ["E_traction", "E_brake", "E_aero", "E_roll", "E_slope"];
+
+/// Table 1 (the FMU's defaults), written out.
+const M: f64 = 1524.0;
+const G: f64 = 9.81;
+const CR: f64 = 0.013;
+const K: f64 = 0.5 * 1.202 * 0.31 * 2.26;
+
+fn open() -> Fmu {
+    Fmu::open(common::fmu()).expect("open the packaged FMU")
+}
+
+/// A small deterministic generator (SplitMix64).
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.uniform()
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.uniform() < p
+    }
+    /// With probability `p` uniform in `[0, max)`, else 0: inputs that are often exactly off.
+    fn or_zero(&mut self, p: f64, max: f64) -> f64 {
+        if self.chance(p) {
+            self.range(0.0, max)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// An initialized instance with the given start values.
+fn init(fmu: &Fmu, sets: &[(&str, f64)]) -> Instance {
+    let mut inst = fmu.instantiate("energy", false).expect("instantiate");
+    inst.setup_experiment(None, 0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    for (name, value) in sets {
+        inst.set_real_by_name(name, *value).unwrap();
+    }
+    inst.exit_initialization_mode().unwrap();
+    inst
+}
+
+fn energies(inst: &mut Instance) -> [f64; 5] {
+    let mut e = [0.0; 5];
+    for (x, name) in e.iter_mut().zip(E_NAMES) {
+        *x = inst.get_real_by_name(name).unwrap();
+    }
+    e
+}
+
+/// Steps from 0 to `t_end` in steps of `h` (a divisor of `t_end`), the inputs held.
+fn run_in_steps(inst: &mut Instance, t_end: f64, h: f64) {
+    let n = (t_end / h).round() as usize;
+    for i in 0..n {
+        inst.do_step(i as f64 * h, h, true).unwrap();
+    }
+}
+
+fn set_inputs(inst: &mut Instance, ft: f64, fb: f64, theta: f64) {
+    inst.set_real_by_name("F_traction", ft).unwrap();
+    inst.set_real_by_name("F_brake", fb).unwrap();
+    inst.set_real_by_name("theta", theta).unwrap();
+}
+
+/// `|got - expected| <= rel |expected| + floor`, with a message.
+fn assert_close(what: &str, got: f64, expected: f64, rel: f64, floor: f64) {
+    assert!(
+        (got - expected).abs() <= rel * expected.abs() + floor,
+        "{what}: got {got}, expected {expected} (diff {:e})",
+        got - expected
+    );
+}
+
+/// Balance error relative to the energy flows: `|ΔKE - net| / Σ|E|`, less the rounding of
+/// `1/2 m (v² - v0²)` itself (v is stored to 1/2 ulp).
+fn balance_error(m: f64, v0: f64, v: f64, e: &[f64; 5]) -> f64 {
+    let dke = 0.5 * m * (v - v0) * (v + v0);
+    let net = e[0] - e[1] - e[2] - e[3] - e[4];
+    let scale: f64 = e.iter().map(|x| x.abs()).sum();
+    let vmax = v.abs().max(v0.abs());
+    let floor = 2.0 * m * vmax * vmax * f64::EPSILON;
+    let excess = ((net - dke).abs() - floor).max(0.0);
+    if excess == 0.0 { 0.0 } else { excess / scale }
+}
+
+#[test]
+fn energy_balance_holds_after_every_step_at_any_step_size() {
+    let fmu = open();
+    let mut rng = Rng(13);
+    let (mut steps, mut stops, mut worst) = (0, 0, 0.0_f64);
+    for case in 0..40 {
+        let m = rng.range(800.0, 3000.0);
+        let v0 = if rng.chance(0.5) {
+            0.0
+        } else {
+            rng.range(-5.0, 40.0)
+        };
+        let clip = rng.chance(0.3);
+        let mut inst = init(
+            &fmu,
+            &[("m", m), ("v0", v0), ("x0", rng.range(-50.0, 50.0))],
+        );
+        inst.set_boolean_by_name("clip_to_limits", clip).unwrap();
+        let mut t = 0.0;
+        for _ in 0..150 {
+            let ft = rng.or_zero(0.7, 5000.0);
+            let fb = rng.or_zero(0.4, 9000.0);
+            let theta = rng.or_zero(0.6, 0.2) * (2.0 * rng.uniform() - 1.0).signum();
+            set_inputs(&mut inst, ft, fb, theta);
+            let h = 10f64.powf(rng.range(-4.0, 2.0));
+            let before = inst.get_real_by_name("v").unwrap();
+            inst.do_step(t, h, true).unwrap();
+            t += h;
+            let v = inst.get_real_by_name("v").unwrap();
+            if before != 0.0 && v == 0.0 {
+                stops += 1;
+            }
+            let e = energies(&mut inst);
+            assert!(
+                e[1] >= 0.0 && e[2] >= 0.0 && e[3] >= 0.0,
+                "losses >= 0: {e:?}"
+            );
+            let err = balance_error(m, v0, v, &e);
+            assert!(
+                err < 1e-9,
+                "case {case}, t = {t}: {e:?}, v0 {v0}, v {v}: {err:e}"
+            );
+            worst = worst.max(err);
+            steps += 1;
+        }
+    }
+    assert!(stops > 100, "the drives must stop often: {stops}");
+    println!("energy balance: {steps} steps, {stops} stops, worst {worst:.1e} relative");
+}
+
+/// Drag-free (`C_d = 0`) constant traction from rest on a slope: constant acceleration
+/// `a = (F - m g sin θ - Cr m g cos θ) / m`, `x = a T²/2`, every work force times distance.
+#[test]
+fn constant_forces_without_drag_are_force_times_distance() {
+    let fmu = open();
+    let (f, theta, t_end) = (2200.0, 0.04_f64, 37.0_f64);
+    for h in [0.001, 0.37, 37.0] {
+        let mut inst = init(&fmu, &[("C_d", 0.0)]);
+        set_inputs(&mut inst, f, 150.0, theta);
+        run_in_steps(&mut inst, t_end, h);
+        let a = (f - 150.0 - M * G * theta.sin() - CR * M * G * theta.cos()) / M;
+        let x = 0.5 * a * t_end * t_end;
+        let e = energies(&mut inst);
+        let what = |i: usize| format!("{} at h = {h}", E_NAMES[i]);
+        assert_close(&what(0), e[0], f * x, 1e-9, 0.0);
+        assert_close(&what(1), e[1], 150.0 * x, 1e-9, 0.0);
+        assert_eq!(e[2], 0.0, "no drag, no aero loss");
+        assert_close(&what(3), e[3], CR * M * G * theta.cos() * x, 1e-9, 0.0);
+        assert_close(&what(4), e[4], M * G * theta.sin() * x, 1e-9, 0.0);
+    }
+}
+
+/// Constant traction `F` from rest on a level road: `v = w tanh(γ t)` with `w = sqrt(f/k)`,
+/// `γ = sqrt(f k)/m`, `f = F - Cr m g`, so `x = ln cosh(γT) / β` (β = k/m) and
+/// `E_aero = ∫ k v³ dt = k w³/γ (ln cosh(γT) - tanh²(γT)/2)`.
+#[test]
+fn traction_from_rest_matches_the_tanh_closed_form() {
+    let fmu = open();
+    let ft = 1800.0;
+    let t_end = 60.0;
+    let f = ft - CR * M * G;
+    let (w, gamma) = ((f / K).sqrt(), (f * K).sqrt() / M);
+    let y = gamma * t_end;
+    let ln_cosh = y - std::f64::consts::LN_2 + (-2.0 * y).exp().ln_1p();
+    let x = ln_cosh * M / K;
+    let aero = K * w.powi(3) / gamma * (ln_cosh - 0.5 * y.tanh().powi(2));
+    for h in [0.01, 1.0, 60.0] {
+        let mut inst = init(&fmu, &[]);
+        set_inputs(&mut inst, ft, 0.0, 0.0);
+        run_in_steps(&mut inst, t_end, h);
+        let e = energies(&mut inst);
+        assert_close(
+            &format!("x at h = {h}"),
+            inst.get_real_by_name("x").unwrap(),
+            x,
+            1e-9,
+            0.0,
+        );
+        assert_close(&format!("E_traction at h = {h}"), e[0], ft * x, 1e-9, 0.0);
+        assert_close(
+            &format!("E_roll at h = {h}"),
+            e[3],
+            CR * M * G * x,
+            1e-9,
+            0.0,
+        );
+        assert_close(&format!("E_aero at h = {h}"), e[2], aero, 1e-9, 0.0);
+        assert_eq!((e[1], e[4]), (0.0, 0.0));
+    }
+}
+
+/// Braking from `v0` with drag to a stop inside a step, then held: `v = c tan(φ0 - ω t)` with
+/// `c = sqrt(α/β)`, `ω = sqrt(αβ)`, `α = (F_b + Cr m g)/m`, `φ0 = atan(v0/c)`; the stop distance
+/// is `ln(1 + v0²/c²) / (2β)` and `E_aero = k c³/ω ∫_0^φ0 tan³ = k c³/ω (tan²φ0/2 + ln cos φ0)`.
+/// Everything the car had is gone: `E_brake + E_roll + E_aero = 1/2 m v0²`.
+#[test]
+fn braked_stop_matches_the_tan_closed_form() {
+    let fmu = open();
+    let (v0, fb) = (30.0, 3000.0);
+    let beta = K / M;
+    let alpha = (fb + CR * M * G) / M;
+    let (c, omega) = ((alpha / beta).sqrt(), (alpha * beta).sqrt());
+    let phi0 = (v0 / c).atan();
+    let x_stop = (v0 * v0 / (c * c)).ln_1p() / (2.0 * beta);
+    let aero = K * c.powi(3) / omega * (0.5 * phi0.tan().powi(2) + phi0.cos().ln());
+    let t_stop = phi0 / omega;
+    assert!(t_stop < 20.0);
+    for h in [0.003_f64, 0.7, 20.0] {
+        let mut inst = init(&fmu, &[("v0", v0)]);
+        set_inputs(&mut inst, 0.0, fb, 0.0);
+        run_in_steps(&mut inst, 20.0, h);
+        assert_eq!(inst.get_real_by_name("v").unwrap(), 0.0);
+        let e = energies(&mut inst);
+        assert_close(&format!("E_brake at h = {h}"), e[1], fb * x_stop, 1e-9, 0.0);
+        assert_close(
+            &format!("E_roll at h = {h}"),
+            e[3],
+            CR * M * G * x_stop,
+            1e-9,
+            0.0,
+        );
+        assert_close(&format!("E_aero at h = {h}"), e[2], aero, 1e-9, 0.0);
+        assert_close(
+            &format!("losses at h = {h}"),
+            e[1] + e[2] + e[3],
+            0.5 * M * v0 * v0,
+            1e-9,
+            0.0,
+        );
+        assert_eq!((e[0], e[4]), (0.0, 0.0));
+    }
+}
+
+/// The integrals of the FMU's own outputs, `∫ F v dt` by Simpson's rule over 1 ms steps, against
+/// the energies of the same drive taken in 1 s steps. Forces are read at each communication
+/// point, so inside a 1 s input piece they are the smooth functions of v the physics defines;
+/// the pieces are integrated separately (the forces jump between them) and the traces are
+/// smooth inside a piece except where the car stops, whose kink Simpson's rule tolerates to
+/// about h² of one sub-step.
+#[test]
+fn energies_equal_a_quadrature_of_force_times_speed() {
+    let fmu = open();
+    let mut rng = Rng(7);
+    let mut coarse = init(&fmu, &[]);
+    let mut fine = init(&fmu, &[]);
+    let names = [
+        "v",
+        "F_traction_applied",
+        "F_brake_applied",
+        "F_aero",
+        "F_roll",
+        "F_slope",
+    ];
+    let sample = |inst: &mut Instance| -> [f64; 5] {
+        let r: Vec<f64> = names
+            .iter()
+            .map(|n| inst.get_real_by_name(n).unwrap())
+            .collect();
+        let v = r[0];
+        // Traction work is signed; the losses are what the force takes from the car (a
+        // resistive output is positive against forward motion); the slope term is m g sinθ dx.
+        [r[1] * v, r[2] * v.abs(), r[3] * v, r[4] * v, r[5] * v]
+    };
+    let sub = 1000; // even, for Simpson
+    let h = 1.0 / sub as f64;
+    let mut quad = [0.0; 5];
+    for piece in 0..400 {
+        let t0 = piece as f64;
+        let ft = rng.or_zero(0.7, 2500.0);
+        let fb = rng.or_zero(0.3, 4000.0);
+        let theta = rng.or_zero(0.5, 0.08) * (2.0 * rng.uniform() - 1.0).signum();
+        set_inputs(&mut coarse, ft, fb, theta);
+        set_inputs(&mut fine, ft, fb, theta);
+        coarse.do_step(t0, 1.0, true).unwrap();
+        let mut p = sample(&mut fine);
+        for k in 0..sub {
+            let w = if k == 0 {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            for (q, pk) in quad.iter_mut().zip(p) {
+                *q += w * pk * h / 3.0;
+            }
+            fine.do_step(t0 + k as f64 * h, h, true).unwrap();
+            p = sample(&mut fine);
+        }
+        for (q, pk) in quad.iter_mut().zip(p) {
+            *q += pk * h / 3.0;
+        }
+    }
+    let e_coarse = energies(&mut coarse);
+    let e_fine = energies(&mut fine);
+    let scale: f64 = e_coarse.iter().map(|x| x.abs()).sum();
+    for i in 0..5 {
+        // The same drive in 1 s and in 1 ms steps: the exact integration gives the same
+        // energies whatever the step.
+        assert_close(E_NAMES[i], e_fine[i], e_coarse[i], 1e-9, 1e-12 * scale);
+        // The quadrature: its error is that of Simpson's rule at the stops' kinks.
+        assert_close(E_NAMES[i], quad[i], e_coarse[i], 1e-8, 1e-10 * scale);
+    }
+    assert!(
+        e_coarse[0] > 1e6 && e_coarse[1] > 1e4,
+        "a real drive: {e_coarse:?}"
+    );
+    println!("quadrature: FMU {e_coarse:?}, Simpson {quad:?}");
+}
+
+#[test]
+fn energies_start_at_zero_and_reset_and_travel_with_the_fmu_state() {
+    let fmu = open();
+    let mut inst = init(&fmu, &[("v0", 20.0), ("x0", 5.0)]);
+    assert_eq!(
+        energies(&mut inst),
+        [0.0; 5],
+        "nothing has happened at initialization"
+    );
+    set_inputs(&mut inst, 1500.0, 200.0, 0.03);
+    inst.do_step(0.0, 3.0, true).unwrap();
+    let mid = energies(&mut inst);
+    assert!(mid.iter().all(|e| *e != 0.0), "{mid:?}");
+    let saved = inst.get_fmu_state().unwrap();
+    let bytes = inst.serialize_fmu_state(&saved).unwrap();
+    inst.do_step(3.0, 4.0, true).unwrap();
+    let end = energies(&mut inst);
+    assert_ne!(end, mid);
+    inst.set_fmu_state(&saved).unwrap();
+    assert_eq!(
+        energies(&mut inst),
+        mid,
+        "fmi2SetFMUstate restores the energies"
+    );
+    inst.do_step(3.0, 4.0, true).unwrap();
+    assert_eq!(
+        energies(&mut inst),
+        end,
+        "and the step after it is the same"
+    );
+    let restored = inst.deserialize_fmu_state(&bytes).unwrap();
+    inst.set_fmu_state(&restored).unwrap();
+    assert_eq!(
+        energies(&mut inst),
+        mid,
+        "a serialized state carries the energies"
+    );
+
+    inst.reset().unwrap();
+    inst.setup_experiment(None, 0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    inst.exit_initialization_mode().unwrap();
+    assert_eq!(
+        energies(&mut inst),
+        [0.0; 5],
+        "fmi2Reset clears the energies"
+    );
+}
+
+/// The energies are accumulated, not instantaneous: they have no direct feedthrough from the
+/// inputs (empty dependencies), and changing an input between steps does not change them.
+#[test]
+fn energies_do_not_depend_on_the_inputs_at_the_same_instant() {
+    let fmu = open();
+    let mut inst = init(&fmu, &[("v0", 10.0)]);
+    set_inputs(&mut inst, 1000.0, 0.0, 0.0);
+    inst.do_step(0.0, 1.0, true).unwrap();
+    let before = energies(&mut inst);
+    set_inputs(&mut inst, 0.0, 5000.0, 0.1);
+    assert_eq!(energies(&mut inst), before);
+    let md = inst.model_description().clone();
+    for name in E_NAMES {
+        let var = md.variable(name).expect("declared");
+        assert_eq!(var.unit(), Some("J"), "{name}");
+    }
+}
