@@ -729,209 +729,9 @@ fn number(column: &'static str, field: &str) -> Result<f64, Problem> {
     }
 }
 
-/// Statistics of a cycle's linear interpolant.
-///
-/// Definitions (all exact for the interpolant):
-/// - `duration_s`: last time − first time.
-/// - `distance_m`: the interpolant's integral, i.e. the trapezoid rule on the samples.
-/// - `max_speed_mps`: the largest sample (the interpolant's maximum is at a sample).
-/// - `mean_speed_mps`: distance / duration.
-/// - `moving_time_s`: the time during which the interpolant is > 0, i.e. the total length of the
-///   intervals that do not have zero speed at both ends (an interval leaving or reaching a stop is
-///   moving everywhere inside it). `idle_time_s` = duration − moving time: standing still.
-/// - `mean_moving_speed_mps`: distance / moving time (0 if the cycle never moves).
-/// - `stops`: samples at 0 whose predecessor is > 0 (transitions v > 0 → v = 0), a stop at the
-///   end included (that is how the EPA counts UDDS's 17 stops).
-/// - `max_accel_mps2`, `max_decel_mps2`: the largest and the most negative interval slope
-///   (deceleration as a magnitude ≥ 0); 0 if there is none.
-/// - `phases`: see [`PhaseStats`]; empty if the cycle has no phase column.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CycleStats {
-    /// The cycle's name.
-    pub name: String,
-    /// Number of samples.
-    pub samples: usize,
-    /// s.
-    pub duration_s: f64,
-    /// m.
-    pub distance_m: f64,
-    /// m/s.
-    pub max_speed_mps: f64,
-    /// Time of the first sample at the maximum speed, s.
-    pub max_speed_t_s: f64,
-    /// Distance / duration, m/s.
-    pub mean_speed_mps: f64,
-    /// Time with speed > 0, s.
-    pub moving_time_s: f64,
-    /// Time standing still, s.
-    pub idle_time_s: f64,
-    /// Distance / moving time, m/s.
-    pub mean_moving_speed_mps: f64,
-    /// Transitions v > 0 → v = 0.
-    pub stops: usize,
-    /// Largest interval slope, m/s².
-    pub max_accel_mps2: f64,
-    /// Magnitude of the most negative interval slope, m/s² (≥ 0).
-    pub max_decel_mps2: f64,
-    /// Per-phase figures, in time order.
-    pub phases: Vec<PhaseStats>,
-}
-
-/// Figures of one phase: a maximal run of consecutive samples with the same label.
-///
-/// An interval belongs to the phase of its **end** sample, so a phase spans from the sample before
-/// its first labelled sample to its last labelled sample. For WLTC, whose sample 589 is the last
-/// `low` one, this gives the GTR's phases [0, 589], [589, 1022], [1022, 1477], [1477, 1800] s.
-/// (A first sample whose label differs from the second's forms a phase of zero duration.) A label
-/// that recurs after another phase gives a second entry with the same name.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct PhaseStats {
-    /// The label.
-    pub name: String,
-    /// s.
-    pub start_s: f64,
-    /// s.
-    pub end_s: f64,
-    /// end − start, s.
-    pub duration_s: f64,
-    /// Integral of the interpolant over [start, end], m.
-    pub distance_m: f64,
-    /// Maximum of the interpolant over [start, end], m/s.
-    pub max_speed_mps: f64,
-    /// distance / duration (0 for a zero-length phase), m/s.
-    pub mean_speed_mps: f64,
-    /// Sum of the speeds, in km/h, of the samples labelled with this phase: the GTR 15
-    /// Table A1/13 checksum of a 1 Hz cycle.
-    pub checksum_kmh: f64,
-}
-
-impl CycleStats {
-    fn of(c: &Cycle) -> CycleStats {
-        let (ts, vs) = (&c.time_s, &c.speed_mps);
-        let n = ts.len();
-        let duration_s = ts[n - 1] - ts[0];
-        let mut distance_m = 0.0;
-        let mut moving_time_s = 0.0;
-        let mut max_accel: f64 = 0.0;
-        let mut min_accel: f64 = 0.0;
-        let mut stops = 0;
-        let (mut max_speed_mps, mut max_speed_t_s) = (vs[0], ts[0]);
-        for i in 1..n {
-            let dt = ts[i] - ts[i - 1];
-            let (v0, v1) = (vs[i - 1], vs[i]);
-            distance_m += 0.5 * (v0 + v1) * dt;
-            if v0 > 0.0 || v1 > 0.0 {
-                moving_time_s += dt;
-            }
-            let a = (v1 - v0) / dt;
-            max_accel = max_accel.max(a);
-            min_accel = min_accel.min(a);
-            if v0 > 0.0 && v1 == 0.0 {
-                stops += 1;
-            }
-            if v1 > max_speed_mps {
-                (max_speed_mps, max_speed_t_s) = (v1, ts[i]);
-            }
-        }
-        CycleStats {
-            name: c.name.clone(),
-            samples: n,
-            duration_s,
-            distance_m,
-            max_speed_mps,
-            max_speed_t_s,
-            mean_speed_mps: distance_m / duration_s,
-            moving_time_s,
-            idle_time_s: duration_s - moving_time_s,
-            mean_moving_speed_mps: if moving_time_s > 0.0 {
-                distance_m / moving_time_s
-            } else {
-                0.0
-            },
-            stops,
-            max_accel_mps2: max_accel,
-            max_decel_mps2: -min_accel,
-            phases: c
-                .phase
-                .as_deref()
-                .map(|p| phases(ts, vs, p))
-                .unwrap_or_default(),
-        }
-    }
-
-    /// Distance, km.
-    pub fn distance_km(&self) -> f64 {
-        self.distance_m / 1000.0
-    }
-
-    /// Maximum speed, km/h.
-    pub fn max_speed_kmh(&self) -> f64 {
-        self.max_speed_mps * 3.6
-    }
-
-    /// Mean speed (distance / duration), km/h.
-    pub fn mean_speed_kmh(&self) -> f64 {
-        self.mean_speed_mps * 3.6
-    }
-
-    /// Mean speed while moving, km/h.
-    pub fn mean_moving_speed_kmh(&self) -> f64 {
-        self.mean_moving_speed_mps * 3.6
-    }
-
-    /// The first phase with this label.
-    pub fn phase(&self, name: &str) -> Option<&PhaseStats> {
-        self.phases.iter().find(|p| p.name == name)
-    }
-}
-
-impl PhaseStats {
-    /// Distance, km.
-    pub fn distance_km(&self) -> f64 {
-        self.distance_m / 1000.0
-    }
-
-    /// Maximum speed, km/h.
-    pub fn max_speed_kmh(&self) -> f64 {
-        self.max_speed_mps * 3.6
-    }
-}
-
-fn phases(ts: &[f64], vs: &[f64], labels: &[String]) -> Vec<PhaseStats> {
-    let mut out = Vec::new();
-    let mut first = 0; // first sample of the current run
-    while first < labels.len() {
-        let mut last = first;
-        while last + 1 < labels.len() && labels[last + 1] == labels[first] {
-            last += 1;
-        }
-        // Intervals ending at samples first..=last (none ends at sample 0).
-        let start = first.max(1) - 1;
-        let mut distance_m = 0.0;
-        let mut max_speed_mps = vs[start];
-        for i in start + 1..=last {
-            distance_m += 0.5 * (vs[i - 1] + vs[i]) * (ts[i] - ts[i - 1]);
-            max_speed_mps = max_speed_mps.max(vs[i]);
-        }
-        let duration_s = ts[last] - ts[start];
-        out.push(PhaseStats {
-            name: labels[first].clone(),
-            start_s: ts[start],
-            end_s: ts[last],
-            duration_s,
-            distance_m,
-            max_speed_mps,
-            mean_speed_mps: if duration_s > 0.0 {
-                distance_m / duration_s
-            } else {
-                0.0
-            },
-            checksum_kmh: vs[first..=last].iter().map(|v| v * 3.6).sum(),
-        });
-        first = last + 1;
-    }
-    out
-}
+/// Cycle and phase statistics (in their own module: the reader above knows nothing of them).
+mod stats;
+pub use stats::{CycleStats, PhaseStats, UDDS_BAGS};
 
 #[cfg(test)]
 mod tests {
@@ -1028,5 +828,14 @@ mod tests {
         assert_eq!(s.max_decel_mps2, 2.0);
         assert_eq!((s.max_speed_mps, s.max_speed_t_s), (10.0, 5.0));
         assert!(s.phases.is_empty());
+        // RPA: ∫ v a⁺ dt = 10²/2 over the first 5 s, per metre driven.
+        assert_eq!(s.rpa_mps2, 50.0 / 150.0);
+        assert_eq!(s.idle_share_pct, 100.0 * 5.0 / 25.0);
+        let still = Cycle::new("z", vec![0.0, 1.0], vec![0.0, 0.0], None).unwrap();
+        let z = still.stats();
+        assert_eq!(
+            (z.rpa_mps2, z.mean_moving_speed_mps, z.idle_share_pct),
+            (0.0, 0.0, 100.0)
+        );
     }
 }

@@ -143,19 +143,19 @@ fn wltc_phases_reproduce_the_readme() {
     ];
     assert_eq!(s.phases.len(), 4);
     for (p, (name, start, end, km, vmax, checksum)) in s.phases.iter().zip(expected) {
-        assert_eq!(p.name, name);
+        assert_eq!(p.name(), name);
         assert!(readme.contains(&format!("[{start},{end}]")), "{name} span");
         assert_eq!(
-            (p.start_s, p.end_s, p.duration_s),
+            (p.start_s, p.end_s, p.stats.duration_s),
             (start, end, end - start)
         );
         assert_printed(name, p.distance_km(), km, &readme);
         assert_printed(name, p.max_speed_kmh(), vmax, &readme);
         assert_printed(name, p.checksum_kmh, checksum, &readme);
     }
-    let total: f64 = s.phases.iter().map(|p| p.distance_m).sum();
+    let total: f64 = s.phases.iter().map(|p| p.stats.distance_m).sum();
     assert!((total - s.distance_m).abs() < 1e-6);
-    assert_eq!(s.phase("high").unwrap().name, "high");
+    assert_eq!(s.phase("high").unwrap().name(), "high");
 }
 
 #[test]
@@ -246,11 +246,11 @@ fn phase_of_an_interval_is_that_of_its_end_sample() {
         .iter()
         .map(|p| {
             (
-                p.name.as_str(),
+                p.name(),
                 p.start_s,
                 p.end_s,
-                p.distance_m,
-                p.max_speed_mps,
+                p.stats.distance_m,
+                p.stats.max_speed_mps,
             )
         })
         .collect();
