@@ -1,5 +1,16 @@
-//! Figures like the paper's Figs. 9 to 11: the speed (cycle vs the FMU in closed loop) over the
-//! force (the paper's demand and the force the closed loop applied, with the measured limits).
+//! Figures like the paper's Figs. 9 to 11, in three panels over time:
+//!
+//! 1. speed: the schedule inside its EPA tolerance band (±2 mph within ±1 s, [`epa::band`]) and
+//!    the FMU in closed loop; bars along the time axis where a limit bound in the closed loop;
+//! 2. the speed error `v − v_cycle`, inside the same band taken relative to the schedule, so an
+//!    excursion shows as the curve leaving the band;
+//! 3. force: the paper's demand as the staircase it is (each 1 Hz sample holds over the
+//!    interval that ends at it), the force the closed loop applied, binding markers, and the
+//!    measured limits; the axis is sized to the data and a limit far beyond it is named in a
+//!    note instead of squashing the curves.
+//!
+//! Phases (WLTC's four, UDDS's two bags) are shaded alternately in every panel. Everything is
+//! computed first ([`Figure`]), then drawn.
 //!
 //! Drawn with `plotters` into an RGB buffer and encoded with `png`, both pure Rust; the text is
 //! DejaVu Sans (`font/DejaVuSans.ttf`, Debian's `fonts-dejavu-core`, licence in `font/LICENSE`),
@@ -12,13 +23,17 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use drive_cycles::Cycle;
+
 use super::{CycleResult, VerifyError};
+use crate::driver::Binding;
+use crate::epa;
 
 static FONT: &[u8] = include_bytes!("font/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
 
 /// Image size, px.
-pub const SIZE: (u32, u32) = (1600, 1000);
+pub const SIZE: (u32, u32) = (1600, 1250);
 
 fn register_font() {
     static ONCE: Once = Once::new();
@@ -111,7 +126,8 @@ pub fn draw(
     register_font();
     let (w, h) = SIZE;
     let mut buf = vec![255u8; (w * h * 3) as usize];
-    draw_into(r, f_traction_max, f_brake_max, &mut buf).map_err(|e| err(path, e))?;
+    let fig = Figure::of(r, f_traction_max, f_brake_max);
+    draw_into(r, &fig, &mut buf).map_err(|e| err(path, e))?;
     let file = std::fs::File::create(path).map_err(|source| VerifyError::Io {
         path: path.to_path_buf(),
         source,
@@ -125,150 +141,547 @@ pub fn draw(
     Ok(())
 }
 
-fn draw_into(
-    r: &CycleResult,
-    f_traction_max: f64,
-    f_brake_max: f64,
-    buf: &mut [u8],
-) -> Result<(), Box<dyn std::error::Error>> {
-    let tr = &r.trace;
-    let (t0, t1) = (r.cycle.start_s(), r.cycle.end_s());
-    let cols = 1400;
-    let root = BitMapBackend::with_buffer(buf, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
-    let title = format!(
-        "{}: plant response in tracking the cycle (VehicleBody.fmu, closed loop, step {} s)",
-        r.key, r.closed_loop.step_s
-    );
-    let root = root.margin(10, 0, 0, 0).titled(&title, (FAMILY, 30))?;
-    let (upper, lower) = root.split_vertically(450);
-    let (upper_legend, upper) = upper.split_vertically(36);
-    let (lower_legend, lower) = lower.split_vertically(36);
-
-    // Speed, km/h.
-    let v_cycle: Vec<f64> = r.cycle.speed_mps().iter().map(|v| v * 3.6).collect();
-    let v_fmu: Vec<f64> = tr.out.iter().map(|o| o.v * 3.6).collect();
-    let vmax = v_cycle
+/// The EPA band `(t, low, high)` in m/s, as a polyline that follows it to within 1e-6 s of its
+/// corners: the band is the schedule's min/max over `[t − 1 s, t + 1 s]` ± 2 mph. A window end
+/// crossing a sample (`t_i ± 1`) bends it, and so does the point where the two window ends'
+/// speeds cross (a valley or a peak inside the window); those are found by bisection where the
+/// band is not linear between two points.
+pub fn band_points(cycle: &Cycle, tol: epa::Tolerance) -> Vec<(f64, f64, f64)> {
+    let (t0, t1) = (cycle.start_s(), cycle.end_s());
+    let mut ts: Vec<f64> = cycle
+        .time_s()
         .iter()
-        .chain(&v_fmu)
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(10.0, f64::max);
-    let mut chart = ChartBuilder::on(&upper)
-        .margin(18)
-        .x_label_area_size(55)
-        .y_label_area_size(90)
-        .build_cartesian_2d(t0..t1, 0.0..vmax * 1.05)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("speed (km/h)")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.0}"))
-        .label_style((FAMILY, 20))
-        .axis_desc_style((FAMILY, 22))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
-    let blue = RGBColor(31, 119, 180);
-    let orange = RGBColor(230, 110, 0);
-    chart.draw_series(LineSeries::new(
-        r.cycle
+        .flat_map(|&t| [t - tol.time_s, t, t + tol.time_s])
+        .filter(|t| (t0..=t1).contains(t))
+        .collect();
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    let at = |t: f64| {
+        let (lo, hi) = epa::band(cycle, t, tol);
+        (t, lo, hi)
+    };
+    let mut out = Vec::with_capacity(ts.len() * 2);
+    for w in ts.windows(2) {
+        out.push(at(w[0]));
+        refine(&at, at(w[0]), at(w[1]), &mut out);
+    }
+    if let Some(&t) = ts.last() {
+        out.push(at(t));
+    }
+    out
+}
+
+/// Pushes the points strictly between `a` and `b` where the band bends (bisection to 1e-6 s).
+fn refine(
+    at: &dyn Fn(f64) -> (f64, f64, f64),
+    a: (f64, f64, f64),
+    b: (f64, f64, f64),
+    out: &mut Vec<(f64, f64, f64)>,
+) {
+    if b.0 - a.0 < 1e-6 {
+        return;
+    }
+    let m = at(0.5 * (a.0 + b.0));
+    let linear = |x: f64, y: f64, z: f64| (z - 0.5 * (x + y)).abs() <= 1e-12 * (1.0 + z.abs());
+    if linear(a.1, b.1, m.1) && linear(a.2, b.2, m.2) {
+        return;
+    }
+    refine(at, a, m, out);
+    out.push(m);
+    refine(at, m, b, out);
+}
+
+/// The band with its lower edge cut at 0 (a speed below 0 is not on the speed axis), with the
+/// crossing points inserted so the cut edge stays exact.
+fn clip_at_zero(band: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
+    let mut out = Vec::with_capacity(band.len() + band.len() / 4);
+    for (k, &(t, lo, hi)) in band.iter().enumerate() {
+        if k > 0 {
+            let (t0, lo0, hi0) = band[k - 1];
+            if (lo0 < 0.0) != (lo < 0.0) && lo0 != lo {
+                let f = lo0 / (lo0 - lo);
+                out.push((t0 + f * (t - t0), 0.0, hi0 + f * (hi - hi0)));
+            }
+        }
+        out.push((t, lo.max(0.0), hi));
+    }
+    out
+}
+
+/// The paper's demand as the step function it is: sample `i` is computed from the acceleration
+/// of the interval that ends at it, so its value holds over `(t_{i−1}, t_i]`. Returns the corners
+/// of that staircase (the first sample, which closes no interval, is a point).
+pub fn demand_steps(ts: &[f64], fs: &[f64]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(2 * ts.len());
+    if let (Some(&t), Some(&f)) = (ts.first(), fs.first()) {
+        out.push((t, f));
+    }
+    for i in 1..ts.len().min(fs.len()) {
+        out.push((ts[i - 1], fs[i]));
+        out.push((ts[i], fs[i]));
+    }
+    out
+}
+
+/// The force axis: the data's range, padded, with a limit drawn inside it only if it lies
+/// within `reach` (a fraction of the data's span) beyond the data; a limit farther out would
+/// squash the curves into a strip, so it is named in a note instead.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceAxis {
+    /// Axis range, N.
+    pub lo: f64,
+    /// Axis range, N.
+    pub hi: f64,
+    /// The limits on the axis: `(value, label)`.
+    pub shown: Vec<(f64, String)>,
+    /// The limits off the axis, as sentences.
+    pub notes: Vec<String>,
+}
+
+impl ForceAxis {
+    /// How far beyond the data (fraction of its span) a limit may be and still be drawn.
+    pub const REACH: f64 = 0.3;
+
+    /// The axis for data in `[dmin, dmax]` (0 always included) and the two limits.
+    pub fn new(dmin: f64, dmax: f64, f_traction_max: f64, f_brake_max: f64) -> ForceAxis {
+        let (mut lo, mut hi) = (dmin.min(0.0), dmax.max(0.0));
+        let span = (hi - lo).max(1.0);
+        let mut shown = Vec::new();
+        let mut notes = Vec::new();
+        let limits = [
+            (
+                f_traction_max,
+                format!("traction limit +{f_traction_max:.0} N"),
+            ),
+            (-f_brake_max, format!("brake limit −{f_brake_max:.0} N")),
+        ];
+        for (value, label) in limits {
+            if !value.is_finite() {
+                continue;
+            }
+            let beyond = if value >= 0.0 { value - hi } else { lo - value };
+            if beyond <= Self::REACH * span {
+                (lo, hi) = (lo.min(value), hi.max(value));
+                shown.push((value, label));
+            } else {
+                let (side, peak) = if value >= 0.0 {
+                    ("above", dmax)
+                } else {
+                    ("below", -dmin)
+                };
+                notes.push(format!(
+                    "{label}: off the axis, {side} it ({:.1}× the largest force drawn on that side, {peak:.0} N)",
+                    value.abs() / peak.max(1.0)
+                ));
+            }
+        }
+        let pad = 0.06 * (hi - lo).max(1.0);
+        ForceAxis {
+            lo: lo - pad,
+            hi: hi + pad,
+            shown,
+            notes,
+        }
+    }
+}
+
+/// A stretch where a limit bound in the closed loop, for the markers: `(start, end, limit)`.
+type Marker = (f64, f64, Binding);
+
+/// Everything the figure shows, computed before anything is drawn.
+struct Figure {
+    /// Schedule, km/h, at the cycle's samples.
+    v_cycle: Vec<(f64, f64)>,
+    /// FMU speed, km/h (envelope).
+    v_fmu: Vec<(f64, f64)>,
+    /// EPA band `(t, lo, hi)`, km/h.
+    band: Vec<(f64, f64, f64)>,
+    /// Speed error `v − v_cycle`, km/h (envelope).
+    error: Vec<(f64, f64)>,
+    /// The band relative to the schedule `(t, lo − v, hi − v)`, km/h.
+    band_rel: Vec<(f64, f64, f64)>,
+    /// Demand staircase, N.
+    demand: Vec<(f64, f64)>,
+    /// Applied `F_traction − F_brake`, N (envelope).
+    applied: Vec<(f64, f64)>,
+    /// Force axis.
+    axis: ForceAxis,
+    /// Binding stretches.
+    markers: Vec<Marker>,
+    /// Phases `(start, end, label)`.
+    phases: Vec<(f64, f64, String)>,
+    /// Time range, s.
+    t0: f64,
+    t1: f64,
+}
+
+/// Plot columns the long traces are reduced to.
+const COLUMNS: usize = 1400;
+
+impl Figure {
+    fn of(r: &CycleResult, f_traction_max: f64, f_brake_max: f64) -> Figure {
+        let tr = &r.trace;
+        let (t0, t1) = (r.cycle.start_s(), r.cycle.end_s());
+        let kmh = |(t, v): (f64, f64)| (t, v * 3.6);
+        let v_cycle = r
+            .cycle
             .time_s()
             .iter()
             .copied()
-            .zip(v_cycle.iter().copied()),
-        blue.stroke_width(3),
+            .zip(r.cycle.speed_mps().iter().copied())
+            .map(kmh)
+            .collect();
+        let v_fmu_kmh: Vec<f64> = tr.out.iter().map(|o| o.v * 3.6).collect();
+        let err_kmh: Vec<f64> = tr
+            .out
+            .iter()
+            .zip(&tr.v_cycle)
+            .map(|(o, vc)| (o.v - vc) * 3.6)
+            .collect();
+        let exact: Vec<(f64, f64, f64)> = band_points(&r.cycle, epa::Tolerance::default())
+            .into_iter()
+            .map(|(t, lo, hi)| (t, lo * 3.6, hi * 3.6))
+            .collect();
+        let band = clip_at_zero(&exact);
+        let band_rel = exact
+            .iter()
+            .map(|&(t, lo, hi)| {
+                let v = r.cycle.speed_at(t) * 3.6;
+                (t, lo - v, hi - v)
+            })
+            .collect();
+        let ts: Vec<f64> = r.demand_series.iter().map(|d| d.t_s).collect();
+        let fs: Vec<f64> = r.demand_series.iter().map(|d| d.f_total_n).collect();
+        let applied_n: Vec<f64> = tr.out.iter().map(|o| o.f_traction - o.f_brake).collect();
+        let finite = |v: &&f64| v.is_finite();
+        let dmax = fs
+            .iter()
+            .chain(&applied_n)
+            .filter(finite)
+            .fold(0.0, |a: f64, b| a.max(*b));
+        let dmin = fs
+            .iter()
+            .chain(&applied_n)
+            .filter(finite)
+            .fold(0.0, |a: f64, b| a.min(*b));
+        let markers = r
+            .closed_loop
+            .binding
+            .episodes
+            .iter()
+            .map(|e| (e.start_s, e.end_s, e.limit))
+            .collect();
+        let phases = r
+            .stats
+            .phases
+            .iter()
+            .map(|p| (p.start_s, p.end_s, p.name().to_string()))
+            .collect();
+        Figure {
+            v_cycle,
+            v_fmu: envelope(&tr.t, &v_fmu_kmh, t0, t1, COLUMNS),
+            band,
+            error: envelope(&tr.t, &err_kmh, t0, t1, COLUMNS),
+            band_rel,
+            demand: demand_steps(&ts, &fs),
+            applied: envelope(&tr.t, &applied_n, t0, t1, COLUMNS),
+            axis: ForceAxis::new(dmin, dmax, f_traction_max, f_brake_max),
+            markers,
+            phases,
+            t0,
+            t1,
+        }
+    }
+}
+
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = RGBColor(230, 110, 0);
+const GREY: RGBColor = RGBColor(90, 90, 90);
+const RED: RGBColor = RGBColor(200, 30, 30);
+const BAND: RGBColor = RGBColor(200, 222, 240);
+const PHASE_SHADE: RGBColor = RGBColor(243, 243, 236);
+const MESH: RGBColor = RGBColor(228, 228, 228);
+
+/// The colour of a binding limit's markers.
+fn marker_color(b: Binding) -> RGBColor {
+    match b {
+        Binding::Traction => RGBColor(200, 30, 30),
+        Binding::Power => RGBColor(150, 40, 170),
+        Binding::Brake => RGBColor(20, 140, 60),
+        Binding::None => GREY,
+    }
+}
+
+/// A polygon between the upper and lower edge of `(t, lo, hi)` points.
+fn band_polygon(band: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
+    band.iter()
+        .map(|&(t, _, hi)| (t, hi))
+        .chain(band.iter().rev().map(|&(t, lo, _)| (t, lo)))
+        .collect()
+}
+
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// Phase shading (alternate phases) over the chart's full height, labels at the top.
+fn shade_phases(
+    chart: &mut Chart,
+    phases: &[(f64, f64, String)],
+    y: (f64, f64),
+    labels: bool,
+) -> Result<(), Box<dyn std::error::Error>> {
+    for (k, (a, b, name)) in phases.iter().enumerate() {
+        if k % 2 == 1 {
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(*a, y.0), (*b, y.1)],
+                PHASE_SHADE.filled(),
+            )))?;
+        }
+        if labels {
+            let style = TextStyle::from((FAMILY, 19).into_font()).color(&GREY);
+            let at = (*a + 0.01 * (*b - *a), y.1 - 0.02 * (y.1 - y.0));
+            chart.draw_series(std::iter::once(Text::new(
+                name.replace('_', " "),
+                at,
+                style,
+            )))?;
+        }
+    }
+    Ok(())
+}
+
+fn mesh(
+    chart: &mut Chart,
+    y_desc: &str,
+    x_desc: Option<&str>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut m = chart.configure_mesh();
+    m.y_desc(y_desc)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .label_style((FAMILY, 19))
+        .axis_desc_style((FAMILY, 21))
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(MESH);
+    if let Some(d) = x_desc {
+        m.x_desc(d);
+    }
+    m.draw()?;
+    Ok(())
+}
+
+fn draw_into(
+    r: &CycleResult,
+    fig: &Figure,
+    buf: &mut [u8],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (t0, t1) = (fig.t0, fig.t1);
+    let root = BitMapBackend::with_buffer(buf, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let title = format!(
+        "{}: the FMU tracking the cycle (VehicleBody.fmu, closed loop, step {} s)",
+        r.key, r.closed_loop.step_s
+    );
+    let root = root.margin(10, 0, 0, 0).titled(&title, (FAMILY, 30))?;
+    let (speed_area, rest) = root.split_vertically(520);
+    let (error_area, force_area) = rest.split_vertically(280);
+    let (error_legend, error_area) = error_area.split_vertically(32);
+    let (speed_legend, speed_area) = speed_area.split_vertically(36);
+    let (force_legend, force_area) = force_area.split_vertically(36);
+
+    // Speed, km/h: the EPA band, the schedule, the FMU; phases shaded, binding marked.
+    let vmax = fig
+        .band
+        .iter()
+        .map(|b| b.2)
+        .chain(fig.v_fmu.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(10.0, f64::max)
+        * 1.08;
+    let mut chart = ChartBuilder::on(&speed_area)
+        .margin_left(18)
+        .margin_right(18)
+        .margin_top(6)
+        .x_label_area_size(30)
+        .y_label_area_size(90)
+        .build_cartesian_2d(t0..t1, 0.0..vmax)?;
+    shade_phases(&mut chart, &fig.phases, (0.0, vmax), true)?;
+    mesh(&mut chart, "speed (km/h)", None)?;
+    chart.draw_series(std::iter::once(Polygon::new(
+        band_polygon(&fig.band),
+        BAND.filled(),
+    )))?;
+    chart.draw_series(LineSeries::new(
+        fig.v_cycle.iter().copied(),
+        BLUE.stroke_width(2),
     ))?;
     chart.draw_series(LineSeries::new(
-        envelope(&tr.t, &v_fmu, t0, t1, cols),
-        orange.stroke_width(2),
+        fig.v_fmu.iter().copied(),
+        ORANGE.stroke_width(2),
     ))?;
+    // Where a limit bound: a bar under the curves, coloured by the limit.
+    let bar = (0.0, 0.025 * vmax);
+    for &(a, b, limit) in &fig.markers {
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(a, bar.0), (b.max(a + 0.002 * (t1 - t0)), bar.1)],
+            marker_color(limit).filled(),
+        )))?;
+    }
+    let mut entries: Vec<Entry> = vec![
+        ("drive cycle (schedule)".into(), BLUE, 4, false),
+        ("EPA tolerance ±2 mph within ±1 s".into(), BAND, 12, false),
+        ("FMU speed, closed loop".into(), ORANGE, 4, false),
+    ];
+    for b in [Binding::Traction, Binding::Power, Binding::Brake] {
+        if fig.markers.iter().any(|m| m.2 == b) {
+            entries.push((
+                format!("{} limit binding", b.name()),
+                marker_color(b),
+                10,
+                false,
+            ));
+        }
+    }
+    legend_row(&speed_legend, &entries)?;
+
+    // Speed error, km/h, inside the band taken relative to the schedule.
+    let emax = fig
+        .error
+        .iter()
+        .map(|p| p.1.abs())
+        .filter(|e| e.is_finite())
+        .fold(0.0, f64::max)
+        .max(2.0 * 1.609344 * 1.6);
+    let mut chart = ChartBuilder::on(&error_area)
+        .margin_left(18)
+        .margin_right(18)
+        .margin_top(8)
+        .x_label_area_size(30)
+        .y_label_area_size(90)
+        .build_cartesian_2d(t0..t1, -emax * 1.1..emax * 1.1)?;
+    shade_phases(&mut chart, &fig.phases, (-emax * 1.1, emax * 1.1), false)?;
+    mesh(&mut chart, "error (km/h)", None)?;
+    chart.draw_series(std::iter::once(Polygon::new(
+        band_polygon(&fig.band_rel),
+        BAND.filled(),
+    )))?;
+    chart.draw_series(LineSeries::new(
+        vec![(t0, 0.0), (t1, 0.0)],
+        GREY.stroke_width(1),
+    ))?;
+    chart.draw_series(LineSeries::new(
+        fig.error.iter().copied(),
+        ORANGE.stroke_width(2),
+    ))?;
+    let cl = &r.closed_loop;
+    let n_viol = cl.epa.violations.len();
     legend_row(
-        &upper_legend,
+        &error_legend,
         &[
-            ("drive cycle (schedule)".into(), blue, 4, false),
-            ("FMU speed, closed loop".into(), orange, 3, false),
+            (
+                format!(
+                    "speed error v − v_cycle: RMS {:.2e} km/h, max {:.2e} km/h at {:.0} s",
+                    cl.rms_error_kmh, cl.max_error_kmh, cl.max_error_t_s
+                ),
+                ORANGE,
+                4,
+                false,
+            ),
+            (
+                format!(
+                    "EPA tolerance relative to the schedule ({n_viol} excursion{})",
+                    if n_viol == 1 { "" } else { "s" }
+                ),
+                BAND,
+                12,
+                false,
+            ),
         ],
     )?;
 
     // Force, N: positive traction, negative brake.
-    let f_demand: Vec<f64> = r.demand_series.iter().map(|d| d.f_total_n).collect();
-    let t_demand: Vec<f64> = r.demand_series.iter().map(|d| d.t_s).collect();
-    let f_applied: Vec<f64> = tr.out.iter().map(|o| o.f_traction - o.f_brake).collect();
-    let finite = |v: &f64| v.is_finite();
-    let fmax = f_demand
-        .iter()
-        .chain(&f_applied)
-        .copied()
-        .filter(finite)
-        .fold(f_traction_max, f64::max);
-    let fmin = f_demand
-        .iter()
-        .chain(&f_applied)
-        .copied()
-        .filter(finite)
-        .fold(-f_brake_max, f64::min);
-    let pad = 0.08 * (fmax - fmin).max(1.0);
-    let mut chart = ChartBuilder::on(&lower)
-        .margin(18)
-        .x_label_area_size(55)
+    let ax = &fig.axis;
+    let mut chart = ChartBuilder::on(&force_area)
+        .margin_left(18)
+        .margin_right(18)
+        .margin_top(6)
+        .margin_bottom(8)
+        .x_label_area_size(50)
         .y_label_area_size(90)
-        .build_cartesian_2d(t0..t1, (fmin - pad)..(fmax + pad))?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("force at the wheels (N)")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.0}"))
-        .label_style((FAMILY, 20))
-        .axis_desc_style((FAMILY, 22))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
-    let grey = RGBColor(90, 90, 90);
-    let red = RGBColor(200, 30, 30);
-    chart.draw_series(LineSeries::new(
-        t_demand.iter().copied().zip(f_demand.iter().copied()),
-        blue.stroke_width(2),
-    ))?;
-    chart.draw_series(LineSeries::new(
-        envelope(&tr.t, &f_applied, t0, t1, cols),
-        orange.stroke_width(1),
-    ))?;
-    let limit_line =
-        |y: f64| DashedLineSeries::new(vec![(t0, y), (t1, y)], 14, 8, red.stroke_width(3));
-    chart.draw_series(limit_line(f_traction_max))?;
-    chart.draw_series(limit_line(-f_brake_max))?;
+        .build_cartesian_2d(t0..t1, ax.lo..ax.hi)?;
+    shade_phases(&mut chart, &fig.phases, (ax.lo, ax.hi), false)?;
+    mesh(&mut chart, "force at the wheels (N)", Some("time (s)"))?;
     chart.draw_series(LineSeries::new(
         vec![(t0, 0.0), (t1, 0.0)],
-        grey.stroke_width(1),
+        GREY.stroke_width(1),
     ))?;
-    legend_row(
-        &lower_legend,
-        &[
-            (
-                "demand, paper's method (1 Hz samples)".into(),
-                blue,
-                3,
-                false,
-            ),
-            (
-                "applied F_traction − F_brake, closed loop".into(),
-                orange,
-                3,
-                false,
-            ),
-            (
-                format!("limits +{f_traction_max:.0} N / −{f_brake_max:.0} N"),
-                red,
-                3,
-                true,
-            ),
-        ],
-    )?;
+    chart.draw_series(LineSeries::new(
+        fig.demand.iter().copied(),
+        BLUE.stroke_width(2),
+    ))?;
+    chart.draw_series(LineSeries::new(
+        fig.applied.iter().copied(),
+        ORANGE.stroke_width(1),
+    ))?;
+    for (y, _) in &ax.shown {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(t0, *y), (t1, *y)],
+            14,
+            8,
+            RED.stroke_width(3),
+        ))?;
+    }
+    // Binding markers on the force curve: a triangle at the start of each stretch, at the
+    // force the closed loop applied there.
+    let applied_at = |t: f64| {
+        let k = r.trace.t.partition_point(|&x| x < t).min(r.trace.len() - 1);
+        let o = &r.trace.out[k];
+        o.f_traction - o.f_brake
+    };
+    for &(a, _, limit) in &fig.markers {
+        chart.draw_series(std::iter::once(TriangleMarker::new(
+            (a, applied_at(a)),
+            9,
+            marker_color(limit).filled(),
+        )))?;
+    }
+    for (k, n) in ax.notes.iter().enumerate() {
+        let y = if n.contains("below") {
+            ax.lo + (0.05 + 0.08 * k as f64) * (ax.hi - ax.lo)
+        } else {
+            ax.hi - (0.04 + 0.08 * k as f64) * (ax.hi - ax.lo)
+        };
+        chart.draw_series(std::iter::once(Text::new(
+            n.clone(),
+            (t0 + 0.01 * (t1 - t0), y),
+            TextStyle::from((FAMILY, 19).into_font()).color(&RED),
+        )))?;
+    }
+    let mut entries: Vec<Entry> = vec![
+        (
+            "demand, paper's method (1 Hz samples, held over each interval)".into(),
+            BLUE,
+            3,
+            false,
+        ),
+        (
+            "applied F_traction − F_brake, closed loop".into(),
+            ORANGE,
+            3,
+            false,
+        ),
+    ];
+    if !ax.shown.is_empty() {
+        let labels: Vec<&str> = ax.shown.iter().map(|(_, l)| l.as_str()).collect();
+        entries.push((labels.join(", "), RED, 3, true));
+    }
+    legend_row(&force_legend, &entries)?;
     root.present()?;
     Ok(())
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,5 +702,56 @@ mod tests {
         assert!(e.contains(&(50.0, 9.0)));
         assert!(e.iter().any(|&(_, y)| y == -3.0));
         assert!(e.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+
+    #[test]
+    fn demand_is_a_staircase_held_over_the_interval_ending_at_each_sample() {
+        let s = demand_steps(&[0.0, 1.0, 2.0], &[0.0, 5.0, -3.0]);
+        assert_eq!(
+            s,
+            [(0.0, 0.0), (0.0, 5.0), (1.0, 5.0), (1.0, -3.0), (2.0, -3.0)]
+        );
+    }
+
+    /// Between the drawn points the band is linear (to 1e-6 m/s): checked against `epa::band`
+    /// itself at points in between.
+    #[test]
+    fn band_points_draw_the_band_exactly() {
+        let c = Cycle::builtin("udds").unwrap();
+        let tol = epa::Tolerance::default();
+        let pts = band_points(&c, tol);
+        assert!(pts.windows(2).all(|w| w[0].0 < w[1].0));
+        assert!(pts.len() < 20 * c.len(), "{} points", pts.len());
+        for w in pts.windows(2).step_by(3) {
+            let (a, b) = (w[0], w[1]);
+            for f in [0.25, 0.5, 0.8] {
+                let t = a.0 + f * (b.0 - a.0);
+                let (lo, hi) = epa::band(&c, t, tol);
+                let (lo_l, hi_l) = (a.1 + f * (b.1 - a.1), a.2 + f * (b.2 - a.2));
+                assert!((lo - lo_l).abs() < 1e-6, "t = {t}: {lo} vs {lo_l}");
+                assert!((hi - hi_l).abs() < 1e-6, "t = {t}: {hi} vs {hi_l}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_band_cut_at_zero_keeps_its_crossings() {
+        let b = clip_at_zero(&[(0.0, -1.0, 1.0), (2.0, 1.0, 3.0)]);
+        assert_eq!(b, [(0.0, 0.0, 1.0), (1.0, 0.0, 2.0), (2.0, 1.0, 3.0)]);
+    }
+
+    #[test]
+    fn a_far_limit_is_noted_not_drawn() {
+        // UDDS-like: demand from −3300 N to +2510 N against 2500 N / 7460 N.
+        let ax = ForceAxis::new(-3300.0, 2510.0, 2500.0, 7460.0);
+        assert_eq!(ax.shown.len(), 1, "{ax:?}");
+        assert_eq!(ax.shown[0].0, 2500.0);
+        assert!(ax.lo > -3300.0 * 1.15 && ax.lo < -3300.0, "{ax:?}");
+        assert_eq!(ax.notes.len(), 1);
+        assert!(ax.notes[0].contains("7460") && ax.notes[0].contains("below"));
+        // Both within reach: both drawn, the axis spans them.
+        let ax = ForceAxis::new(-7000.0, 2400.0, 2500.0, 7460.0);
+        assert_eq!(ax.shown.len(), 2);
+        assert!(ax.notes.is_empty() && ax.lo < -7460.0 && ax.hi > 2500.0);
     }
 }
