@@ -197,7 +197,7 @@ mod tests {
     }
 
     fn values() -> Values {
-        let mut v = glue::fresh_core(&MODEL_INFO).values;
+        let mut v = fmi2_export::state::ComponentState::fresh(&MODEL_INFO).values;
         Driver.initialize(&mut v).unwrap();
         v
     }

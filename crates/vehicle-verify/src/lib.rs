@@ -39,7 +39,7 @@ use thiserror::Error;
 
 use demand::{DemandSample, DemandSummary, PaperRow};
 use drive_cycles::{BUILTIN_NAMES, Cycle, CycleError, CycleStats};
-use fmi2_loader::{self as loader, Fmu, VariableType};
+use fmi2_loader::{self as loader, Fmu};
 use vehicle_physics::{Limits, Params};
 
 use driver::{Binding, Driver, DriverConfig, Trace};
