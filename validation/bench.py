@@ -76,7 +76,8 @@ def run_fmpy(ssp=SSP, cycle=1, step=STEP, stop=None, overrides=None):
     res = simulate_ssp(str(ssp), stop_time=stop - step / 2, step_size=step,
                        parameter_set=fmpy_parameters(ssp, overrides))
     n = len(res)
-    out = {"t": np.arange(1, n + 1) * step}
+    # The communication points, and the times fmpy passed (summed in floating point).
+    out = {"t": np.arange(1, n + 1) * step, "t_engine": np.asarray(res["time"]) + step}
     for comp, name in OBSERVED:
         out[f"{comp}.{name}"] = np.asarray(res[f"{comp}.{name}"], dtype=float)
     out["cycle.done"] = np.asarray(res["cycle.done"], dtype=bool)

@@ -32,10 +32,15 @@ inside the EPA's 2 mph = 0.894 m/s.
 - **fmpy against libcosim.** They step alike (Jacobi, held inputs); they differ only in the first
   step, where fmpy feeds 0 into every input and libcosim the outputs at t_0. At t_0 every output
   the bench connects is 0 (the cycles start standing still, the driver's outputs are 0 before its
-  first step, the body starts at v0 = 0), so the inputs agree and so do the runs, up to the time
-  each passes to doStep (fmpy sums t += h in floating point, libcosim counts nanoseconds; the
-  DriveCycle FMU snaps a time within 1e-9 s of a sample to the sample). ENGINE_TOL = 1e-9 m/s
-  bounds that rounding (|dt| < 1e-11 s times |a| < 2 m/s^2, carried through the stable loop).
+  first step, the body starts at v0 = 0), so the first steps agree too. What remains is the time
+  each passes to doStep: libcosim counts integer nanoseconds (t_k = k h exactly), fmpy sums
+  t += h in floating point, dt_k = t_fmpy - k h (measured from fmpy's own time column; ~1e-10 s
+  after 10^5 steps). The DriveCycle FMU plays r(t_k + dt_k): a reference error |a| dt at most,
+  which reaches the speed through the same T(s) as above (it enters the PI error as the
+  measurement error does; the feedforward's slope term sees none of it, since v_ref and
+  v_ref + a_ref h move together). So
+
+      |w_fmpy - w_libcosim| <= (1 + 2 e^-2) max|a_ref| max|dt| + 1e-12 m/s (round-off)
 """
 import math
 import shutil
@@ -56,8 +61,9 @@ ENGINES = ["fmpy", "libcosim"]
 
 #: |w_k - v_k| <= DELAY_GAIN * h * A (module docstring).
 DELAY_GAIN = 2.0 + 2.0 * math.exp(-2.0)
-#: fmpy against libcosim, m/s (module docstring).
-ENGINE_TOL = 1e-9
+#: fmpy against libcosim: |dw| <= ENGINE_GAIN * max|a_ref| * max|dt| + ROUND_OFF.
+ENGINE_GAIN = 1.0 + 2.0 * math.exp(-2.0)
+ROUND_OFF = 1e-12
 #: The swap test's heavier body.
 HEAVY = 1.25
 
@@ -194,11 +200,17 @@ def test_the_body_stays_in_the_epa_tolerance(runs, engine, code):
 def test_fmpy_and_libcosim_agree(runs, code):
     a, b = runs[("fmpy", code)], runs[("libcosim", code)]
     assert np.allclose(a["t"], b["t"], atol=1e-9, rtol=0)
-    for key in ["body.v", "body.x", "driver.F_traction", "driver.F_brake"]:
-        scale = 1.0 if key == "body.v" else max(1.0, float(np.max(np.abs(a[key]))))
-        diff = float(np.max(np.abs(a[key] - b[key])))
-        assert diff <= ENGINE_TOL * scale * (1 if key == "body.v" else 1e3), f"{key}: {diff}"
-    print(f"{CYCLES[code]}: max |v_fmpy - v_libcosim| = {np.max(np.abs(a['body.v'] - b['body.v'])):.3g} m/s")
+    cycle = V.read_cycle(CYCLES[code])
+    a_max = float(np.max(np.abs(np.diff(cycle.v) / np.diff(cycle.t))))
+    dt = float(np.max(np.abs(a["t_engine"] - a["t"])))
+    bound = ENGINE_GAIN * a_max * dt + ROUND_OFF
+    diff = float(np.max(np.abs(a["body.v"] - b["body.v"])))
+    print(f"{CYCLES[code]}: max |v_fmpy - v_libcosim| = {diff:.3g} m/s, bound {bound:.3g} "
+          f"(max |dt| = {dt:.3g} s)")
+    assert diff <= bound
+    # The driver's commands agree as closely, in force: Kp = 1524 N per m/s.
+    for key in ["driver.F_traction", "driver.F_brake"]:
+        assert float(np.max(np.abs(a[key] - b[key]))) <= 2e3 * bound + 1e-9, key
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -71,7 +71,8 @@ pub struct Member {
     pub instance: &'static str,
     pub source: FmuSource,
     /// Variables declared as connectors (every input among them must be connected: fmpy
-    /// requires it).
+    /// requires it). Only what the bench wires and its users watch: fmpy reads every declared
+    /// output with one call per step, which is most of its cost.
     pub connectors: &'static [&'static str],
     /// Parameters bound in `resources/<instance>.ssv`, with their XML start values.
     pub bound: &'static [&'static str],
@@ -102,23 +103,13 @@ pub fn members(workspace: &Path) -> [Member; 3] {
         Member {
             instance: "driver",
             source: driver_source(workspace),
-            connectors: &["v_ref", "a_ref", "v", "F_traction", "F_brake", "F_request"],
+            connectors: &["v_ref", "a_ref", "v", "F_traction", "F_brake"],
             bound: &DRIVER_BOUND,
         },
         Member {
             instance: "body",
             source: FmuSource::new(workspace, ".", "vehicle-body"),
-            connectors: &[
-                "F_traction",
-                "F_brake",
-                "theta",
-                "v",
-                "x",
-                "a",
-                "F_traction_applied",
-                "F_brake_applied",
-                "limit_exceeded",
-            ],
+            connectors: &["F_traction", "F_brake", "theta", "v", "x"],
             bound: &BODY_BOUND,
         },
     ]
