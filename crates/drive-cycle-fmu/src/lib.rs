@@ -37,9 +37,9 @@ pub use generated::{MODEL_INFO, boolean, integer, real};
 pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelDescription.xml");
 
 /// A communication point this close to a sample time (s) is read at the sample time: far below
-/// any step an importer uses (the cycles are sampled at 1 s), far above the rounding of a time
-/// summed from steps over a cycle (about 1e-12 s after 180 000 steps).
-pub const SNAP_S: f64 = 1e-9;
+/// any step an importer uses (the cycles are sampled at 1 s), far above the drift of a time
+/// summed from steps (`t += 0.01` drifts by 1.5e-9 s over the 180 000 steps of WLTC).
+pub const SNAP_S: f64 = 1e-6;
 
 /// The file in `resources/` of cycle code `code` (1-based, the order of [`BUILTIN_NAMES`]).
 pub fn cycle_file(code: i32) -> Option<String> {
