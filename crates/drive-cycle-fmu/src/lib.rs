@@ -176,7 +176,6 @@ pub fn default_cycle() -> Option<i32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2_export::glue;
 
     #[test]
     fn cycle_codes_are_the_builtin_order_and_the_xml_names_them() {
@@ -187,19 +186,6 @@ mod tests {
         assert_eq!(cycle_file(4), None);
         assert!(MODEL_DESCRIPTION_XML.contains("1 = UDDS, 2 = HWFET, 3 = WLTC class 2"));
         assert_eq!(default_cycle(), Some(1));
-    }
-
-    #[test]
-    fn glue_log_categories_are_declared() {
-        for cat in [
-            glue::LOG_STATUS_ERROR,
-            glue::LOG_STATUS_WARNING,
-            glue::LOG_STATUS_FATAL,
-            glue::LOG_EVENTS,
-            glue::LOG_CALLS,
-        ] {
-            assert!(MODEL_INFO.log_categories.contains(&cat), "{cat}");
-        }
     }
 
     #[test]

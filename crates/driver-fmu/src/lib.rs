@@ -183,19 +183,6 @@ mod tests {
         }
     }
 
-    #[test]
-    fn glue_log_categories_are_declared() {
-        for cat in [
-            glue::LOG_STATUS_ERROR,
-            glue::LOG_STATUS_WARNING,
-            glue::LOG_STATUS_FATAL,
-            glue::LOG_EVENTS,
-            glue::LOG_CALLS,
-        ] {
-            assert!(MODEL_INFO.log_categories.contains(&cat), "{cat}");
-        }
-    }
-
     fn values() -> Values {
         let mut v = glue::fresh_core(&MODEL_INFO).values;
         Driver.initialize(&mut v).unwrap();

@@ -287,6 +287,27 @@ fn impossible_values_are_refused_and_change_nothing() {
     });
 }
 
+/// The glue logs in these categories; each model description must declare them.
+#[test]
+fn the_glues_log_categories_are_declared() {
+    use fmi2_export::glue;
+    each(|name, fmu| {
+        let md = fmu.model_description();
+        for cat in [
+            glue::LOG_STATUS_ERROR,
+            glue::LOG_STATUS_WARNING,
+            glue::LOG_STATUS_FATAL,
+            glue::LOG_EVENTS,
+            glue::LOG_CALLS,
+        ] {
+            assert!(
+                md.log_categories.iter().any(|c| c.name == cat),
+                "{name}: category {cat} is not declared"
+            );
+        }
+    });
+}
+
 #[test]
 fn integer_parameters_out_of_range_are_refused_before_initialization() {
     each(|name, fmu| {
