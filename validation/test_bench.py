@@ -192,8 +192,12 @@ def test_the_body_stays_in_the_epa_tolerance(runs, engine, code):
     bad = V.epa_violations(cycle, r["t"], r["body.v"])
     assert bad.sum() == 0, f"{engine} {CYCLES[code]}: {bad.sum()} samples outside, first at t = {r['t'][bad][:5]}"
     assert bool(r["cycle.done"][-1]), "the DriveCycle FMU says the cycle is over"
-    # The schedule the bench played is the cycle, exact at the communication points.
-    assert np.max(np.abs(r["cycle.v_ref"] - cycle.speed(r["t"]))) < 1e-12
+    # The schedule the bench played is the cycle, exact at the communication points the engine
+    # passed (fmpy's are summed in floating point, `t_engine`; libcosim's are k h).
+    # Within 1 us of a sample the FMU reads the sample (DriveCycle's SNAP_S).
+    t_engine = r.get("t_engine", r["t"])
+    t_engine = np.where(np.abs(t_engine - np.rint(t_engine)) <= 1e-6, np.rint(t_engine), t_engine)
+    assert np.max(np.abs(r["cycle.v_ref"] - cycle.speed(t_engine))) < 1e-12
 
 
 @pytest.mark.parametrize("code", sorted(CYCLES))
