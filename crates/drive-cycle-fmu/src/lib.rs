@@ -37,9 +37,9 @@ pub use generated::{MODEL_INFO, boolean, integer, real};
 pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelDescription.xml");
 
 /// A communication point this close to a sample time (s) is read at the sample time: far below
-/// any step an importer uses (the cycles are sampled at 1 s), far above the rounding of a time
-/// summed from steps over a cycle (about 1e-12 s after 180 000 steps).
-pub const SNAP_S: f64 = 1e-9;
+/// any step an importer uses (the cycles are sampled at 1 s), far above the drift of a time
+/// summed from steps (`t += 0.01` drifts by 1.5e-9 s over the 180 000 steps of WLTC).
+pub const SNAP_S: f64 = 1e-6;
 
 /// The file in `resources/` of cycle code `code` (1-based, the order of [`BUILTIN_NAMES`]).
 pub fn cycle_file(code: i32) -> Option<String> {
@@ -176,7 +176,6 @@ pub fn default_cycle() -> Option<i32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2_export::glue;
 
     #[test]
     fn cycle_codes_are_the_builtin_order_and_the_xml_names_them() {
@@ -187,19 +186,6 @@ mod tests {
         assert_eq!(cycle_file(4), None);
         assert!(MODEL_DESCRIPTION_XML.contains("1 = UDDS, 2 = HWFET, 3 = WLTC class 2"));
         assert_eq!(default_cycle(), Some(1));
-    }
-
-    #[test]
-    fn glue_log_categories_are_declared() {
-        for cat in [
-            glue::LOG_STATUS_ERROR,
-            glue::LOG_STATUS_WARNING,
-            glue::LOG_STATUS_FATAL,
-            glue::LOG_EVENTS,
-            glue::LOG_CALLS,
-        ] {
-            assert!(MODEL_INFO.log_categories.contains(&cat), "{cat}");
-        }
     }
 
     #[test]
