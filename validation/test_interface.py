@@ -1,7 +1,7 @@
 """The FMU's interface as an importer sees it: `fmpy validate`, variables, units, capabilities.
 
-The expected values are DESIGN.md's interface table, written out here, not read from the
-project's XML: a change of the interface must show up as a failing test.
+The expected values are the FMU's interface table (the README's), written out here, not read
+from the project's XML: a change of the interface must show up as a failing test.
 """
 import re
 import subprocess
@@ -73,7 +73,7 @@ def test_fmpy_validate_command_reports_no_problems(fmu_path):
 
 def test_variables_match_the_design_table(model_description):
     got = {v.name: v for v in model_description.modelVariables}
-    assert list(got) == list(VARIABLES), "variables (or their order) differ from DESIGN.md"
+    assert list(got) == list(VARIABLES), "variables (or their order) differ from the interface table"
     for name, (ty, causality, variability, unit, start, lo, hi) in VARIABLES.items():
         v = got[name]
         assert (v.type, v.causality, v.variability) == (ty, causality, variability), name

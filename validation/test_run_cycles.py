@@ -20,6 +20,10 @@ def run_cycles(fmu_path, tmp_path_factory):
     (exit status, printed text, the --json document)."""
     import run_cycles as rc
 
+    if V.CYCLES_DIR is None:
+        pytest.skip("the drive cycles are not here: copy the repo's cycles/ next to validation/ "
+                    "or set VEHICLE_BODY_CYCLES")
+
     @functools.lru_cache(maxsize=None)
     def run(*args):
         out = tmp_path_factory.mktemp("run_cycles")
