@@ -78,7 +78,8 @@ fn all_cycles_pass_by_default_with_one_finding_on_udds() {
             "/closed_loop/epa/violations",
             "/closed_loop/peak_traction_N",
             "/closed_loop/peak_brake_N",
-            "/stats/distance_m",
+            "/stats/distance_km",
+            "/stats/rpa_mps2",
             "/verdict",
             "/findings",
             "/reasons",
@@ -98,6 +99,19 @@ fn all_cycles_pass_by_default_with_one_finding_on_udds() {
         }
     }
     assert_eq!(s["cycles"]["hwfet"]["findings"], serde_json::json!([]));
+    let phases = |c: &str| -> Vec<String> {
+        s["cycles"][c]["stats"]["phases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["name"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(
+        phases("wltc_class2"),
+        ["low", "medium", "high", "extra_high"]
+    );
+    assert_eq!(phases("udds"), ["bag_1", "bag_2"]);
     assert_eq!(
         s["cycles"]["wltc_class2"]["findings"],
         serde_json::json!([])
