@@ -112,6 +112,13 @@ fn all_cycles_pass_by_default_with_one_finding_on_udds() {
         ["low", "medium", "high", "extra_high"]
     );
     assert_eq!(phases("udds"), ["bag_1", "bag_2"]);
+    // Energy from the FMU's E_* outputs: the car ends at rest, so the balance closes.
+    let e = &s["cycles"]["udds"]["energy"];
+    let kj = |k: &str| e[k].as_f64().unwrap();
+    let balance =
+        kj("traction_kJ") - kj("brake_kJ") - kj("aero_kJ") - kj("roll_kJ") - kj("slope_kJ");
+    assert!(balance.abs() < 1e-6 * kj("traction_kJ"), "{e}");
+    assert!((kj("regen_share") - kj("brake_kJ") / kj("traction_kJ")).abs() < 1e-12);
     assert_eq!(
         s["cycles"]["wltc_class2"]["findings"],
         serde_json::json!([])

@@ -311,6 +311,31 @@ pub struct ClosedLoop {
     pub cycle_distance_m: f64,
     /// Wall time of the closed loop, s (not reproducible; for the log).
     pub runtime_s: f64,
+    /// The FMU's energy outputs at the cycle's end (`None` for an FMU without them).
+    #[serde(skip)]
+    pub energy: Option<Energy>,
+}
+
+/// Energy at the wheels over the cycle, from the FMU's `E_*` outputs (exact per step).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct Energy {
+    /// Work of the traction force, kJ.
+    pub traction_kJ: f64,
+    /// Taken by the brakes, kJ.
+    pub brake_kJ: f64,
+    /// Taken by drag, kJ.
+    pub aero_kJ: f64,
+    /// Taken by rolling resistance, kJ.
+    pub roll_kJ: f64,
+    /// Work against the slope, kJ.
+    pub slope_kJ: f64,
+    /// Traction energy per km driven, Wh/km.
+    pub traction_Wh_per_km: f64,
+    /// Braking energy per km driven, Wh/km.
+    pub brake_Wh_per_km: f64,
+    /// Braking energy over traction energy: the share a regenerative brake could recover.
+    pub regen_share: f64,
 }
 
 /// What the closed loop did around one instant (the demand's traction peak).
@@ -375,6 +400,9 @@ pub struct CycleResult {
     pub paper_table2: Option<PaperComparison>,
     /// Closed-loop results.
     pub closed_loop: ClosedLoop,
+    /// Energy at the wheels from the FMU's `E_*` outputs (absent for an FMU without them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy: Option<Energy>,
     /// The closed loop around the demand's traction peak.
     pub at_demand_peak: PeakContext,
     /// The closed loop's record.
@@ -518,8 +546,30 @@ pub fn closed_loop(
     );
     let mut trace = Trace::default();
     driver::run(&mut plant, &mut driver, cycle, step, &mut trace)?;
+    let mut e = [0.0; 5];
+    let mut have = true;
+    for (slot, n) in e
+        .iter_mut()
+        .zip(["E_traction", "E_brake", "E_aero", "E_roll", "E_slope"])
+    {
+        match plant.instance().get_real_by_name(n) {
+            Ok(x) => *slot = x,
+            Err(_) => have = false,
+        }
+    }
     plant.instance().terminate()?;
-    let cl = rate_trace(cycle, &trace, step, &resolved.params, resolved.theta);
+    let mut cl = rate_trace(cycle, &trace, step, &resolved.params, resolved.theta);
+    let km = cl.distance_m / 1e3;
+    cl.energy = have.then(|| Energy {
+        traction_kJ: e[0] / 1e3,
+        brake_kJ: e[1] / 1e3,
+        aero_kJ: e[2] / 1e3,
+        roll_kJ: e[3] / 1e3,
+        slope_kJ: e[4] / 1e3,
+        traction_Wh_per_km: e[0] / 3600.0 / km,
+        brake_Wh_per_km: e[1] / 3600.0 / km,
+        regen_share: e[1] / e[0],
+    });
     Ok((cl, trace))
 }
 
@@ -574,6 +624,7 @@ pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: 
         distance_m: tr.out[n - 1].x - tr.out[0].x,
         cycle_distance_m: cycle.stats().distance_m,
         runtime_s: 0.0,
+        energy: None,
     }
 }
 
@@ -682,6 +733,7 @@ pub fn verify_cycle(
         paper_table2,
         judgement,
         demand,
+        energy: cl.energy,
         closed_loop: cl,
         at_demand_peak,
         trace,
