@@ -158,7 +158,6 @@ pub fn real_start(name: &str) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2_export::glue;
 
     #[test]
     fn xml_start_values_are_the_driver_and_physics_defaults() {

@@ -182,8 +182,7 @@ fn run(cli: Cli) -> Result<bool, Failure> {
                 strict,
                 csv_step,
             };
-            let outcome =
-                verify::run(&opts, &mut std::io::stderr())?;
+            let outcome = verify::run(&opts, &mut std::io::stderr())?;
             print!("{}", verify::report::terminal(&outcome));
             if let Some(w) = &outcome.fmu.warning {
                 eprintln!("warning: {w}");
@@ -197,11 +196,9 @@ fn run(cli: Cli) -> Result<bool, Failure> {
             json,
         } => {
             let p = linear_model_params(&set)?;
-            let l =
-                vehicle_linearize::linearize(&p, v, theta)?;
+            let l = vehicle_linearize::linearize(&p, v, theta)?;
             if json {
-                let text = serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))
-                    ?;
+                let text = serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))?;
                 println!("{text}");
             } else {
                 print!("{}", vehicle_linearize::to_text(&l));

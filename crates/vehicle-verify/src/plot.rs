@@ -352,7 +352,11 @@ impl Figure {
             .collect();
         let ts: Vec<f64> = r.demand_series.iter().map(|d| d.t_s).collect();
         let fs: Vec<f64> = r.demand_series.iter().map(|d| d.f_total_n).collect();
-        let applied_n: Vec<f64> = tr.out.iter().map(|o| o.f_traction_applied - o.f_brake_applied).collect();
+        let applied_n: Vec<f64> = tr
+            .out
+            .iter()
+            .map(|o| o.f_traction_applied - o.f_brake_applied)
+            .collect();
         let finite = |v: &&f64| v.is_finite();
         let dmax = fs
             .iter()
