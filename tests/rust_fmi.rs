@@ -51,6 +51,11 @@ fn output_names(md: &loader::ModelDescription) -> Vec<String> {
         .collect()
 }
 
+/// How many Real outputs the packaged FMU has (the trace's row width), from its own XML.
+fn n_outputs() -> usize {
+    output_names(Fmu::open(common::fmu()).unwrap().model_description()).len()
+}
+
 /// The trace through our loader: bits of every Real output after every step.
 fn run_ours(fmu: &Fmu, forces: &[(f64, f64)]) -> Vec<u64> {
     let md = fmu.model_description();
@@ -141,15 +146,16 @@ fn rust_fmi_runs_the_udds_trace_bit_identical_to_our_loader() {
     let (mut inst, outs, inputs) = rust_fmi_instance(&import, "rust-fmi");
     assert_eq!(Common::get_version(&inst), "2.0");
     assert_eq!(Common::get_types_platform(&inst), "default");
-    assert_eq!(outs.len(), 9);
+    let n = n_outputs();
+    assert_eq!(outs.len(), n);
     let theirs = run_rust_fmi(&mut inst, &outs, inputs, &forces, 0);
-    assert_eq!(theirs.len(), forces.len() * SUBSTEPS * 9);
+    assert_eq!(theirs.len(), forces.len() * SUBSTEPS * n);
     assert!(
         ours == theirs,
         "rust-fmi and our loader disagree on the UDDS trace"
     );
     // The car really drove the cycle (about 12 km).
-    let x_end = f64::from_bits(theirs[theirs.len() - 9 + 1]);
+    let x_end = f64::from_bits(theirs[theirs.len() - n + 1]);
     assert!(
         (10_000.0..14_000.0).contains(&x_end),
         "x at the end: {x_end}"
@@ -176,7 +182,7 @@ fn fmu_states_cross_between_the_importers() {
     let half = forces.len() / 2;
     let fmu = Fmu::open(common::fmu()).unwrap();
     let ours = run_ours(&fmu, &forces);
-    let tail = &ours[half * SUBSTEPS * 9..];
+    let tail = &ours[half * SUBSTEPS * n_outputs()..];
     let import: Fmi2Import = fmi::import::from_path(common::fmu()).unwrap();
 
     // rust-fmi runs the first half and serializes; our loader resumes.
@@ -432,7 +438,7 @@ fn fmi_schema_parses_our_model_description() {
 
     // Variables: same names, value references, causality, variability, initial, type, start.
     let vars = &theirs.model_variables.variables;
-    assert_eq!(vars.len(), 25);
+    assert_eq!(vars.len(), vehicle_body::MODEL_INFO.variables.len());
     assert_eq!(vars.len(), ours.model_variables.len());
     for (t, o) in vars.iter().zip(&ours.model_variables) {
         assert_eq!(t.name, o.name);
@@ -462,11 +468,26 @@ fn fmi_schema_parses_our_model_description() {
     }
     let counts =
         fmi::schema::variable_counts::VariableCounts::model_counts(&theirs.model_variables);
+    // The same counts from our own parser of the same XML.
+    let count = |f: &dyn Fn(&loader::ScalarVariable) -> bool| {
+        ours.model_variables.iter().filter(|v| f(v)).count()
+    };
+    let by_causality = |c: loader::Causality| count(&|v| v.causality == c);
     assert_eq!(
         (counts.num_inputs, counts.num_parameters, counts.num_outputs),
-        (3, 12, 10)
+        (
+            by_causality(loader::Causality::Input),
+            by_causality(loader::Causality::Parameter),
+            by_causality(loader::Causality::Output)
+        )
     );
-    assert_eq!((counts.num_real_vars, counts.num_bool_vars), (23, 2));
+    assert_eq!(
+        (counts.num_real_vars, counts.num_bool_vars),
+        (
+            count(&|v| matches!(v.kind, VariableKind::Real(_))),
+            count(&|v| matches!(v.kind, VariableKind::Boolean(_)))
+        )
+    );
     assert_eq!(
         (
             counts.num_integer_vars,
@@ -502,7 +523,10 @@ fn fmi_schema_parses_our_model_description() {
             .map(deps)
             .collect::<Vec<_>>()
     );
-    assert_eq!(ms.outputs.unknowns.len(), 10);
+    assert_eq!(
+        ms.outputs.unknowns.len(),
+        by_causality(loader::Causality::Output)
+    );
     assert!(ms.derivatives.unknowns.is_empty());
     assert_eq!(
         theirs_deps(&ms.initial_unknowns.unknowns),

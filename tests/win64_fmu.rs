@@ -511,10 +511,9 @@ fn bad_input_is_refused_and_changes_nothing() {
     };
     refuse("F_traction = NaN", &mut set("F_traction", f64::NAN));
     refuse("F_traction = +inf", &mut set("F_traction", f64::INFINITY));
-    refuse("F_traction = -1", &mut set("F_traction", -1.0));
-    refuse("F_brake = -0.5", &mut set("F_brake", -0.5));
+    // A finite input outside its range (F_brake = -0.5, theta = 2) is clipped with a warning,
+    // not refused: tests/input_policy.rs. F_traction is signed.
     refuse("F_brake = NaN", &mut set("F_brake", f64::NAN));
-    refuse("theta = 2", &mut set("theta", 2.0));
     refuse("setting the output v", &mut set("v", 1.0));
     refuse("step size 0", &mut |i| step(i, t, 0.0));
     refuse("step size -1", &mut |i| step(i, t, -1.0));

@@ -117,7 +117,7 @@ def runs(tmp_path_factory, vehicle_body_bin):
     verify_dir = tmp / "verify"
     verify = subprocess.Popen(
         [str(vehicle_body_bin), "verify", "--step", str(STEP), "--out", str(verify_dir),
-         "--fmu", str(FMUS / "VehicleBody.fmu")],
+         "--csv-step", "all", "--fmu", str(FMUS / "VehicleBody.fmu")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     results = {}
     for key, (p, path) in procs.items():

@@ -183,7 +183,7 @@ fn records_the_outputs_by_default_any_variables_on_request() {
     assert_eq!(
         outputs[0],
         "time,v,x,a,F_aero,F_roll,F_slope,F_traction_applied,F_brake_applied,P_traction,\
-         limit_exceeded"
+         limit_exceeded,E_traction,E_brake,E_aero,E_roll,E_slope"
     );
     let picked = header(&["--record", "Cr,theta,v,clip_to_limits", "--set", "Cr=0.02"]);
     assert_eq!(picked[0], "time,Cr,theta,v,clip_to_limits");
@@ -194,7 +194,13 @@ fn records_the_outputs_by_default_any_variables_on_request() {
         "{}",
         all[0]
     );
-    assert_eq!(all[0].split(',').count(), 1 + 25);
+    let xml = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../modelDescription/modelDescription.xml"),
+    )
+    .unwrap();
+    let n_variables = xml.matches("<ScalarVariable").count();
+    assert_eq!(all[0].split(',').count(), 1 + n_variables);
 
     let o = run_fmu(&[fmu, "--record", "V"]);
     assert_eq!(o.status.code(), Some(2));
