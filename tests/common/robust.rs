@@ -1581,7 +1581,10 @@ impl Harness {
                         _ => (fmu::fmi2SetString(c, vp, n, sp), mask::SET),
                     }
                 };
-                let ok = self.allowed(mask) && n == 0;
+                // Every get computes pending outputs first, whatever the type and count, so
+                // an empty get fails where the outputs cannot be computed.
+                let get = mask == mask::GET;
+                let ok = self.allowed(mask) && n == 0 && (!get || self.refresh_ok());
                 self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
                 self.logs(got, mask, false);
                 if ints.iter().any(|i| *i != -5) || strs.iter().any(|p| *p != s) {
