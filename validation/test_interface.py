@@ -1,7 +1,7 @@
 """The FMU's interface as an importer sees it: `fmpy validate`, variables, units, capabilities.
 
-The expected values are DESIGN.md's interface table, written out here, not read from the
-project's XML: a change of the interface must show up as a failing test.
+The expected values are the FMU's interface table (the README's), written out here, not read
+from the project's XML: a change of the interface must show up as a failing test.
 """
 import re
 import subprocess
@@ -43,6 +43,11 @@ VARIABLES = {
     "F_brake_applied": ("Real", "output", "continuous", "N", None, None, None),
     "P_traction": ("Real", "output", "continuous", "W", None, None, None),
     "limit_exceeded": ("Boolean", "output", "discrete", None, None, None, None),
+    "E_traction": ("Real", "output", "continuous", "J", None, None, None),
+    "E_brake": ("Real", "output", "continuous", "J", None, None, None),
+    "E_aero": ("Real", "output", "continuous", "J", None, None, None),
+    "E_roll": ("Real", "output", "continuous", "J", None, None, None),
+    "E_slope": ("Real", "output", "continuous", "J", None, None, None),
 }
 
 # The SI base-unit exponents of every unit used (kg, m, s, rad).
@@ -56,6 +61,7 @@ UNITS = {
     "m2": dict(m=2),
     "kg/m3": dict(kg=1, m=-3),
     "rad": dict(rad=1),
+    "J": dict(kg=1, m=2, s=-2),
 }
 
 
@@ -73,7 +79,7 @@ def test_fmpy_validate_command_reports_no_problems(fmu_path):
 
 def test_variables_match_the_design_table(model_description):
     got = {v.name: v for v in model_description.modelVariables}
-    assert list(got) == list(VARIABLES), "variables (or their order) differ from DESIGN.md"
+    assert list(got) == list(VARIABLES), "variables (or their order) differ from the interface table"
     for name, (ty, causality, variability, unit, start, lo, hi) in VARIABLES.items():
         v = got[name]
         assert (v.type, v.causality, v.variability) == (ty, causality, variability), name
