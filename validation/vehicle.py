@@ -6,14 +6,20 @@ One piece of code per idea:
 * `demand`: the paper's force demand, computed here in Python, independently of the Rust code;
 * `hold`: a zero-order-hold input signal in the form `fmpy.simulate_fmu` expects;
 * `Slave`: one `fmpy.fmi2.FMU2Slave` instance, driven by name (set, doStep, get);
-* `Driver` and `drive`: a closed-loop driver (feedforward + PI with anti-windup, force limits);
-* `epa_band` and `epa_violations`: the EPA speed tolerance, +-2 mph within +-1 s of the schedule.
+* `Driver`, `closed_loop` and `drive`: the closed loop exactly as `vehicle-body verify` and
+  `sweep` run it (a port of crates/vehicle-driver and verify's `driver::run`, operation for
+  operation, so that Python and Rust give the same numbers to round-off);
+* `rate`: the closed loop's figures as the sweep's rows give them (tracking, EPA, peaks, binding);
+* `demand_peaks`: the exact demand peaks over the cycle's interpolant (verify's `demand::summarize`);
+* `epa_band`, `epa_check` and `epa_violations`: the EPA speed tolerance, +-2 mph within +-1 s.
 
 Only fmpy, numpy and (in `plot_cycle`) matplotlib are used.
 """
 from __future__ import annotations
 
+import bisect
 import csv
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -65,9 +71,43 @@ class Cycle:
     def duration(self) -> float:
         return float(self.t[-1] - self.t[0])
 
+    @property
+    def start(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def end(self) -> float:
+        return float(self.t[-1])
+
     def speed(self, t) -> np.ndarray:
-        """The schedule's speed at t (linear interpolation, held outside the cycle)."""
+        """The schedule's speed at t (linear interpolation, held outside the cycle), vectorized;
+        equal to `speed_at` up to round-off."""
         return np.interp(t, self.t, self.v)
+
+    @cached_property
+    def _lists(self):
+        return self.t.tolist(), self.v.tolist()
+
+    def speed_at(self, t: float) -> float:
+        """The schedule's speed at one time, with exactly the Rust reader's arithmetic
+        (`Cycle::speed_at`): the closed loop and the EPA check use this one."""
+        ts, vs = self._lists
+        if t <= ts[0]:
+            return vs[0]
+        if t >= ts[-1]:
+            return vs[-1]
+        j = bisect.bisect_right(ts, t)
+        t0, t1, v0, v1 = ts[j - 1], ts[j], vs[j - 1], vs[j]
+        return v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+
+    @cached_property
+    def distance(self) -> float:
+        """The schedule's distance, m (trapezoids, as `CycleStats::distance_m`)."""
+        ts, vs = self._lists
+        d = 0.0
+        for i in range(1, len(ts)):
+            d += 0.5 * (vs[i - 1] + vs[i]) * (ts[i] - ts[i - 1])
+        return d
 
 
 def read_cycle(name_or_path) -> Cycle:
@@ -78,7 +118,8 @@ def read_cycle(name_or_path) -> Cycle:
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(r["time_s"]) for r in rows])
-    v = np.array([float(r["speed_kmh"]) for r in rows]) * KMH
+    # Divide, as the Rust reader does, so that both read the same m/s to the last bit.
+    v = np.array([float(r["speed_kmh"]) / 3.6 for r in rows]) + 0.0
     if not (np.all(np.diff(t) > 0) and np.all(v >= 0)):
         raise ValueError(f"{path}: times must increase and speeds be >= 0")
     return Cycle(path.stem, t, v)
@@ -177,11 +218,25 @@ class Slave:
                              modelIdentifier=md.coSimulation.modelIdentifier,
                              instanceName=instance_name, fmiCallLogger=fmi_call_logger)
         self.fmu.instantiate()
+        self.initialize(start_values, start_time, stop_time)
+
+    def initialize(self, start_values=None, start_time=0.0, stop_time=None):
+        """Set up an instantiated (or just reset) instance: parameters, experiment,
+        initialization with the inputs' values, as verify's `fmu_plant::initialize` does."""
+        values = start_values or {}
+        self.set(**{n: x for n, x in values.items() if self.variables[n].causality != "input"})
         self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
-        self.set(**(start_values or {}))
         self.fmu.enterInitializationMode()
+        self.set(**{n: x for n, x in values.items() if self.variables[n].causality == "input"})
         self.fmu.exitInitializationMode()
         self.time = start_time
+
+    def restart(self, start_values=None, start_time=0.0, stop_time=None):
+        """fmi2Terminate, fmi2Reset and `initialize` again: one instance for many runs, as
+        fmpy's parameter-variation example reuses its FMU2Slave."""
+        self.fmu.terminate()
+        self.fmu.reset()
+        self.initialize(start_values, start_time, stop_time)
 
     def _vrs(self, names, kind):
         vrs = []
@@ -224,66 +279,148 @@ class Slave:
         self.close()
 
 
-# --- the closed-loop driver ---------------------------------------------------------------------
+# --- the closed loop, as `vehicle-body verify` and `sweep` run it --------------------------------
+#
+# A port of crates/vehicle-driver (the driver) and verify's `driver::run` (the loop), operation for
+# operation in the same order, so that the same FMU gives the same numbers here and in Rust (the
+# sweep's rows agree to round-off). See the Rust crate's documentation for the reasoning.
+
+@dataclass(frozen=True)
+class RoadLoad:
+    """`vehicle_physics::RoadLoad`: slope force, rolling resistance, drag constant."""
+
+    slope: float  # N, m g sin(theta)
+    roll: float  # N, Cr m g max(cos(theta), 0)
+    drag_k: float  # kg/m, 1/2 rho_a C_d A_f
+
+    @classmethod
+    def of(cls, body: Body, theta: float) -> "RoadLoad":
+        sin, cos = (0.0, 1.0) if theta == 0.0 else (math.sin(theta), math.cos(theta))
+        mg = body.m * body.g
+        return cls(mg * sin, body.Cr * mg * max(cos, 0.0), 0.5 * body.rho_a * body.C_d * body.A_f)
+
+    def mean_over_ramp(self, v0: float, v1: float) -> float:
+        return self.roll + self.slope + self.drag_k * (v0 * v0 + v0 * v1 + v1 * v1) / 3.0
+
+
+class Driver:
+    """Feedforward + PI within the limits, with conditional-integration anti-windup
+    (crates/vehicle-driver): Kp = m / tau, Ki = Kp / (4 tau), tau = max(1 s, h)."""
+
+    TAU_S = 1.0
+    TAU_I_S = 4.0
+
+    def __init__(self, body: Body, theta: float, limits: Limits, h: float):
+        tau = max(self.TAU_S, h)
+        self.kp = body.m / tau
+        self.ki = self.kp / (tau * self.TAU_I_S / self.TAU_S)
+        self.m = body.m
+        self.road = RoadLoad.of(body, theta)
+        self.limits = limits
+        self.integral = 0.0
+
+    def command(self, v0: float, v1: float, h: float, v: float):
+        """(F_traction, F_brake, binding) for the step [t, t + h]: the schedule's speeds v0 at
+        t and v1 at t + h, the measured speed v at t; binding is None, "traction", "power" or
+        "brake"."""
+        lim = self.limits
+        if v0 == 0.0 and v1 == 0.0 and abs(v) < 1e-6:
+            self.integral = 0.0
+            return 0.0, min(abs(self.road.slope), lim.brake), None
+        ff = self.m * ((v1 - v0) / h) + self.road.mean_over_ramp(v0, v1)
+        e = v0 - v
+        request = ff + self.kp * e + self.integral
+        if request >= 0.0:
+            cap = lim.power / abs(v) if v != 0.0 else math.inf
+            if request <= lim.traction and request <= cap:
+                ft, fb, binding = request, 0.0, None
+            elif cap < lim.traction:
+                ft, fb, binding = cap, 0.0, "power"
+            else:
+                ft, fb, binding = lim.traction, 0.0, "traction"
+        elif -request <= lim.brake:
+            ft, fb, binding = 0.0, -request, None
+        else:
+            ft, fb, binding = 0.0, lim.brake, "brake"
+        winding = (binding in ("traction", "power") and e > 0.0) or (binding == "brake" and e < 0.0)
+        if not winding:
+            cap = max(lim.traction, lim.brake)
+            self.integral = min(max(self.integral + self.ki * e * h, -cap), cap)
+        return ft, fb, binding
+
+
+def grid(start: float, end: float, h: float) -> list[float]:
+    """The communication points: start + k h, the last step shortened to end on `end`."""
+    n = int(max(math.ceil((end - start) / h - 1e-9), 1))
+    return [start + k * h for k in range(n)] + [end]
+
 
 @dataclass
-class Driver:
-    """Feedforward from the demand plus PI on the speed error, within the force limits.
+class Trace:
+    """One row per communication point: the state at t and the command held over the step
+    from t (the last row, at the cycle's end, keeps the last command)."""
 
-    u = F_ff + Kp e + I, with e = r(t) - v(t) the speed error at the start of the step and
-    F_ff the demand averaged over the step. Kp = m / tau removes the error with a time constant
-    tau; Ti is the integral time. Anti-windup by conditional integration: the integral does not
-    grow while the command is saturated in the direction the error pushes it. Traction is limited
-    to min(F_max, P_max / v_up), with v_up = v + h (F_max - Cr m g) / m an upper bound of the speed
-    at the end of the step, so that traction power stays below P_max during the whole step;
-    braking is limited to the brake tester's value. While the schedule stands still the driver
-    holds the car with the brake and resets the integral.
-    """
+    t: list
+    v_cycle: list
+    v: list
+    x: list
+    F_traction: list  # applied by the FMU
+    F_brake: list
+    P_traction: list
+    binding: list
+    limit_exceeded: list
 
-    body: Body
-    limits: Limits
-    demand: Demand
-    schedule: Cycle
-    tau: float = 0.5  # s
-    Ti: float = 5.0  # s
-    hold_brake: float = 500.0  # N
-    integral: float = field(default=0.0, init=False)
 
-    def command(self, t: float, h: float, v: float) -> tuple[float, float]:
-        """(F_traction, F_brake) to hold over [t, t + h], given the speed v at t."""
-        b, lim = self.body, self.limits
-        r0, r1 = self.schedule.speed([t, t + h])
-        if r0 == 0.0 and r1 == 0.0 and v <= 0.0:
-            self.integral = 0.0
-            return 0.0, self.hold_brake
-        kp = b.m / self.tau
-        e = r0 - v
-        v_up = max(v, 0.0) + h * max(lim.traction - b.Cr * b.m * b.g, 0.0) / b.m
-        traction_max = min(lim.traction, lim.power / v_up) if v_up > 0.0 else lim.traction
-        ff = self.demand.average(t, t + h)
-        u = ff + kp * e + self.integral
-        saturated_up = u >= traction_max and e > 0.0
-        saturated_down = u <= -lim.brake and e < 0.0
-        if not (saturated_up or saturated_down):
-            self.integral += kp * e * h / self.Ti
-            u = ff + kp * e + self.integral
-        if r1 == 0.0 and r0 == 0.0:
-            u = min(u, -self.hold_brake)
-        if u >= 0.0:
-            return min(u, traction_max), 0.0
-        return 0.0, min(-u, lim.brake)
+TRACE_OUTPUTS = ("v", "x", "F_traction_applied", "F_brake_applied", "P_traction")
+
+
+def closed_loop(slave: "Slave", cycle: Cycle, h: float, body: Body, theta: float,
+                limits: Limits, record_flag: bool = False) -> Trace:
+    """Drive an initialized `Slave` (at the cycle's start) through `cycle` at step h."""
+    driver = Driver(body, theta, limits, h)
+    fmu = slave.fmu
+    (v_vr,) = slave._vrs(["v"], "Real")
+    in_vrs = slave._vrs(["F_traction", "F_brake"], "Real")
+    out_vrs = slave._vrs(TRACE_OUTPUTS, "Real")
+    flag_vr = slave._vrs(["limit_exceeded"], "Boolean") if record_flag else None
+    ts = grid(cycle.start, cycle.end, h)
+    tr = Trace(*([] for _ in range(9)))
+    binding = None
+
+    def record(t):
+        v, x, ft, fb, p = fmu.getReal(out_vrs)
+        tr.t.append(t)
+        tr.v_cycle.append(cycle.speed_at(t))
+        tr.v.append(v)
+        tr.x.append(x)
+        tr.F_traction.append(ft)
+        tr.F_brake.append(fb)
+        tr.P_traction.append(p)
+        tr.binding.append(binding)
+        tr.limit_exceeded.append(bool(fmu.getBoolean(flag_vr)[0]) if record_flag else False)
+
+    for k in range(len(ts) - 1):
+        t = ts[k]
+        dt = ts[k + 1] - t
+        v = fmu.getReal([v_vr])[0]
+        ft, fb, binding = driver.command(cycle.speed_at(t), cycle.speed_at(t + dt), dt, v)
+        fmu.setReal(in_vrs, [ft, fb])
+        record(t)
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+    record(cycle.end)
+    return tr
 
 
 @dataclass
 class ClosedLoop:
-    """The record of a closed-loop run, one entry per communication point."""
+    """The record of a closed-loop run as arrays, one entry per communication point."""
 
     cycle: Cycle
     step: float
     t: np.ndarray
     v: np.ndarray
     reference: np.ndarray
-    F_traction: np.ndarray  # F_traction_applied of the step ending at t (0 at t = 0)
+    F_traction: np.ndarray  # F_traction_applied over the step from t
     F_brake: np.ndarray
     P_traction: np.ndarray
     limit_exceeded: np.ndarray
@@ -311,60 +448,129 @@ def drive(unzipdir, model_description, cycle: Cycle, step: float = 0.1,
 
     The FMU's limit parameters are set to `limits`, so that its limit_exceeded flag judges the
     same limits as the driver."""
-    n = int(round(cycle.duration / step))
-    if abs(n * step - cycle.duration) > 1e-9 * cycle.duration:
-        raise ValueError(f"step {step} does not divide the cycle's {cycle.duration} s")
-    d = demand(cycle, body)
-    driver = Driver(body, limits, d, cycle)
-    t = cycle.t[0] + step * np.arange(n + 1)
-    t[-1] = cycle.t[-1]
-    v = np.zeros(n + 1)
-    ft, fb, p = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
-    exceeded = np.zeros(n + 1, dtype=bool)
     start = {"F_traction_max": limits.traction, "F_brake_max": limits.brake,
              "P_traction_max": limits.power, **(start_values or {})}
     with Slave(unzipdir, model_description, start_values=start,
-               start_time=t[0], stop_time=t[-1]) as fmu:
-        v[0] = fmu.get("v")[0]
-        for k in range(n):
-            traction, brake = driver.command(t[k], t[k + 1] - t[k], v[k])
-            fmu.set(F_traction=traction, F_brake=brake)
-            fmu.step(t[k + 1] - t[k], t[k])
-            v[k + 1], ft[k + 1], fb[k + 1], p[k + 1] = fmu.get(
-                "v", "F_traction_applied", "F_brake_applied", "P_traction")
-            exceeded[k + 1] = fmu.get_bool("limit_exceeded")[0]
-    return ClosedLoop(cycle, step, t, v, cycle.speed(t), ft, fb, p, exceeded)
+               start_time=cycle.start, stop_time=cycle.end) as fmu:
+        tr = closed_loop(fmu, cycle, step, body, 0.0, limits, record_flag=True)
+    arr = np.array
+    return ClosedLoop(cycle, step, arr(tr.t), arr(tr.v), arr(tr.v_cycle), arr(tr.F_traction),
+                      arr(tr.F_brake), arr(tr.P_traction), arr(tr.limit_exceeded))
+
+
+def rate(cycle: Cycle, tr: Trace) -> dict:
+    """The closed loop's figures, as verify's `rate_trace` computes them (same order of
+    operations): tracking errors (km/h), the EPA check, applied peaks, binding times, distance."""
+    n = len(tr.t)
+    sq, max_e = 0.0, 0.0
+    for v, vc in zip(tr.v, tr.v_cycle):
+        e = v - vc
+        sq += e * e
+        if abs(e) > max_e or math.isnan(e):
+            max_e = abs(e)
+
+    def peak(xs):
+        best = 0.0
+        for x in xs:
+            if x > best:
+                best = x
+        return best
+
+    binding = {"traction": 0.0, "power": 0.0, "brake": 0.0}
+    for k in range(n - 1):
+        if tr.binding[k] is not None:
+            binding[tr.binding[k]] += tr.t[k + 1] - tr.t[k]
+    epa = epa_check(cycle, tr.t, tr.v)
+    return {
+        "rms_error_kmh": math.sqrt(sq / n) * 3.6,
+        "max_error_kmh": max_e * 3.6,
+        "epa_violations": epa["violations"],
+        "epa_violation_time_s": epa["total_time_s"],
+        "epa_min_margin_kmh": epa["min_margin_mps"] * 3.6,
+        "applied_peak_traction_N": peak(tr.F_traction),
+        "applied_peak_brake_N": peak(tr.F_brake),
+        "applied_peak_power_W": peak(tr.P_traction),
+        "binding_traction_s": binding["traction"],
+        "binding_power_s": binding["power"],
+        "binding_brake_s": binding["brake"],
+        "distance_m": tr.x[-1] - tr.x[0],
+    }
+
+
+def demand_peaks(cycle: Cycle, body: Body, theta: float = 0.0) -> dict:
+    """The exact peaks of the demand F = m a + F_roll + F_aero + F_slope over the cycle's linear
+    interpolant (verify's `demand::summarize`): traction and brake force (N) and traction power
+    (W) at the interval ends, standing intervals excluded."""
+    rl = RoadLoad.of(body, theta)
+    ts, vs = cycle._lists
+    trac = brake = power = 0.0
+    for i in range(1, len(ts)):
+        t0, t1, v0, v1 = ts[i - 1], ts[i], vs[i - 1], vs[i]
+        if v0 == 0.0 and v1 == 0.0:
+            continue
+        a = (v1 - v0) / (t1 - t0)
+        c = body.m * a + rl.roll + rl.slope
+        f0 = c + rl.drag_k * v0 * v0
+        f1 = c + rl.drag_k * v1 * v1
+        trac = max(trac, f0, f1)
+        brake = max(brake, -f0, -f1)
+        power = max(power, f0 * v0, f1 * v1)
+    return {"traction": trac, "brake": brake, "power": power}
 
 
 # --- the EPA speed tolerance ----------------------------------------------------------------------
 
-def epa_band(cycle: Cycle, t: np.ndarray,
-             speed_tol: float = EPA_SPEED_TOL, time_tol: float = EPA_TIME_TOL):
-    """The speed band allowed at times t: [min r - 2 mph, max r + 2 mph] over [t - 1 s, t + 1 s].
+def window_extremes(cycle: Cycle, a: float, b: float) -> tuple[float, float]:
+    """Min and max of the schedule's interpolant over [a, b] cut to the cycle: at the window's
+    ends or at the samples inside it (verify's `epa::window_extremes`)."""
+    ts, vs = cycle._lists
+    a = max(a, ts[0])
+    b = max(min(b, ts[-1]), a)
+    va, vb = cycle.speed_at(a), cycle.speed_at(b)
+    lo, hi = min(va, vb), max(va, vb)
+    i = bisect.bisect_right(ts, a)
+    while i < len(ts) and ts[i] < b:
+        lo, hi = min(lo, vs[i]), max(hi, vs[i])
+        i += 1
+    return lo, hi
 
-    r is the schedule, linear between samples, so its extremes over a window are at the window's
-    ends or at the samples inside it. Windows are cut to the cycle's duration.
-    """
-    t = np.asarray(t, dtype=float)
-    lo_t = np.clip(t - time_tol, cycle.t[0], cycle.t[-1])
-    hi_t = np.clip(t + time_tol, cycle.t[0], cycle.t[-1])
-    ends = np.stack([cycle.speed(lo_t), cycle.speed(hi_t)])
-    lo, hi = ends.min(axis=0), ends.max(axis=0)
-    first = np.searchsorted(cycle.t, lo_t, side="left")
-    last = np.searchsorted(cycle.t, hi_t, side="right")  # samples first .. last-1 are inside
-    for j in range(int(np.max(last - first, initial=0))):
-        idx = np.minimum(first + j, len(cycle.t) - 1)
-        inside = first + j < last
-        lo = np.where(inside, np.minimum(lo, cycle.v[idx]), lo)
-        hi = np.where(inside, np.maximum(hi, cycle.v[idx]), hi)
+
+def epa_band(cycle: Cycle, t, speed_tol: float = EPA_SPEED_TOL, time_tol: float = EPA_TIME_TOL):
+    """The speed band allowed at times t: [min r - 2 mph, max r + 2 mph] over [t - 1 s, t + 1 s]
+    of the schedule r, linear between samples (arrays lo, hi)."""
+    ext = [window_extremes(cycle, ti - time_tol, ti + time_tol) for ti in np.asarray(t).tolist()]
+    lo = np.array([e[0] for e in ext]).reshape(np.shape(t))
+    hi = np.array([e[1] for e in ext]).reshape(np.shape(t))
     return lo - speed_tol, hi + speed_tol
+
+
+def epa_check(cycle: Cycle, t, v) -> dict:
+    """verify's `epa::check`: the number of excursions (maximal runs of samples outside the
+    band), their total time (each sample stands for the cell half-way to its neighbours) and the
+    smallest margin to the band, m/s (negative: outside)."""
+    t, v = list(t), list(v)
+    n = len(t)
+    lo, hi = epa_band(cycle, t)
+    violations, total, min_margin, inside = 0, 0.0, math.inf, True
+    for i in range(n):
+        margin = min(v[i] - lo[i], hi[i] - v[i])
+        if margin < min_margin or math.isnan(margin):
+            min_margin = margin
+        if margin >= 0.0:
+            inside = True
+            continue
+        if inside:
+            violations += 1
+            inside = False
+        total += 0.5 * (t[min(i + 1, n - 1)] - t[max(i - 1, 0)])
+    return {"violations": violations, "total_time_s": total, "min_margin_mps": min_margin}
 
 
 def epa_violations(cycle: Cycle, t: np.ndarray, v: np.ndarray) -> np.ndarray:
     """A mask of the times at which the speed leaves the EPA band."""
     lo, hi = epa_band(cycle, t)
     v = np.asarray(v)
-    return (v < lo) | (v > hi)
+    return ~((v >= lo) & (v <= hi))
 
 
 # --- the per-cycle verdict and plot ---------------------------------------------------------------

@@ -61,6 +61,23 @@ enum Command {
         #[arg(long)]
         fmu: Option<PathBuf>,
     },
+    /// Many closed-loop runs on every core: parameter ranges (grid, Monte Carlo) × cycles ×
+    /// seeds from a JSON spec (see examples/sweep-200.json), one CSV row per run in spec order:
+    /// parameters, verdict (fail = outside the EPA tolerance), findings (demand over a limit),
+    /// demand peaks, limit margins, EPA violations, energy in Wh/km when the FMU has E_traction.
+    Sweep {
+        /// The spec (JSON).
+        spec: PathBuf,
+        /// The CSV to write.
+        #[arg(long, default_value = "out/sweep.csv")]
+        out: PathBuf,
+        /// Worker threads, each with one FMU instance [default: one per core].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Use this FMU as is instead of packaging fmus/VehicleBody.fmu when missing or stale.
+        #[arg(long)]
+        fmu: Option<PathBuf>,
+    },
     /// The linear state-space model at constant speed V on slope theta, for controller design.
     Linearize {
         /// Speed of the operating point, m/s (> 0: at standstill the model is not differentiable).
@@ -133,6 +150,22 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             let outcome = verify::run(&opts, &mut std::io::stderr())?;
             print!("{}", verify::report::terminal(&outcome));
             Ok(outcome.pass())
+        }
+        Command::Sweep {
+            spec,
+            out,
+            threads,
+            fmu,
+        } => {
+            let opts = vehicle_sweep::Options {
+                spec,
+                fmu,
+                out,
+                threads,
+                progress: true,
+            };
+            eprintln!("{}", vehicle_sweep::run(&opts)?.line());
+            Ok(true)
         }
         Command::Linearize {
             v,

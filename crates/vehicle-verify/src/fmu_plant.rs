@@ -95,21 +95,36 @@ pub fn instantiate(
     stop: f64,
 ) -> Result<Instance, Error> {
     let mut inst = fmu.instantiate(name, false)?;
-    let is_input = |n: &str| {
-        fmu.model_description()
-            .variable(n)
-            .is_some_and(|v| v.causality == Causality::Input)
-    };
-    for (n, v) in sets.iter().filter(|(n, _)| !is_input(n)) {
+    initialize(&mut inst, sets, start, stop)?;
+    Ok(inst)
+}
+
+/// Initializes an instantiated (or just reset, `fmi2Reset`) instance with `sets` applied:
+/// parameters before initialization, the slope input during it; experiment `[start, stop]`.
+/// A sweep reuses one instance per worker this way instead of instantiating per run.
+pub fn initialize(
+    inst: &mut Instance,
+    sets: &[(String, Value)],
+    start: f64,
+    stop: f64,
+) -> Result<(), Error> {
+    let md = inst.model_description();
+    let is_input: Vec<bool> = sets
+        .iter()
+        .map(|(n, _)| {
+            md.variable(n)
+                .is_some_and(|v| v.causality == Causality::Input)
+        })
+        .collect();
+    for ((n, v), _) in sets.iter().zip(&is_input).filter(|(_, i)| !**i) {
         inst.set_value(n, v)?;
     }
     inst.setup_experiment(None, start, Some(stop))?;
     inst.enter_initialization_mode()?;
-    for (n, v) in sets.iter().filter(|(n, _)| is_input(n)) {
+    for ((n, v), _) in sets.iter().zip(&is_input).filter(|(_, i)| **i) {
         inst.set_value(n, v)?;
     }
-    inst.exit_initialization_mode()?;
-    Ok(inst)
+    inst.exit_initialization_mode()
 }
 
 /// Applies `sets` to a probe instance (so the FMU validates them: a value it refuses is an error

@@ -1,0 +1,521 @@
+//! `vehicle-body sweep SPEC`: many closed-loop drive-cycle runs of `VehicleBody.fmu` through our
+//! loader, on every core, one CSV row per run.
+//!
+//! - **Spec** ([`spec`]): parameter ranges (grid and Monte Carlo) × cycles × seeds, in JSON.
+//! - **Validation up front.** Every vehicle's parameters are given to the FMU once, on a probe
+//!   instance, before any run starts ([`vehicle_verify::fmu_plant::resolve`]): a value the FMU
+//!   refuses stops the sweep at once, naming the vehicle, instead of after an hour. The values
+//!   read back are the ones the demand model and the driver use, as in `verify`.
+//! - **Workers.** Scoped threads, one per core (or `--threads`); each instantiates the FMU
+//!   **once** and reuses the instance for all its runs with `fmi2Reset` (→ parameters →
+//!   initialization → steps), taking the next run from a shared counter. Runs cost about the
+//!   same but not exactly, so a counter balances better than fixed chunks.
+//! - **Rows in spec order** whatever the scheduling: the writer holds rows that come early until
+//!   their predecessors are written ([`row`]).
+//! - **Verdict** per run, as a chassis-dynamometer test asks: the run fails when the closed loop
+//!   leaves the EPA tolerance (±2 mph within ±1 s) or the speed is not finite; a demand peak over
+//!   a limit is a finding.
+//! - **Energy** in Wh/km when the FMU has outputs `E_traction` and `E_brake` (detected by name,
+//!   over the cycle's distance); empty fields otherwise.
+//!
+//! `validation/sweep_dask.py` runs the same spec on Dask distributed through fmpy and gives the
+//! same rows.
+
+pub mod row;
+pub mod spec;
+
+use std::collections::BTreeMap;
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use thiserror::Error;
+
+use drive_cycles::Cycle;
+use fmi2_loader::{Causality, Fmu, VariableType};
+use fmi2_sys::fmi2ValueReference;
+use vehicle_verify::driver::{self, Driver, DriverConfig, Trace};
+use vehicle_verify::fmu_plant::{self, FmuPlant, Resolved};
+use vehicle_verify::{VerifyError, demand};
+
+pub use row::{Row, Verdict};
+pub use spec::{Spec, SpecError};
+
+/// Why a sweep could not run (a failed verdict is a row, not an error).
+#[derive(Debug, Error)]
+pub enum SweepError {
+    /// The spec.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// Cycles, packaging or opening the FMU (boxed: it is large, and rare).
+    #[error(transparent)]
+    Verify(Box<VerifyError>),
+    /// The FMU refused one vehicle's parameters (found before any run started).
+    #[error("vehicle {what}: {source}")]
+    Vehicle {
+        /// Its seed and parameter values.
+        what: String,
+        /// The FMU's reason.
+        #[source]
+        source: Box<VerifyError>,
+    },
+    /// An FMI call failed during a run.
+    #[error("run {run} ({what}): {source}")]
+    Run {
+        /// The run's index.
+        run: usize,
+        /// Its cycle, seed and parameters.
+        what: String,
+        /// The loader's error, with the FMU's log (boxed: it is large, and rare).
+        #[source]
+        source: Box<fmi2_loader::Error>,
+    },
+    /// `--threads 0`.
+    #[error("--threads 0: give at least one thread")]
+    NoThreads,
+    /// Writing the CSV.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl From<VerifyError> for SweepError {
+    fn from(e: VerifyError) -> SweepError {
+        SweepError::Verify(Box::new(e))
+    }
+}
+
+/// What to sweep and where to write.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The spec file.
+    pub spec: PathBuf,
+    /// An FMU to use as is; `None`: `fmus/VehicleBody.fmu`, packaged if missing or stale.
+    pub fmu: Option<PathBuf>,
+    /// The CSV to write.
+    pub out: PathBuf,
+    /// Worker threads; `None`: one per core.
+    pub threads: Option<usize>,
+    /// Show a progress bar (when stderr is a terminal).
+    pub progress: bool,
+}
+
+/// How a sweep went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// Runs.
+    pub runs: usize,
+    /// Runs that passed.
+    pub passed: usize,
+    /// Runs with at least one finding.
+    pub with_findings: usize,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time of the runs (from the first worker's start to the last row), s.
+    pub runs_s: f64,
+    /// Wall time from start to the last row, including packaging and validation, s.
+    pub total_s: f64,
+    /// The CSV.
+    pub out: PathBuf,
+}
+
+impl Summary {
+    /// Runs per second of wall time over the runs.
+    pub fn runs_per_s(&self) -> f64 {
+        self.runs as f64 / self.runs_s
+    }
+
+    /// The final line: `sweep: 200 runs (150 pass, 50 fail, 80 with findings) in 2.31 s, …`.
+    pub fn line(&self) -> String {
+        format!(
+            "sweep: {} runs ({} pass, {} fail, {} with findings) in {:.2} s on {} thread{}, \
+             {:.1} runs/s ({:.2} s in all); rows in {}",
+            self.runs,
+            self.passed,
+            self.runs - self.passed,
+            self.with_findings,
+            self.runs_s,
+            self.threads,
+            if self.threads == 1 { "" } else { "s" },
+            self.runs_per_s(),
+            self.total_s,
+            self.out.display()
+        )
+    }
+}
+
+/// One run: a vehicle on a cycle.
+struct Job<'a> {
+    vehicle: usize,
+    cycle: &'a Cycle,
+}
+
+/// A vehicle, validated by the FMU.
+struct Checked {
+    seed: Option<u64>,
+    values: Vec<f64>,
+    resolved: Resolved,
+}
+
+fn describe(names: &[String], seed: Option<u64>, values: &[f64]) -> String {
+    let mut parts: Vec<String> = seed.map(|s| format!("seed {s}")).into_iter().collect();
+    parts.extend(names.iter().zip(values).map(|(n, v)| format!("{n}={v}")));
+    if parts.is_empty() {
+        "the FMU's defaults".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// The names a sweep may set: the FMU's parameters and its `theta` input (a constant slope),
+/// not the driven inputs.
+fn settable(fmu: &Fmu) -> Vec<String> {
+    fmu.model_description()
+        .model_variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter || v.name == "theta")
+        .map(|v| v.name.clone())
+        .collect()
+}
+
+/// The value references of `E_traction` and `E_brake` when the FMU outputs both.
+fn energy_outputs(fmu: &Fmu) -> Option<[fmi2ValueReference; 2]> {
+    let md = fmu.model_description();
+    let vr = |n: &str| {
+        md.variable(n)
+            .filter(|v| v.causality == Causality::Output && v.variable_type() == VariableType::Real)
+            .map(|v| v.value_reference)
+    };
+    Some([vr("E_traction")?, vr("E_brake")?])
+}
+
+/// Runs the sweep of `opts`; the progress bar and notes go to stderr.
+pub fn run(opts: &Options) -> Result<Summary, SweepError> {
+    let started = Instant::now();
+    let spec = Spec::from_path(&opts.spec)?;
+    let cycles = vehicle_verify::resolve_cycles(&spec.cycles)?;
+    let fmu_path = match &opts.fmu {
+        Some(p) => p.clone(),
+        None => {
+            let src = vehicle_verify::vehicle_body_source().map_err(VerifyError::from)?;
+            let p = src.default_fmu_path().map_err(VerifyError::from)?;
+            let status = fmu_package::ensure_fresh(&src, &p).map_err(VerifyError::from)?;
+            if let p @ fmu_package::Packaging::CargoUnavailable(_) = &status {
+                eprintln!("warning: {}", p.describe());
+            }
+            p
+        }
+    };
+    let fmu = Fmu::open(&fmu_path).map_err(|source| VerifyError::Open {
+        path: fmu_path.clone(),
+        source,
+    })?;
+    spec.check_names(&settable(&fmu))?;
+    let names: Vec<String> = spec.parameters.iter().map(|(n, _)| n.clone()).collect();
+    let mut vehicles = Vec::new();
+    for v in spec.vehicles() {
+        let sets: Vec<(String, String)> = names
+            .iter()
+            .zip(&v.values)
+            .map(|(n, x)| (n.clone(), format!("{x}")))
+            .collect();
+        let resolved = fmu_plant::resolve(&fmu, &sets).map_err(|source| SweepError::Vehicle {
+            what: describe(&names, v.seed, &v.values),
+            source: Box::new(source),
+        })?;
+        vehicles.push(Checked {
+            seed: v.seed,
+            values: v.values,
+            resolved,
+        });
+    }
+    let jobs: Vec<Job> = (0..vehicles.len())
+        .flat_map(|vehicle| cycles.iter().map(move |cycle| Job { vehicle, cycle }))
+        .collect();
+    let threads = match opts.threads {
+        Some(0) => return Err(SweepError::NoThreads),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    }
+    .min(jobs.len().max(1));
+    let energy = energy_outputs(&fmu);
+    let ctx = Context {
+        fmu: &fmu,
+        vehicles: &vehicles,
+        jobs: &jobs,
+        names: &names,
+        step: spec.step_s,
+        energy,
+    };
+    let io = |source| SweepError::Io {
+        path: opts.out.clone(),
+        source,
+    };
+    if let Some(dir) = opts.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let mut out = BufWriter::new(std::fs::File::create(&opts.out).map_err(io)?);
+    writeln!(out, "{}", row::header(&names)).map_err(io)?;
+    let mut bar = Progress::new(jobs.len(), opts.progress && std::io::stderr().is_terminal());
+    let runs_started = Instant::now();
+    let (passed, with_findings) = ctx.run_all(threads, |r| {
+        row::write_row(&mut out, r).map_err(io)?;
+        bar.tick();
+        Ok(())
+    })?;
+    out.flush().map_err(io)?;
+    bar.finish();
+    Ok(Summary {
+        runs: jobs.len(),
+        passed,
+        with_findings,
+        threads,
+        runs_s: runs_started.elapsed().as_secs_f64(),
+        total_s: started.elapsed().as_secs_f64(),
+        out: opts.out.clone(),
+    })
+}
+
+/// What the workers share.
+struct Context<'a> {
+    fmu: &'a Fmu,
+    vehicles: &'a [Checked],
+    jobs: &'a [Job<'a>],
+    names: &'a [String],
+    step: f64,
+    energy: Option<[fmi2ValueReference; 2]>,
+}
+
+impl Context<'_> {
+    /// Runs every job on `threads` workers and hands the rows to `sink` in job order. Returns
+    /// (passed, with findings).
+    fn run_all(
+        &self,
+        threads: usize,
+        mut sink: impl FnMut(&Row) -> Result<(), SweepError>,
+    ) -> Result<(usize, usize), SweepError> {
+        let next = AtomicUsize::new(0);
+        let stop = AtomicBool::new(false);
+        let (tx, rx) = mpsc::channel::<Result<Row, SweepError>>();
+        std::thread::scope(|s| {
+            for w in 0..threads {
+                let tx = tx.clone();
+                let (next, stop) = (&next, &stop);
+                s.spawn(move || {
+                    if let Err(e) = self.worker(w, next, stop, &tx) {
+                        stop.store(true, Ordering::Relaxed);
+                        let _ = tx.send(Err(e));
+                    }
+                });
+            }
+            drop(tx);
+            // Rows in job order: hold the early ones until their predecessors are written.
+            let mut pending: BTreeMap<usize, Row> = BTreeMap::new();
+            let (mut written, mut passed, mut findings) = (0, 0, 0);
+            let mut result = Ok(());
+            for r in rx {
+                let r = match r {
+                    Ok(r) => r,
+                    Err(e) => {
+                        stop.store(true, Ordering::Relaxed);
+                        result = result.and(Err(e));
+                        continue;
+                    }
+                };
+                pending.insert(r.run, r);
+                while let Some(r) = pending.remove(&written) {
+                    if result.is_ok() {
+                        if let Err(e) = sink(&r) {
+                            stop.store(true, Ordering::Relaxed);
+                            result = Err(e);
+                        }
+                    }
+                    passed += usize::from(r.verdict == Verdict::Pass);
+                    findings += usize::from(!r.findings.is_empty());
+                    written += 1;
+                }
+            }
+            result.map(|()| (passed, findings))
+        })
+    }
+
+    /// One worker: one instance, reused with `fmi2Reset` for every run it takes.
+    fn worker(
+        &self,
+        w: usize,
+        next: &AtomicUsize,
+        stop: &AtomicBool,
+        tx: &mpsc::Sender<Result<Row, SweepError>>,
+    ) -> Result<(), SweepError> {
+        let mut plant: Option<FmuPlant> = None;
+        let mut trace = Trace::default();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= self.jobs.len() || stop.load(Ordering::Relaxed) {
+                return Ok(());
+            }
+            let job = &self.jobs[i];
+            let v = &self.vehicles[job.vehicle];
+            let fail = |source: fmi2_loader::Error| SweepError::Run {
+                run: i,
+                what: format!(
+                    "{}, {}",
+                    job.cycle.name(),
+                    describe(self.names, v.seed, &v.values)
+                ),
+                source: Box::new(source),
+            };
+            let plant = match &mut plant {
+                Some(p) => {
+                    p.instance().reset().map_err(fail)?;
+                    p
+                }
+                None => {
+                    let inst = self
+                        .fmu
+                        .instantiate(&format!("sweep-worker-{w}"), false)
+                        .map_err(fail)?;
+                    plant.insert(FmuPlant::new(inst).map_err(fail)?)
+                }
+            };
+            let row = self.run_one(i, plant, &mut trace).map_err(fail)?;
+            if tx.send(Ok(row)).is_err() {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Run `i` on a fresh or just reset instance: initialize, drive the cycle, rate, terminate.
+    fn run_one(
+        &self,
+        i: usize,
+        plant: &mut FmuPlant,
+        trace: &mut Trace,
+    ) -> Result<Row, fmi2_loader::Error> {
+        let job = &self.jobs[i];
+        let (v, cycle) = (&self.vehicles[job.vehicle], job.cycle);
+        let r = &v.resolved;
+        fmu_plant::initialize(plant.instance(), &r.sets, cycle.start_s(), cycle.end_s())?;
+        let mut drv = Driver::new(
+            DriverConfig::for_mass_and_step(r.params.m, self.step),
+            r.params,
+            r.theta,
+            r.limits,
+        );
+        driver::run(plant, &mut drv, cycle, self.step, trace)?;
+        let energy = match self.energy {
+            Some(vrs) => {
+                let mut e = [0.0; 2];
+                plant.instance().get_real_into(&vrs, &mut e)?;
+                Some(e)
+            }
+            None => None,
+        };
+        plant.instance().terminate()?;
+        let cl = vehicle_verify::rate_trace(cycle, trace, self.step, &r.params, r.theta);
+        let d = demand::summarize(cycle, &r.params, r.theta);
+        let dv = demand::check(&r.limits, &d);
+        let lim = [
+            r.limits.f_traction_max,
+            r.limits.f_brake_max,
+            r.limits.p_traction_max,
+        ];
+        let peak = [d.peak_traction_n, d.peak_brake_n, d.peak_power_w];
+        let fails = !cl.epa.violations.is_empty() || !cl.max_error_kmh.is_finite();
+        let km = cl.cycle_distance_m / 1000.0;
+        Ok(Row {
+            run: i,
+            cycle: cycle.name().to_string(),
+            seed: v.seed,
+            values: v.values.clone(),
+            verdict: if fails { Verdict::Fail } else { Verdict::Pass },
+            findings: dv.exceedances.iter().map(|e| e.kind).collect(),
+            demand_peak: peak,
+            margin: [lim[0] - peak[0], lim[1] - peak[1], lim[2] - peak[2]],
+            epa_violations: cl.epa.violations.len(),
+            epa_violation_time_s: cl.epa.total_time_s,
+            epa_min_margin_kmh: cl.epa.min_margin_mps * 3.6,
+            rms_error_kmh: cl.rms_error_kmh,
+            max_error_kmh: cl.max_error_kmh,
+            applied_peak: [cl.peak_traction_n, cl.peak_brake_n, cl.peak_power_w],
+            binding_s: [
+                cl.binding.traction_s,
+                cl.binding.power_s,
+                cl.binding.brake_s,
+            ],
+            distance_m: cl.distance_m,
+            energy_wh_per_km: energy.map(|[t, b]| [t / 3600.0 / km, b / 3600.0 / km]),
+        })
+    }
+}
+
+/// A progress bar on stderr, redrawn at most every 100 ms, with the time left; nothing when
+/// stderr is not a terminal (the caller prints the final line).
+struct Progress {
+    total: usize,
+    done: usize,
+    started: Instant,
+    drawn: Option<Instant>,
+    on: bool,
+}
+
+impl Progress {
+    fn new(total: usize, on: bool) -> Progress {
+        Progress {
+            total,
+            done: 0,
+            started: Instant::now(),
+            drawn: None,
+            on,
+        }
+    }
+
+    fn tick(&mut self) {
+        self.done += 1;
+        if !self.on
+            || self
+                .drawn
+                .is_some_and(|d| d.elapsed() < Duration::from_millis(100))
+        {
+            return;
+        }
+        self.drawn = Some(Instant::now());
+        let t = self.started.elapsed().as_secs_f64();
+        let rate = self.done as f64 / t;
+        let left = (self.total - self.done) as f64 / rate;
+        const WIDTH: usize = 30;
+        let filled = WIDTH * self.done / self.total;
+        eprint!(
+            "\r[{}{}] {}/{} runs, {:.1} runs/s, {} left ",
+            "#".repeat(filled),
+            "-".repeat(WIDTH - filled),
+            self.done,
+            self.total,
+            rate,
+            clock(left)
+        );
+    }
+
+    fn finish(&mut self) {
+        if self.on && self.drawn.is_some() {
+            eprint!("\r{}\r", " ".repeat(80));
+        }
+    }
+}
+
+/// `m:ss` (or `h:mm:ss`).
+fn clock(s: f64) -> String {
+    let s = s.round() as u64;
+    if s >= 3600 {
+        format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+    } else {
+        format!("{}:{:02}", s / 60, s % 60)
+    }
+}
