@@ -439,14 +439,15 @@ fn parse_seeds(v: &Value) -> Result<Vec<u64>, SpecError> {
     }
 }
 
-/// The known name closest to `name` (case-insensitive edit distance ≤ 2, or equal ignoring
-/// case), for a did-you-mean.
+/// The known name closest to `name` for a did-you-mean: edit distance ≤ 2 (≤ 1 for short
+/// names) after ignoring case and underscores, so `Cd` finds `C_d` and `cr` finds `Cr`.
 fn closest(name: &str, known: &[String]) -> Option<String> {
-    let lower = name.to_lowercase();
+    let norm = |s: &str| s.to_lowercase().replace('_', "");
+    let n = norm(name);
     known
         .iter()
-        .map(|k| (edit_distance(&lower, &k.to_lowercase()), k))
-        .filter(|(d, k)| *d <= 2.min(k.len().saturating_sub(1)).max(1) || *d == 0)
+        .map(|k| (edit_distance(&n, &norm(k)), k))
+        .filter(|(d, k)| *d <= if k.len() <= 3 { 1 } else { 2 })
         .min_by_key(|(d, _)| *d)
         .map(|(_, k)| k.clone())
 }

@@ -1,0 +1,111 @@
+//! `vehicle-body sweep` end to end: rows in spec order whatever the threads, verdicts, and the
+//! errors for a bad spec.
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn sweep(spec: &Path, out: &Path, threads: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
+        .arg("sweep")
+        .arg(spec)
+        .arg("--fmu")
+        .arg(common::fmu())
+        .arg("--out")
+        .arg(out)
+        .args(["--threads", threads])
+        .output()
+        .expect("run vehicle-body")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A spec on the first 120 s of UDDS in `dir`.
+fn write_spec(dir: &Path, parameters: &str, seeds: Option<&str>) -> std::path::PathBuf {
+    let udds = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cycles/udds.csv"),
+    )
+    .unwrap();
+    let short: Vec<&str> = udds.lines().take(122).collect();
+    std::fs::write(dir.join("udds120.csv"), short.join("\n") + "\n").unwrap();
+    let seeds = seeds
+        .map(|s| format!(", \"seeds\": {s}"))
+        .unwrap_or_default();
+    let spec = dir.join("spec.json");
+    std::fs::write(
+        &spec,
+        format!(
+            r#"{{"step_s": 0.1, "cycles": ["udds120.csv", "hwfet"], "parameters": {parameters}{seeds}}}"#
+        ),
+    )
+    .unwrap();
+    spec
+}
+
+#[test]
+fn rows_come_in_spec_order_with_the_same_values_on_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(
+        dir.path(),
+        r#"{"Cr": [0.013, 0.31], "m": {"linspace": [1400, 1700, 3]}, "A_f": {"normal": [2.26, 0.05]}}"#,
+        Some(r#"{"first": 10, "count": 2}"#),
+    );
+    let (one, two) = (dir.path().join("one.csv"), dir.path().join("two.csv"));
+    for (out, threads) in [(&one, "1"), (&two, "2")] {
+        let o = sweep(&spec, out, threads);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let err = text(&o.stderr);
+        assert!(err.contains("sweep: 24 runs") && err.contains(&format!("on {threads} thread")));
+    }
+    let (a, b) = (
+        std::fs::read_to_string(&one).unwrap(),
+        std::fs::read_to_string(&two).unwrap(),
+    );
+    assert_eq!(a, b, "the same rows, in the same order");
+    let lines: Vec<&str> = a.lines().collect();
+    assert!(lines[0].starts_with("run,cycle,seed,A_f,Cr,m,verdict,findings,"));
+    assert_eq!(lines.len(), 1 + 2 * 3 * 2 * 2);
+    for (i, l) in lines[1..].iter().enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f[0], i.to_string(), "spec order");
+        assert_eq!(f[1], ["udds120", "hwfet"][i % 2], "cycles innermost");
+        assert_eq!(f[2], ["10", "11"][i / 2 % 2], "then seeds");
+        let cr: f64 = f[4].parse().unwrap();
+        assert_eq!(cr, if i < 12 { 0.013 } else { 0.31 }, "Cr outermost");
+        // Cr = 0.31 (the paper's misprint) holds the car still: outside the EPA band.
+        assert_eq!(f[6], if cr > 0.1 { "fail" } else { "pass" }, "{l}");
+        let a_f: f64 = f[3].parse().unwrap();
+        assert!((a_f - 2.26).abs() < 0.3, "{a_f}");
+    }
+    // Seed 10 draws the same A_f at every grid point (common random numbers).
+    let a_f = |i: usize| lines[1 + i].split(',').nth(3).unwrap().to_string();
+    assert_eq!(a_f(0), a_f(4));
+    assert_ne!(a_f(0), a_f(2));
+}
+
+#[test]
+fn an_unknown_parameter_gets_a_did_you_mean() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), r#"{"Cd": [0.3]}"#, None);
+    let o = sweep(&spec, &dir.path().join("x.csv"), "1");
+    assert!(!o.status.success());
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("parameter Cd: the FMU has no such parameter (did you mean C_d?)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_value_the_fmu_refuses_stops_the_sweep_before_it_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), r#"{"m": [1500, -1]}"#, None);
+    let out = dir.path().join("x.csv");
+    let o = sweep(&spec, &out, "2");
+    assert!(!o.status.success());
+    let err = text(&o.stderr);
+    assert!(err.contains("vehicle m=-1:"), "{err}");
+    assert!(!out.exists(), "no rows written for a spec that cannot run");
+}
