@@ -186,6 +186,25 @@ def read_spec(path) -> dict:
             "vehicles": vehicles}
 
 
+def check_names(names, fmu_path) -> None:
+    """Every spec parameter must be a parameter of the FMU or its `theta` input (did-you-mean
+    for a near miss), checked before any worker starts."""
+    import difflib
+
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu_path))
+    settable = [v.name for v in md.modelVariables
+                if v.causality == "parameter" or v.name == "theta"]
+    for n in names:
+        if n not in settable:
+            norm = {s.lower().replace("_", ""): s for s in settable}
+            close = difflib.get_close_matches(n.lower().replace("_", ""), list(norm), n=1)
+            hint = f" (did you mean {norm[close[0]]}?)" if close else ""
+            raise SpecError(f"parameter {n}: the FMU has no such parameter{hint}; it has: "
+                            + ", ".join(settable))
+
+
 # --- one run on a worker ------------------------------------------------------------------------
 
 _WORKER_STATE: dict = {}
@@ -275,6 +294,7 @@ def sweep(spec_path, fmu_path, out, scheduler=None, workers=None, log=sys.stderr
 
     started = time.monotonic()
     spec = read_spec(spec_path)
+    check_names(spec["names"], fmu_path)
     fmu_bytes = Path(fmu_path).read_bytes()
     jobs = [(vi * len(spec["cycles"]) + ci, (cycle.name, cycle.t.tolist(), cycle.v.tolist()),
              seed, values)

@@ -94,3 +94,8 @@ def test_bad_specs_are_refused_with_a_reason(tmp_path, bad, message):
     p.write_text(json.dumps(bad))
     with pytest.raises(sweep_dask.SpecError, match=message):
         sweep_dask.read_spec(p)
+
+
+def test_an_unknown_parameter_gets_a_did_you_mean(fmu_path):
+    with pytest.raises(sweep_dask.SpecError, match=r"parameter Cd: .*did you mean C_d\?"):
+        sweep_dask.check_names(["m", "Cd"], fmu_path)
