@@ -110,7 +110,7 @@ def runs(tmp_path_factory, vehicle_body_bin):
     procs[("heavy", 2)] = (bench.run_in_subprocess("libcosim", heavy, 2, STEP, out=out), out)
     verify_dir = tmp / "verify"
     verify = subprocess.Popen(
-        [str(vehicle_body_bin), "verify", "--step", str(STEP), "--out", str(verify_dir),
+        [str(vehicle_body_bin), "verify", "--step", str(STEP), "--csv-step", "all", "--out", str(verify_dir),
          "--fmu", str(FMUS / "VehicleBody.fmu")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     results = {}
