@@ -20,13 +20,7 @@ fn guid() -> std::ffi::CString {
 }
 
 fn quiet() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: null_mut(),
-    }
+    fmi2CallbackFunctions::default()
 }
 
 fn new_instance(logging_on: bool) -> fmi2Component {

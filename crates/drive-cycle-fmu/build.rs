@@ -4,9 +4,5 @@
 include!("src/interface.rs");
 
 fn main() {
-    fmi2_export::build::generate_table(
-        "modelDescription/modelDescription.xml",
-        &["src/interface.rs"],
-        EXPECTED_VARIABLES,
-    );
+    fmi2_export::build::generate(EXPECTED_VARIABLES);
 }

@@ -3,17 +3,19 @@
 //! and against the rules of FMI 2.0 that matter to the glue, and generates the Rust variable
 //! table ([`crate::table::ModelInfo`]) that the binding `include!`s.
 //!
+//! A model crate keeps its XML in `modelDescription/modelDescription.xml` and the variables its
+//! binding implements in `src/interface.rs` (the layout of every FMU of this workspace), and its
+//! build script is then:
+//!
 //! ```no_run
 //! // build.rs of a model
 //! include!("src/interface.rs"); // pub const EXPECTED_VARIABLES: &[(&str, &str, &str, &str)]
 //! fn main() {
-//!     fmi2_export::build::generate_table(
-//!         "modelDescription/modelDescription.xml",
-//!         &["src/interface.rs"],
-//!         EXPECTED_VARIABLES,
-//!     );
+//!     fmi2_export::build::generate(EXPECTED_VARIABLES);
 //! }
 //! ```
+//!
+//! [`generate_table`] takes other paths.
 //!
 //! Any disagreement fails the build with a message that names the variable.
 
@@ -34,6 +36,17 @@ const STORAGE: [VariableType; 4] = [
     VariableType::String,
 ];
 
+/// Where a model crate keeps its model description, relative to its manifest.
+pub const MODEL_DESCRIPTION: &str = "modelDescription/modelDescription.xml";
+/// Where a model crate declares the variables its binding implements (`EXPECTED_VARIABLES`).
+pub const INTERFACE: &str = "src/interface.rs";
+
+/// [`generate_table`] for the conventional layout: [`MODEL_DESCRIPTION`] checked against
+/// `expected`, declared in [`INTERFACE`].
+pub fn generate(expected: &[Expected]) {
+    generate_table(MODEL_DESCRIPTION, &[INTERFACE], expected);
+}
+
 /// Reads `xml_path`, checks it against `expected`, and writes the variable table to
 /// `$OUT_DIR/model_description.rs`. `watch` are further files whose change must rerun the build
 /// script (the binding's interface file). Panics with a message naming the problem: that is how
@@ -51,7 +64,7 @@ pub fn generate_table(xml_path: &str, watch: &[&str], expected: &[Expected]) {
     if let Err(msg) = check(&md, expected) {
         fail(msg);
     }
-    let code = generate(&md, xml_path);
+    let code = table_source(&md, xml_path);
     let out = Path::new(&std::env::var("OUT_DIR").expect("OUT_DIR is set for build scripts"))
         .join("model_description.rs");
     std::fs::write(out, code).expect("write the generated table");
@@ -213,7 +226,7 @@ fn module_name(ty: VariableType) -> &'static str {
 }
 
 /// The Rust source of the table: `MODEL_INFO`, and one module of slot constants per type.
-fn generate(md: &ModelDescription, xml_path: &str) -> String {
+fn table_source(md: &ModelDescription, xml_path: &str) -> String {
     let vars = &md.model_variables;
     let mut slots: BTreeMap<&str, usize> = BTreeMap::new();
     let mut by_vr: BTreeMap<&str, Vec<u16>> = BTreeMap::new();

@@ -277,13 +277,7 @@ crate::export_fmi2!(Toy);
 use fmi2_exports::*;
 
 fn callbacks() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: null_mut(),
-    }
+    fmi2CallbackFunctions::default()
 }
 
 fn instantiate_at(name: &CStr, resources: *const c_char) -> fmi2Component {

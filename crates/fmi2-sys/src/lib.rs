@@ -118,6 +118,21 @@ pub struct fmi2CallbackFunctions {
     pub componentEnvironment: fmi2ComponentEnvironment,
 }
 
+/// No callbacks at all: no logger, the default allocator, no asynchronous step, a null
+/// environment. FMI 2.0 allows this (the instance then runs silently); take it and fill in what
+/// you need: `fmi2CallbackFunctions { logger, ..Default::default() }`.
+impl Default for fmi2CallbackFunctions {
+    fn default() -> Self {
+        fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        }
+    }
+}
+
 // The function-pointer types of `fmi2FunctionTypes.h`, one per exported function. The importer
 // resolves symbols to these types; the exporter's definitions must match them (a test checks).
 pub type fmi2GetTypesPlatformTYPE = unsafe extern "C" fn() -> *const c_char;
