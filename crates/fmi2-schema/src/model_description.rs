@@ -880,32 +880,15 @@ impl RawModelDescription {
             return Err(ModelDescriptionError::NoInterface);
         }
 
-        let unit_definitions = self
-            .unit_definitions
-            .map(|u| u.units)
-            .unwrap_or_default()
-            .into_iter()
-            .map(convert_unit)
-            .collect::<Result<Vec<_>, _>>()?;
-        let type_definitions = self
-            .type_definitions
-            .map(|t| t.types)
-            .unwrap_or_default()
-            .into_iter()
-            .map(convert_simple_type)
-            .collect::<Result<Vec<_>, _>>()?;
-        let log_categories = self
-            .log_categories
-            .map(|c| c.categories)
-            .unwrap_or_default()
-            .into_iter()
-            .map(|c| {
-                Ok(LogCategory {
-                    name: Ctx("Category").required("name", c.name)?,
-                    description: c.description,
-                })
+        let unit_definitions = convert_all(self.unit_definitions.map(|u| u.units), convert_unit)?;
+        let type_definitions =
+            convert_all(self.type_definitions.map(|t| t.types), convert_simple_type)?;
+        let log_categories = convert_all(self.log_categories.map(|c| c.categories), |c| {
+            Ok(LogCategory {
+                name: Ctx("Category").required("name", c.name)?,
+                description: c.description,
             })
-            .collect::<Result<Vec<_>, ModelDescriptionError>>()?;
+        })?;
         let default_experiment = match self.default_experiment {
             None => None,
             Some(d) => {
@@ -955,11 +938,7 @@ impl RawModelDescription {
         let list = |l: Option<RawUnknownList>,
                     what: &str|
          -> Result<Vec<Unknown>, ModelDescriptionError> {
-            l.map(|l| l.unknowns)
-                .unwrap_or_default()
-                .into_iter()
-                .map(|u| convert_unknown(u, what, n))
-                .collect()
+            convert_all(l.map(|l| l.unknowns), |u| convert_unknown(u, what, n))
         };
         let model_structure = ModelStructure {
             outputs: list(ms.outputs, "Outputs")?,
@@ -1033,14 +1012,19 @@ fn convert_co_simulation(cs: RawCoSimulation) -> Result<CoSimulation, ModelDescr
             "providesDirectionalDerivative",
             &cs.provides_directional_derivative,
         )?,
-        source_files: cs
-            .source_files
-            .map(|s| s.files)
-            .unwrap_or_default()
-            .into_iter()
-            .map(|f| Ctx("File").required("name", f.name))
-            .collect::<Result<_, _>>()?,
+        source_files: convert_all(cs.source_files.map(|s| s.files), |f| {
+            Ctx("File").required("name", f.name)
+        })?,
     })
+}
+
+/// Each element of an optional list element (`<UnitDefinitions>`, ...; absent = empty) converted
+/// by `convert`; the first refusal is the error.
+fn convert_all<R, T>(
+    list: Option<Vec<R>>,
+    convert: impl FnMut(R) -> Result<T, ModelDescriptionError>,
+) -> Result<Vec<T>, ModelDescriptionError> {
+    list.unwrap_or_default().into_iter().map(convert).collect()
 }
 
 fn convert_unit(u: RawUnit) -> Result<Unit, ModelDescriptionError> {
