@@ -327,6 +327,40 @@ pub struct Energy {
     pub brake_Wh_per_km: f64,
     /// Braking energy over traction energy: the share a regenerative brake could recover.
     pub regen_share: f64,
+    /// Drag's share of the traction work.
+    pub aero_share: f64,
+    /// Rolling resistance's share of the traction work.
+    pub roll_share: f64,
+    /// The slope's share of the traction work (negative downhill).
+    pub slope_share: f64,
+    /// What is left as kinetic energy at the cycle's end, `traction − brake − aero − roll −
+    /// slope`, kJ (0 to rounding on a cycle that ends at rest).
+    pub kinetic_kJ: f64,
+}
+
+impl Energy {
+    /// The figures from the FMU's `E_traction`, `E_brake`, `E_aero`, `E_roll`, `E_slope` (J)
+    /// over `distance_m` driven. A ratio is NaN (`null` in JSON) when the car did not move.
+    pub fn from_outputs(e: [f64; 5], distance_m: f64) -> Energy {
+        let [traction, brake, aero, roll, slope] = e;
+        let km = distance_m / 1e3;
+        let share = |x: f64| if traction > 0.0 { x / traction } else { f64::NAN };
+        let per_km = |x: f64| if km > 0.0 { x / 3600.0 / km } else { f64::NAN };
+        Energy {
+            traction_kJ: traction / 1e3,
+            brake_kJ: brake / 1e3,
+            aero_kJ: aero / 1e3,
+            roll_kJ: roll / 1e3,
+            slope_kJ: slope / 1e3,
+            traction_Wh_per_km: per_km(traction),
+            brake_Wh_per_km: per_km(brake),
+            regen_share: share(brake),
+            aero_share: share(aero),
+            roll_share: share(roll),
+            slope_share: share(slope),
+            kinetic_kJ: (traction - brake - aero - roll - slope) / 1e3,
+        }
+    }
 }
 
 /// What the closed loop did around one instant (the demand's traction peak).
@@ -550,17 +584,7 @@ pub fn closed_loop(
     }
     plant.instance().terminate()?;
     let mut cl = rate_trace(cycle, &trace, step, &resolved.params, resolved.theta);
-    let km = cl.distance_m / 1e3;
-    cl.energy = have.then(|| Energy {
-        traction_kJ: e[0] / 1e3,
-        brake_kJ: e[1] / 1e3,
-        aero_kJ: e[2] / 1e3,
-        roll_kJ: e[3] / 1e3,
-        slope_kJ: e[4] / 1e3,
-        traction_Wh_per_km: e[0] / 3600.0 / km,
-        brake_Wh_per_km: e[1] / 3600.0 / km,
-        regen_share: e[1] / e[0],
-    });
+    cl.energy = have.then(|| Energy::from_outputs(e, cl.distance_m));
     Ok((cl, trace))
 }
 
@@ -767,7 +791,7 @@ pub fn win64_warning(platforms: &[String]) -> Option<String> {
         format!("install {}, then ", fmu_package::describe_missing(&missing))
     };
     Some(format!(
-        "the FMU carries no win64 binary ({}): Simulink on Windows cannot load it; {install}run          `cargo run --release -- package --platform all`",
+        "the FMU carries no win64 binary ({}): Simulink on Windows cannot load it; {install}run `cargo run --release -- package --platform all`",
         if platforms.is_empty() {
             "no binaries".to_string()
         } else {

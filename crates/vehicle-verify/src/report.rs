@@ -8,7 +8,9 @@ use std::fmt::Write as _;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use super::{CsvStep, CycleResult, Outcome, VerifyError, fmt_t, plot};
+use drive_cycles::CycleStats;
+
+use super::{CsvStep, CycleResult, Energy, Outcome, VerifyError, fmt_t, plot};
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> VerifyError + '_ {
     move |source| VerifyError::Io {
@@ -52,6 +54,129 @@ fn paper_columns(r: &CycleResult) -> (String, String, String, String) {
 
 fn signed(x: f64) -> String {
     format!("{x:+.1}")
+}
+
+/// A ratio as a percentage to one decimal, `-` where it is undefined (NaN: the car did not move).
+fn pct(x: f64) -> String {
+    if x.is_finite() {
+        fixed(100.0 * x, 1)
+    } else {
+        "-".into()
+    }
+}
+
+/// A value to `d` decimals, `-` where it is undefined.
+fn num(x: f64, d: usize) -> String {
+    if x.is_finite() {
+        fixed(x, d)
+    } else {
+        "-".into()
+    }
+}
+
+/// The rows of the statistics table for `r`: the whole cycle, then each phase
+/// (`udds/bag_1`), with the phase's span.
+fn stats_rows(r: &CycleResult) -> Vec<(String, &CycleStats)> {
+    let mut rows = vec![(r.key.clone(), &r.stats)];
+    for p in &r.stats.phases {
+        rows.push((
+            format!("  {} {}–{} s", p.stats.name, fmt_t(p.start_s), fmt_t(p.end_s)),
+            &p.stats,
+        ));
+    }
+    rows
+}
+
+/// The statistics columns' headers, and one row's cells, shared by the terminal and report.md.
+const STATS_HEADERS: [&str; 10] = [
+    "duration s",
+    "distance km",
+    "mean km/h",
+    "moving mean km/h",
+    "max km/h",
+    "max accel m/s²",
+    "max decel m/s²",
+    "stops",
+    "idle %",
+    "RPA m/s²",
+];
+
+fn stats_cells(c: &CycleStats) -> [String; 10] {
+    [
+        fmt_t(c.duration_s),
+        format!("{:.3}", c.distance_km()),
+        format!("{:.1}", c.mean_speed_kmh()),
+        format!("{:.1}", c.mean_moving_speed_kmh()),
+        format!("{:.1}", c.max_speed_kmh()),
+        format!("{:.2}", c.max_accel_mps2),
+        format!("{:.2}", c.max_decel_mps2),
+        c.stops.to_string(),
+        format!("{:.1}", c.idle_share_pct),
+        format!("{:.3}", c.rpa_mps2),
+    ]
+}
+
+/// The energy columns' headers, and one row's cells (`None`: an FMU without the `E_*` outputs).
+const ENERGY_HEADERS: [&str; 12] = [
+    "traction kJ",
+    "Wh/km",
+    "brake kJ",
+    "Wh/km",
+    "regen %",
+    "aero kJ",
+    "aero %",
+    "roll kJ",
+    "roll %",
+    "slope kJ",
+    "slope %",
+    "kinetic kJ",
+];
+
+fn energy_cells(e: &Energy) -> [String; 12] {
+    [
+        format!("{:.1}", e.traction_kJ),
+        num(e.traction_Wh_per_km, 1),
+        format!("{:.1}", e.brake_kJ),
+        num(e.brake_Wh_per_km, 1),
+        pct(e.regen_share),
+        format!("{:.1}", e.aero_kJ),
+        pct(e.aero_share),
+        format!("{:.1}", e.roll_kJ),
+        pct(e.roll_share),
+        format!("{:.1}", e.slope_kJ),
+        pct(e.slope_share),
+        fixed(e.kinetic_kJ, 3),
+    ]
+}
+
+/// What the energy table means, in a sentence (terminal and report.md).
+const ENERGY_NOTE: &str = "the work of each force on the car over the cycle, from the FMU's \
+E_traction, E_brake, E_aero, E_roll and E_slope at its end; Wh/km per km driven; the % columns \
+are shares of the traction work: where it went. The braking energy (regen %) is what a \
+regenerative brake could recover at the wheels; what is left is kinetic energy at the end";
+
+/// `cells` right-aligned under `headers`' widths (`first` is the left column, `w0` wide).
+fn aligned(first: &str, w0: usize, headers: &[&str], cells: &[String]) -> String {
+    let mut line = format!("{first:<w0$}");
+    for (h, c) in headers.iter().zip(cells) {
+        let width = h.chars().count().max(8);
+        let _ = write!(line, " {c:>width$}");
+    }
+    line
+}
+
+/// A markdown table row.
+fn md_row(first: &str, cells: &[String]) -> String {
+    format!("| {first} | {} |", cells.join(" | "))
+}
+
+/// A markdown table's header and rule.
+fn md_header(first: &str, headers: &[&str]) -> String {
+    format!(
+        "| {first} | {} |\n|---|{}",
+        headers.join(" | "),
+        "---|".repeat(headers.len())
+    )
 }
 
 /// The CSV header of the per-cycle time series.
@@ -387,6 +512,37 @@ pub fn terminal(o: &Outcome) -> String {
     }
     let _ = writeln!(
         s,
+        "\nEnergy at the wheels: {ENERGY_NOTE}"
+    );
+    let w0 = 12;
+    let _ = writeln!(
+        s,
+        "{}",
+        aligned("cycle", w0, &ENERGY_HEADERS, &ENERGY_HEADERS.map(String::from))
+    );
+    for r in &o.cycles {
+        let _ = match &r.energy {
+            Some(e) => writeln!(s, "{}", aligned(&r.key, w0, &ENERGY_HEADERS, &energy_cells(e))),
+            None => writeln!(s, "{:<w0$} (the FMU has no E_* outputs)", r.key),
+        };
+    }
+    let _ = writeln!(
+        s,
+        "\nCycle statistics, per cycle and per phase (the schedule's linear interpolant)"
+    );
+    let w0 = 24;
+    let _ = writeln!(
+        s,
+        "{}",
+        aligned("cycle / phase", w0, &STATS_HEADERS, &STATS_HEADERS.map(String::from))
+    );
+    for r in &o.cycles {
+        for (label, c) in stats_rows(r) {
+            let _ = writeln!(s, "{}", aligned(&label, w0, &STATS_HEADERS, &stats_cells(c)));
+        }
+    }
+    let _ = writeln!(
+        s,
         "\nVerdicts (fail: the closed loop leaves the EPA tolerance, ±2 mph within ±1 s, or the car \
          cannot drive; {})",
         if o.strict {
@@ -685,6 +841,34 @@ pub fn markdown(o: &Outcome) -> String {
          RMS of the speed difference.",
         o.road_load.a_n, o.road_load.c_n_per_mps2, o.resolved.params.m
     );
+
+    let _ = writeln!(w, "\n## Energy at the wheels\n");
+    let _ = writeln!(w, "Energy at the wheels: {ENERGY_NOTE}.\n");
+    let _ = writeln!(w, "{}", md_header("cycle", &ENERGY_HEADERS));
+    for r in &o.cycles {
+        let _ = match &r.energy {
+            Some(e) => writeln!(w, "{}", md_row(&r.key, &energy_cells(e))),
+            None => writeln!(
+                w,
+                "{}",
+                md_row(&r.key, &["the FMU has no E_* outputs".to_string()])
+            ),
+        };
+    }
+
+    let _ = writeln!(w, "\n## Cycle statistics\n");
+    let _ = writeln!(
+        w,
+        "Per cycle and per phase (WLTC's Low, Medium, High and Extra High; UDDS's two bags), over \
+         the schedule's linear interpolant. RPA is the relative positive acceleration, \
+         Σ max(a, 0)·v Δt over the distance.\n"
+    );
+    let _ = writeln!(w, "{}", md_header("cycle / phase", &STATS_HEADERS));
+    for r in &o.cycles {
+        for (label, c) in stats_rows(r) {
+            let _ = writeln!(w, "{}", md_row(label.trim(), &stats_cells(c)));
+        }
+    }
 
     let _ = writeln!(w, "\n## Figures\n");
     let _ = writeln!(

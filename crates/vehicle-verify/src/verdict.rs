@@ -110,7 +110,8 @@ fn binding_time(b: &BindingSummary, kind: Binding, around: Option<f64>) -> f64 {
             None => e.end_s - e.start_s,
             Some(t) => (e.end_s.min(t + 2.0) - e.start_s.max(t - 2.0)).max(0.0),
         })
-        .sum()
+        // Not `.sum()`: an empty f64 sum is -0.0, printed "-0.00 s" and serialized as -0.0.
+        .fold(0.0, |a, x| a + x)
 }
 
 /// Judges one cycle from its demand peaks and its closed loop, against `limits`.

@@ -1,0 +1,166 @@
+//! The renderings print the outcome's figures and compute none: the energy at the wheels and
+//! the cycle statistics in the terminal table and in report.md, read from the [`Outcome`].
+//! `Energy::from_outputs` (the one place the ratios are computed) is checked on hand-made sums.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use vehicle_verify::report::{markdown, terminal};
+use vehicle_verify::{Energy, Options, Outcome, compute};
+
+/// The VehicleBody FMU, packaged into this test build's temporary directory (never `fmus/`).
+fn fmu() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let src = vehicle_verify::vehicle_body_source().expect("the workspace");
+        let host = fmu_package::Platform::host().expect("a platform FMUs can carry");
+        let lib = src.build_library(host).expect("build the FMU's library");
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render/VehicleBody.fmu");
+        src.write_fmu(&out, &[(host, lib)])
+            .expect("package the FMU");
+        out
+    })
+}
+
+fn outcome(cycles: &[&str], sets: &[(&str, &str)]) -> Outcome {
+    let opts = Options {
+        cycles: cycles.iter().map(|c| c.to_string()).collect(),
+        sets: sets
+            .iter()
+            .map(|(n, v)| (n.to_string(), v.to_string()))
+            .collect(),
+        step: 0.1,
+        fmu: Some(fmu().to_path_buf()),
+        ..Options::default()
+    };
+    compute(&opts, &mut std::io::sink()).expect("verify computes")
+}
+
+/// The first line of `text` after `section` that starts with `start` (after leading spaces
+/// and `| `).
+fn line<'a>(text: &'a str, section: &str, start: &str) -> &'a str {
+    let from = text
+        .find(section)
+        .unwrap_or_else(|| panic!("no {section:?} in\n{text}"));
+    text[from..]
+        .lines()
+        .find(|l| l.trim_start_matches([' ', '|']).starts_with(start))
+        .unwrap_or_else(|| panic!("no line starting {start:?} in\n{text}"))
+}
+
+/// The cells of a terminal or markdown row after its first.
+fn cells(row: &str) -> Vec<String> {
+    let parts: Vec<&str> = if row.contains('|') {
+        row.split('|').map(str::trim).filter(|c| !c.is_empty()).collect()
+    } else {
+        row.split_whitespace().collect()
+    };
+    parts[1..].iter().map(|s| s.to_string()).collect()
+}
+
+fn energy_cells(e: &Energy) -> Vec<String> {
+    let pct = |x: f64| format!("{:.1}", 100.0 * x);
+    vec![
+        format!("{:.1}", e.traction_kJ),
+        format!("{:.1}", e.traction_Wh_per_km),
+        format!("{:.1}", e.brake_kJ),
+        format!("{:.1}", e.brake_Wh_per_km),
+        pct(e.regen_share),
+        format!("{:.1}", e.aero_kJ),
+        pct(e.aero_share),
+        format!("{:.1}", e.roll_kJ),
+        pct(e.roll_share),
+        format!("{:.1}", e.slope_kJ),
+        pct(e.slope_share),
+    ]
+}
+
+const E: &str = "Energy at the wheels";
+const S: &str = "Cycle statistics";
+
+#[test]
+fn energy_and_statistics_are_printed_from_the_outcome() {
+    let mut o = outcome(&["udds", "wltc_class2"], &[]);
+    let e = o.cycles[0].energy.expect("the FMU has E_* outputs");
+    let (term, md) = (terminal(&o), markdown(&o));
+    for text in [&term, &md] {
+        let row = cells(line(text, E, "udds "));
+        assert_eq!(row[..11], energy_cells(&e)[..], "{text}");
+        assert!(text.contains("Energy at the wheels"));
+        assert!(text.contains("regenerative brake could recover"));
+    }
+    // Statistics, per cycle and per phase.
+    let st = &o.cycles[1].stats;
+    for text in [&term, &md] {
+        for p in &st.phases {
+            let row = cells(line(text, S, &format!("{} ", p.stats.name)));
+            assert!(
+                row.contains(&format!("{:.3}", p.stats.distance_km())),
+                "{}: {row:?}",
+                p.stats.name
+            );
+            assert!(row.contains(&p.stats.stops.to_string()));
+        }
+    }
+    for name in ["low ", "medium ", "high ", "extra_high ", "bag_1 ", "bag_2 "] {
+        line(&term, S, name);
+    }
+    // Rendered, not recomputed: a changed outcome prints the changed figures.
+    let mut fake = e;
+    fake.traction_kJ = 1234.5;
+    fake.regen_share = 0.4321;
+    fake.aero_share = f64::NAN;
+    o.cycles[0].energy = Some(fake);
+    o.cycles[1].stats.phases[0].stats.distance_m = 9876.5;
+    for text in [terminal(&o), markdown(&o)] {
+        let row = cells(line(&text, E, "udds "));
+        assert_eq!(row[0], "1234.5");
+        assert_eq!(row[4], "43.2");
+        assert_eq!(row[6], "-", "an undefined share prints as -");
+        assert!(cells(line(&text, S, "low ")).contains(&"9.877".to_string()));
+    }
+    o.cycles[0].energy = None;
+    assert!(terminal(&o).contains("(the FMU has no E_* outputs)"));
+}
+
+#[test]
+fn energy_shares_follow_the_fmu_outputs() {
+    // traction, brake, aero, roll, slope in J over 2 km.
+    let e = Energy::from_outputs([7200e3, 1800e3, 2000e3, 3000e3, 400e3], 2000.0);
+    assert_eq!(e.traction_kJ, 7200.0);
+    assert_eq!(e.traction_Wh_per_km, 1000.0);
+    assert_eq!(e.brake_Wh_per_km, 250.0);
+    assert_eq!(e.regen_share, 0.25);
+    assert_eq!(e.aero_share, 2000.0 / 7200.0);
+    assert_eq!(e.roll_share, 3000.0 / 7200.0);
+    assert_eq!(e.slope_share, 400.0 / 7200.0);
+    assert_eq!(e.kinetic_kJ, 0.0);
+    // A car that never moved: the ratios are undefined, not infinite or zero.
+    let still = Energy::from_outputs([0.0; 5], 0.0);
+    for x in [
+        still.traction_Wh_per_km,
+        still.brake_Wh_per_km,
+        still.regen_share,
+        still.aero_share,
+        still.roll_share,
+        still.slope_share,
+    ] {
+        assert!(x.is_nan());
+    }
+    assert_eq!(still.kinetic_kJ, 0.0);
+}
+
+#[test]
+fn a_car_that_cannot_move_prints_dashes_for_its_ratios() {
+    let o = outcome(&["hwfet"], &[("Cr", "0.31")]);
+    let e = o.cycles[0].energy.expect("E_* outputs");
+    assert!(e.regen_share.is_nan(), "{e:?}");
+    let row = cells(line(&terminal(&o), E, "hwfet "));
+    assert_eq!(row[1], "-");
+    assert_eq!(row[4], "-");
+    // And summary.json says null there, as its schema allows.
+    let json: serde_json::Value =
+        serde_json::from_str(&vehicle_verify::report::summary_json(&o)).unwrap();
+    assert_eq!(json["cycles"]["hwfet"]["energy"]["regen_share"], serde_json::Value::Null);
+    assert_eq!(json["cycles"]["hwfet"]["energy"]["aero_share"], serde_json::Value::Null);
+}
