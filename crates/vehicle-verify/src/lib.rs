@@ -344,7 +344,13 @@ impl Energy {
     pub fn from_outputs(e: [f64; 5], distance_m: f64) -> Energy {
         let [traction, brake, aero, roll, slope] = e;
         let km = distance_m / 1e3;
-        let share = |x: f64| if traction > 0.0 { x / traction } else { f64::NAN };
+        let share = |x: f64| {
+            if traction > 0.0 {
+                x / traction
+            } else {
+                f64::NAN
+            }
+        };
         let per_km = |x: f64| if km > 0.0 { x / 3600.0 / km } else { f64::NAN };
         Energy {
             traction_kJ: traction / 1e3,

@@ -80,7 +80,12 @@ fn stats_rows(r: &CycleResult) -> Vec<(String, &CycleStats)> {
     let mut rows = vec![(r.key.clone(), &r.stats)];
     for p in &r.stats.phases {
         rows.push((
-            format!("  {} {}–{} s", p.stats.name, fmt_t(p.start_s), fmt_t(p.end_s)),
+            format!(
+                "  {} {}–{} s",
+                p.stats.name,
+                fmt_t(p.start_s),
+                fmt_t(p.end_s)
+            ),
             &p.stats,
         ));
     }
@@ -510,19 +515,25 @@ pub fn terminal(o: &Outcome) -> String {
             binding_line(r)
         );
     }
-    let _ = writeln!(
-        s,
-        "\nEnergy at the wheels: {ENERGY_NOTE}"
-    );
+    let _ = writeln!(s, "\nEnergy at the wheels: {ENERGY_NOTE}");
     let w0 = 12;
     let _ = writeln!(
         s,
         "{}",
-        aligned("cycle", w0, &ENERGY_HEADERS, &ENERGY_HEADERS.map(String::from))
+        aligned(
+            "cycle",
+            w0,
+            &ENERGY_HEADERS,
+            &ENERGY_HEADERS.map(String::from)
+        )
     );
     for r in &o.cycles {
         let _ = match &r.energy {
-            Some(e) => writeln!(s, "{}", aligned(&r.key, w0, &ENERGY_HEADERS, &energy_cells(e))),
+            Some(e) => writeln!(
+                s,
+                "{}",
+                aligned(&r.key, w0, &ENERGY_HEADERS, &energy_cells(e))
+            ),
             None => writeln!(s, "{:<w0$} (the FMU has no E_* outputs)", r.key),
         };
     }
@@ -534,11 +545,20 @@ pub fn terminal(o: &Outcome) -> String {
     let _ = writeln!(
         s,
         "{}",
-        aligned("cycle / phase", w0, &STATS_HEADERS, &STATS_HEADERS.map(String::from))
+        aligned(
+            "cycle / phase",
+            w0,
+            &STATS_HEADERS,
+            &STATS_HEADERS.map(String::from)
+        )
     );
     for r in &o.cycles {
         for (label, c) in stats_rows(r) {
-            let _ = writeln!(s, "{}", aligned(&label, w0, &STATS_HEADERS, &stats_cells(c)));
+            let _ = writeln!(
+                s,
+                "{}",
+                aligned(&label, w0, &STATS_HEADERS, &stats_cells(c))
+            );
         }
     }
     let _ = writeln!(

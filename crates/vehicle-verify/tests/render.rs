@@ -51,7 +51,10 @@ fn line<'a>(text: &'a str, section: &str, start: &str) -> &'a str {
 /// The cells of a terminal or markdown row after its first.
 fn cells(row: &str) -> Vec<String> {
     let parts: Vec<&str> = if row.contains('|') {
-        row.split('|').map(str::trim).filter(|c| !c.is_empty()).collect()
+        row.split('|')
+            .map(str::trim)
+            .filter(|c| !c.is_empty())
+            .collect()
     } else {
         row.split_whitespace().collect()
     };
@@ -102,7 +105,14 @@ fn energy_and_statistics_are_printed_from_the_outcome() {
             assert!(row.contains(&p.stats.stops.to_string()));
         }
     }
-    for name in ["low ", "medium ", "high ", "extra_high ", "bag_1 ", "bag_2 "] {
+    for name in [
+        "low ",
+        "medium ",
+        "high ",
+        "extra_high ",
+        "bag_1 ",
+        "bag_2 ",
+    ] {
         line(&term, S, name);
     }
     // Rendered, not recomputed: a changed outcome prints the changed figures.
@@ -161,6 +171,12 @@ fn a_car_that_cannot_move_prints_dashes_for_its_ratios() {
     // And summary.json says null there, as its schema allows.
     let json: serde_json::Value =
         serde_json::from_str(&vehicle_verify::report::summary_json(&o)).unwrap();
-    assert_eq!(json["cycles"]["hwfet"]["energy"]["regen_share"], serde_json::Value::Null);
-    assert_eq!(json["cycles"]["hwfet"]["energy"]["aero_share"], serde_json::Value::Null);
+    assert_eq!(
+        json["cycles"]["hwfet"]["energy"]["regen_share"],
+        serde_json::Value::Null
+    );
+    assert_eq!(
+        json["cycles"]["hwfet"]["energy"]["aero_share"],
+        serde_json::Value::Null
+    );
 }
