@@ -11,57 +11,11 @@
 //! `tests/conformance.rs` of the root package goes deeper on VehicleBody (all 34 functions, the
 //! physics through the C API); the checks here are those that apply to any FMU of the glue.
 
-use std::path::PathBuf;
-use std::sync::OnceLock;
+mod common;
 
+use common::{each, fmus, snapshot};
 use fmi2_loader::{Causality, Fmu, Instance, Value, Variability, VariableType};
 use fmi2_sys::fmi2StatusKind;
-use fmu_package::{FmuSource, LINUX64, Platform, WIN64};
-
-fn platform() -> Platform {
-    if cfg!(windows) { WIN64 } else { LINUX64 }
-}
-
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// The three FMUs, packaged once per test binary from the cdylibs next to the test executable.
-fn fmus() -> &'static [(String, PathBuf)] {
-    static FMUS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
-    FMUS.get_or_init(|| {
-        let exe = std::env::current_exe().unwrap();
-        let deps = exe.parent().unwrap();
-        let dir = deps.join("test-fmus-bench");
-        test_bench::members(&workspace())
-            .into_iter()
-            .map(|m| {
-                let src: FmuSource = m.source;
-                let name = platform().cargo_file_name(&src.lib_name);
-                let lib = [deps, deps.parent().unwrap()]
-                    .iter()
-                    .map(|d| d.join(&name))
-                    .find(|p| p.exists())
-                    .unwrap_or_else(|| panic!("{name} not built next to {}", exe.display()));
-                let out = dir.join(format!("{}.fmu", m.instance));
-                src.write_fmu(&out, &[(platform(), lib)]).expect("package");
-                (m.instance.to_string(), out)
-            })
-            .collect()
-    })
-}
-
-fn each(mut f: impl FnMut(&str, &Fmu)) {
-    for (name, path) in fmus() {
-        let fmu = Fmu::open(path).unwrap_or_else(|e| panic!("{name}: {e}"));
-        f(name, &fmu);
-    }
-}
-
-fn snapshot(inst: &mut Instance) -> Vec<u8> {
-    let s = inst.get_fmu_state().expect("fmi2GetFMUstate");
-    inst.serialize_fmu_state(&s).expect("serialize")
-}
 
 /// `(value reference, start)` of the Real inputs.
 fn real_inputs(inst: &Instance) -> Vec<(u32, f64)> {
