@@ -112,9 +112,10 @@ impl Model for Driver {
         let out = [cmd.f_traction, cmd.f_brake, cmd.f_request, d.integral()];
         if !out.iter().all(|y| y.is_finite()) {
             return Err(format!(
-                "a step from {t} by {h} with v_ref = {v0}, a_ref = {a}, v = {v} would give \
-                 F_traction = {}, F_brake = {}, F_request = {}, integral = {}: the inputs exceed \
-                 the range of the arithmetic; nothing was changed",
+                // `{:?}`: 1e300, not its 301 digits.
+                "a step from {t:?} by {h:?} with v_ref = {v0:?}, a_ref = {a:?}, v = {v:?} would \
+                 give F_traction = {:?}, F_brake = {:?}, F_request = {:?}, integral = {:?}: the \
+                 inputs exceed the range of the arithmetic; nothing was changed",
                 out[0], out[1], out[2], out[3]
             )
             .into());

@@ -1141,3 +1141,114 @@ proptest! {
         });
     }
 }
+
+// --- 8. Robustness: threads and numerical extremes -----------------------------------------------
+
+#[test]
+fn instances_on_many_threads_compute_what_one_thread_does() {
+    each(|name, fmu| {
+        let alone: Vec<Vec<u64>> = (0..8)
+            .map(|seed| run(&mut drive(fmu, Done), H, 40, seed))
+            .collect();
+        let together: Vec<Vec<u64>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..8)
+                .map(|seed| scope.spawn(move || run(&mut drive(fmu, Done), H, 40, seed)))
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        assert_eq!(together, alone, "{name}: threads changed the results");
+    });
+}
+
+/// The last refusal was logged, in a message a person can read (numbers like 1e300 in short
+/// form, not 301 digits).
+fn readable_refusal(inst: &Instance, name: &str) {
+    let log = inst.take_log();
+    let m = log
+        .iter()
+        .rev()
+        .find(|m| m.category == "logStatusError")
+        .unwrap_or_else(|| panic!("{name}: refused without a logged reason"));
+    assert!(
+        m.message.len() < 1000,
+        "{name}: a {}-character message: {}",
+        m.message.len(),
+        m.message
+    );
+}
+
+/// Extreme but finite inputs and step sizes: every call either succeeds with finite outputs,
+/// or is refused with fmi2Error and changes nothing; the instance goes on afterwards.
+#[test]
+fn extreme_inputs_and_steps_give_finite_outputs_or_a_refusal() {
+    each(|name, fmu| {
+        let mut inst = drive(fmu, Done);
+        let inputs = real_inputs(&inst);
+        let reals = all_of(&inst, VariableType::Real);
+        let mut t = H;
+        let mut refused = 0;
+        let extremes = [
+            0.0,
+            5e-324,
+            -5e-324,
+            1e-300,
+            1e9,
+            -1e9,
+            1e300,
+            -1e300,
+            f64::MAX,
+            f64::MIN,
+        ];
+        for (k, h) in [1e-12, 1e-6, 1e-3, 1.0, 1e3, 1e6].into_iter().enumerate() {
+            for j in 0..extremes.len() {
+                for (i, (r, ..)) in inputs.iter().enumerate() {
+                    // Each input its own extreme, shifted per round.
+                    let x = extremes[(j + i + k) % extremes.len()];
+                    let before = snapshot(&mut inst);
+                    let st = status_with_warning(&mut inst, *r, x);
+                    if st == ERROR {
+                        readable_refusal(&inst, name);
+                        assert_eq!(
+                            snapshot(&mut inst),
+                            before,
+                            "{name}: vr {r} = {x} refused, yet changed"
+                        );
+                        refused += 1;
+                    } else {
+                        assert!(st == OK || st == WARNING, "{name}: vr {r} = {x}: {st:?}");
+                    }
+                }
+                let before = snapshot(&mut inst);
+                match status(inst.do_step(t, h, true)) {
+                    OK => t += h,
+                    ERROR => {
+                        readable_refusal(&inst, name);
+                        assert_eq!(
+                            snapshot(&mut inst),
+                            before,
+                            "{name}: refused step changed it"
+                        );
+                        refused += 1;
+                    }
+                    st => panic!("{name}: step {h} at {t}: {st:?}"),
+                }
+                let out = inst.get_real(&reals).unwrap();
+                let bad: Vec<_> = inst
+                    .model_description()
+                    .model_variables
+                    .iter()
+                    .filter(|v| v.variable_type() == VariableType::Real)
+                    .zip(&out)
+                    .filter(|(_, x)| !x.is_finite())
+                    .map(|(v, x)| format!("{} = {x}", v.name))
+                    .collect();
+                assert!(
+                    bad.is_empty(),
+                    "{name}: after a step of {h} s at t = {t}: {bad:?}"
+                );
+            }
+        }
+        println!("{name}: {refused} extreme calls refused; t = {t}");
+        go_on(&mut inst, Done, name);
+    });
+}
