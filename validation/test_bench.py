@@ -68,11 +68,20 @@ ROUND_OFF = 1e-12
 HEAVY = 1.25
 
 
-def _ssp():
-    path = FMUS / "VehicleTestBench.ssp"
+def _bench_file(name: str):
+    """`fmus/<name>` of the repo. In the repo a missing file fails (package first); in a copy of
+    the suite outside the repo the bench tests skip with the reason (the suite as a template
+    needs only the FMU under test)."""
+    path = FMUS / name
     if not path.exists():
+        if not (ROOT / "Cargo.toml").exists():
+            pytest.skip(f"needs fmus/{name} of the vehicle-body repo (not beside this copy)")
         pytest.fail(f"{path} does not exist: run `cargo run --release -- package` first")
     return path
+
+
+def _ssp():
+    return _bench_file("VehicleTestBench.ssp")
 
 
 def heavy_body_ssp(src, dst, factor=HEAVY):
@@ -176,7 +185,7 @@ def test_driver_and_body_are_bound_to_the_same_vehicle():
 @pytest.mark.parametrize("fmu", ["DriveCycle.fmu", "Driver.fmu", "VehicleBody.fmu"])
 def test_fmpy_validate_is_clean(fmu):
     import sys
-    res = subprocess.run([sys.executable, "-m", "fmpy", "validate", str(FMUS / fmu)],
+    res = subprocess.run([sys.executable, "-m", "fmpy", "validate", str(_bench_file(fmu))],
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "No problems found." in res.stdout
