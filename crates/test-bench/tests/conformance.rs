@@ -94,40 +94,21 @@ fn standard(function: &str) -> &'static [St] {
     }
 }
 
-/// The functions called on a live instance (fmi2Instantiate, fmi2FreeInstance, fmi2GetVersion
-/// and fmi2GetTypesPlatform are checked on their own).
-const FUNCTIONS: [&str; 30] = [
-    "fmi2SetDebugLogging",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
+/// The functions called on a live instance: the standard's 34 (`fmi2_sys::FUNCTION_NAMES`)
+/// but fmi2Instantiate, fmi2FreeInstance, fmi2GetVersion and fmi2GetTypesPlatform, which are
+/// checked on their own.
+fn functions() -> Vec<&'static str> {
+    const OWN: [&str; 4] = [
+        "fmi2GetTypesPlatform",
+        "fmi2GetVersion",
+        "fmi2Instantiate",
+        "fmi2FreeInstance",
+    ];
+    fmi2_sys::FUNCTION_NAMES
+        .into_iter()
+        .filter(|f| !OWN.contains(f))
+        .collect()
+}
 
 /// Functions whose capability the model description denies: refused in every state.
 fn denied(fmu: &Fmu) -> Vec<&'static str> {
@@ -499,7 +480,7 @@ fn every_function_in_every_state_follows_the_standard_table() {
         let denied = denied(fmu);
         let mut checked = 0;
         for s in REACHABLE {
-            for function in FUNCTIONS {
+            for function in functions() {
                 let context = format!("{name}: {function} in {s:?}");
                 let allowed = standard(function).contains(&s) && !denied.contains(&function);
                 let mut inst = drive(fmu, s);
@@ -522,7 +503,7 @@ fn every_function_in_every_state_follows_the_standard_table() {
                 checked += 1;
             }
         }
-        assert_eq!(checked, 4 * FUNCTIONS.len());
+        assert_eq!(checked, 4 * 30);
     });
 }
 
@@ -593,7 +574,7 @@ fn after_an_error_the_error_columns_functions_work_and_nothing_changed() {
             let bad = not_of(&inst, VariableType::Real);
             assert_eq!(status(inst.get_real(&[bad])), ERROR, "{context}");
             assert_eq!(snapshot(&mut inst), before, "{context}");
-            for function in FUNCTIONS {
+            for function in functions() {
                 let in_error = standard(function).contains(&Err_)
                     && standard(function).contains(&s)
                     && !denied(fmu).contains(&function)
@@ -1045,7 +1026,7 @@ fn cases() -> u32 {
 
 /// One call of a random sequence: a function of the table (by index) and a value in [0, 1).
 fn op() -> impl Strategy<Value = (usize, f64, f64)> {
-    (0..FUNCTIONS.len() + 4, 0.0..1.0f64, -0.5..1.5f64)
+    (0..functions().len() + 4, 0.0..1.0f64, -0.5..1.5f64)
 }
 
 /// Plays `ops` on a fresh instance, tracking the state; asserts each status is the table's.
@@ -1060,9 +1041,9 @@ fn play(fmu: &Fmu, name: &str, ops: &[(usize, f64, f64)]) -> Vec<u64> {
     let reals = all_of(&inst, VariableType::Real);
     for (k, &(i, u, w)) in ops.iter().enumerate() {
         let context = format!("{name}: op {k} in {s:?}");
-        if i >= FUNCTIONS.len() {
+        if i >= functions().len() {
             // A step or an input: what a master does most.
-            match i - FUNCTIONS.len() {
+            match i - functions().len() {
                 0 | 1 if s == Done => {
                     let h = 0.01 + u;
                     assert_eq!(status(inst.do_step(t, h, true)), OK, "{context}: step");
@@ -1080,7 +1061,7 @@ fn play(fmu: &Fmu, name: &str, ops: &[(usize, f64, f64)]) -> Vec<u64> {
                 _ => {}
             }
         } else {
-            let function = FUNCTIONS[i];
+            let function = functions()[i];
             if function == "fmi2DoStep" && s == Done {
                 // Through the branch above, with the right time.
                 continue;

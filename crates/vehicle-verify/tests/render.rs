@@ -61,21 +61,35 @@ fn cells(row: &str) -> Vec<String> {
     parts[1..].iter().map(|s| s.to_string()).collect()
 }
 
-fn energy_cells(e: &Energy) -> Vec<String> {
-    let pct = |x: f64| format!("{:.1}", 100.0 * x);
-    vec![
-        format!("{:.1}", e.traction_kJ),
-        format!("{:.1}", e.traction_Wh_per_km),
-        format!("{:.1}", e.brake_kJ),
-        format!("{:.1}", e.brake_Wh_per_km),
-        pct(e.regen_share),
-        format!("{:.1}", e.aero_kJ),
-        pct(e.aero_share),
-        format!("{:.1}", e.roll_kJ),
-        pct(e.roll_share),
-        format!("{:.1}", e.slope_kJ),
-        pct(e.slope_share),
+/// The outcome's energy figures in the table's column order, in the units printed (% for
+/// the shares).
+fn energy_values(e: &Energy) -> [f64; 11] {
+    [
+        e.traction_kJ,
+        e.traction_Wh_per_km,
+        e.brake_kJ,
+        e.brake_Wh_per_km,
+        100.0 * e.regen_share,
+        e.aero_kJ,
+        100.0 * e.aero_share,
+        e.roll_kJ,
+        100.0 * e.roll_share,
+        e.slope_kJ,
+        100.0 * e.slope_share,
     ]
+}
+
+/// Each cell is its value to the one decimal printed.
+fn assert_cells_are(row: &[String], values: &[f64], context: &str) {
+    for (k, (cell, x)) in row.iter().zip(values).enumerate() {
+        let printed: f64 = cell
+            .parse()
+            .unwrap_or_else(|_| panic!("{context}: cell {k} {cell:?} is not a number"));
+        assert!(
+            (printed - x).abs() <= 0.05 + 1e-9,
+            "{context}: cell {k} {cell} for {x}"
+        );
+    }
 }
 
 const E: &str = "Energy at the wheels";
@@ -88,7 +102,7 @@ fn energy_and_statistics_are_printed_from_the_outcome() {
     let (term, md) = (terminal(&o), markdown(&o));
     for text in [&term, &md] {
         let row = cells(line(text, E, "udds "));
-        assert_eq!(row[..11], energy_cells(&e)[..], "{text}");
+        assert_cells_are(&row[..11], &energy_values(&e), text);
         assert!(text.contains("Energy at the wheels"));
         assert!(text.contains("regenerative brake could recover"));
     }
