@@ -8,8 +8,9 @@
 //!   communication points, bad steps) are refused the same way;
 //! - FMU states round-trip and resume bit-exactly.
 //!
-//! `tests/conformance.rs` of the root package goes deeper on VehicleBody (all 34 functions, the
-//! physics through the C API); the checks here are those that apply to any FMU of the glue.
+//! `conformance.rs` beside this file is the full FMI 2.0 conformance suite over the three FMUs;
+//! `tests/conformance.rs` of the root package goes deeper on VehicleBody's physics through the
+//! C API.
 
 mod common;
 
