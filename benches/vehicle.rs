@@ -41,6 +41,7 @@ const STEADY: Inputs = Inputs {
     f_traction: STEADY_F,
     f_brake: 0.0,
     theta: 0.0,
+    v_wind: 0.0,
 };
 
 fn udds() -> Cycle {

@@ -38,6 +38,7 @@ fn params(r: &[f64]) -> Params {
         rho_a: r[real::RHO_A],
         a_f: r[real::A_F],
         c_d: r[real::C_D],
+        ..Params::default()
     }
 }
 
@@ -69,6 +70,7 @@ fn applied_inputs(values: &Values, v: f64) -> (Inputs, bool) {
             f_traction: ft,
             f_brake: fb,
             theta: r[real::THETA],
+            v_wind: 0.0,
         },
         exceeded,
     )
@@ -257,7 +259,7 @@ fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 3], String
     )?;
     let dfb = pass("F_brake", r[real::F_BRAKE], r[real::F_BRAKE_MAX])?;
     let chain =
-        move |row: [f64; 3], sign: f64| [sign * row[0] * dft, sign * row[1] * dfb, sign * row[2]];
+        move |row: [f64; 4], sign: f64| [sign * row[0] * dft, sign * row[1] * dfb, sign * row[2]];
     Ok(move |slot: usize| match slot {
         real::A => chain(j.a, 1.0),
         real::F_AERO => chain(j.f_aero, -1.0),

@@ -1146,6 +1146,7 @@ fn udds_reference(forces: &[(f64, f64)], m: f64) -> Vec<(u64, u64)> {
             f_traction,
             f_brake,
             theta: 0.0,
+            v_wind: 0.0,
         };
         for _ in 0..UDDS_SUBSTEPS {
             s = model::advance(&p, &u, s, UDDS_H);
@@ -1191,11 +1192,13 @@ fn two_instances_with_different_parameters_step_independently() {
                 0.0
             },
             theta: rng.range(-0.1, 0.1),
+            v_wind: 0.0,
         };
         let ub = Inputs {
             f_traction: rng.range(0.0, 3000.0),
             f_brake: 0.0,
             theta: 0.0,
+            v_wind: 0.0,
         };
         let (ha, hb) = (rng.log_uniform(1e-3, 5.0), rng.log_uniform(1e-3, 5.0));
         let first_a = rng.chance(0.5);
@@ -1736,6 +1739,7 @@ fn random_params(rng: &mut Rng) -> Params {
         rho_a: rng.range(1.0, 1.3),
         a_f: rng.range(1.5, 3.0),
         c_d: rng.range(0.2, 0.5),
+        ..Params::default()
     }
 }
 
@@ -1804,6 +1808,7 @@ fn random_sequences_match_the_physics_bit_exactly() {
                 } else {
                     rng.range(-0.25, 0.25)
                 },
+                v_wind: 0.0,
             };
             inst.set_real(&[ft, fb, th], &[u.f_traction, u.f_brake, u.theta])
                 .unwrap();

@@ -213,6 +213,7 @@ fn inputs(f_traction: f64, f_brake: f64, theta: f64) -> Inputs {
         f_traction,
         f_brake,
         theta,
+        v_wind: 0.0,
     }
 }
 

@@ -29,12 +29,14 @@ pub fn scenario_inputs(i: usize, h: f64) -> Inputs {
             f_traction: 2000.0,
             f_brake: 0.0,
             theta: 0.0,
+            v_wind: 0.0,
         }
     } else {
         Inputs {
             f_traction: 0.0,
             f_brake: 4000.0,
             theta: 0.0,
+            v_wind: 0.0,
         }
     }
 }

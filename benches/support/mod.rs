@@ -147,6 +147,7 @@ pub fn replay(trace: &Trace) -> Vec<(Inputs, State)> {
                     f_traction: c.f_traction,
                     f_brake: c.f_brake,
                     theta: 0.0,
+                    v_wind: 0.0,
                 },
                 State { x: o.x, v: o.v },
             )

@@ -391,6 +391,7 @@ pub fn params_of(r: &[f64; 23]) -> Params {
         rho_a: r[6],
         a_f: r[7],
         c_d: r[8],
+        ..Params::default()
     }
 }
 
@@ -420,6 +421,7 @@ pub fn applied(r: &[f64; 23], clip: bool) -> (Inputs, bool) {
             f_traction: ft,
             f_brake: fb,
             theta: r[2],
+            v_wind: 0.0,
         },
         exceeded,
     )

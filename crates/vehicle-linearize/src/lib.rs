@@ -97,6 +97,7 @@ pub fn linearize(p: &Params, v: f64, theta: f64) -> Result<Linearization, Linear
         f_traction: point.f_traction_n,
         f_brake: point.f_brake_n,
         theta,
+        v_wind: 0.0,
     };
     let j = model::forces_jacobian(p, &u, v).expect("the model is smooth while moving");
     let a = Matrix2::new(0.0, 1.0, 0.0, j.da_dv);

@@ -125,6 +125,7 @@ pub fn resolve(fmu: &Fmu, sets: &[(String, String)]) -> Result<Resolved, VerifyE
         rho_a: get("rho_a")?,
         a_f: get("A_f")?,
         c_d: get("C_d")?,
+        ..Params::default()
     };
     let limits = Limits {
         f_traction_max: get("F_traction_max")?,
