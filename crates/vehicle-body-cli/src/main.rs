@@ -5,6 +5,7 @@ use fmu_package as package;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use vehicle_physics::Params;
+use vehicle_roadload as roadload;
 use vehicle_verify as verify;
 
 #[derive(Parser)]
@@ -76,6 +77,41 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Road-load coefficients F = A + B v + C v²: from the parameters (--set) to A, B, C in SI
+    /// and EPA units; or, given --a, --b, --c, back to Cr, F1 and C_d A_f for the mass m.
+    Roadload {
+        /// A parameter, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d, m_rot, F1 (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Published A (with --b and --c: convert back to Cr, F1, C_d A_f).
+        #[arg(long, requires_all = ["b", "c"])]
+        a: Option<f64>,
+        /// Published B.
+        #[arg(long, requires_all = ["a", "c"])]
+        b: Option<f64>,
+        /// Published C.
+        #[arg(long, requires_all = ["a", "b"])]
+        c: Option<f64>,
+        /// The unit of --a, --b, --c: SI (N, N/(m/s), N/(m/s)²) or EPA (lbf, lbf/mph, lbf/mph²).
+        #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
+        units: UnitsArg,
+        /// Print JSON: {"A_N": ..., "B_N_per_mps": ..., "C_N_per_mps2": ..., ...}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit A, B, C by least squares to a coastdown run (SAE J2263 / 40 CFR 1066.310): a CSV with
+    /// time_s and a speed column (speed_mps, speed_kmh or speed_mph), the car in neutral.
+    Coastdown {
+        /// The coastdown run.
+        file: PathBuf,
+        /// The car's parameters, NAME=VALUE: m and m_rot give the effective mass; g and rho_a the
+        /// conversion back to Cr and C_d A_f.
+        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+        set: Vec<(String, String)>,
+        /// Print JSON: {"A_N": ..., "B_N_per_mps": ..., "C_N_per_mps2": ..., "Cr": ..., ...}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
     RunFmu {
         /// The .fmu file.
@@ -102,6 +138,84 @@ enum Command {
         #[arg(long)]
         log: bool,
     },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum UnitsArg {
+    Si,
+    Epa,
+}
+
+/// The physics' parameters with the `--set` assignments applied; `what` names the command in
+/// the error for an unknown name.
+fn params_from_sets(set: &[(String, String)], what: &str) -> Result<Params, String> {
+    let mut p = Params::default();
+    for (name, value) in set {
+        let x: f64 = value
+            .parse()
+            .map_err(|_| format!("--set {name}={value}: {value:?} is not a number"))?;
+        let field = match name.as_str() {
+            "m" => &mut p.m,
+            "g" => &mut p.g,
+            "Cr" => &mut p.cr,
+            "rho_a" => &mut p.rho_a,
+            "A_f" => &mut p.a_f,
+            "C_d" => &mut p.c_d,
+            "m_rot" => &mut p.m_rot,
+            "F1" => &mut p.f1,
+            _ => {
+                return Err(format!(
+                    "--set {name}: not a parameter of {what} (m, g, Cr, rho_a, A_f, C_d, m_rot, F1)"
+                ));
+            }
+        };
+        *field = x;
+    }
+    p.check().map_err(|e| e.to_string())?;
+    Ok(p)
+}
+
+/// The coefficients as `roadload` and `coastdown` print them, SI and EPA, with the parameters
+/// they stand for when `back` is given.
+fn print_road_load(
+    co: &vehicle_physics::RoadLoadCoefficients,
+    back: Option<&roadload::Recovered>,
+    json: bool,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let epa = roadload::Epa::from_si(co);
+    if json {
+        let mut j = serde_json::json!({
+            "A_N": co.a_n,
+            "B_N_per_mps": co.b_n_per_mps,
+            "C_N_per_mps2": co.c_n_per_mps2,
+            "A_lbf": epa.a_lbf,
+            "B_lbf_per_mph": epa.b_lbf_per_mph,
+            "C_lbf_per_mph2": epa.c_lbf_per_mph2,
+        });
+        if let Some(r) = back {
+            j["Cr"] = r.cr.into();
+            j["F1"] = r.f1.into();
+            j["CdA_m2"] = r.cd_af_m2.into();
+        }
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        println!("A = {:.6} N = {:.6} lbf", co.a_n, epa.a_lbf);
+        println!(
+            "B = {:.6} N/(m/s) = {:.6} lbf/mph",
+            co.b_n_per_mps, epa.b_lbf_per_mph
+        );
+        println!(
+            "C = {:.6} N/(m/s)^2 = {:.8} lbf/mph^2",
+            co.c_n_per_mps2, epa.c_lbf_per_mph2
+        );
+        if let Some(r) = back {
+            println!(
+                "Cr = {:.6}, F1 = {:.6} N/(m/s), C_d A_f = {:.6} m^2",
+                r.cr, r.f1, r.cd_af_m2
+            );
+        }
+    }
+    Ok(())
 }
 
 /// `NAME=VALUE` for `--set`.
@@ -140,27 +254,7 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
             set,
             json,
         } => {
-            let mut p = Params::default();
-            for (name, value) in &set {
-                let x: f64 = value
-                    .parse()
-                    .map_err(|_| format!("--set {name}={value}: {value:?} is not a number"))?;
-                let field = match name.as_str() {
-                    "m" => &mut p.m,
-                    "g" => &mut p.g,
-                    "Cr" => &mut p.cr,
-                    "rho_a" => &mut p.rho_a,
-                    "A_f" => &mut p.a_f,
-                    "C_d" => &mut p.c_d,
-                    _ => {
-                        return Err(format!(
-                            "--set {name}: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d)"
-                        )
-                        .into());
-                    }
-                };
-                *field = x;
-            }
+            let p = params_from_sets(&set, "the linear model")?;
             let l = vehicle_linearize::linearize(&p, v, theta)?;
             if json {
                 println!(
@@ -169,6 +263,51 @@ fn run(cli: Cli) -> Result<bool, Box<dyn std::error::Error>> {
                 );
             } else {
                 print!("{}", vehicle_linearize::to_text(&l));
+            }
+            Ok(true)
+        }
+        Command::Roadload {
+            set,
+            a,
+            b,
+            c,
+            units,
+            json,
+        } => {
+            let p = params_from_sets(&set, "roadload")?;
+            match (a, b, c) {
+                (Some(a), Some(b), Some(c)) => {
+                    let co = match units {
+                        UnitsArg::Si => vehicle_physics::RoadLoadCoefficients {
+                            a_n: a,
+                            b_n_per_mps: b,
+                            c_n_per_mps2: c,
+                        },
+                        UnitsArg::Epa => roadload::Epa {
+                            a_lbf: a,
+                            b_lbf_per_mph: b,
+                            c_lbf_per_mph2: c,
+                        }
+                        .to_si(),
+                    };
+                    let back = roadload::to_params(&co, p.m, p.g, p.rho_a)?;
+                    print_road_load(&co, Some(&back), json)?;
+                }
+                _ => print_road_load(&roadload::from_params(&p), None, json)?,
+            }
+            Ok(true)
+        }
+        Command::Coastdown { file, set, json } => {
+            let p = params_from_sets(&set, "coastdown")?;
+            let run = drive_cycles::Cycle::from_csv_path(&file)?;
+            let fit = roadload::fit_coastdown(&run, p.m, p.m_rot)?;
+            let back = roadload::to_params(&fit.coefficients, p.m, p.g, p.rho_a)?;
+            print_road_load(&fit.coefficients, Some(&back), json)?;
+            if !json {
+                println!(
+                    "{} samples, rms residual {:.3} N",
+                    fit.samples, fit.rms_residual_n
+                );
             }
             Ok(true)
         }
