@@ -33,8 +33,8 @@ pub struct VehicleBody;
 /// The Real slots of [`Params::NAMES`], found by name in the generated table at compile time: the
 /// physics' name table is the one mapping from a parameter's name to its field, and the hot path
 /// still reads constant slots.
-const PARAM_SLOTS: [usize; 6] = {
-    let mut slots = [0; 6];
+const PARAM_SLOTS: [usize; Params::NAMES.len()] = {
+    let mut slots = [0; Params::NAMES.len()];
     let mut k = 0;
     while k < slots.len() {
         slots[k] = real_slot(Params::NAMES[k]);
@@ -104,6 +104,7 @@ fn applied_inputs(values: &Values, v: f64) -> (Inputs, bool) {
             f_traction: ft,
             f_brake: fb,
             theta: r[real::THETA],
+            v_wind: r[real::V_WIND],
         },
         exceeded,
     )
@@ -138,20 +139,22 @@ const OUTPUT_SLOTS: [usize; 7] = [
 
 /// Where the energies go: the work of each force since initialization, in the order of
 /// [`energy_terms`].
-const ENERGY_SLOTS: [usize; 5] = [
+const ENERGY_SLOTS: [usize; 6] = [
     real::E_TRACTION,
     real::E_BRAKE,
     real::E_AERO,
     real::E_ROLL,
     real::E_SLOPE,
+    real::E_F1,
 ];
 
 /// A step's energy flows in the order of [`ENERGY_SLOTS`]. The physics books exactly the
 /// quantities the outputs are defined as (traction work signed; brake, aero and rolling work
 /// as what they take from the car; the potential energy change), so this is a renaming only.
+/// The linear road-load term's loss is its own output, `E_F1`, not part of `E_roll`.
 #[inline(always)]
-fn energy_terms(e: &Energy) -> [f64; 5] {
-    [e.traction, e.brake, e.aero, e.roll, e.potential]
+fn energy_terms(e: &Energy) -> [f64; 6] {
+    [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear]
 }
 
 fn write_outputs(values: &mut Values, out: &[f64; 7], exceeded: bool) {
@@ -295,13 +298,14 @@ fn input_column(slot: usize) -> usize {
         real::F_TRACTION => 0,
         real::F_BRAKE => 1,
         real::THETA => 2,
+        real::V_WIND => 3,
         _ => unreachable!("the glue passes input slots only"),
     }
 }
 
-/// `d(output)/d(F_traction, F_brake, theta)` at the current state and inputs, exact, through the
+/// `d(output)/d(F_traction, F_brake, theta, v_wind)` at the current state and inputs, exact, through the
 /// clipping to the limits; an error where the model is not differentiable.
-fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 3], String> {
+fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 4], String> {
     let r = &values.real;
     let p = params(r);
     let (u, _) = applied_inputs(values, r[real::V]);
@@ -309,8 +313,8 @@ fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 3], String
     let j = model::forces_jacobian(&p, &u, v).ok_or_else(|| {
         format!(
             "the model is not differentiable here: at standstill the inputs (F_traction = {} N, \
-             F_brake = {} N, theta = {}) are on the edge of static friction",
-            u.f_traction, u.f_brake, u.theta
+             F_brake = {} N, theta = {}, v_wind = {} m/s) are on the edge of static friction",
+            u.f_traction, u.f_brake, u.theta, u.v_wind
         )
     })?;
     // d(applied)/d(input): 1, or 0 while clipped to a limit; undefined exactly at the limit.
@@ -337,19 +341,25 @@ fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 3], String
         r[real::F_TRACTION_MAX].min(power_limit),
     )?;
     let dfb = pass("F_brake", r[real::F_BRAKE], r[real::F_BRAKE_MAX])?;
-    let chain =
-        move |row: [f64; 3], sign: f64| [sign * row[0] * dft, sign * row[1] * dfb, sign * row[2]];
+    let chain = move |row: [f64; 4], sign: f64| {
+        [
+            sign * row[0] * dft,
+            sign * row[1] * dfb,
+            sign * row[2],
+            sign * row[3],
+        ]
+    };
     Ok(move |slot: usize| match slot {
         real::A => chain(j.a, 1.0),
         real::F_AERO => chain(j.f_aero, -1.0),
         real::F_ROLL => chain(j.f_roll, -1.0),
         real::F_SLOPE => chain(j.f_slope, -1.0),
-        real::F_TRACTION_APPLIED => [dft, 0.0, 0.0],
-        real::F_BRAKE_APPLIED => [0.0, dfb, 0.0],
-        real::P_TRACTION => [dft * v, 0.0, 0.0],
+        real::F_TRACTION_APPLIED => [dft, 0.0, 0.0, 0.0],
+        real::F_BRAKE_APPLIED => [0.0, dfb, 0.0, 0.0],
+        real::P_TRACTION => [dft * v, 0.0, 0.0, 0.0],
         // v and x are states, and the energies integrals of the past steps: they do not
         // depend on the inputs at the same instant.
-        _ => [0.0; 3],
+        _ => [0.0; 4],
     })
 }
 
@@ -391,7 +401,9 @@ mod tests {
                 real::CR,
                 real::RHO_A,
                 real::A_F,
-                real::C_D
+                real::C_D,
+                real::M_ROT,
+                real::F1
             ]
         );
     }

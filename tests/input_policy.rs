@@ -153,6 +153,7 @@ fn negative_traction_is_a_force_not_an_error() {
         f_traction: -800.0,
         f_brake: 0.0,
         theta: 0.0,
+        v_wind: 0.0,
     };
     let s = vehicle_physics::advance(&p, &u, vehicle_physics::State { x: 0.0, v: 10.0 }, 2.0);
     assert_eq!(get(&mut inst, "v").to_bits(), s.v.to_bits());

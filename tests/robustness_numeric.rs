@@ -103,10 +103,10 @@ fn set_inputs(f: &Fmu, u: &Inputs) {
     assert_eq!(got, fmi2OK, "inputs {u:?} refused: {:?}", f.take_logs());
 }
 
-fn all_outputs(f: &Fmu) -> [f64; 23] {
-    let vr: Vec<u32> = (0..23).collect();
-    let mut out = [0.0; 23];
-    let got = unsafe { fmu::fmi2GetReal(f.c, vr.as_ptr(), 23, out.as_mut_ptr()) };
+fn all_outputs(f: &Fmu) -> [f64; N_REAL] {
+    let vr: Vec<u32> = (0..N_REAL as u32).collect();
+    let mut out = [0.0; N_REAL];
+    let got = unsafe { fmu::fmi2GetReal(f.c, vr.as_ptr(), N_REAL, out.as_mut_ptr()) };
     assert_eq!(got, fmi2OK);
     out
 }
@@ -213,6 +213,7 @@ fn inputs(f_traction: f64, f_brake: f64, theta: f64) -> Inputs {
         f_traction,
         f_brake,
         theta,
+        v_wind: 0.0,
     }
 }
 

@@ -320,8 +320,9 @@ const fn rv(vr: u32, name: &'static str, kind: Kind, min: f64, max: f64) -> RVar
     }
 }
 
-/// Number of Real variables (value references 0..N_REAL).
-pub const N_REAL: usize = 28;
+/// Number of Real variables (value references 0..N_REAL), from the model description: the table
+/// below must list every one of them (a compile error otherwise).
+pub const N_REAL: usize = vehicle_body::MODEL_INFO.n_real;
 
 /// The Real variables, by value reference (0..N_REAL), as in modelDescription.xml.
 pub const REALS: [RVar; N_REAL] = [
@@ -353,10 +354,20 @@ pub const REALS: [RVar; N_REAL] = [
     rv(25, "E_aero", Kind::Output, NO_MIN, NO_MAX),
     rv(26, "E_roll", Kind::Output, NO_MIN, NO_MAX),
     rv(27, "E_slope", Kind::Output, NO_MIN, NO_MAX),
+    rv(28, "v_wind", Kind::Input, -100.0, 100.0),
+    rv(29, "m_rot", Kind::Fixed, 0.0, NO_MAX),
+    rv(30, "F1", Kind::Fixed, 0.0, NO_MAX),
+    rv(31, "E_F1", Kind::Output, NO_MIN, NO_MAX),
 ];
-/// The energy outputs (E_traction, E_brake, E_aero, E_roll, E_slope): accumulated over the
-/// steps like the state, so they are kept in the reference's core, not derived.
-pub const ENERGY: std::ops::Range<usize> = 23..28;
+/// The energy outputs (E_traction, E_brake, E_aero, E_roll, E_slope, E_F1) by value reference:
+/// accumulated over the steps like the state, so they are kept in the reference's core, not
+/// derived.
+pub const ENERGY: [usize; 6] = [23, 24, 25, 26, 27, 31];
+/// The derived outputs (a, the forces, the applied forces, the power), by value reference.
+pub const DERIVED: std::ops::Range<usize> = 16..23;
+pub const VR_V_WIND: u32 = 28;
+pub const VR_M_ROT: u32 = 29;
+pub const VR_F1: u32 = 30;
 pub const VR_F_TRACTION: u32 = 0;
 pub const VR_F_BRAKE: u32 = 1;
 pub const VR_THETA: u32 = 2;
@@ -375,6 +386,8 @@ pub fn real_starts() -> [f64; N_REAL] {
         0.0, 0.0, 0.0, 1524.0, 9.81, 0.013, 1.202, 2.26, 0.31, 0.0, 0.0, 2500.0, 7460.0, 92500.0,
     ];
     r[..14].copy_from_slice(&starts);
+    // v_wind, m_rot, F1: off.
+    r[28..31].fill(0.0);
     r
 }
 
@@ -423,6 +436,8 @@ pub fn params_of(r: &[f64; N_REAL]) -> Params {
         rho_a: r[6],
         a_f: r[7],
         c_d: r[8],
+        m_rot: r[29],
+        f1: r[30],
     }
 }
 
@@ -452,6 +467,7 @@ pub fn applied(r: &[f64; N_REAL], clip: bool) -> (Inputs, bool) {
             f_traction: ft,
             f_brake: fb,
             theta: r[2],
+            v_wind: r[28],
         },
         exceeded,
     )
@@ -490,7 +506,9 @@ impl RefState {
             r[14] = r[9];
             r[15] = r[10];
             // Energy since initialization: none yet.
-            r[ENERGY].fill(0.0);
+            for k in ENERGY {
+                r[k] = 0.0;
+            }
         }
         let p = params_of(&r);
         let (u, exceeded) = applied(&r, self.clip);
@@ -523,12 +541,12 @@ impl RefState {
         );
         self.r[14] = s.v;
         self.r[15] = s.x;
-        for (acc, de) in
-            self.r[ENERGY]
-                .iter_mut()
-                .zip([e.traction, e.brake, e.aero, e.roll, e.potential])
+        for (k, de) in
+            ENERGY
+                .into_iter()
+                .zip([e.traction, e.brake, e.aero, e.roll, e.potential, e.linear])
         {
-            *acc += de;
+            self.r[k] += de;
         }
         self.time = t + h;
     }
@@ -581,7 +599,7 @@ pub fn restore_refusal(core: &RefState) -> Option<&'static str> {
     {
         return Some("stop");
     }
-    for var in &REALS[..14] {
+    for var in REALS.iter().filter(|v| v.kind != Kind::Output) {
         if let Some(why) = value_refusal(var, core.r[var.vr as usize]) {
             return Some(why);
         }
@@ -858,6 +876,27 @@ pub fn any_real() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// The kind of Real value reference `vr`, if it is one.
+pub fn kind_of(vr: u32) -> Option<Kind> {
+    REALS.get(vr as usize).map(|v| v.kind)
+}
+
+/// A Real value reference whose kind passes `pick`.
+pub fn vr_of(pick: fn(Kind) -> bool) -> impl Strategy<Value = u32> + Clone {
+    prop::sample::select(
+        REALS
+            .iter()
+            .filter(|v| pick(v.kind))
+            .map(|v| v.vr)
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// A Real value reference that is an input or a parameter.
+pub fn settable_vr() -> impl Strategy<Value = u32> + Clone {
+    vr_of(|k| k != Kind::Output)
+}
+
 pub fn any_vr() -> impl Strategy<Value = u32> {
     prop_oneof![
         8 => 0u32..N_REAL as u32,
@@ -982,7 +1021,7 @@ pub fn any_op() -> impl Strategy<Value = Op> {
                     (Just(VR_THETA), -0.3..0.3f64),
                     (Just(VR_V0), -5.0..40.0f64),
                     (Just(VR_M), 500.0..3000.0f64),
-                    (0u32..14, any_real()),
+                    (settable_vr(), any_real()),
                 ],
                 0..4
             )
@@ -1043,7 +1082,7 @@ pub fn any_op() -> impl Strategy<Value = Op> {
             prop_oneof![6 => 0.0..100.0f64, 1 => any_real()],
             prop_oneof![6 => Just(0.0), 1 => any_real()],
             prop::option::of(prop_oneof![3 => 100.0..1e4f64, 1 => any_real()]),
-            prop::collection::vec((0u32..14, any_real()), 0..3),
+            prop::collection::vec((settable_vr(), any_real()), 0..3),
             (-100.0..100.0f64, -1e4..1e4f64),
             any::<bool>(),
             any_slot(),
@@ -1070,8 +1109,8 @@ pub fn any_op() -> impl Strategy<Value = Op> {
         )
             .prop_map(|(which, kind, null_value)| Op::Status { which, kind, null_value }),
         2 => (
-            prop::collection::vec(prop_oneof![4 => 14u32..N_REAL as u32, 1 => any_vr()], 0..4),
-            prop::collection::vec(prop_oneof![4 => 0u32..3, 1 => any_vr()], 0..4)
+            prop::collection::vec(prop_oneof![4 => vr_of(|k| k == Kind::Output), 1 => any_vr()], 0..4),
+            prop::collection::vec(prop_oneof![4 => vr_of(|k| k == Kind::Input), 1 => any_vr()], 0..4)
         )
             .prop_map(|(unknown, known)| Op::DirectionalDerivative { unknown, known }),
         1 => (0u8..3).prop_map(Op::Unsupported),
@@ -1193,7 +1232,7 @@ pub struct Harness {
     /// A local the bogus state pointers point into (never dereferenced by a correct FMU).
     bogus: [u64; 4],
     /// By value reference: a clip of that input was reported in this run (until fmi2Reset).
-    warned: [bool; 23],
+    warned: [bool; N_REAL],
     /// The clip warnings the call just made must have logged.
     clip_warnings: usize,
 }
@@ -1244,7 +1283,7 @@ impl Harness {
             },
             at: "fmi2Instantiate".into(),
             bogus: [0; 4],
-            warned: [false; 23],
+            warned: [false; N_REAL],
             clip_warnings: 0,
         };
         // Instantiation logs a logCalls record when logging is on, nothing else.
@@ -1431,7 +1470,9 @@ impl Harness {
                     self.m.phase = Ph::StepComplete;
                     self.m.r[14] = self.m.r[9];
                     self.m.r[15] = self.m.r[10];
-                    self.m.r[ENERGY].fill(0.0);
+                    for k in ENERGY {
+                        self.m.r[k] = 0.0;
+                    }
                 }
             }
             Op::Boot {
@@ -1860,7 +1901,7 @@ impl Harness {
                 core.r[14] = *v;
                 core.r[15] = *x;
                 // The derived outputs (the energies are kept: they are state).
-                for o in &mut core.r[16..ENERGY.start] {
+                for o in &mut core.r[DERIVED] {
                     *o = f64::NAN;
                 }
                 core.clip = *clip;
@@ -1904,8 +1945,8 @@ impl Harness {
                 // limit): then either status, with the error explained.
                 let structurally_ok = self.allowed(mask::DIRECTIONAL_DERIVATIVE)
                     && self.refresh_ok()
-                    && unknown.iter().all(|vr| (14..N_REAL as u32).contains(vr))
-                    && known.iter().all(|vr| *vr <= VR_THETA);
+                    && unknown.iter().all(|vr| kind_of(*vr) == Some(Kind::Output))
+                    && known.iter().all(|vr| kind_of(*vr) == Some(Kind::Input));
                 let want = if structurally_ok && got == fmi2OK {
                     fmi2OK
                 } else {
@@ -2086,7 +2127,7 @@ impl Harness {
         self.logs(got, mask::RESET, false);
         if ok {
             self.m = RefState::fresh();
-            self.warned = [false; 23];
+            self.warned = [false; N_REAL];
         }
     }
 

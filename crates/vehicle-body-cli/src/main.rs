@@ -7,6 +7,7 @@ use fmu_package as package;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use vehicle_physics::Params;
+use vehicle_roadload as roadload;
 use vehicle_verify as verify;
 
 #[derive(Parser)]
@@ -115,6 +116,41 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Road-load coefficients F = A + B v + C v²: from the parameters (--set) to A, B, C in SI
+    /// and EPA units; or, given --a, --b, --c, back to Cr, F1 and C_d A_f for the mass m.
+    Roadload {
+        /// A parameter, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d, m_rot, F1 (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
+        /// Published A (with --b and --c: convert back to Cr, F1, C_d A_f).
+        #[arg(long, requires_all = ["b", "c"])]
+        a: Option<f64>,
+        /// Published B.
+        #[arg(long, requires_all = ["a", "c"])]
+        b: Option<f64>,
+        /// Published C.
+        #[arg(long, requires_all = ["a", "b"])]
+        c: Option<f64>,
+        /// The unit of --a, --b, --c: SI (N, N/(m/s), N/(m/s)²) or EPA (lbf, lbf/mph, lbf/mph²).
+        #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
+        units: UnitsArg,
+        /// Print JSON: {"A_N": ..., "B_N_per_mps": ..., "C_N_per_mps2": ..., ...}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit A, B, C by least squares to a coastdown run (SAE J2263 / 40 CFR 1066.310): a CSV with
+    /// time_s and a speed column (speed_mps, speed_kmh or speed_mph), the car in neutral.
+    Coastdown {
+        /// The coastdown run.
+        file: PathBuf,
+        /// The car's parameters, NAME=VALUE: m and m_rot give the effective mass; g and rho_a the
+        /// conversion back to Cr and C_d A_f.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<Assignment>,
+        /// Print JSON: {"A_N": ..., "B_N_per_mps": ..., "C_N_per_mps2": ..., "Cr": ..., ...}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
     ///
     /// Exit status: 0, or 2 when the FMU cannot be run (one line on stderr says why: not a zip,
@@ -152,31 +188,79 @@ enum Command {
     },
 }
 
-/// The VehicleBody model description, against which `linearize --set` is checked like every
-/// other `--set` (the FMU's parameters are the linear model's).
+/// The VehicleBody model description, against which the `--set` of `linearize`, `roadload` and
+/// `coastdown` is checked like every other `--set` (the FMU's parameters are the physics').
 const VEHICLE_BODY_XML: &str = include_str!("../../../modelDescription/modelDescription.xml");
 
 type Failure = Box<dyn std::error::Error>;
 
-/// `linearize`'s parameters: `--set` through the one parser, against VehicleBody's model
-/// description, then the one name → field table of [`Params`].
-fn linear_model_params(set: &[Assignment]) -> Result<Params, Failure> {
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum UnitsArg {
+    Si,
+    Epa,
+}
+
+/// The physics' parameters with the `--set` assignments applied: through the one parser, against
+/// VehicleBody's model description, then the one name → field table of [`Params`]. `what` names
+/// the command in the error for a variable that is not a parameter of the physics.
+fn params_from_sets(set: &[Assignment], what: &str) -> Result<Params, Failure> {
     let md = ModelDescription::from_xml(VEHICLE_BODY_XML)?;
     let mut p = Params::default();
     for a in set {
         let (var, value) = a.resolve(&md)?;
         let field = p.get_mut(&var.name).ok_or_else(|| {
             format!(
-                "--set {}: not a parameter of the linear model ({})",
+                "--set {}: not a parameter of {what} ({})",
                 a.name,
                 Params::NAMES.join(", ")
             )
         })?;
-        *field = value
-            .as_f64()
-            .expect("the linear model's parameters are Reals");
+        *field = value.as_f64().expect("the physics' parameters are Reals");
     }
     Ok(p)
+}
+
+/// The coefficients as `roadload` and `coastdown` print them, SI and EPA, with the parameters
+/// they stand for when `back` is given.
+fn print_road_load(
+    co: &vehicle_physics::RoadLoadCoefficients,
+    back: Option<&roadload::Recovered>,
+    json: bool,
+) -> Result<(), Failure> {
+    let epa = roadload::Epa::from_si(co);
+    if json {
+        let mut j = serde_json::json!({
+            "A_N": co.a_n,
+            "B_N_per_mps": co.b_n_per_mps,
+            "C_N_per_mps2": co.c_n_per_mps2,
+            "A_lbf": epa.a_lbf,
+            "B_lbf_per_mph": epa.b_lbf_per_mph,
+            "C_lbf_per_mph2": epa.c_lbf_per_mph2,
+        });
+        if let Some(r) = back {
+            j["Cr"] = r.cr.into();
+            j["F1"] = r.f1.into();
+            j["CdA_m2"] = r.cd_af_m2.into();
+        }
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        println!("A = {:.6} N = {:.6} lbf", co.a_n, epa.a_lbf);
+        println!(
+            "B = {:.6} N/(m/s) = {:.6} lbf/mph",
+            co.b_n_per_mps, epa.b_lbf_per_mph
+        );
+        println!(
+            "C = {:.6} N/(m/s)^2 = {:.8} lbf/mph^2",
+            co.c_n_per_mps2, epa.c_lbf_per_mph2
+        );
+        if let Some(r) = back {
+            println!(
+                "Cr = {:.6}, F1 = {:.6} N/(m/s), C_d A_f = {:.6} m^2",
+                r.cr, r.f1, r.cd_af_m2
+            );
+        }
+    }
+    Ok(())
 }
 
 fn run(cli: Cli) -> Result<bool, Failure> {
@@ -228,13 +312,60 @@ fn run(cli: Cli) -> Result<bool, Failure> {
             set,
             json,
         } => {
-            let p = linear_model_params(&set)?;
+            let p = params_from_sets(&set, "the linear model")?;
             let l = vehicle_linearize::linearize(&p, v, theta)?;
             if json {
                 let text = serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))?;
                 println!("{text}");
             } else {
                 print!("{}", vehicle_linearize::to_text(&l));
+            }
+            Ok(true)
+        }
+        Command::Roadload {
+            set,
+            a,
+            b,
+            c,
+            units,
+            json,
+        } => {
+            let p = params_from_sets(&set, "roadload")?;
+            p.check()?;
+            match (a, b, c) {
+                (Some(a), Some(b), Some(c)) => {
+                    let co = match units {
+                        UnitsArg::Si => vehicle_physics::RoadLoadCoefficients {
+                            a_n: a,
+                            b_n_per_mps: b,
+                            c_n_per_mps2: c,
+                        },
+                        UnitsArg::Epa => roadload::Epa {
+                            a_lbf: a,
+                            b_lbf_per_mph: b,
+                            c_lbf_per_mph2: c,
+                        }
+                        .to_si(),
+                    };
+                    let back = roadload::to_params(&co, p.m, p.g, p.rho_a)?;
+                    print_road_load(&co, Some(&back), json)?;
+                }
+                _ => print_road_load(&roadload::from_params(&p), None, json)?,
+            }
+            Ok(true)
+        }
+        Command::Coastdown { file, set, json } => {
+            let p = params_from_sets(&set, "coastdown")?;
+            p.check()?;
+            let run = drive_cycles::Cycle::from_csv_path(&file)?;
+            let fit = roadload::fit_coastdown(&run, p.m, p.m_rot)?;
+            let back = roadload::to_params(&fit.coefficients, p.m, p.g, p.rho_a)?;
+            print_road_load(&fit.coefficients, Some(&back), json)?;
+            if !json {
+                println!(
+                    "{} samples, rms residual {:.3} N",
+                    fit.samples, fit.rms_residual_n
+                );
             }
             Ok(true)
         }

@@ -119,7 +119,7 @@ pub fn resolve(fmu: &Fmu, sets: &[(String, String)]) -> Result<Resolved, VerifyE
     let sets = parse_sets(fmu, sets)?;
     let mut inst = instantiate(fmu, "verify-parameters", &sets, 0.0, 1.0)?;
     let mut get = |n: &str| inst.get_real_by_name(n);
-    let mut params = [0.0; 6];
+    let mut params = [0.0; Params::NAMES.len()];
     for (slot, name) in params.iter_mut().zip(Params::NAMES) {
         *slot = get(name)?;
     }
