@@ -405,3 +405,63 @@ fn energies_do_not_depend_on_the_inputs_at_the_same_instant() {
         assert_eq!(var.unit(), Some("J"), "{name}");
     }
 }
+
+/// The balance with the road-load extensions: `1/2 (m + m_rot) (v² - v0²) = E_traction - E_brake
+/// - E_aero - E_roll - E_slope - E_F1` after every step of random drives with a rotating mass,
+/// a linear term and a varying head- or tailwind (E_F1 a separate output, not inside E_roll), to
+/// 1e-9 relative; E_F1 >= 0, and E_aero may be negative only when a tailwind pushed.
+#[test]
+fn energy_balance_holds_with_rotating_mass_f1_and_wind() {
+    let fmu = open();
+    let mut rng = Rng(151);
+    let (mut steps, mut stops, mut pushed, mut worst) = (0, 0, 0, 0.0_f64);
+    for case in 0..40 {
+        let m = rng.range(800.0, 3000.0);
+        let m_rot = rng.or_zero(0.8, 200.0);
+        let f1 = rng.or_zero(0.8, 30.0);
+        let v0 = if rng.chance(0.5) {
+            0.0
+        } else {
+            rng.range(-5.0, 40.0)
+        };
+        let mut inst = init(&fmu, &[("m", m), ("m_rot", m_rot), ("F1", f1), ("v0", v0)]);
+        let mut t = 0.0;
+        for _ in 0..150 {
+            let ft = rng.or_zero(0.7, 5000.0);
+            let fb = rng.or_zero(0.4, 9000.0);
+            let theta = rng.or_zero(0.6, 0.2) * (2.0 * rng.uniform() - 1.0).signum();
+            let wind = rng.or_zero(0.8, 30.0) * (2.0 * rng.uniform() - 1.0);
+            set_inputs(&mut inst, ft, fb, theta);
+            inst.set_real_by_name("v_wind", wind).unwrap();
+            let h = 10f64.powf(rng.range(-4.0, 2.0));
+            let before = inst.get_real_by_name("v").unwrap();
+            inst.do_step(t, h, true).unwrap();
+            t += h;
+            let v = inst.get_real_by_name("v").unwrap();
+            if before != 0.0 && v == 0.0 {
+                stops += 1;
+            }
+            let e5 = energies(&mut inst);
+            let e_f1 = inst.get_real_by_name("E_F1").unwrap();
+            assert!(e5[1] >= 0.0 && e5[3] >= 0.0 && e_f1 >= 0.0, "losses >= 0");
+            if e5[2] < 0.0 {
+                pushed += 1;
+            }
+            // E_F1 joins the losses: the balance with six terms (summed with E_aero first, which
+            // can only shrink the scale balance_error divides by: the stricter bound).
+            let e = [e5[0], e5[1], e5[2] + e_f1, e5[3], e5[4]];
+            let err = balance_error(m + m_rot, v0, v, &e);
+            assert!(
+                err < 1e-9,
+                "case {case}, t = {t}: {e5:?} E_F1 {e_f1}, v0 {v0}, v {v}: {err:e}"
+            );
+            worst = worst.max(err);
+            steps += 1;
+        }
+    }
+    assert!(stops > 50, "the drives must stop often: {stops}");
+    assert!(pushed > 0, "some drives must be pushed by a tailwind");
+    println!(
+        "energy balance with m_rot, F1, wind: {steps} steps, {stops} stops, {pushed} pushed, worst {worst:.1e} relative"
+    );
+}

@@ -4,10 +4,10 @@
 mod common;
 
 use fmi2_loader::{Fmu, Instance, VariableType};
-use vehicle_linearize::{linearize, operating_point};
+use vehicle_linearize::{linearize, linearize_in_wind, operating_point, operating_point_in_wind};
 use vehicle_physics::Params;
 
-const INPUTS: [&str; 3] = ["F_traction", "F_brake", "theta"];
+const INPUTS: [&str; 4] = ["F_traction", "F_brake", "theta", "v_wind"];
 const OUTPUTS: [&str; 9] = [
     "v",
     "x",
@@ -21,9 +21,17 @@ const OUTPUTS: [&str; 9] = [
 ];
 
 /// An initialized instance at speed `v0` with the given inputs.
-fn instance(fmu: &Fmu, v0: f64, inputs: [f64; 3], clip: bool) -> Instance {
+fn instance(fmu: &Fmu, v0: f64, inputs: [f64; 4], clip: bool) -> Instance {
+    instance_with(fmu, &Params::default(), v0, inputs, clip)
+}
+
+/// [`instance`] with the parameters `p`.
+fn instance_with(fmu: &Fmu, p: &Params, v0: f64, inputs: [f64; 4], clip: bool) -> Instance {
     let mut inst = fmu.instantiate("lin", false).unwrap();
     inst.setup_experiment(None, 0.0, None).unwrap();
+    for (name, x) in Params::NAMES.into_iter().zip(p.to_array()) {
+        inst.set_real_by_name(name, x).unwrap();
+    }
     inst.set_real_by_name("v0", v0).unwrap();
     inst.set_boolean_by_name("clip_to_limits", clip).unwrap();
     inst.enter_initialization_mode().unwrap();
@@ -32,7 +40,7 @@ fn instance(fmu: &Fmu, v0: f64, inputs: [f64; 3], clip: bool) -> Instance {
     inst
 }
 
-fn set_inputs(inst: &mut Instance, u: [f64; 3]) {
+fn set_inputs(inst: &mut Instance, u: [f64; 4]) {
     for (name, x) in INPUTS.iter().zip(u) {
         inst.set_real_by_name(name, x).unwrap();
     }
@@ -51,29 +59,45 @@ fn vrs(inst: &Instance, names: &[&str]) -> Vec<u32> {
 #[test]
 fn directional_derivatives_match_finite_differences() {
     let fmu = Fmu::open(common::fmu()).unwrap();
+    let extended = Params {
+        m_rot: 80.0,
+        f1: 15.0,
+        ..Params::default()
+    };
+    let paper = Params::default();
     let cases = [
-        (20.0, [800.0, 50.0, 0.0], false),
-        (5.0, [1500.0, 20.0, 0.08], false),
-        (30.0, [10.0, 2000.0, -0.05], false),
-        (-3.0, [100.0, 300.0, 0.12], false),
-        (15.0, [2000.0, 200.0, 0.03], true),
-        (40.0, [3000.0, 8000.0, 0.0], true), // both clipped: derivative 0 through the limits
-        (0.0, [100.0, 5.0, 0.0], false),     // held by rolling resistance
-        (0.0, [10.0, 3000.0, 0.1], false),   // held by the brake on a slope
-        (0.0, [2500.0, 100.0, 0.0], false),  // moving off
+        (&paper, 20.0, [800.0, 50.0, 0.0, 0.0], false),
+        (&paper, 5.0, [1500.0, 20.0, 0.08, 0.0], false),
+        (&paper, 30.0, [10.0, 2000.0, -0.05, 0.0], false),
+        (&paper, -3.0, [100.0, 300.0, 0.12, 0.0], false),
+        (&paper, 15.0, [2000.0, 200.0, 0.03, 0.0], true),
+        (&paper, 40.0, [3000.0, 8000.0, 0.0, 0.0], true), // both clipped: derivative 0 through the limits
+        (&paper, 0.0, [100.0, 5.0, 0.0, 0.0], false),     // held by rolling resistance
+        (&paper, 0.0, [10.0, 3000.0, 0.1, 0.0], false),   // held by the brake on a slope
+        (&paper, 0.0, [2500.0, 100.0, 0.0, 0.0], false),  // moving off
+        (&extended, 20.0, [800.0, 50.0, 0.0, 6.0], false), // headwind
+        (&extended, 5.0, [1500.0, 20.0, 0.08, -12.0], false), // tailwind faster than the car
+        (&extended, -3.0, [100.0, 300.0, 0.12, 4.0], false), // rolling back in a headwind
+        (&paper, 0.0, [100.0, 5.0, 0.0, 8.0], false),     // held against a headwind by rolling
+        (&extended, 0.0, [10.0, 3000.0, 0.1, -9.0], false), // held by the brake in a tailwind
+        (&extended, 0.0, [0.0, 5.0, 0.0, -40.0], false),  // a gale pushes the parked car off
     ];
     let mut worst: f64 = 0.0;
-    for (v0, u, clip) in cases {
-        let mut inst = instance(&fmu, v0, u, clip);
+    for (p, v0, u, clip) in cases {
+        let mut inst = instance_with(&fmu, p, v0, u, clip);
         let out_vr = vrs(&inst, &OUTPUTS);
         let in_vr = vrs(&inst, &INPUTS);
-        for col in 0..3 {
-            let mut seed = [0.0; 3];
+        for col in 0..INPUTS.len() {
+            let mut seed = [0.0; 4];
             seed[col] = 1.0;
             let dd = inst
                 .get_directional_derivative(&out_vr, &in_vr, &seed)
                 .unwrap();
-            let h = if col == 2 { 1e-7 } else { 1e-3 };
+            let h = match col {
+                2 => 1e-7,
+                3 => 1e-5,
+                _ => 1e-3,
+            };
             let mut up = u;
             up[col] += h;
             let mut dn = u;
@@ -84,12 +108,22 @@ fn directional_derivatives_match_finite_differences() {
             let yd = inst.get_real(&out_vr).unwrap();
             set_inputs(&mut inst, u);
             for (k, name) in OUTPUTS.iter().enumerate() {
+                // At zero air speed `q|q|` has no second derivative: the central difference
+                // of the drag is `k h`, not 0, so there the exact derivative 0 is checked as such.
+                if col == 3 && v0 + u[3] == 0.0 {
+                    assert!(
+                        dd[k].abs() <= 1e-12,
+                        "d{name}/dv_wind at zero air speed: {}",
+                        dd[k]
+                    );
+                    continue;
+                }
                 let fd = (yu[k] - yd[k]) / (2.0 * h);
                 let err = (dd[k] - fd).abs() / fd.abs().max(1e-3);
                 worst = worst.max(err);
                 assert!(
                     err <= 1e-6,
-                    "d{name}/d{} at v0 = {v0}, u = {u:?}, clip = {clip}: analytic {} vs FD {fd}",
+                    "d{name}/d{} at v0 = {v0}, u = {u:?}, clip = {clip}, {p:?}: analytic {} vs FD {fd}",
                     INPUTS[col],
                     dd[k]
                 );
@@ -105,7 +139,7 @@ fn directional_derivative_is_refused_where_not_differentiable() {
     let p = Params::default();
     let roll = p.cr * p.m * p.g;
     // Standstill with the driving force exactly at brake + rolling resistance.
-    let mut inst = instance(&fmu, 0.0, [roll + 100.0, 100.0, 0.0], false);
+    let mut inst = instance(&fmu, 0.0, [roll + 100.0, 100.0, 0.0, 0.0], false);
     let out_vr = vrs(&inst, &["a"]);
     let in_vr = vrs(&inst, &["F_traction"]);
     let err = inst
@@ -124,18 +158,29 @@ fn directional_derivative_is_refused_where_not_differentiable() {
 #[test]
 fn state_space_agrees_with_the_fmu() {
     let fmu = Fmu::open(common::fmu()).unwrap();
-    let p = Params::default();
-    for (v, theta) in [(5.0, 0.0), (20.0, 0.0), (33.0, 0.04), (12.0, -0.1)] {
-        let l = linearize(&p, v, theta).unwrap();
-        let op = operating_point(&p, v, theta);
-        let u = [op.f_traction_n, op.f_brake_n, theta];
-        let mut inst = instance(&fmu, v, u, false);
+    let extended = Params {
+        m_rot: 80.0,
+        f1: 15.0,
+        ..Params::default()
+    };
+    for (p, v, theta, w) in [
+        (Params::default(), 5.0, 0.0, 0.0),
+        (Params::default(), 20.0, 0.0, 0.0),
+        (Params::default(), 33.0, 0.04, 0.0),
+        (Params::default(), 12.0, -0.1, 0.0),
+        (extended, 20.0, 0.0, 7.0),
+        (extended, 12.0, 0.03, -5.0),
+    ] {
+        let l = linearize_in_wind(&p, v, theta, w).unwrap();
+        let op = operating_point_in_wind(&p, v, theta, w);
+        let u = [op.f_traction_n, op.f_brake_n, theta, w];
+        let mut inst = instance_with(&fmu, &p, v, u, false);
         // At the trim point the car neither accelerates nor decelerates.
         assert!(inst.get_real_by_name("a").unwrap().abs() < 1e-12);
         let a_vr = vrs(&inst, &["a"]);
         let in_vr = vrs(&inst, &INPUTS);
-        for col in 0..3 {
-            let mut seed = [0.0; 3];
+        for col in 0..INPUTS.len() {
+            let mut seed = [0.0; 4];
             seed[col] = 1.0;
             let dd = inst
                 .get_directional_derivative(&a_vr, &in_vr, &seed)
@@ -145,7 +190,7 @@ fn state_space_agrees_with_the_fmu() {
         }
         let h = 1e-4 * v;
         let a_at = |v0: f64| {
-            let mut i = instance(&fmu, v0, u, false);
+            let mut i = instance_with(&fmu, &p, v0, u, false);
             i.get_real_by_name("a").unwrap()
         };
         let fd = (a_at(v + h) - a_at(v - h)) / (2.0 * h);
@@ -169,7 +214,7 @@ fn linear_step_response_converges_to_the_fmu() {
     let op = operating_point(&p, v, 0.0);
     let mut rel_errors = vec![];
     for df in [100.0, 10.0, 1.0] {
-        let mut inst = instance(&fmu, v, [op.f_traction_n + df, 0.0, 0.0], false);
+        let mut inst = instance(&fmu, v, [op.f_traction_n + df, 0.0, 0.0, 0.0], false);
         let (mut t, h) = (0.0, 1.0);
         let mut worst: f64 = 0.0;
         let mut peak: f64 = 0.0;

@@ -108,8 +108,11 @@ enum Command {
         /// Road slope, rad (positive uphill).
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         theta: f64,
-        /// A parameter of the FMU's model description, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d
-        /// (repeatable).
+        /// Wind speed of the operating point, m/s (headwind positive).
+        #[arg(long = "v-wind", default_value_t = 0.0, allow_negative_numbers = true)]
+        v_wind: f64,
+        /// A parameter of the FMU's model description, NAME=VALUE: m, g, Cr, rho_a, A_f, C_d,
+        /// m_rot, F1 (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<Assignment>,
         /// Print JSON: {"A": [[...]], "B": ..., "C": ..., "D": ..., ...}.
@@ -309,11 +312,12 @@ fn run(cli: Cli) -> Result<bool, Failure> {
         Command::Linearize {
             v,
             theta,
+            v_wind,
             set,
             json,
         } => {
             let p = params_from_sets(&set, "the linear model")?;
-            let l = vehicle_linearize::linearize(&p, v, theta)?;
+            let l = vehicle_linearize::linearize_in_wind(&p, v, theta, v_wind)?;
             if json {
                 let text = serde_json::to_string_pretty(&vehicle_linearize::to_json(&l))?;
                 println!("{text}");
