@@ -48,6 +48,11 @@ VARIABLES = {
     "E_aero": ("Real", "output", "continuous", "J", None, None, None),
     "E_roll": ("Real", "output", "continuous", "J", None, None, None),
     "E_slope": ("Real", "output", "continuous", "J", None, None, None),
+    # Issue 15's road-load extensions, all off by default.
+    "v_wind": ("Real", "input", "continuous", "m/s", "0", "-100", "100"),
+    "m_rot": ("Real", "parameter", "fixed", "kg", "0", "0", None),
+    "F1": ("Real", "parameter", "fixed", "N.s/m", "0", "0", None),
+    "E_F1": ("Real", "output", "continuous", "J", None, None, None),
 }
 
 # The SI base-unit exponents of every unit used (kg, m, s, rad).
@@ -62,6 +67,7 @@ UNITS = {
     "kg/m3": dict(kg=1, m=-3),
     "rad": dict(rad=1),
     "J": dict(kg=1, m=2, s=-2),
+    "N.s/m": dict(kg=1, s=-1),
 }
 
 

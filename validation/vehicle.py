@@ -462,8 +462,10 @@ def resolve(unzipdir, model_description, start_values: dict) -> Resolved:
                 values[n] = float(fmu.get(n)[0])
             else:
                 values[n] = fmu.get_bool(n)[0]
+    # m_rot and F1 (issue 15) default to off for an FMU without them.
     body = Body(m=values["m"], g=values["g"], Cr=values["Cr"], rho_a=values["rho_a"],
-                A_f=values["A_f"], C_d=values["C_d"])
+                A_f=values["A_f"], C_d=values["C_d"], m_rot=values.get("m_rot", 0.0),
+                F1=values.get("F1", 0.0))
     limits = Limits(values["F_traction_max"], values["F_brake_max"], values["P_traction_max"])
     return Resolved(dict(start_values), body, limits, values["theta"], values)
 
