@@ -20,6 +20,12 @@
 //!   preferred column within [`SPEED_AGREEMENT_KMH`], so a file whose columns contradict each
 //!   other (swapped, or mislabelled) is refused rather than silently read one way.
 //! - `phase` (optional): a non-empty label per sample, e.g. WLTC's `low`, `medium`, ...
+//! - at most one grade column (optional), which makes the cycle carry a [`Road`]: `grade_pct`
+//!   (rise over run, %), `grade` (rise over run, a fraction) or `elevation_m` (m). It is sampled
+//!   at the cycle's times and so defines the road as a function of the cycle's distance (the
+//!   trapezoid of the speed): the grade at sample `i` holds from the distance of sample `i` to
+//!   that of sample `i + 1`; an elevation profile is linear between the samples' distances, so
+//!   its segment from `i` to `i + 1` has `sin θ = Δelevation / Δdistance`.
 //!
 //! Any other column is refused, naming the accepted ones and the closest (a typo such as
 //! `speed_kph` must not make a file read wrongly). Quoted fields, whitespace around fields, a UTF-8
@@ -41,14 +47,19 @@ pub const TIME_COLUMN: &str = "time_s";
 pub const PHASE_COLUMN: &str = "phase";
 /// Every column a cycle file may have: [`TIME_COLUMNS`], the speed columns of [`SpeedUnit`] and
 /// [`PHASE_COLUMN`].
-pub const ACCEPTED_COLUMNS: [&str; 6] = [
+pub const ACCEPTED_COLUMNS: [&str; 9] = [
     TIME_COLUMNS[0],
     TIME_COLUMNS[1],
     "speed_kmh",
     "speed_mps",
     "speed_mph",
     PHASE_COLUMN,
+    GRADE_COLUMNS[0],
+    GRADE_COLUMNS[1],
+    GRADE_COLUMNS[2],
 ];
+/// The grade columns, at most one per file: `grade_pct` (%), `grade` (fraction), `elevation_m`.
+pub const GRADE_COLUMNS: [&str; 3] = ["grade_pct", "grade", "elevation_m"];
 /// How far (km/h) the speed columns of one file may disagree. A schedule printed in mph to 0.1
 /// and converted to km/h rounded to 0.1 differs by at most 0.05 + 0.08 = 0.13 km/h; any real
 /// contradiction (mph labelled km/h, swapped columns) is far larger at any speed above 1 km/h.
@@ -124,6 +135,27 @@ pub enum Problem {
         /// Labels.
         got: usize,
     },
+    /// Two grade columns: which one defines the road would be a guess.
+    #[error(
+        "two grade columns, {0} and {1}: give the road one way (grade_pct, grade or elevation_m)"
+    )]
+    TwoGradeColumns(String, String),
+    /// The elevation changes while the cycle stands still (no distance for the climb).
+    #[error("elevation_m changes from {from} to {to} m while the cycle stands still")]
+    ElevationWhileStanding {
+        /// The previous sample's elevation, m.
+        from: f64,
+        /// This sample's elevation, m.
+        to: f64,
+    },
+    /// An elevation change steeper than vertical over the distance between two samples.
+    #[error("elevation_m rises {rise} m over {run} m of road: steeper than vertical")]
+    ElevationTooSteep {
+        /// The rise, m.
+        rise: f64,
+        /// The distance, m.
+        run: f64,
+    },
 }
 
 /// A cycle that could not be read or built.
@@ -198,6 +230,57 @@ pub struct Cycle {
     speed_mps: Vec<f64>,
     phase: Option<Vec<String>>,
     source_unit: SpeedUnit,
+    road: Option<Road>,
+}
+
+/// The road along the route, indexed by distance: the slope `theta_rad[i]` holds from
+/// `start_m[i]` to `start_m[i + 1]` (the last one to the end and beyond, the first one before the
+/// start too). A cycle's road has one segment per sample, starting at the sample's distance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Road {
+    start_m: Vec<f64>,
+    theta_rad: Vec<f64>,
+}
+
+impl Road {
+    /// The road with slope `theta_rad[i]` from `start_m[i]` on; `start_m` non-decreasing (a
+    /// zero-length segment never applies), both of one length >= 1, every slope within ±π/2.
+    pub fn new(start_m: Vec<f64>, theta_rad: Vec<f64>) -> Road {
+        assert!(!start_m.is_empty() && start_m.len() == theta_rad.len());
+        assert!(start_m.windows(2).all(|w| w[0] <= w[1]));
+        assert!(
+            theta_rad
+                .iter()
+                .all(|t| t.abs() < std::f64::consts::FRAC_PI_2)
+        );
+        Road { start_m, theta_rad }
+    }
+
+    /// Where each segment starts, m.
+    pub fn start_m(&self) -> &[f64] {
+        &self.start_m
+    }
+
+    /// Each segment's slope, rad, positive uphill.
+    pub fn theta_rad(&self) -> &[f64] {
+        &self.theta_rad
+    }
+
+    /// The slope at distance `x` along the road: that of the last segment starting at or before
+    /// `x` (the first segment's before the start).
+    pub fn theta_at(&self, x: f64) -> f64 {
+        let i = self.start_m.partition_point(|&s| s <= x);
+        self.theta_rad[i.saturating_sub(1)]
+    }
+
+    /// The steepest climb and descent, rad: `(min, max)` of the slopes.
+    pub fn extremes(&self) -> (f64, f64) {
+        self.theta_rad
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
+                (lo.min(t), hi.max(t))
+            })
+    }
 }
 
 impl Cycle {
@@ -269,7 +352,36 @@ impl Cycle {
             speed_mps,
             phase,
             source_unit: SpeedUnit::Mps,
+            road: None,
         })
+    }
+
+    /// The same cycle on a graded road given per sample as slopes, rad (one per sample: the
+    /// slope from that sample's distance to the next one's). Panics on a wrong length or a slope
+    /// not within ±π/2.
+    pub fn with_slopes(mut self, theta_rad: Vec<f64>) -> Cycle {
+        assert_eq!(theta_rad.len(), self.len(), "one slope per sample");
+        self.road = Some(Road::new(self.sample_distances_m(), theta_rad));
+        self
+    }
+
+    /// The road along the route, if the cycle carries a grade column.
+    pub fn road(&self) -> Option<&Road> {
+        self.road.as_ref()
+    }
+
+    /// The distance at each sample, m: the trapezoid of the speed, summed.
+    pub fn sample_distances_m(&self) -> Vec<f64> {
+        let mut s = 0.0;
+        let mut out = Vec::with_capacity(self.len());
+        out.push(0.0);
+        for i in 1..self.len() {
+            s += 0.5
+                * (self.speed_mps[i - 1] + self.speed_mps[i])
+                * (self.time_s[i] - self.time_s[i - 1]);
+            out.push(s);
+        }
+        out
     }
 
     /// Reads a cycle file (see the [module documentation](self) for the format). The cycle is
@@ -458,6 +570,8 @@ enum Col {
     Time,
     Speed(SpeedUnit),
     Phase,
+    /// One of [`GRADE_COLUMNS`], by index.
+    Grade(usize),
 }
 
 impl From<ParseError> for CycleError {
@@ -499,6 +613,9 @@ fn from_table(table: &Table, name: String) -> Result<Cycle, CycleError> {
         .map(|(i, c)| match c.as_str() {
             _ if i == time_col => Col::Time,
             PHASE_COLUMN => Col::Phase,
+            s if GRADE_COLUMNS.contains(&s) => {
+                Col::Grade(GRADE_COLUMNS.iter().position(|g| *g == s).unwrap())
+            }
             s => Col::Speed(SpeedUnit::from_column(s).expect("checked against ACCEPTED_COLUMNS")),
         })
         .collect();
@@ -511,6 +628,20 @@ fn from_table(table: &Table, name: String) -> Result<Cycle, CycleError> {
     };
     let time_name = found[time_col].as_str();
     let has_phase = cols.contains(&Col::Phase);
+    let grades: Vec<usize> = cols
+        .iter()
+        .filter_map(|c| match c {
+            Col::Grade(g) => Some(*g),
+            _ => None,
+        })
+        .collect();
+    if let [a, b, ..] = grades[..] {
+        let problem = Problem::TwoGradeColumns(GRADE_COLUMNS[a].into(), GRADE_COLUMNS[b].into());
+        return Err(err(header_line, problem));
+    }
+    let grade_kind = grades.first().copied();
+    let mut grade = Vec::new();
+    let mut grade_lines = Vec::new();
 
     let mut time_s = Vec::new();
     let mut speed_mps = Vec::new();
@@ -550,6 +681,13 @@ fn from_table(table: &Table, name: String) -> Result<Cycle, CycleError> {
                     }
                     label = Some(field.to_string());
                 }
+                Col::Grade(g) => {
+                    let x = row
+                        .real(i, GRADE_COLUMNS[g])
+                        .map_err(|p| err(ln, p.into()))?;
+                    grade.push(x);
+                    grade_lines.push(ln);
+                }
             }
         }
         if let Some(&previous) = time_s.last() {
@@ -583,13 +721,59 @@ fn from_table(table: &Table, name: String) -> Result<Cycle, CycleError> {
         _ => {}
     }
     normalise_zero(&mut speed_mps);
-    Ok(Cycle {
+    let cycle = Cycle {
         name,
         time_s,
         speed_mps,
         phase,
         source_unit: unit,
-    })
+        road: None,
+    };
+    let Some(kind) = grade_kind else {
+        return Ok(cycle);
+    };
+    let theta = match GRADE_COLUMNS[kind] {
+        "grade_pct" => grade.iter().map(|g| (g / 100.0).atan()).collect(),
+        "grade" => grade.iter().map(|g| g.atan()).collect(),
+        _ => elevation_slopes(&cycle.sample_distances_m(), &grade)
+            .map_err(|(i, problem)| err(grade_lines[i], problem))?,
+    };
+    Ok(cycle.with_slopes(theta))
+}
+
+/// The slope of each segment of a piecewise-linear elevation profile over the distances `s`:
+/// `asin(Δe / Δs)` from sample `i` to `i + 1`; a standing interval (`Δs = 0`) keeps the slope
+/// before it (the first ones take the first moving segment's), and the last sample's segment
+/// continues the last slope. Errors carry the sample index.
+fn elevation_slopes(s: &[f64], e: &[f64]) -> Result<Vec<f64>, (usize, Problem)> {
+    let n = s.len();
+    let mut theta: Vec<Option<f64>> = vec![None; n];
+    for i in 0..n - 1 {
+        let (run, rise) = (s[i + 1] - s[i], e[i + 1] - e[i]);
+        if run == 0.0 {
+            if rise != 0.0 {
+                let problem = Problem::ElevationWhileStanding {
+                    from: e[i],
+                    to: e[i + 1],
+                };
+                return Err((i + 1, problem));
+            }
+            continue;
+        }
+        if rise.abs() >= run {
+            return Err((i + 1, Problem::ElevationTooSteep { rise, run }));
+        }
+        theta[i] = Some((rise / run).asin());
+    }
+    let first = theta.iter().flatten().next().copied().unwrap_or(0.0);
+    let mut last = first;
+    Ok(theta
+        .into_iter()
+        .map(|t| {
+            last = t.unwrap_or(last);
+            last
+        })
+        .collect())
 }
 
 /// Cycle and phase statistics (in their own module: the reader above knows nothing of them).
@@ -599,6 +783,67 @@ pub use stats::{CycleStats, PhaseStats, UDDS_BAGS};
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The three grade columns, worked by hand: the road is indexed by the cycle's distance.
+    #[test]
+    fn grade_columns_define_the_road_by_distance() {
+        // 0 -> 10 m/s in 2 s (10 m), 10 m/s for 2 s (20 m), stop in 2 s (10 m).
+        let head = "time_s,speed_mps,";
+        let rows = |col: &str, vals: [&str; 4]| {
+            let t = ["0", "2", "4", "6"];
+            let v = ["0", "10", "10", "0"];
+            let mut text = format!("{head}{col}\n");
+            for k in 0..4 {
+                text += &format!("{},{},{}\n", t[k], v[k], vals[k]);
+            }
+            text
+        };
+        let c = Cycle::from_csv_str("p", &rows("grade_pct", ["0", "5", "-2", "0"])).unwrap();
+        let r = c.road().unwrap();
+        assert_eq!(r.start_m(), &[0.0, 10.0, 30.0, 40.0]);
+        assert_eq!(r.theta_at(5.0), 0.0);
+        assert_eq!(r.theta_at(10.0), 0.05f64.atan());
+        assert_eq!(r.theta_at(29.9), 0.05f64.atan());
+        assert_eq!(r.theta_at(30.0), (-0.02f64).atan());
+        assert_eq!(r.theta_at(-3.0), 0.0);
+        assert_eq!(r.theta_at(1e6), 0.0);
+        let g = Cycle::from_csv_str("g", &rows("grade", ["0", "0.05", "-0.02", "0"])).unwrap();
+        assert_eq!(g.road(), c.road());
+        // Elevation: +0.5 m over the first 10 m, +1 m over the next 20 m, -0.4 m over 10 m.
+        let e = Cycle::from_csv_str(
+            "e",
+            &rows("elevation_m", ["100", "100.5", "101.5", "101.1"]),
+        )
+        .unwrap();
+        let r = e.road().unwrap();
+        assert_eq!(r.theta_rad()[0], (0.5f64 / 10.0).asin());
+        assert_eq!(r.theta_rad()[1], (1.0f64 / 20.0).asin());
+        assert!((r.theta_rad()[2] - (-0.4f64 / 10.0).asin()).abs() < 1e-15);
+        assert_eq!(
+            r.theta_rad()[3],
+            r.theta_rad()[2],
+            "the last segment continues"
+        );
+        assert_eq!(e.road().unwrap().extremes().1, (0.05f64).asin());
+        // Without a grade column, no road.
+        assert!(Cycle::builtin("udds").unwrap().road().is_none());
+    }
+
+    #[test]
+    fn bad_grade_columns_are_refused_with_the_line() {
+        let two = "time_s,speed_mps,grade,grade_pct\n0,0,0,0\n1,1,0,0\n";
+        let e = Cycle::from_csv_str("two", two).unwrap_err();
+        assert!(e.to_string().contains("two grade columns"), "{e}");
+        let standing = "time_s,speed_mps,elevation_m\n0,0,10\n1,0,11\n2,1,11\n";
+        let e = Cycle::from_csv_str("s", standing).unwrap_err();
+        assert_eq!(e.line(), Some(3), "{e}");
+        assert!(e.to_string().contains("stands still"), "{e}");
+        let steep = "time_s,speed_mps,elevation_m\n0,1,0\n1,1,2\n";
+        let e = Cycle::from_csv_str("v", steep).unwrap_err();
+        assert!(e.to_string().contains("steeper than vertical"), "{e}");
+        let nan = "time_s,speed_mps,grade_pct\n0,1,x\n1,1,0\n";
+        assert!(Cycle::from_csv_str("n", nan).is_err());
+    }
 
     #[test]
     fn slope_looks_forward_and_steps_to_the_next_speed() {

@@ -395,7 +395,8 @@ fn unknown_columns_say_what_exists_and_what_is_accepted() {
     assert_eq!(
         msg,
         "cycles/x.csv:1: unknown column \"speed_kph\" (did you mean \"speed_kmh\"?) (columns \
-         found: time_s, speed_kph; accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase)"
+         found: time_s, speed_kph; accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase, grade_pct, grade, \
+         elevation_m)"
     );
     assert!(matches!(
         p,
@@ -405,7 +406,8 @@ fn unknown_columns_say_what_exists_and_what_is_accepted() {
     assert_eq!(
         msg,
         "cycles/x.csv:1: unknown columns \"t\", \"v\" (columns found: t, v, phase; \
-         accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase)"
+         accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase, grade_pct, grade, \
+         elevation_m)"
     );
 }
 
