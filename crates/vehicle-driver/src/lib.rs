@@ -3,7 +3,7 @@
 //! `h`. `verify` drives the FMU with it; `Driver.fmu` is this code as an FMU.
 //!
 //! ```text
-//! F_ff  = m ā + Cr m g cos θ + m g sin θ + k (v₀² + v₀v₁ + v₁²)/3     feedforward, the schedule ahead
+//! F_ff  = (m + m_rot) ā + Cr m g cos θ + m g sin θ + F1 (v₀ + v₁)/2 + k (v₀² + v₀v₁ + v₁²)/3     feedforward
 //! F     = F_ff + Kp e + I,    e = v_ref(t) − v(t),    I += Ki e h     PI on the speed error
 //! ```
 //!
@@ -135,6 +135,15 @@ impl Driver {
         }
     }
 
+    /// A new road slope for the feedforward and the standstill hold (a road graded along the
+    /// route): the road load is rebuilt only when the slope changes.
+    pub fn set_theta(&mut self, theta: f64) {
+        if theta.to_bits() != self.theta.to_bits() {
+            self.theta = theta;
+            self.road = RoadLoad::new(&self.params, theta);
+        }
+    }
+
     /// The integrator's state, N.
     pub fn integral(&self) -> f64 {
         self.integral
@@ -153,7 +162,7 @@ impl Driver {
 
     /// The demand model's force to go from `v0` to `v1` (schedule speeds, m/s) in `h` seconds.
     pub fn feedforward(&self, v0: f64, v1: f64, h: f64) -> f64 {
-        self.params.m * ((v1 - v0) / h) + self.road.mean_over_ramp(v0, v1)
+        self.params.inertial_mass() * ((v1 - v0) / h) + self.road.mean_over_ramp(v0, v1)
     }
 
     /// The command for the step `[t, t + h]`: the schedule's speeds `v0` at `t` and `v1` at

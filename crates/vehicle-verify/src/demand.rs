@@ -4,11 +4,19 @@
 //! the wheels must deliver is the output:
 //!
 //! ```text
-//! F(t) = m a(t) + F_roll + F_aero(v) + F_slope
+//! F(t) = (m + m_rot) a(t) + F_roll + F1 v + F_aero(v) + F_slope
 //! F_roll  = Cr m g cos θ          (Eq. 3; only while moving, see below)
-//! F_aero  = ½ ρ_a C_d A_f v²      (Eq. 4)
+//! F_aero  = ½ ρ_a C_d A_f v²      (Eq. 4, still air)
 //! F_slope = m g sin θ             (Eq. 2; θ = 0 by default, positive uphill)
 //! ```
+//!
+//! `m_rot` and `F1` (issue 15) are 0 in the paper's model. On a cycle with a grade column
+//! ([`drive_cycles::Road`]) θ is the road's slope on each interval (the road is indexed by the
+//! cycle's distance, one slope per interval), instead of the constant `theta_rad`; `F_slope` and
+//! `F_roll` are then constant on each interval, so everything below still holds interval by
+//! interval. The linear term keeps `F` increasing and `P` convex in `v ≥ 0`, so the extremes
+//! stay at the endpoints; the interior brake-power minimum is the root of
+//! `c + 2 F1 v + 3 k v² = 0`.
 //!
 //! Its positive part is the traction demand, its negative part (as a magnitude) the brake demand;
 //! the peaks are compared with the measured limits ([`Limits`]: 2500 N traction on the chassis
@@ -114,12 +122,19 @@ pub struct DemandSummary {
     /// The cycle's name.
     #[serde(skip)]
     pub cycle: String,
-    /// Road slope used, rad.
+    /// Road slope used, rad (the constant one; a graded cycle's road is in `road_theta_*`).
     pub theta_rad: f64,
-    /// Rolling resistance while moving, `Cr m g cos θ`, N.
+    /// A graded cycle's steepest descent along the road, rad (absent without a grade column).
+    #[serde(rename = "road_theta_min_rad", skip_serializing_if = "Option::is_none")]
+    pub road_theta_min_rad: Option<f64>,
+    /// A graded cycle's steepest climb, rad.
+    #[serde(rename = "road_theta_max_rad", skip_serializing_if = "Option::is_none")]
+    pub road_theta_max_rad: Option<f64>,
+    /// Rolling resistance while moving, `Cr m g cos θ`, N (on a graded road: on its steepest
+    /// climb).
     #[serde(rename = "rolling_resistance_N")]
     pub f_roll_n: f64,
-    /// Slope force while moving, `m g sin θ`, N.
+    /// Slope force while moving, `m g sin θ`, N (on a graded road: on its steepest climb).
     #[serde(rename = "slope_force_N")]
     pub f_slope_n: f64,
     /// Largest traction force, N.
@@ -180,8 +195,12 @@ impl Peak {
 /// The exact demand peaks of `cycle` for the vehicle `params` on a road of slope `theta_rad`.
 /// Allocation-free but for the name; O(samples).
 pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummary {
-    let co = RoadLoad::new(params, theta_rad);
-    let m = params.m;
+    let flat = RoadLoad::new(params, theta_rad);
+    let road = cycle.road();
+    // The road load on interval i (from sample i to i + 1): the road's slope there, if graded.
+    let load = |i: usize| road.map_or(flat, |r| RoadLoad::new(params, r.theta_rad()[i]));
+    let m = params.inertial_mass();
+    let lin = params.f1;
     let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
     let t_start = ts[0];
     let zero = Peak {
@@ -195,10 +214,17 @@ pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummar
         if v0 == 0.0 && v1 == 0.0 {
             continue; // standing: F = 0, which no peak (all start at 0) is below
         }
+        let co = load(i - 1);
         let a = (v1 - v0) / (t1 - t0);
         let c = m * a + co.roll_n + co.slope_n;
         let f0 = c + co.drag_k * v0 * v0;
         let f1 = c + co.drag_k * v1 * v1;
+        // The linear term only when there is one, so that the paper's model keeps its bits.
+        let (f0, f1) = if lin != 0.0 {
+            (f0 + lin * v0, f1 + lin * v1)
+        } else {
+            (f0, f1)
+        };
         let (p0, p1) = (f0 * v0, f1 * v1);
         // The samples' reading: sample i sees the interval ending at it (its left-hand limit
         // f1), sample 0 the first interval (f0), exactly as `series` computes them.
@@ -218,19 +244,32 @@ pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummar
         power.offer(p1, t1);
         brake_power.offer(-p0, t0);
         brake_power.offer(-p1, t1);
-        if c < 0.0 && co.drag_k > 0.0 {
+        if c < 0.0 && lin == 0.0 && co.drag_k > 0.0 {
             let v_star = (-c / (3.0 * co.drag_k)).sqrt();
             if v_star > v0.min(v1) && v_star < v0.max(v1) {
                 let p_star = (2.0 / 3.0) * c * v_star;
                 brake_power.offer(-p_star, t0 + (v_star - v0) / a);
             }
+        } else if c < 0.0 && (lin > 0.0 || co.drag_k > 0.0) {
+            // The root of dP/dv = c + 2 F1 v + 3 k v² (k = 0: -c / (2 F1)), in the form that
+            // does not cancel.
+            let k = co.drag_k;
+            let v_star = -2.0 * c / (2.0 * lin + (4.0 * lin * lin - 12.0 * k * c).sqrt());
+            if v_star > v0.min(v1) && v_star < v0.max(v1) {
+                let p_star = c * v_star + lin * v_star * v_star + k * v_star * v_star * v_star;
+                brake_power.offer(-p_star, t0 + (v_star - v0) / a);
+            }
         }
     }
+    let extremes = road.map(|r| r.extremes());
+    let steepest = extremes.map_or(flat, |(_, hi)| RoadLoad::new(params, hi));
     DemandSummary {
         cycle: cycle.name().to_string(),
         theta_rad,
-        f_roll_n: co.roll_n,
-        f_slope_n: co.slope_n,
+        road_theta_min_rad: extremes.map(|e| e.0),
+        road_theta_max_rad: extremes.map(|e| e.1),
+        f_roll_n: steepest.roll_n,
+        f_slope_n: steepest.slope_n,
         peak_traction_n: trac.value,
         peak_traction_t_s: trac.t,
         peak_traction_sample_n: trac_s.value,
@@ -257,8 +296,11 @@ pub fn series(cycle: &Cycle, params: &Params, theta_rad: f64) -> Vec<DemandSampl
 
 /// [`series`] into a reused buffer (cleared first): no allocation once `out` is large enough.
 pub fn series_into(cycle: &Cycle, params: &Params, theta_rad: f64, out: &mut Vec<DemandSample>) {
-    let co = RoadLoad::new(params, theta_rad);
-    let m = params.m;
+    let flat = RoadLoad::new(params, theta_rad);
+    let road = cycle.road();
+    let load = |i: usize| road.map_or(flat, |r| RoadLoad::new(params, r.theta_rad()[i]));
+    let m = params.inertial_mass();
+    let lin = params.f1;
     let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
     out.clear();
     out.reserve(ts.len());
@@ -266,6 +308,8 @@ pub fn series_into(cycle: &Cycle, params: &Params, theta_rad: f64, out: &mut Vec
     out.extend((0..ts.len()).map(|i| {
         let v = vs[i];
         let a = slope(i.max(1));
+        // The interval ending at sample i (the first one at sample 0), as for the slope.
+        let co = load(i.max(1) - 1);
         let moving = v != 0.0 || a != 0.0;
         let (f_roll_n, f_slope_n) = if moving {
             (co.roll_n, co.slope_n)
@@ -274,8 +318,10 @@ pub fn series_into(cycle: &Cycle, params: &Params, theta_rad: f64, out: &mut Vec
         };
         let f_aero_n = co.drag_k * v * v;
         let f_total_n = if moving {
-            // In `summarize`'s order, so that the two readings agree bit for bit.
-            m * a + f_roll_n + f_slope_n + f_aero_n
+            // In `summarize`'s order, so that the two readings agree bit for bit; the linear
+            // term F1 v (only when there is one) is in the total, not in a column of its own.
+            let f = m * a + f_roll_n + f_slope_n + f_aero_n;
+            if lin != 0.0 { f + lin * v } else { f }
         } else {
             0.0
         };

@@ -9,6 +9,10 @@
 //! The loop is generic over a [`Plant`]: the FMU through the loader
 //! ([`super::fmu_plant::FmuPlant`]) or the physics directly ([`ModelPlant`]), so it can be tested
 //! without an FMU. It records into a pre-allocated [`Trace`] and does not allocate per step.
+//!
+//! On a cycle with a grade column the loop sets, before each step, the slope of the road at the
+//! car's own position (`x`, the distance it has driven) into the plant and the driver's
+//! feedforward.
 
 use serde::Serialize;
 
@@ -49,6 +53,10 @@ pub trait Plant {
     fn speed(&mut self) -> Result<f64, Self::Error>;
     /// Sets the traction and brake forces (N, both ≥ 0) to hold from now on.
     fn set_inputs(&mut self, f_traction: f64, f_brake: f64) -> Result<(), Self::Error>;
+    /// The current position, m (for a road graded along the route).
+    fn position(&mut self) -> Result<f64, Self::Error>;
+    /// Sets the road slope (rad) to hold from now on.
+    fn set_slope(&mut self, theta: f64) -> Result<(), Self::Error>;
     /// The outputs now, with the inputs last set.
     fn outputs(&mut self) -> Result<PlantOutputs, Self::Error>;
     /// Advances from `t` by `h` with the inputs held.
@@ -92,6 +100,16 @@ impl Plant for ModelPlant {
     fn set_inputs(&mut self, f_traction: f64, f_brake: f64) -> Result<(), Self::Error> {
         self.inputs.f_traction = f_traction;
         self.inputs.f_brake = f_brake;
+        Ok(())
+    }
+
+    fn position(&mut self) -> Result<f64, Self::Error> {
+        Ok(self.state.x)
+    }
+
+    fn set_slope(&mut self, theta: f64) -> Result<(), Self::Error> {
+        self.theta = theta;
+        self.inputs.theta = theta;
         Ok(())
     }
 
@@ -196,6 +214,13 @@ pub fn run<P: Plant>(
         let t = grid_time(start, end, h, n, k);
         let dt = grid_time(start, end, h, n, k + 1) - t;
         let v = plant.speed()?;
+        if let Some(road) = cycle.road() {
+            // The road where the car is, not where the schedule is: a car that falls behind
+            // meets the hill where it really is. Plant and feedforward see the same slope.
+            let theta = road.theta_at(plant.position()?);
+            plant.set_slope(theta)?;
+            driver.set_theta(theta);
+        }
         let v0 = cycle.speed_at_near(t, &mut ahead);
         let v1 = cycle.speed_at_near(t + dt, &mut ahead);
         let cmd = driver.command(v0, v1, dt, v);
@@ -229,6 +254,45 @@ mod tests {
             .zip(&tr.v_cycle)
             .map(|(o, vc)| (o.v - vc).abs())
             .fold(0.0, f64::max)
+    }
+
+    /// On a graded cycle the loop feeds the slope at the car's own position: every row's slope
+    /// force is `m g sin(theta_at(x))` of the car's x, and a car too weak to keep up meets the
+    /// hill later than the schedule does.
+    #[test]
+    fn graded_road_follows_the_cars_own_position() {
+        // 20 m/s for 100 s (2 km): flat, then a 6 % climb from 600 m to 1400 m, then flat.
+        let text = "time_s,speed_mps,grade_pct\n0,20,0\n30,20,6\n70,20,0\n100,20,0\n";
+        let cycle = Cycle::from_csv_str("hill", text).unwrap();
+        let road = cycle.road().unwrap().clone();
+        let p = Params::default();
+        let weak = Limits {
+            f_traction_max: 900.0,
+            ..Limits::default()
+        };
+        let mut plant = ModelPlant::new(p, 0.0);
+        plant.state.v = 20.0;
+        let mut driver = Driver::new(DriverConfig::for_mass(p.m), p, 0.0, weak);
+        let mut tr = Trace::default();
+        run(&mut plant, &mut driver, &cycle, 0.5, &mut tr).unwrap();
+        let mut behind = 0;
+        for (k, o) in tr.out.iter().enumerate().take(tr.len() - 1) {
+            let theta = road.theta_at(o.x);
+            let slope = vehicle_physics::RoadLoad::new(&p, theta).slope_n;
+            assert_eq!(o.f_slope, 0.0 + slope, "row {k}: the slope at the car's x");
+            let x_schedule = 20.0 * tr.t[k];
+            if road.theta_at(x_schedule) != theta {
+                behind += 1;
+            }
+        }
+        assert!(
+            behind > 5,
+            "the weak car must meet the hill after the schedule: {behind}"
+        );
+        assert!(
+            tr.out.iter().any(|o| o.f_slope > 800.0),
+            "it climbs the hill"
+        );
     }
 
     #[test]

@@ -158,6 +158,9 @@ pub struct FmuPlant {
     inst: Instance,
     input_vrs: [fmi2ValueReference; 2],
     v_vr: [fmi2ValueReference; 1],
+    /// `x` and `theta`, for a road graded along the route.
+    x_vr: [fmi2ValueReference; 1],
+    theta_vr: [fmi2ValueReference; 1],
     output_vrs: [fmi2ValueReference; 9],
     buf: [f64; 9],
 }
@@ -173,6 +176,8 @@ impl FmuPlant {
         Ok(FmuPlant {
             input_vrs: [vr("F_traction")?, vr("F_brake")?],
             v_vr: [vr("v")?],
+            x_vr: [vr("x")?],
+            theta_vr: [vr("theta")?],
             output_vrs,
             buf: [0.0; 9],
             inst,
@@ -196,6 +201,16 @@ impl Plant for FmuPlant {
 
     fn set_inputs(&mut self, f_traction: f64, f_brake: f64) -> Result<(), Error> {
         self.inst.set_real(&self.input_vrs, &[f_traction, f_brake])
+    }
+
+    fn position(&mut self) -> Result<f64, Error> {
+        let mut x = [0.0];
+        self.inst.get_real_into(&self.x_vr, &mut x)?;
+        Ok(x[0])
+    }
+
+    fn set_slope(&mut self, theta: f64) -> Result<(), Error> {
+        self.inst.set_real(&self.theta_vr, &[theta])
     }
 
     fn outputs(&mut self) -> Result<PlantOutputs, Error> {

@@ -398,3 +398,49 @@ fn timing() {
         assert!(best < 0.25e-3, "{best} s");
     }
 }
+
+/// A graded cycle's demand, worked by hand: at a constant 10 m/s the force on each interval is
+/// `Cr m g cos θ + m g sin θ + k v²` with the road's slope there (6 % up, then 4 % down), and
+/// with m_rot and F1 the acceleration multiplies m + m_rot and F1 v adds.
+#[test]
+fn graded_cycle_demand_uses_the_road_per_interval() {
+    let text = "time_s,speed_mps,grade_pct\n0,10,0\n10,10,6\n20,10,-4\n30,12,0\n";
+    let c = Cycle::from_csv_str("hill", text).unwrap();
+    let p = Params::default();
+    let up = 0.06f64.atan();
+    let s = demand::summarize(&c, &p, 0.0);
+    let want = force(&p, up, 10.0, 0.0);
+    assert!(
+        (s.peak_traction_n - want).abs() <= 1e-9 * want,
+        "{} vs {want}",
+        s.peak_traction_n
+    );
+    assert_eq!(s.peak_traction_t_s, 10.0, "at the foot of the hill");
+    assert_eq!(s.road_theta_max_rad, Some(up));
+    assert_eq!(s.road_theta_min_rad, Some((-0.04f64).atan()));
+    let series = demand::series(&c, &p, 0.0);
+    // Sample 2 sees the interval ending there: the climb.
+    assert!((series[2].f_total_n - want).abs() <= 1e-9 * want);
+    assert!((series[2].f_slope_n - p.m * p.g * up.sin()).abs() < 1e-9);
+    // The descent at 10 -> 12 m/s: a = 0.2 m/s², with m_rot = 50 and F1 = 10.
+    let q = Params {
+        m_rot: 50.0,
+        f1: 10.0,
+        ..p
+    };
+    let down = (-0.04f64).atan();
+    let series = demand::series(&c, &q, 0.0);
+    let want = (q.m + 50.0) * 0.2
+        + q.cr * q.m * q.g * down.cos()
+        + q.m * q.g * down.sin()
+        + 0.5 * q.rho_a * q.c_d * q.a_f * 144.0
+        + 10.0 * 12.0;
+    assert!(
+        (series[3].f_total_n - want).abs() <= 1e-9 * want.abs(),
+        "{} vs {want}",
+        series[3].f_total_n
+    );
+    // Without a grade column nothing changes: the same cycle as a flat one.
+    let flat = Cycle::new("flat", c.time_s().to_vec(), c.speed_mps().to_vec(), None).unwrap();
+    assert_eq!(demand::summarize(&flat, &p, 0.0).road_theta_max_rad, None);
+}
