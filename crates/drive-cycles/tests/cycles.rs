@@ -505,3 +505,30 @@ fn unreadable_file() {
         "{e}"
     );
 }
+
+/// The graded example: HWFET's schedule unchanged, with the synthetic 60 m hill of
+/// cycles/hwfet_hill.md (steepest 30 * 2 pi / 4000 = 4.71 %) and the 25 m dip.
+#[test]
+fn graded_example_is_hwfet_over_the_documented_hill() {
+    let hill = Cycle::from_csv_path(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../cycles/hwfet_hill.csv"
+    ))
+    .unwrap();
+    let hwfet = Cycle::builtin("hwfet").unwrap();
+    assert_eq!(hill.time_s(), hwfet.time_s());
+    assert_eq!(hill.speed_mps(), hwfet.speed_mps());
+    let road = hill.road().expect("an elevation column");
+    let (lo, hi) = road.extremes();
+    let steepest = (30.0 * 2.0 * std::f64::consts::PI / 4000.0_f64).asin();
+    assert!((hi - steepest).abs() < 2e-4, "{hi} vs {steepest}");
+    assert!((lo + steepest).abs() < 2e-4, "the hill's far side: {lo}");
+    // The dip's steepest (2.6 %), between 10 and 13 km.
+    let dip = (12.5 * 2.0 * std::f64::consts::PI / 3000.0_f64).asin();
+    let dip_min = (10_000..13_000)
+        .map(|s| road.theta_at(s as f64))
+        .fold(f64::INFINITY, f64::min);
+    assert!((dip_min + dip).abs() < 2e-4, "{dip_min} vs {dip}");
+    assert_eq!(road.theta_at(1000.0), 0.0, "level before the hill");
+    assert!(road.theta_at(4000.0) > 0.04 && road.theta_at(6000.0) < -0.04);
+}
