@@ -406,10 +406,11 @@ fn energies_do_not_depend_on_the_inputs_at_the_same_instant() {
     }
 }
 
-/// The balance with the road-load extensions: `1/2 (m + m_rot) (v² - v0²) = E_traction - E_brake
-/// - E_aero - E_roll - E_slope - E_F1` after every step of random drives with a rotating mass,
-/// a linear term and a varying head- or tailwind (E_F1 a separate output, not inside E_roll), to
-/// 1e-9 relative; E_F1 >= 0, and E_aero may be negative only when a tailwind pushed.
+/// The balance with the road-load extensions,
+/// `1/2 (m + m_rot) (v² - v0²) = E_traction - E_brake - E_aero - E_roll - E_slope - E_F1`,
+/// after every step of random drives with a rotating mass, a linear term and a varying head- or
+/// tailwind (E_F1 a separate output, not inside E_roll), to 1e-9 relative; E_F1 >= 0, while E_aero
+/// turns negative in some drives (a tailwind faster than the car pushed it).
 #[test]
 fn energy_balance_holds_with_rotating_mass_f1_and_wind() {
     let fmu = open();

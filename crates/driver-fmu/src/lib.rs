@@ -47,6 +47,8 @@ fn driver(r: &[f64]) -> DriverLaw {
         rho_a: r[real::RHO_A],
         a_f: r[real::A_F],
         c_d: r[real::C_D],
+        // The Driver FMU has no m_rot or F1 variables: the paper's car (issue 15's terms off).
+        ..Params::default()
     };
     let limits = Limits {
         f_traction_max: r[real::F_TRACTION_MAX],
