@@ -88,6 +88,26 @@ fn set_inputs(inst: &mut Instance, ft: f64, fb: f64, theta: f64) {
     inst.set_real_by_name("theta", theta).unwrap();
 }
 
+/// One step of a random drive from `t`: random traction, brake, slope (and, if `windy`, a head-
+/// or tailwind) held over a random step of 1e-4 s to 100 s. The speed after it, and whether the
+/// car came to a stop in it.
+fn random_step(inst: &mut Instance, rng: &mut Rng, t: &mut f64, windy: bool) -> (f64, bool) {
+    let ft = rng.or_zero(0.7, 5000.0);
+    let fb = rng.or_zero(0.4, 9000.0);
+    let theta = rng.or_zero(0.6, 0.2) * (2.0 * rng.uniform() - 1.0).signum();
+    set_inputs(inst, ft, fb, theta);
+    if windy {
+        let wind = rng.or_zero(0.8, 30.0) * (2.0 * rng.uniform() - 1.0);
+        inst.set_real_by_name("v_wind", wind).unwrap();
+    }
+    let h = 10f64.powf(rng.range(-4.0, 2.0));
+    let before = inst.get_real_by_name("v").unwrap();
+    inst.do_step(*t, h, true).unwrap();
+    *t += h;
+    let v = inst.get_real_by_name("v").unwrap();
+    (v, before != 0.0 && v == 0.0)
+}
+
 /// `|got - expected| <= rel |expected| + floor`, with a message.
 fn assert_close(what: &str, got: f64, expected: f64, rel: f64, floor: f64) {
     assert!(
@@ -129,18 +149,8 @@ fn energy_balance_holds_after_every_step_at_any_step_size() {
         inst.set_boolean_by_name("clip_to_limits", clip).unwrap();
         let mut t = 0.0;
         for _ in 0..150 {
-            let ft = rng.or_zero(0.7, 5000.0);
-            let fb = rng.or_zero(0.4, 9000.0);
-            let theta = rng.or_zero(0.6, 0.2) * (2.0 * rng.uniform() - 1.0).signum();
-            set_inputs(&mut inst, ft, fb, theta);
-            let h = 10f64.powf(rng.range(-4.0, 2.0));
-            let before = inst.get_real_by_name("v").unwrap();
-            inst.do_step(t, h, true).unwrap();
-            t += h;
-            let v = inst.get_real_by_name("v").unwrap();
-            if before != 0.0 && v == 0.0 {
-                stops += 1;
-            }
+            let (v, stopped) = random_step(&mut inst, &mut rng, &mut t, false);
+            stops += stopped as usize;
             let e = energies(&mut inst);
             assert!(
                 e[1] >= 0.0 && e[2] >= 0.0 && e[3] >= 0.0,
@@ -428,20 +438,8 @@ fn energy_balance_holds_with_rotating_mass_f1_and_wind() {
         let mut inst = init(&fmu, &[("m", m), ("m_rot", m_rot), ("F1", f1), ("v0", v0)]);
         let mut t = 0.0;
         for _ in 0..150 {
-            let ft = rng.or_zero(0.7, 5000.0);
-            let fb = rng.or_zero(0.4, 9000.0);
-            let theta = rng.or_zero(0.6, 0.2) * (2.0 * rng.uniform() - 1.0).signum();
-            let wind = rng.or_zero(0.8, 30.0) * (2.0 * rng.uniform() - 1.0);
-            set_inputs(&mut inst, ft, fb, theta);
-            inst.set_real_by_name("v_wind", wind).unwrap();
-            let h = 10f64.powf(rng.range(-4.0, 2.0));
-            let before = inst.get_real_by_name("v").unwrap();
-            inst.do_step(t, h, true).unwrap();
-            t += h;
-            let v = inst.get_real_by_name("v").unwrap();
-            if before != 0.0 && v == 0.0 {
-                stops += 1;
-            }
+            let (v, stopped) = random_step(&mut inst, &mut rng, &mut t, true);
+            stops += stopped as usize;
             let e5 = energies(&mut inst);
             let e_f1 = inst.get_real_by_name("E_F1").unwrap();
             assert!(e5[1] >= 0.0 && e5[3] >= 0.0 && e_f1 >= 0.0, "losses >= 0");

@@ -2601,13 +2601,17 @@ mod tests {
             ("hill", inputs(1000.0, 0.0, 0.05), 10.0),
             ("held", inputs(0.0, 1000.0, 0.0), 0.0),
         ];
-        for (name, u, v0) in cases {
-            let n = 5_000_000;
+        time_steps(&p, &cases, 5_000_000);
+    }
+
+    /// The cost of `advance` and `advance_with_energy` per step, `n` steps per case, printed.
+    fn time_steps(p: &Params, cases: &[(&str, Inputs, f64)], n: usize) {
+        for &(name, u, v0) in cases {
             let t0 = std::time::Instant::now();
             let mut acc = 0.0;
             for i in 0..n {
                 let s = advance(
-                    &p,
+                    p,
                     std::hint::black_box(&u),
                     at(std::hint::black_box(v0)),
                     std::hint::black_box(1e-3 * (1 + (i & 7)) as f64),
@@ -2618,7 +2622,7 @@ mod tests {
             let t0 = std::time::Instant::now();
             for i in 0..n {
                 let (s, e) = advance_with_energy(
-                    &p,
+                    p,
                     std::hint::black_box(&u),
                     at(std::hint::black_box(v0)),
                     std::hint::black_box(1e-3 * (1 + (i & 7)) as f64),
@@ -3719,32 +3723,6 @@ mod tests {
             ("hill", windy(1000.0, 0.0, 0.05, 2.0), 10.0),
             ("held", windy(0.0, 1000.0, 0.0, 5.0), 0.0),
         ];
-        for (name, u, v0) in cases {
-            let n = 2_000_000;
-            let t0 = std::time::Instant::now();
-            let mut acc = 0.0;
-            for i in 0..n {
-                let s = advance(
-                    &p,
-                    std::hint::black_box(&u),
-                    at(std::hint::black_box(v0)),
-                    std::hint::black_box(1e-3 * (1 + (i & 7)) as f64),
-                );
-                acc += s.v + s.x;
-            }
-            let ns = t0.elapsed().as_nanos() as f64 / n as f64;
-            let t0 = std::time::Instant::now();
-            for i in 0..n {
-                let (s, e) = advance_with_energy(
-                    &p,
-                    std::hint::black_box(&u),
-                    at(std::hint::black_box(v0)),
-                    std::hint::black_box(1e-3 * (1 + (i & 7)) as f64),
-                );
-                acc += s.v + e.aero;
-            }
-            let ns_e = t0.elapsed().as_nanos() as f64 / n as f64;
-            eprintln!("{name}: advance {ns:.1} ns, with energy {ns_e:.1} ns ({acc:.3e})");
-        }
+        time_steps(&p, &cases, 2_000_000);
     }
 }
