@@ -48,6 +48,7 @@ fn set_goes_through_the_one_parser() {
     );
     assert_eq!(
         err(&["--set", "F_brake_max=1"]),
-        "error: --set F_brake_max: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d)"
+        "error: --set F_brake_max: not a parameter of the linear model (m, g, Cr, rho_a, A_f, C_d, \
+         m_rot, F1)"
     );
 }

@@ -180,11 +180,22 @@ fn records_the_outputs_by_default_any_variables_on_request() {
         lines
     };
     let outputs = header(&[]);
-    assert_eq!(
-        outputs[0],
+    // Every output of the model description, in its order.
+    let md = fmi2_loader::ModelDescription::from_xml(include_str!(
+        "../../../modelDescription/modelDescription.xml"
+    ))
+    .unwrap();
+    let names: Vec<&str> = md
+        .model_variables
+        .iter()
+        .filter(|v| v.causality == fmi2_loader::Causality::Output)
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(outputs[0], format!("time,{}", names.join(",")));
+    assert!(outputs[0].starts_with(
         "time,v,x,a,F_aero,F_roll,F_slope,F_traction_applied,F_brake_applied,P_traction,\
          limit_exceeded,E_traction,E_brake,E_aero,E_roll,E_slope"
-    );
+    ));
     let picked = header(&["--record", "Cr,theta,v,clip_to_limits", "--set", "Cr=0.02"]);
     assert_eq!(picked[0], "time,Cr,theta,v,clip_to_limits");
     assert_eq!(picked[3], "0.02,0.02,0.0,0.0,0");
