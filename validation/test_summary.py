@@ -54,14 +54,17 @@ def test_the_schema_rejects_what_it_should(validator, verify_run):
 
 
 @pytest.mark.parametrize("args", [(), ("--set", "Cr=0.02", "--set", "theta=0.01",
-                                       "--set", "m=1700")], ids=["defaults", "Cr,theta,m"])
+                                       "--set", "m=1700"),
+                                  ("--set", "m_rot=50", "--set", "F1=8")],
+                         ids=["defaults", "Cr,theta,m", "m_rot,F1"])
 def test_python_and_rust_read_the_demand_alike(verify_run, args):
     """One demand definition: both readings (exact and at the samples) to 0.01 N, at the same
     times, on every shipped cycle."""
     status, summary, text = verify_run("--step", "1", *args)
     assert summary is not None, text
     p = summary["parameters"]
-    body = V.Body(m=p["m"], g=p["g"], Cr=p["Cr"], rho_a=p["rho_a"], A_f=p["A_f"], C_d=p["C_d"])
+    body = V.Body(m=p["m"], g=p["g"], Cr=p["Cr"], rho_a=p["rho_a"], A_f=p["A_f"], C_d=p["C_d"],
+                  m_rot=p.get("m_rot", 0.0), F1=p.get("F1", 0.0))
     for name in V.CYCLES:
         ours = V.peaks_json(V.demand_peaks(V.read_cycle(name), body, p["theta"]))
         theirs = summary["cycles"][name]["demand"]

@@ -165,15 +165,19 @@ class RoadLoad:
     slope: float  # N, m g sin(theta)
     roll: float  # N, Cr m g max(cos(theta), 0)
     drag_k: float  # kg/m, 1/2 rho_a C_d A_f
+    linear: float = 0.0  # N/(m/s), F1 (issue 15; still air: no wind here)
 
     @classmethod
     def of(cls, body: Body, theta: float) -> "RoadLoad":
         sin, cos = (0.0, 1.0) if theta == 0.0 else (math.sin(theta), math.cos(theta))
         mg = body.m * body.g
-        return cls(mg * sin, body.Cr * mg * max(cos, 0.0), 0.5 * body.rho_a * body.C_d * body.A_f)
+        return cls(mg * sin, body.Cr * mg * max(cos, 0.0), 0.5 * body.rho_a * body.C_d * body.A_f,
+                   body.F1)
 
     def mean_over_ramp(self, v0: float, v1: float) -> float:
-        return self.roll + self.slope + self.drag_k * (v0 * v0 + v0 * v1 + v1 * v1) / 3.0
+        # Rust's order: roll + slope + F1 (v0 + v1)/2 + k (v0^2 + v0 v1 + v1^2)/3.
+        return (self.roll + self.slope + self.linear * (0.5 * (v0 + v1))
+                + self.drag_k * (v0 * v0 + v0 * v1 + v1 * v1) / 3.0)
 
 
 # --- the force demand (the paper's method, Sec. 3) ----------------------------------------------
@@ -221,7 +225,7 @@ def demand(cycle: Cycle, body: Body = TABLE1, theta: float = 0.0) -> Demand:
     h = np.diff(cycle.t)
     moving = np.maximum(v0, v1) > 0.0
     rl = RoadLoad.of(body, theta)
-    force = np.where(moving, body.m * ((v1 - v0) / h) + rl.mean_over_ramp(v0, v1), 0.0)
+    force = np.where(moving, body.me * ((v1 - v0) / h) + rl.mean_over_ramp(v0, v1), 0.0)
     power = np.maximum(force, 0.0) * np.maximum(v0, v1)
     return Demand(cycle.t.copy(), force, power)
 
@@ -276,9 +280,12 @@ def demand_peaks(cycle: Cycle, body: Body = TABLE1, theta: float = 0.0) -> Deman
     v0, v1, t0, t1 = v[:-1], v[1:], t[:-1], t[1:]
     moving = ~((v0 == 0.0) & (v1 == 0.0))
     # summarize's operations in its order (elementwise IEEE arithmetic: the same bits).
-    c = body.m * ((v1 - v0) / (t1 - t0)) + roll + slope
-    f0 = np.where(moving, c + rl.drag_k * v0 * v0, 0.0)
-    f1 = np.where(moving, c + rl.drag_k * v1 * v1, 0.0)
+    c = body.me * ((v1 - v0) / (t1 - t0)) + roll + slope
+    f0, f1 = c + rl.drag_k * v0 * v0, c + rl.drag_k * v1 * v1
+    if body.F1 != 0.0:  # summarize adds the linear term only when there is one
+        f0, f1 = f0 + body.F1 * v0, f1 + body.F1 * v1
+    f0 = np.where(moving, f0, 0.0)
+    f1 = np.where(moving, f1, 0.0)
     # Exact: both ends of every interval, in time order (start before end).
     f = np.column_stack([f0, f1]).ravel()
     p = np.column_stack([f0 * v0, f1 * v1]).ravel()
@@ -487,7 +494,7 @@ class Driver:
         tau = max(self.TAU_S, h)
         self.kp = body.m / tau
         self.ki = self.kp / (tau * self.TAU_I_S / self.TAU_S)
-        self.m = body.m
+        self.m = body.me  # the feedforward's inertia, m + m_rot
         self.road = RoadLoad.of(body, theta)
         self.limits = limits
         self.integral = 0.0
