@@ -2096,6 +2096,53 @@ mod tests {
         if excess == 0.0 { 0.0 } else { excess / scale }
     }
 
+    /// A random drive of 50 000 steps from rest: piecewise constant inputs (and, if `wind`, a
+    /// head- or tailwind) and step sizes, stops, hills, reversals. The worst balance error of a
+    /// step, and that of the whole run (asserted below 1e-9).
+    fn random_drive_balance(p: &Params, rng: &mut Rng, wind: bool) -> (f64, f64) {
+        let me = p.inertial_mass();
+        let mut worst_step = 0.0_f64;
+        let mut s = at(0.0);
+        let mut total = Energy::default();
+        for _ in 0..50_000 {
+            let mut u = inputs(
+                if rng.next() < 0.5 {
+                    2500.0 * rng.next()
+                } else {
+                    0.0
+                },
+                if rng.next() < 0.3 {
+                    7460.0 * rng.next()
+                } else {
+                    0.0
+                },
+                0.2 * (rng.next() - 0.5),
+            );
+            if wind {
+                u.v_wind = if rng.next() < 0.3 {
+                    0.0
+                } else {
+                    50.0 * (rng.next() - 0.5)
+                };
+            }
+            let h = 10f64.powf(-3.0 + 4.0 * rng.next());
+            let (s1, e) = advance_with_energy(p, &u, s, h);
+            worst_step = worst_step.max(step_balance(me, s, s1, &e));
+            total += e;
+            s = s1;
+        }
+        let dke = 0.5 * me * s.v * s.v;
+        let scale = total.traction.abs()
+            + total.brake
+            + total.roll
+            + total.linear
+            + total.aero.abs()
+            + total.potential.abs();
+        let err = (total.net() - dke).abs() / scale;
+        assert!(err < 1e-9, "random drive, {p:?}: {total:?}, dKE {dke}");
+        (worst_step, err)
+    }
+
     #[test]
     fn energy_balances_over_long_runs() {
         let mut worst_step = 0.0_f64;
@@ -2129,37 +2176,9 @@ mod tests {
                 ..Params::default()
             },
         ] {
-            let mut s = at(0.0);
-            let mut total = Energy::default();
-            for _ in 0..50_000 {
-                let u = inputs(
-                    if rng.next() < 0.5 {
-                        2500.0 * rng.next()
-                    } else {
-                        0.0
-                    },
-                    if rng.next() < 0.3 {
-                        7460.0 * rng.next()
-                    } else {
-                        0.0
-                    },
-                    0.2 * (rng.next() - 0.5),
-                );
-                let h = 10f64.powf(-3.0 + 4.0 * rng.next());
-                let (s1, e) = advance_with_energy(&p, &u, s, h);
-                worst_step = worst_step.max(step_balance(p.m, s, s1, &e));
-                total += e;
-                s = s1;
-            }
-            let dke = 0.5 * p.m * s.v * s.v;
-            let scale = total.traction.abs()
-                + total.brake
-                + total.roll
-                + total.aero
-                + total.potential.abs();
-            let err = (total.net() - dke).abs() / scale;
-            assert!(err < 1e-9, "random drive: {total:?}, dKE {dke}");
-            worst_run = worst_run.max(err);
+            let (step, run) = random_drive_balance(&p, &mut rng, false);
+            worst_step = worst_step.max(step);
+            worst_run = worst_run.max(run);
         }
         eprintln!(
             "energy balance: worst rel err per step {worst_step:.1e}, per run {worst_run:.1e}"
@@ -3436,43 +3455,9 @@ mod tests {
                 ..Params::default()
             },
         ] {
-            let mut s = at(0.0);
-            let mut total = Energy::default();
-            for _ in 0..50_000 {
-                let u = windy(
-                    if rng.next() < 0.5 {
-                        2500.0 * rng.next()
-                    } else {
-                        0.0
-                    },
-                    if rng.next() < 0.3 {
-                        7460.0 * rng.next()
-                    } else {
-                        0.0
-                    },
-                    0.2 * (rng.next() - 0.5),
-                    if rng.next() < 0.3 {
-                        0.0
-                    } else {
-                        50.0 * (rng.next() - 0.5)
-                    },
-                );
-                let h = 10f64.powf(-3.0 + 4.0 * rng.next());
-                let (s1, e) = advance_with_energy(&p, &u, s, h);
-                worst_step = worst_step.max(step_balance(p.inertial_mass(), s, s1, &e));
-                total += e;
-                s = s1;
-            }
-            let dke = 0.5 * p.inertial_mass() * s.v * s.v;
-            let scale = total.traction.abs()
-                + total.brake
-                + total.roll
-                + total.linear
-                + total.aero.abs()
-                + total.potential.abs();
-            let err = (total.net() - dke).abs() / scale;
-            assert!(err < 1e-9, "{total:?}, dKE {dke}");
-            worst_run = worst_run.max(err);
+            let (step, run) = random_drive_balance(&p, &mut rng, true);
+            worst_step = worst_step.max(step);
+            worst_run = worst_run.max(run);
         }
         eprintln!("windy energy balance: per step {worst_step:.1e}, per run {worst_run:.1e}");
         assert!(worst_step < 1e-12, "{worst_step:e}");
