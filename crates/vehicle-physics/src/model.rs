@@ -2557,7 +2557,14 @@ mod tests {
     /// everything stays finite, braking never reverses the car, and held cars stay put.
     #[test]
     fn random_extremes_stay_finite() {
-        let mut rng = Rng(12345);
+        random_extremes(12345, false);
+    }
+
+    /// 200 000 random cases over a wide envelope (with `extended`, also `F1`, `m_rot` and wind):
+    /// everything finite, `advance` is `advance_with_energy`'s state, the losses are >= 0,
+    /// braking never reverses the car, held cars stay put.
+    fn random_extremes(seed: u64, extended: bool) {
+        let mut rng = Rng(seed);
         let mut lg = |lo: f64, hi: f64, p_zero: f64| -> f64 {
             if rng.next() < p_zero {
                 0.0
@@ -2566,7 +2573,7 @@ mod tests {
             }
         };
         for _ in 0..200_000 {
-            let p = Params {
+            let mut p = Params {
                 m: lg(-2.0, 8.0, 0.0),
                 g: lg(-1.0, 2.0, 0.1),
                 cr: lg(-6.0, 0.3, 0.1),
@@ -2575,12 +2582,24 @@ mod tests {
                 c_d: 1.0,
                 ..Params::default()
             };
+            if extended {
+                p.m_rot = lg(-2.0, 8.0, 0.5);
+                p.f1 = lg(-6.0, 6.0, 0.2);
+            }
             let theta = if lg(0.0, 1.0, 0.5) == 0.0 {
                 0.0
             } else {
                 20.0 * (lg(-6.0, 0.0, 0.0) - 0.5)
             };
-            let u = inputs(lg(-9.0, 10.0, 0.2), lg(-9.0, 10.0, 0.3), theta);
+            let sw = if extended && lg(0.0, 1.0, 0.5) == 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            let mut u = inputs(lg(-9.0, 10.0, 0.2), lg(-9.0, 10.0, 0.3), theta);
+            if extended {
+                u.v_wind = sw * lg(-6.0, 4.0, 0.2);
+            }
             let sign = if lg(0.0, 1.0, 0.5) == 0.0 { -1.0 } else { 1.0 };
             let s0 = State {
                 x: 0.0,
@@ -2588,13 +2607,32 @@ mod tests {
             };
             let h = lg(-15.0, 8.0, 0.0);
             let (s, e) = advance_with_energy(&p, &u, s0, h);
+            assert_eq!(s, advance(&p, &u, s0, h));
             let fr = forces(&p, &u, s0.v);
-            let all_finite = [s.x, s.v, e.traction, e.brake, e.roll, e.aero, e.potential]
-                .iter()
-                .chain(&[fr.a, fr.f_aero, fr.f_roll, fr.f_slope, fr.f_brake])
-                .all(|z| z.is_finite());
+            let all_finite = [
+                s.x,
+                s.v,
+                e.traction,
+                e.brake,
+                e.roll,
+                e.aero,
+                e.potential,
+                e.linear,
+            ]
+            .iter()
+            .chain(&[
+                fr.a,
+                fr.f_aero,
+                fr.f_roll,
+                fr.f_slope,
+                fr.f_brake,
+                fr.f_linear,
+            ])
+            .all(|z| z.is_finite());
             assert!(all_finite, "{p:?} {u:?} {s0:?} {h:e}: {s:?} {e:?} {fr:?}");
-            let d = u.f_traction - p.m * p.g * theta.sin();
+            assert!(e.brake >= 0.0 && e.roll >= 0.0 && e.linear >= 0.0, "{e:?}");
+            let k = p.drag_k();
+            let d = u.f_traction - p.m * p.g * theta.sin() - k * u.v_wind * u.v_wind.abs();
             let r = u.f_brake + p.cr * p.m * p.g * theta.cos().max(0.0);
             if s.v * s0.v < 0.0 {
                 assert!(
@@ -3358,81 +3396,7 @@ mod tests {
     /// braking never reverses the car, held cars stay put.
     #[test]
     fn random_windy_extremes_stay_finite() {
-        let mut rng = Rng(4242);
-        let mut lg = |lo: f64, hi: f64, p_zero: f64| -> f64 {
-            if rng.next() < p_zero {
-                0.0
-            } else {
-                10f64.powf(lo + (hi - lo) * rng.next())
-            }
-        };
-        for _ in 0..200_000 {
-            let p = Params {
-                m: lg(-2.0, 8.0, 0.0),
-                g: lg(-1.0, 2.0, 0.1),
-                cr: lg(-6.0, 0.3, 0.1),
-                rho_a: lg(-8.0, 4.0, 0.1),
-                a_f: 1.0,
-                c_d: 1.0,
-                m_rot: lg(-2.0, 8.0, 0.5),
-                f1: lg(-6.0, 6.0, 0.2),
-            };
-            let theta = if lg(0.0, 1.0, 0.5) == 0.0 {
-                0.0
-            } else {
-                20.0 * (lg(-6.0, 0.0, 0.0) - 0.5)
-            };
-            let sw = if lg(0.0, 1.0, 0.5) == 0.0 { -1.0 } else { 1.0 };
-            let u = windy(
-                lg(-9.0, 10.0, 0.2),
-                lg(-9.0, 10.0, 0.3),
-                theta,
-                sw * lg(-6.0, 4.0, 0.2),
-            );
-            let sign = if lg(0.0, 1.0, 0.5) == 0.0 { -1.0 } else { 1.0 };
-            let s0 = State {
-                x: 0.0,
-                v: sign * lg(-300.0, 10.0, 0.2),
-            };
-            let h = lg(-15.0, 8.0, 0.0);
-            let (s, e) = advance_with_energy(&p, &u, s0, h);
-            assert_eq!(s, advance(&p, &u, s0, h));
-            let fr = forces(&p, &u, s0.v);
-            let all_finite = [
-                s.x,
-                s.v,
-                e.traction,
-                e.brake,
-                e.roll,
-                e.aero,
-                e.potential,
-                e.linear,
-            ]
-            .iter()
-            .chain(&[
-                fr.a,
-                fr.f_aero,
-                fr.f_roll,
-                fr.f_slope,
-                fr.f_brake,
-                fr.f_linear,
-            ])
-            .all(|z| z.is_finite());
-            assert!(all_finite, "{p:?} {u:?} {s0:?} {h:e}: {s:?} {e:?} {fr:?}");
-            assert!(e.brake >= 0.0 && e.roll >= 0.0 && e.linear >= 0.0, "{e:?}");
-            let k = p.drag_k();
-            let d = u.f_traction - p.m * p.g * theta.sin() - k * u.v_wind * u.v_wind.abs();
-            let r = u.f_brake + p.cr * p.m * p.g * theta.cos().max(0.0);
-            if s.v * s0.v < 0.0 {
-                assert!(
-                    d.abs() > r && d * s.v > 0.0,
-                    "{p:?} {u:?} {s0:?} {h:e}: {s:?}"
-                );
-            }
-            if s0.v == 0.0 && d.abs() <= r {
-                assert_eq!(s, s0);
-            }
-        }
+        random_extremes(4242, true);
     }
 
     #[test]
