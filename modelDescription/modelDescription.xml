@@ -41,6 +41,7 @@
     <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
     <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
   </UnitDefinitions>
 
   <LogCategories>
@@ -88,9 +89,9 @@
       <Real unit="m/s"/></ScalarVariable>
     <!-- 17 --><ScalarVariable name="x" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Distance travelled">
       <Real unit="m"/></ScalarVariable>
-    <!-- 18 --><ScalarVariable name="a" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Acceleration for the current inputs (0 while held at standstill)">
+    <!-- 18 --><ScalarVariable name="a" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Acceleration for the current inputs, (F_traction_applied - F_brake - F_aero - F_roll - F_slope - F1 v) / (m + m_rot) while moving (0 while held at standstill)">
       <Real unit="m/s2"/></ScalarVariable>
-    <!-- 19 --><ScalarVariable name="F_aero" valueReference="17" causality="output" variability="continuous" initial="calculated" description="Aerodynamic drag, 1/2 rho_a C_d A_f v|v| (Eq. 4)">
+    <!-- 19 --><ScalarVariable name="F_aero" valueReference="17" causality="output" variability="continuous" initial="calculated" description="Aerodynamic drag on the air speed, 1/2 rho_a C_d A_f (v + v_wind)|v + v_wind| (Eq. 4; v_wind = 0 gives the paper's 1/2 rho_a C_d A_f v|v|); negative when a tailwind faster than the car pushes it, and the wind's force on the car at standstill">
       <Real unit="N"/></ScalarVariable>
     <!-- 20 --><ScalarVariable name="F_roll" valueReference="18" causality="output" variability="continuous" initial="calculated" description="Rolling resistance, Cr m g cos(theta) while moving (Eq. 3)">
       <Real unit="N"/></ScalarVariable>
@@ -108,11 +109,19 @@
       <Real unit="J"/></ScalarVariable>
     <!-- 27 --><ScalarVariable name="E_brake" valueReference="24" causality="output" variability="continuous" initial="calculated" description="Energy the brake took from the car since initialization, the integral of F_brake_applied * |v| (>= 0; nothing while it holds the car at rest); exact over every step">
       <Real unit="J"/></ScalarVariable>
-    <!-- 28 --><ScalarVariable name="E_aero" valueReference="25" causality="output" variability="continuous" initial="calculated" description="Energy aerodynamic drag took from the car since initialization, the integral of 1/2 rho_a C_d A_f |v|^3 (>= 0); exact over every step">
+    <!-- 28 --><ScalarVariable name="E_aero" valueReference="25" causality="output" variability="continuous" initial="calculated" description="Energy aerodynamic drag took from the car since initialization, the integral of F_aero * v = 1/2 rho_a C_d A_f (v + v_wind)|v + v_wind| v (>= 0 without wind, where it is 1/2 rho_a C_d A_f |v|^3; negative while a tailwind faster than the car pushes it); exact over every step">
       <Real unit="J"/></ScalarVariable>
     <!-- 29 --><ScalarVariable name="E_roll" valueReference="26" causality="output" variability="continuous" initial="calculated" description="Energy rolling resistance took from the car since initialization, the integral of Cr m g cos(theta) |v| (>= 0); exact over every step">
       <Real unit="J"/></ScalarVariable>
-    <!-- 30 --><ScalarVariable name="E_slope" valueReference="27" causality="output" variability="continuous" initial="calculated" description="Potential energy gained since initialization, the integral of m g sin(theta) dx (positive when climbing). With the others: 1/2 m (v^2 - v0^2) = E_traction - E_brake - E_aero - E_roll - E_slope">
+    <!-- 30 --><ScalarVariable name="E_slope" valueReference="27" causality="output" variability="continuous" initial="calculated" description="Potential energy gained since initialization, the integral of m g sin(theta) dx (positive when climbing). With the others: 1/2 (m + m_rot) (v^2 - v0^2) = E_traction - E_brake - E_aero - E_roll - E_slope - E_F1">
+      <Real unit="J"/></ScalarVariable>
+    <!-- 31 --><ScalarVariable name="v_wind" valueReference="28" causality="input" variability="continuous" description="Wind speed along the road, headwind positive (blowing against the direction of travel): aero drag acts on the air speed v + v_wind. At standstill the wind pushes the car only when, with the other forces, it overcomes static friction. Beyond [-100, 100] m/s (far past any surface wind) it is clipped with an fmi2Warning">
+      <Real unit="m/s" start="0" min="-100" max="100"/></ScalarVariable>
+    <!-- 32 --><ScalarVariable name="m_rot" valueReference="29" causality="parameter" variability="fixed" initial="exact" description="Equivalent mass of the rotating parts (wheels, driveline), >= 0: it adds to the inertia only, (m + m_rot) dv/dt; weight, rolling resistance and slope force still use m">
+      <Real unit="kg" start="0" min="0"/></ScalarVariable>
+    <!-- 33 --><ScalarVariable name="F1" valueReference="30" causality="parameter" variability="fixed" initial="exact" description="Road-load term linear in speed, >= 0: a force F1 v against the motion (zero at standstill), the B of the road load A + B v + C v^2 (see vehicle-body roadload)">
+      <Real unit="N.s/m" start="0" min="0"/></ScalarVariable>
+    <!-- 34 --><ScalarVariable name="E_F1" valueReference="31" causality="output" variability="continuous" initial="calculated" description="Energy the linear road-load term took from the car since initialization, the integral of F1 v^2 (>= 0; a separate term, not inside E_roll); exact over every step">
       <Real unit="J"/></ScalarVariable>
   </ModelVariables>
 
@@ -120,9 +129,9 @@
     <Outputs>
       <Unknown index="16" dependencies=""/>
       <Unknown index="17" dependencies=""/>
-      <Unknown index="18" dependencies="1 2 3"/>
-      <Unknown index="19" dependencies=""/>
-      <Unknown index="20" dependencies="1 2 3"/>
+      <Unknown index="18" dependencies="1 2 3 31"/>
+      <Unknown index="19" dependencies="31"/>
+      <Unknown index="20" dependencies="1 2 3 31"/>
       <Unknown index="21" dependencies="3"/>
       <Unknown index="22" dependencies="1"/>
       <Unknown index="23" dependencies="2"/>
@@ -133,13 +142,14 @@
       <Unknown index="28" dependencies=""/>
       <Unknown index="29" dependencies=""/>
       <Unknown index="30" dependencies=""/>
+      <Unknown index="34" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="16" dependencies="10"/>
       <Unknown index="17" dependencies="11"/>
-      <Unknown index="18" dependencies="1 2 3 4 5 6 7 8 9 10"/>
-      <Unknown index="19" dependencies="7 8 9 10"/>
-      <Unknown index="20" dependencies="1 2 3 4 5 6 10"/>
+      <Unknown index="18" dependencies="1 2 3 4 5 6 7 8 9 10 31 32 33"/>
+      <Unknown index="19" dependencies="7 8 9 10 31"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 9 10 31"/>
       <Unknown index="21" dependencies="3 4 5"/>
       <Unknown index="22" dependencies="1 10 12 14 15"/>
       <Unknown index="23" dependencies="2 13 15"/>
@@ -150,6 +160,7 @@
       <Unknown index="28" dependencies=""/>
       <Unknown index="29" dependencies=""/>
       <Unknown index="30" dependencies=""/>
+      <Unknown index="34" dependencies=""/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -36,4 +36,8 @@ pub const EXPECTED_VARIABLES: &[(&str, &str, &str, &str)] = &[
     ("E_aero", "Real", "output", "continuous"),
     ("E_roll", "Real", "output", "continuous"),
     ("E_slope", "Real", "output", "continuous"),
+    ("v_wind", "Real", "input", "continuous"),
+    ("m_rot", "Real", "parameter", "fixed"),
+    ("F1", "Real", "parameter", "fixed"),
+    ("E_F1", "Real", "output", "continuous"),
 ];

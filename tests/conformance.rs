@@ -1146,6 +1146,7 @@ fn udds_reference(forces: &[(f64, f64)], m: f64) -> Vec<(u64, u64)> {
             f_traction,
             f_brake,
             theta: 0.0,
+            v_wind: 0.0,
         };
         for _ in 0..UDDS_SUBSTEPS {
             s = model::advance(&p, &u, s, UDDS_H);
@@ -1191,11 +1192,13 @@ fn two_instances_with_different_parameters_step_independently() {
                 0.0
             },
             theta: rng.range(-0.1, 0.1),
+            v_wind: 0.0,
         };
         let ub = Inputs {
             f_traction: rng.range(0.0, 3000.0),
             f_brake: 0.0,
             theta: 0.0,
+            v_wind: 0.0,
         };
         let (ha, hb) = (rng.log_uniform(1e-3, 5.0), rng.log_uniform(1e-3, 5.0));
         let first_a = rng.chance(0.5);
@@ -1397,7 +1400,16 @@ fn reset_restores_every_start_value() {
             other => panic!("{other:?}"),
         }
     }
-    assert_eq!(with_start, 15, "inputs and parameters have start values");
+    let settable = md
+        .model_variables
+        .iter()
+        .filter(|v| matches!(v.causality, Causality::Input | Causality::Parameter))
+        .count();
+    assert_eq!(
+        with_start, settable,
+        "inputs and parameters have start values"
+    );
+    assert!(with_start >= 15, "the paper's 15 and the extensions");
 
     for from in REACHABLE {
         let mut rng = Rng(3);
@@ -1737,6 +1749,20 @@ fn random_params(rng: &mut Rng) -> Params {
         rho_a: rng.range(1.0, 1.3),
         a_f: rng.range(1.5, 3.0),
         c_d: rng.range(0.2, 0.5),
+        ..Params::default()
+    }
+}
+
+/// [`random_params`], and in half the cases a rotating mass and a linear road-load term.
+fn random_extended_params(rng: &mut Rng) -> Params {
+    let p = random_params(rng);
+    if rng.chance(0.5) {
+        return p;
+    }
+    Params {
+        m_rot: rng.range(0.0, 150.0),
+        f1: rng.range(0.0, 20.0),
+        ..p
     }
 }
 
@@ -1745,16 +1771,8 @@ fn init_with(fmu: &Fmu, p: &Params, v0: f64, x0: f64) -> Instance {
     let mut inst = fmu.instantiate("exact", false).unwrap();
     inst.setup_experiment(None, 0.0, None).unwrap();
     inst.enter_initialization_mode().unwrap();
-    for (name, value) in [
-        ("m", p.m),
-        ("g", p.g),
-        ("Cr", p.cr),
-        ("rho_a", p.rho_a),
-        ("A_f", p.a_f),
-        ("C_d", p.c_d),
-        ("v0", v0),
-        ("x0", x0),
-    ] {
+    let named = Params::NAMES.into_iter().zip(p.to_array());
+    for (name, value) in named.chain([("v0", v0), ("x0", x0)]) {
         inst.set_real_by_name(name, value).unwrap();
     }
     inst.exit_initialization_mode().unwrap();
@@ -1773,7 +1791,8 @@ fn random_sequences_match_the_physics_bit_exactly() {
     let mut stops = 0;
     let mut rollbacks = 0;
     for case in 0..60 {
-        let p = random_params(&mut rng);
+        let p = random_extended_params(&mut rng);
+        let windy = rng.chance(0.5);
         let v0 = if rng.chance(0.5) {
             0.0
         } else {
@@ -1781,15 +1800,16 @@ fn random_sequences_match_the_physics_bit_exactly() {
         };
         let x0 = rng.range(-100.0, 100.0);
         let mut inst = init_with(&fmu, &p, v0, x0);
-        let (ft, fb, th) = (
+        let (ft, fb, th, wind) = (
             vr(&inst, "F_traction"),
             vr(&inst, "F_brake"),
             vr(&inst, "theta"),
+            vr(&inst, "v_wind"),
         );
         let outs = output_vrs(&inst);
         let mut s = State { x: x0, v: v0 };
         // The energies, accumulated step by step as the FMU does (same order, so bit for bit).
-        let mut e = [0.0; 5];
+        let mut e = [0.0; 6];
         let mut t = 0.0;
         for _piece in 0..120 {
             let u = Inputs {
@@ -1808,9 +1828,17 @@ fn random_sequences_match_the_physics_bit_exactly() {
                 } else {
                     rng.range(-0.25, 0.25)
                 },
+                v_wind: if windy && rng.chance(0.7) {
+                    rng.range(-15.0, 15.0)
+                } else {
+                    0.0
+                },
             };
-            inst.set_real(&[ft, fb, th], &[u.f_traction, u.f_brake, u.theta])
-                .unwrap();
+            inst.set_real(
+                &[ft, fb, th, wind],
+                &[u.f_traction, u.f_brake, u.theta, u.v_wind],
+            )
+            .unwrap();
             for _ in 0..1 + rng.below(5) {
                 let h = rng.log_uniform(1e-4, 100.0);
                 inst.do_step(t, h, true).unwrap();
@@ -1825,6 +1853,7 @@ fn random_sequences_match_the_physics_bit_exactly() {
                     flows.aero,
                     flows.roll,
                     flows.potential,
+                    flows.linear,
                 ]) {
                     *acc += de;
                 }
@@ -1850,6 +1879,7 @@ fn random_sequences_match_the_physics_bit_exactly() {
                     e[2],
                     e[3],
                     e[4],
+                    e[5],
                 ];
                 let got = inst.get_real(&outs).unwrap();
                 assert_eq!(
