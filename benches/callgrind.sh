@@ -5,7 +5,8 @@
 # one iteration without the set-up (packaging and loading the FMU, parsing cycles), in total and
 # per function (exclusive, top 25).
 #
-#   benches/callgrind.sh [workload ...]     (default: advance cosim closed_loop_10ms demand)
+#   benches/callgrind.sh [workload ...]     (default: advance cosim closed_loop_10ms demand;
+#                                            also verify_10ms)
 #
 # Needs valgrind. Builds the bench with `cargo bench -p vehicle-body --no-run` (release profile).
 set -euo pipefail
@@ -22,7 +23,7 @@ out=${CALLGRIND_OUT:-target/callgrind}
 mkdir -p "$out"
 for w in "${workloads[@]}"; do
     case $w in
-        closed_loop_10ms) n0=1 n1=3 ;;
+        closed_loop_10ms | verify_10ms) n0=1 n1=3 ;;
         demand) n0=10 n1=110 ;;
         *) n0=1000 n1=21000 ;;
     esac

@@ -5,7 +5,8 @@
 //! - `cosim`: one co-simulation step through the C ABI of the packaged FMU (set 3 inputs,
 //!   `fmi2DoStep`, get 3 outputs), via our loader and via the raw function pointers;
 //! - `closed_loop`: UDDS followed by the project's driver (`verify::driver`) through the FMU at
-//!   1, 10 and 100 ms communication steps, and on the physics directly;
+//!   1, 10 and 100 ms communication steps, and on the physics directly; at 10 ms also all that
+//!   `verify` times as `closed_loop.runtime_s` (the loop, its trace and metrics);
 //! - `integrators`: explicit Euler and RK4 of the same ODE beside the exact step, with their
 //!   errors printed before the timings;
 //! - `demand`: the force-demand verification of the three cycles;
@@ -25,7 +26,7 @@ use drive_cycles::Cycle;
 use fmi2_sys::{fmi2Status, fmi2True};
 use vehicle_physics::Limits;
 use vehicle_physics::{self as model, Inputs, Params, State};
-use vehicle_verify::demand;
+use vehicle_verify::{demand, fmu_plant};
 
 use support::LoaderPlant;
 use support::integrators::{self, METHODS, STEPS};
@@ -194,6 +195,12 @@ fn closed_loop<M: Measurement>(c: &mut Criterion<M>) {
             g.bench_function(format!("udds/in_process_physics/{label}"), |b| {
                 b.iter(|| support::closed_loop_model(&cycle, h, &mut trace))
             });
+            // What `verify` times as `closed_loop.runtime_s`: instantiation, the loop into a
+            // fresh trace, the energies, and the metrics (EPA, J2951, peaks, binding).
+            let resolved = fmu_plant::resolve(&fmu, &[]).expect("resolve");
+            g.bench_function(format!("udds/verify/{label}"), |b| {
+                b.iter(|| vehicle_verify::closed_loop(&fmu, &resolved, &cycle, h).expect("verify"))
+            });
         }
     }
     g.finish();
@@ -307,6 +314,16 @@ fn callgrind(workload: &str) {
                 sink += support::closed_loop_fmu(&fmu, &cycle, H, &mut trace);
             }
         }
+        "verify_10ms" => {
+            let cycle = udds();
+            let fmu = fmi2_loader::Fmu::open(support::fmu()).expect("open the FMU");
+            let resolved = fmu_plant::resolve(&fmu, &[]).expect("resolve");
+            for _ in 0..n {
+                let (cl, _) =
+                    vehicle_verify::closed_loop(&fmu, &resolved, &cycle, H).expect("verify");
+                sink += cl.distance_m;
+            }
+        }
         "demand" => {
             let cycles = Cycle::builtins();
             let limits = Limits::default();
@@ -314,7 +331,9 @@ fn callgrind(workload: &str) {
                 sink += verify_cycles(black_box(&cycles), &p, &limits) as f64;
             }
         }
-        other => panic!("unknown workload {other:?}: advance, cosim, closed_loop_10ms, demand"),
+        other => panic!(
+            "unknown workload {other:?}: advance, cosim, closed_loop_10ms, verify_10ms, demand"
+        ),
     }
     println!("{workload} x {n}: {sink}");
 }

@@ -407,10 +407,14 @@ impl<M: Model> Component<M> {
         Ok(())
     }
 
+    /// The variable of type `ty` with reference `vr`. The error is built only on a miss (`ok_or`
+    /// would build and drop an `Error` on every lookup: a third of a short call's instructions).
+    #[inline(always)]
     fn lookup(&self, ty: VariableType, vr: fmi2ValueReference) -> Result<&'static VarSpec, Error> {
-        M::INFO
-            .lookup(ty, vr)
-            .ok_or(Error::NoSuchVariable { ty, vr })
+        match M::INFO.lookup(ty, vr) {
+            Some(var) => Ok(var),
+            None => Err(no_such_variable(ty, vr)),
+        }
     }
 
     /// May `var` be set now? `Err` says why not.
@@ -436,12 +440,25 @@ impl<M: Model> Component<M> {
         read: impl Fn(&Values, usize) -> C,
     ) -> Result<(), Error> {
         self.refresh_outputs()?;
-        for r in vr {
-            self.lookup(ty, *r)?;
-        }
-        for (r, o) in vr.iter().zip(out.iter_mut()) {
-            let var = self.lookup(ty, *r)?;
-            *o = read(&self.core.values, var.slot);
+        // A short call (a master reading its outputs) keeps the slots found by the check, so
+        // each reference is looked up once.
+        const SHORT: usize = 16;
+        if vr.len() <= SHORT {
+            let mut slots = [0usize; SHORT];
+            for (r, slot) in vr.iter().zip(&mut slots) {
+                *slot = self.lookup(ty, *r)?.slot;
+            }
+            for (slot, o) in slots.iter().zip(out.iter_mut()) {
+                *o = read(&self.core.values, *slot);
+            }
+        } else {
+            for r in vr {
+                self.lookup(ty, *r)?;
+            }
+            for (r, o) in vr.iter().zip(out.iter_mut()) {
+                let var = self.lookup(ty, *r)?;
+                *o = read(&self.core.values, var.slot);
+            }
         }
         Ok(())
     }
@@ -671,26 +688,30 @@ impl<M: Model> Component<M> {
         // them up to date (see Model::do_step), so outputs pending after an input change would
         // only be computed to be overwritten. It is all-or-nothing: on Err it changed nothing
         // (and outputs still pending stay pending).
-        let log_events = self.category_on(LOG_EVENTS);
+        if self.category_on(LOG_EVENTS) {
+            return self.do_step_logged(t, h);
+        }
+        self.model
+            .do_step(&mut self.core.values, t, h, None)
+            .map_err(Error::Model)?;
+        self.stepped(t + h);
+        Ok(())
+    }
+
+    /// [`Component::do_step`] with `logEvents` on: the model's events are collected during the
+    /// step and logged after it (out of line: no event vector to create and drop per step
+    /// otherwise).
+    #[cold]
+    #[inline(never)]
+    fn do_step_logged(&mut self, t: f64, h: f64) -> Result<(), Error> {
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
         self.model
-            .do_step(
-                &mut self.core.values,
-                t,
-                h,
-                if log_events { Some(&mut sink) } else { None },
-            )
+            .do_step(&mut self.core.values, t, h, Some(&mut sink))
             .map_err(Error::Model)?;
-        debug_assert!(
-            self.core.values.real.iter().all(|x| x.is_finite()),
-            "the model let an infinite value out of a step"
-        );
         self.stepped(t + h);
-        if log_events {
-            for e in events {
-                self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
-            }
+        for e in events {
+            self.log(fmi2Status::fmi2OK, LOG_EVENTS, &e);
         }
         Ok(())
     }
@@ -698,6 +719,10 @@ impl<M: Model> Component<M> {
     /// After a successful model step to `time`: the outputs are those of the new state.
     #[inline]
     fn stepped(&mut self, time: f64) {
+        debug_assert!(
+            self.core.values.real.iter().all(|x| x.is_finite()),
+            "the model let an infinite value out of a step"
+        );
         self.core.time = time;
         self.core.dirty = false;
     }
@@ -750,6 +775,13 @@ pub unsafe fn with_instance<M: Model>(
             fmi2Status::fmi2Fatal
         }
     }
+}
+
+/// A reference no variable of type `ty` has: out of line, off the path of every lookup.
+#[cold]
+#[inline(never)]
+fn no_such_variable(ty: VariableType, vr: fmi2ValueReference) -> Error {
+    Error::NoSuchVariable { ty, vr }
 }
 
 /// A NUL-terminated C string as `&str`, or an error naming the argument.

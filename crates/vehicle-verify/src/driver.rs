@@ -190,18 +190,27 @@ pub fn run<P: Plant>(
     let (start, end) = (cycle.start_s(), cycle.end_s());
     let n = grid_len(start, end, h);
     trace.reset(n + 1);
-    // Where in the cycle the driver's lookups and the trace's are (Cycle::speed_at_near).
-    let (mut ahead, mut cursor) = (0, 0);
+    // Where in the cycle the lookups are (Cycle::speed_at_near).
+    let mut hint = 0;
+    // The last lookup, at the previous step's end: the cycle's speed at `t` when that end is `t`
+    // bit for bit (it is unless `t + dt` rounds away from the next grid point).
+    let mut carried = (f64::NAN, 0.0);
     for k in 0..n {
         let t = grid_time(start, end, h, n, k);
         let dt = grid_time(start, end, h, n, k + 1) - t;
         let v = plant.speed()?;
-        let v0 = cycle.speed_at_near(t, &mut ahead);
-        let v1 = cycle.speed_at_near(t + dt, &mut ahead);
+        let v0 = if carried.0.to_bits() == t.to_bits() {
+            carried.1
+        } else {
+            cycle.speed_at_near(t, &mut hint)
+        };
+        let v1 = cycle.speed_at_near(t + dt, &mut hint);
+        carried = (t + dt, v1);
         let cmd = driver.command(v0, v1, dt, v);
         plant.set_inputs(cmd.f_traction, cmd.f_brake)?;
         let out = plant.outputs()?;
-        trace.push(t, cycle.speed_at_near(t, &mut cursor), out, cmd);
+        // The cycle's speed at `t` is the driver's `v0` (speed_at_near's value is speed_at's).
+        trace.push(t, v0, out, cmd);
         plant.step(t, dt)?;
     }
     let out = plant.outputs()?;

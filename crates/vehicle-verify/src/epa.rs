@@ -76,24 +76,61 @@ pub struct EpaResult {
 
 /// The schedule's band `(low, high)` at `t`, m/s.
 pub fn band(cycle: &Cycle, t: f64, tol: Tolerance) -> (f64, f64) {
-    let (lo, hi) = window_extremes(cycle, t - tol.time_s, t + tol.time_s);
-    (lo - tol.speed_mps, hi + tol.speed_mps)
+    Window::default().band(cycle, t, tol)
 }
 
 /// Min and max of the schedule's interpolant over `[a, b]` clipped to the cycle.
 pub fn window_extremes(cycle: &Cycle, a: f64, b: f64) -> (f64, f64) {
-    let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
-    let a = a.max(cycle.start_s());
-    let b = b.min(cycle.end_s()).max(a);
-    let (va, vb) = (cycle.speed_at(a), cycle.speed_at(b));
-    let (mut lo, mut hi) = (va.min(vb), va.max(vb));
-    let mut i = ts.partition_point(|&x| x <= a);
-    while i < ts.len() && ts[i] < b {
-        lo = lo.min(vs[i]);
-        hi = hi.max(vs[i]);
-        i += 1;
+    Window::default().extremes(cycle, a, b)
+}
+
+/// Where in the cycle the last window was: for windows that move forward in time (a trace's
+/// samples), each lookup walks on from there instead of searching the whole schedule. The
+/// results are those of a fresh search, bit for bit, wherever the window is.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Window {
+    /// [`Cycle::speed_at_near`]'s hints for the window's two ends.
+    a: usize,
+    b: usize,
+    /// The first sample after the window's start.
+    first: usize,
+}
+
+impl Window {
+    /// [`band`], from this cursor.
+    pub fn band(&mut self, cycle: &Cycle, t: f64, tol: Tolerance) -> (f64, f64) {
+        let (lo, hi) = self.extremes(cycle, t - tol.time_s, t + tol.time_s);
+        (lo - tol.speed_mps, hi + tol.speed_mps)
     }
-    (lo, hi)
+
+    /// [`window_extremes`], from this cursor.
+    pub fn extremes(&mut self, cycle: &Cycle, a: f64, b: f64) -> (f64, f64) {
+        let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
+        let a = a.max(cycle.start_s());
+        let b = b.min(cycle.end_s()).max(a);
+        let (va, vb) = (
+            cycle.speed_at_near(a, &mut self.a),
+            cycle.speed_at_near(b, &mut self.b),
+        );
+        let (mut lo, mut hi) = (va.min(vb), va.max(vb));
+        // The first sample after `a` (`partition_point(x <= a)`): walk on from the last one
+        // while the window moves forward, search when it went back.
+        let mut i = self.first.min(ts.len());
+        if i == 0 || ts[i - 1] <= a {
+            while i < ts.len() && ts[i] <= a {
+                i += 1;
+            }
+        } else {
+            i = ts.partition_point(|&x| x <= a);
+        }
+        self.first = i;
+        while i < ts.len() && ts[i] < b {
+            lo = lo.min(vs[i]);
+            hi = hi.max(vs[i]);
+            i += 1;
+        }
+        (lo, hi)
+    }
 }
 
 /// Checks the driven trace `(t, v)` (strictly increasing times) against `cycle`.
@@ -112,8 +149,9 @@ pub fn check(cycle: &Cycle, t: &[f64], v: &[f64], tol: Tolerance) -> EpaResult {
         0.5 * (next - prev)
     };
     let mut open: Option<Violation> = None;
+    let mut window = Window::default();
     for i in 0..n {
-        let (lo, hi) = band(cycle, t[i], tol);
+        let (lo, hi) = window.band(cycle, t[i], tol);
         let margin = (v[i] - lo).min(hi - v[i]);
         if margin < r.min_margin_mps || margin.is_nan() {
             r.min_margin_mps = margin;
