@@ -145,6 +145,10 @@ impl Trace {
         self.v_cycle.reserve(n);
         self.out.reserve(n);
         self.cmd.reserve(n);
+        prefault(&mut self.t);
+        prefault(&mut self.v_cycle);
+        prefault(&mut self.out);
+        prefault(&mut self.cmd);
     }
 
     /// Rows.
@@ -163,6 +167,35 @@ impl Trace {
         self.out.push(out);
         self.cmd.push(cmd);
     }
+}
+
+/// Maps the pages of `v`'s spare capacity now, in one system call, where the loop's first writes
+/// would take a page fault per page: a fresh trace of UDDS at 10 ms is 17 MB, about 4,300 pages,
+/// and a page fault is several microseconds in a virtual machine. Only a hint: buffers under
+/// 1 MB, other systems and kernels before 5.14 (which refuse the advice) go without.
+fn prefault<T>(v: &mut Vec<T>) {
+    #[cfg(target_os = "linux")]
+    {
+        let spare = v.spare_capacity_mut();
+        let (start, len) = (spare.as_mut_ptr() as usize, std::mem::size_of_val(spare));
+        if len < 1 << 20 {
+            return;
+        }
+        // SAFETY: sysconf has no preconditions.
+        let page = match unsafe { libc::sysconf(libc::_SC_PAGESIZE) } {
+            p if p > 0 => p as usize,
+            _ => return,
+        };
+        let (a, b) = (start.div_ceil(page) * page, (start + len) / page * page);
+        if b > a {
+            // SAFETY: [a, b) lies inside the vector's own allocation; MADV_POPULATE_WRITE only
+            // maps its pages as a write would, and changes no byte of it. A refusal (EINVAL on
+            // older kernels) is ignored: the pages are then mapped as they are first written.
+            unsafe { libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_POPULATE_WRITE) };
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
 
 /// The communication grid over a cycle: `t_k = start + k h` for `k < n` and `t_n = end` (the last
@@ -247,6 +280,19 @@ mod tests {
         assert_eq!(grid_time(0.0, 10.0, 3.0, 4, 3), 9.0);
         assert_eq!(grid_time(0.0, 10.0, 3.0, 4, 4), 10.0);
         assert_eq!(grid_len(0.0, 1.0, 5.0), 1);
+    }
+
+    #[test]
+    fn the_trace_has_the_cycle_speed_at_every_point() {
+        // The loop carries its lookups from one step to the next: the trace still holds
+        // speed_at(t) bit for bit, at steps that do and do not divide the cycle.
+        let c = Cycle::builtin("udds").unwrap();
+        for h in [0.01, 0.07, 0.1, 0.3, 1.0] {
+            let tr = drive(&c, Params::default(), Limits::default(), h);
+            for (t, v) in tr.t.iter().zip(&tr.v_cycle) {
+                assert_eq!(v.to_bits(), c.speed_at(*t).to_bits(), "h = {h}, t = {t}");
+            }
+        }
     }
 
     #[test]

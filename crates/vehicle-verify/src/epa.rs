@@ -205,3 +205,37 @@ impl Violation {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cursor gives a fresh search's band bit for bit, on a trace's forward walk and when
+    /// the window jumps back or far ahead.
+    #[test]
+    fn the_cursor_is_a_fresh_search() {
+        for cycle in Cycle::builtins() {
+            let tol = Tolerance::default();
+            let (start, end) = (cycle.start_s(), cycle.end_s());
+            let mut w = Window::default();
+            let mut t = start - 2.0;
+            let mut k = 0u64;
+            while t < end + 2.0 {
+                // Forward by 0.01 to 0.3 s (15 s per 97 samples), 5 s back every 97 samples.
+                k += 1;
+                t += 0.01 + 0.29 * ((k * 7919 % 100) as f64 / 100.0);
+                if k % 97 == 0 {
+                    t -= 5.0;
+                }
+                let (lo, hi) = w.band(&cycle, t, tol);
+                let (flo, fhi) = Window::default().band(&cycle, t, tol);
+                assert_eq!(
+                    (lo.to_bits(), hi.to_bits()),
+                    (flo.to_bits(), fhi.to_bits()),
+                    "{} at t = {t}",
+                    cycle.name()
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# The three performance figures of issue #16 side by side, in one run (BENCHMARKS.md, "Against
+# the goals"):
+#   1. one co-simulation step (set 3, fmi2DoStep, get 3 through the C ABI) against the bare
+#      physics step `physics/advance/steady_10ms`;
+#   2. the closed loop as `verify` runs it, per step, against one FMU step: the criterion
+#      benchmark `closed_loop/udds/verify/10ms` (thread CPU time) and `verify`'s own figure,
+#      `closed_loop.runtime_s / closed_loop.steps` of summary.json (wall clock, VERIFY_RUNS runs);
+#   3. sweep throughput on 1 and N threads (scripts/bench-sweep, SWEEP_ROUNDS rounds).
+#
+#   benches/goals.sh          (VERIFY_RUNS=5 SWEEP_ROUNDS=3 by default; SWEEP_ROUNDS=0 skips it)
+#
+# Needs `target/release/vehicle-body` and `fmus/VehicleBody.fmu` of the same source
+# (`cargo build --release && target/release/vehicle-body package`).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${VERIFY_RUNS:-5}
+rounds=${SWEEP_ROUNDS:-3}
+bin=target/release/vehicle-body
+fmu=fmus/VehicleBody.fmu
+[ -x "$bin" ] && [ -f "$fmu" ] || { echo "run: cargo build --release && $bin package" >&2; exit 2; }
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+echo "$(date -u '+%F %T UTC'), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+cargo bench -p vehicle-body --bench vehicle -- \
+    'physics/advance(_with_energy|\+forces)?/steady_10ms|cosim/|closed_loop/udds/(fmu|verify)/10ms' \
+    2>/dev/null | tee "$out/bench.txt" | grep -E 'time:' >/dev/null || true
+echo "after the benchmarks: load average $(cut -d' ' -f1-3 /proc/loadavg)"
+for i in $(seq "$runs"); do
+    "$bin" verify --step 0.01 --cycle udds --out "$out/verify" --fmu "$fmu" >/dev/null 2>&1 ||
+        [ $? -eq 1 ] # a failing verdict is a result, not an error
+    python3 - "$out/verify/summary.json" >>"$out/verify.txt" <<'PY'
+import json, os, sys
+c = json.load(open(sys.argv[1]))["cycles"]["udds"]["closed_loop"]
+print(c["runtime_s"], c["steps"], os.getloadavg()[0])
+PY
+done
+python3 - "$out/bench.txt" "$out/verify.txt" <<'PY'
+import re, statistics, sys
+text = open(sys.argv[1]).read()
+unit = {"ps": 1e-3, "ns": 1.0, "µs": 1e3, "us": 1e3, "ms": 1e6, "s": 1e9}
+t = {}
+for m in re.finditer(r"^(\S+)\s+time:\s+\[\S+ \S+ (\S+) (\S+) \S+ \S+\]", text, re.M):
+    t[m.group(1)] = float(m.group(2)) * unit[m.group(3)]
+steps = 136900
+def ns(name, per=1):
+    return t[name] / per
+floor = ns("physics/advance/steady_10ms")
+rows = [
+    ("physics/advance/steady_10ms (the floor)", floor),
+    ("physics/advance+forces/steady_10ms", ns("physics/advance+forces/steady_10ms")),
+    ("physics/advance_with_energy/steady_10ms", ns("physics/advance_with_energy/steady_10ms")),
+    ("cosim/set3_dostep_get3/raw_c_abi", ns("cosim/set3_dostep_get3/raw_c_abi")),
+    ("cosim/set3_dostep_get3/loader", ns("cosim/set3_dostep_get3/loader")),
+    ("closed_loop/udds/fmu/10ms, per step", ns("closed_loop/udds/fmu/10ms", steps)),
+    ("closed_loop/udds/verify/10ms, per step", ns("closed_loop/udds/verify/10ms", steps)),
+]
+print("| benchmark (thread CPU time, median) | ns | / floor |")
+print("|---|---:|---:|")
+for name, v in rows:
+    print(f"| {name} | {v:.1f} | {v / floor:.2f} |")
+raw, loader = ns("cosim/set3_dostep_get3/raw_c_abi"), ns("cosim/set3_dostep_get3/loader")
+verify = ns("closed_loop/udds/verify/10ms", steps)
+print(f"goal 1: raw C ABI step / bare step = {raw / floor:.2f} (goal <= 1.3)")
+print(f"goal 2 (CPU time): verify's closed loop per step / FMU step = {verify / loader:.2f} "
+      f"through the loader, {verify / raw:.2f} against the raw C ABI step (goal <= 1.5)")
+v = [tuple(map(float, l.split())) for l in open(sys.argv[2])]
+per = sorted(r / s * 1e9 for r, s, _ in v)
+print(f"goal 2 (summary.json, wall clock, {len(v)} runs of verify --step 0.01 --cycle udds): "
+      f"runtime_s / steps = {', '.join(f'{x:.0f}' for x in per)} ns "
+      f"(UDDS {min(r for r, _, _ in v) * 1e3:.1f} to {max(r for r, _, _ in v) * 1e3:.1f} ms; "
+      f"median {statistics.median(per) / loader:.2f}x the loader step, best {per[0] / loader:.2f}x; "
+      f"load average {min(l for _, _, l in v):.1f} to {max(l for _, _, l in v):.1f})")
+PY
+if [ "$rounds" -gt 0 ]; then
+    scripts/bench-sweep examples/sweep-200.json "$(nproc)" "$rounds"
+fi
