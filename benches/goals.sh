@@ -55,7 +55,7 @@ rows = [
     ("closed_loop/udds/fmu/10ms, per step", ns("closed_loop/udds/fmu/10ms", steps)),
     ("closed_loop/udds/verify/10ms, per step", ns("closed_loop/udds/verify/10ms", steps)),
 ]
-print("| benchmark (thread CPU time, median) | ns | / floor |")
+print("| benchmark (thread CPU time, criterion's estimate) | ns | / floor |")
 print("|---|---:|---:|")
 for name, v in rows:
     print(f"| {name} | {v:.1f} | {v / floor:.2f} |")
