@@ -380,7 +380,6 @@ mod glue_tests;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2_export::glue;
 
     #[test]
     fn xml_start_values_are_the_physics_defaults() {
@@ -406,21 +405,5 @@ mod tests {
                 real::F1
             ]
         );
-    }
-
-    #[test]
-    fn glue_log_categories_are_declared() {
-        for cat in [
-            glue::LOG_STATUS_ERROR,
-            glue::LOG_STATUS_WARNING,
-            glue::LOG_STATUS_FATAL,
-            glue::LOG_EVENTS,
-            glue::LOG_CALLS,
-        ] {
-            assert!(
-                MODEL_INFO.log_categories.contains(&cat),
-                "category {cat} is not in the model description"
-            );
-        }
     }
 }

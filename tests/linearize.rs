@@ -8,17 +8,7 @@ use vehicle_linearize::{linearize, linearize_in_wind, operating_point, operating
 use vehicle_physics::Params;
 
 const INPUTS: [&str; 4] = ["F_traction", "F_brake", "theta", "v_wind"];
-const OUTPUTS: [&str; 9] = [
-    "v",
-    "x",
-    "a",
-    "F_aero",
-    "F_roll",
-    "F_slope",
-    "F_traction_applied",
-    "F_brake_applied",
-    "P_traction",
-];
+const OUTPUTS: [&str; 9] = vehicle_verify::driver::PlantOutputs::NAMES;
 
 /// An initialized instance at speed `v0` with the given inputs.
 fn instance(fmu: &Fmu, v0: f64, inputs: [f64; 4], clip: bool) -> Instance {

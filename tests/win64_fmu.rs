@@ -115,18 +115,8 @@ fn vr(name: &str) -> fmi2ValueReference {
         .value_reference
 }
 
-/// The Real outputs the scenario records, in file order.
-const OUTPUTS: [&str; 9] = [
-    "v",
-    "x",
-    "a",
-    "F_aero",
-    "F_roll",
-    "F_slope",
-    "F_traction_applied",
-    "F_brake_applied",
-    "P_traction",
-];
+/// The Real outputs the scenario records, in file order: those verify's plant reads.
+const OUTPUTS: [&str; 9] = vehicle_verify::driver::PlantOutputs::NAMES;
 
 /// Instantiated (logging on), set up from `start` without a stop time, initialized.
 fn stepping(fmu: &Fmu, start: f64) -> loader::Instance {

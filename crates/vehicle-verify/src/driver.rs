@@ -45,6 +45,48 @@ pub struct PlantOutputs {
     pub p_traction: f64,
 }
 
+impl PlantOutputs {
+    /// The FMU output each field is, in field order: what a plant reads at every step.
+    pub const NAMES: [&'static str; 9] = [
+        "v",
+        "x",
+        "a",
+        "F_aero",
+        "F_roll",
+        "F_slope",
+        "F_traction_applied",
+        "F_brake_applied",
+        "P_traction",
+    ];
+
+    /// The outputs from values in the order of [`PlantOutputs::NAMES`].
+    pub fn from_array(
+        [
+            v,
+            x,
+            a,
+            f_aero,
+            f_roll,
+            f_slope,
+            f_traction_applied,
+            f_brake_applied,
+            p_traction,
+        ]: [f64; 9],
+    ) -> PlantOutputs {
+        PlantOutputs {
+            v,
+            x,
+            a,
+            f_aero,
+            f_roll,
+            f_slope,
+            f_traction_applied,
+            f_brake_applied,
+            p_traction,
+        }
+    }
+}
+
 /// A longitudinal vehicle the driver can drive: forces in, motion out, inputs held over a step.
 pub trait Plant {
     /// Why a call failed.

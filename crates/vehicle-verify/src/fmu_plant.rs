@@ -8,19 +8,6 @@ use vehicle_physics::Params;
 use super::VerifyError;
 use super::driver::{Plant, PlantOutputs};
 
-/// The outputs read every step, in [`PlantOutputs`] order.
-const OUTPUTS: [&str; 9] = [
-    "v",
-    "x",
-    "a",
-    "F_aero",
-    "F_roll",
-    "F_slope",
-    "F_traction_applied",
-    "F_brake_applied",
-    "P_traction",
-];
-
 /// The inputs the driver owns; `--set` may not touch them.
 const DRIVEN_INPUTS: [&str; 2] = ["F_traction", "F_brake"];
 
@@ -170,7 +157,7 @@ impl FmuPlant {
     pub fn new(inst: Instance) -> Result<FmuPlant, Error> {
         let vr = |n: &str| inst.value_reference(n, VariableType::Real);
         let mut output_vrs = [0; 9];
-        for (slot, n) in output_vrs.iter_mut().zip(OUTPUTS) {
+        for (slot, n) in output_vrs.iter_mut().zip(PlantOutputs::NAMES) {
             *slot = vr(n)?;
         }
         Ok(FmuPlant {
@@ -215,18 +202,7 @@ impl Plant for FmuPlant {
 
     fn outputs(&mut self) -> Result<PlantOutputs, Error> {
         self.inst.get_real_into(&self.output_vrs, &mut self.buf)?;
-        let b = &self.buf;
-        Ok(PlantOutputs {
-            v: b[0],
-            x: b[1],
-            a: b[2],
-            f_aero: b[3],
-            f_roll: b[4],
-            f_slope: b[5],
-            f_traction_applied: b[6],
-            f_brake_applied: b[7],
-            p_traction: b[8],
-        })
+        Ok(PlantOutputs::from_array(self.buf))
     }
 
     fn step(&mut self, t: f64, h: f64) -> Result<(), Error> {
