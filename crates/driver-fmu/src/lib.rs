@@ -72,8 +72,8 @@ impl Model for Driver {
     }
 
     fn check_real(var: &VarSpec, value: f64) -> Result<(), ModelError> {
-        if var.ty == VariableType::Real && var.slot == real::M && value <= 0.0 {
-            return Err("the mass must be > 0".into());
+        if var.ty == VariableType::Real && var.slot == real::M {
+            Params::check_mass(value)?;
         }
         Ok(())
     }

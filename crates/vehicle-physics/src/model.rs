@@ -242,17 +242,7 @@ impl Params {
     /// set, so that the hot path does not.
     pub fn check(&self) -> Result<(), ParamError> {
         const NONNEG: &str = ">= 0 and finite";
-        let positive = |name, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(ParamError {
-                    name,
-                    value,
-                    requirement: "> 0 and finite",
-                })
-            }
-        };
+        let positive = positive;
         let nonneg = |name, value: f64| {
             if value.is_finite() && value >= 0.0 {
                 Ok(())
@@ -276,6 +266,27 @@ impl Params {
         nonneg("Cr*m*g", self.cr * self.m * self.g)?;
         nonneg("drag_k", self.drag_k())?;
         positive("m+m_rot", self.m + self.m_rot)
+    }
+}
+
+impl Params {
+    /// The rule for the mass `m` alone (> 0 and finite), which [`Params::check`] applies too:
+    /// for a binding that refuses a bad mass as soon as it is set.
+    pub fn check_mass(m: f64) -> Result<(), ParamError> {
+        positive("m", m)
+    }
+}
+
+/// `value` > 0 and finite, else the error naming `name`.
+fn positive(name: &'static str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError {
+            name,
+            value,
+            requirement: "> 0 and finite",
+        })
     }
 }
 
