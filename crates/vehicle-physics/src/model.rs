@@ -2092,6 +2092,24 @@ mod tests {
             self.0 ^= self.0 >> 27;
             (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
         }
+
+        /// Uniform in [0, `scale`) with probability `p`, else exactly 0 (an input that is off).
+        fn some(&mut self, p: f64, scale: f64) -> f64 {
+            if self.next() < p {
+                scale * self.next()
+            } else {
+                0.0
+            }
+        }
+
+        /// Exactly 0 with probability `p_zero`, else `draw(self)` (standstill, still air...).
+        fn zero_or(&mut self, p_zero: f64, draw: impl FnOnce(&mut Rng) -> f64) -> f64 {
+            if self.next() < p_zero {
+                0.0
+            } else {
+                draw(self)
+            }
+        }
     }
 
     /// Energy balance error of one step, relative to the energy flows, beyond the rounding of
@@ -2117,24 +2135,12 @@ mod tests {
         let mut total = Energy::default();
         for _ in 0..50_000 {
             let mut u = inputs(
-                if rng.next() < 0.5 {
-                    2500.0 * rng.next()
-                } else {
-                    0.0
-                },
-                if rng.next() < 0.3 {
-                    7460.0 * rng.next()
-                } else {
-                    0.0
-                },
+                rng.some(0.5, 2500.0),
+                rng.some(0.3, 7460.0),
                 0.2 * (rng.next() - 0.5),
             );
             if wind {
-                u.v_wind = if rng.next() < 0.3 {
-                    0.0
-                } else {
-                    50.0 * (rng.next() - 0.5)
-                };
+                u.v_wind = rng.zero_or(0.3, |r| 50.0 * (r.next() - 0.5));
             }
             let h = 10f64.powf(-3.0 + 4.0 * rng.next());
             let (s1, e) = advance_with_energy(p, &u, s, h);
@@ -2577,11 +2583,7 @@ mod tests {
     fn random_extremes(seed: u64, extended: bool) {
         let mut rng = Rng(seed);
         let mut lg = |lo: f64, hi: f64, p_zero: f64| -> f64 {
-            if rng.next() < p_zero {
-                0.0
-            } else {
-                10f64.powf(lo + (hi - lo) * rng.next())
-            }
+            rng.zero_or(p_zero, |r| 10f64.powf(lo + (hi - lo) * r.next()))
         };
         for _ in 0..200_000 {
             let mut p = Params {
@@ -3177,46 +3179,22 @@ mod tests {
             let p = Params {
                 m: 800.0 + 2500.0 * rng.next(),
                 cr: 0.02 * rng.next(),
-                c_d: if rng.next() < 0.15 {
-                    0.0
-                } else {
-                    0.2 + 0.5 * rng.next()
-                },
-                m_rot: if rng.next() < 0.3 {
-                    0.0
-                } else {
-                    150.0 * rng.next()
-                },
-                f1: if rng.next() < 0.2 {
-                    0.0
-                } else {
-                    60.0 * rng.next()
-                },
+                c_d: rng.zero_or(0.15, |r| 0.2 + 0.5 * r.next()),
+                m_rot: rng.zero_or(0.3, |r| 150.0 * r.next()),
+                f1: rng.zero_or(0.2, |r| 60.0 * r.next()),
                 ..Params::default()
             };
             let mut drive = Vec::new();
             for _ in 0..5 {
                 let u = windy(
-                    if rng.next() < 0.6 {
-                        3000.0 * rng.next()
-                    } else {
-                        0.0
-                    },
-                    if rng.next() < 0.3 {
-                        6000.0 * rng.next()
-                    } else {
-                        0.0
-                    },
+                    rng.some(0.6, 3000.0),
+                    rng.some(0.3, 6000.0),
                     0.24 * (rng.next() - 0.5),
                     40.0 * (rng.next() - 0.5),
                 );
                 drive.push((u, 10.0 * (1.0 + (3.0 * rng.next()).floor())));
             }
-            let v0 = if rng.next() < 0.3 {
-                0.0
-            } else {
-                60.0 * (rng.next() - 0.4)
-            };
+            let v0 = rng.zero_or(0.3, |r| 60.0 * (r.next() - 0.4));
             for (ih, h) in [1e-3, 1e-2, 0.1, 1.0, 10.0].into_iter().enumerate() {
                 let (ev, ex, ee, eb) = drive_errors(&p, &drive, v0, h);
                 for (w, e) in by_h[ih].iter_mut().zip([ev, ex, ee]) {
@@ -3255,38 +3233,18 @@ mod tests {
             let p = Params {
                 m: 300.0 + 5000.0 * rng.next(),
                 cr: 0.03 * rng.next(),
-                c_d: if rng.next() < 0.1 { 0.0 } else { rng.next() },
-                m_rot: if rng.next() < 0.5 {
-                    0.0
-                } else {
-                    200.0 * rng.next()
-                },
+                c_d: rng.zero_or(0.1, |r| r.next()),
+                m_rot: rng.zero_or(0.5, |r| 200.0 * r.next()),
                 ..Params::default()
             };
             let u = inputs(
-                if rng.next() < 0.5 {
-                    5000.0 * rng.next()
-                } else {
-                    0.0
-                },
-                if rng.next() < 0.3 {
-                    8000.0 * rng.next()
-                } else {
-                    0.0
-                },
-                if rng.next() < 0.3 {
-                    0.0
-                } else {
-                    0.6 * (rng.next() - 0.5)
-                },
+                rng.some(0.5, 5000.0),
+                rng.some(0.3, 8000.0),
+                rng.zero_or(0.3, |r| 0.6 * (r.next() - 0.5)),
             );
             let s0 = State {
                 x: 0.0,
-                v: if rng.next() < 0.2 {
-                    0.0
-                } else {
-                    120.0 * (rng.next() - 0.5)
-                },
+                v: rng.zero_or(0.2, |r| 120.0 * (r.next() - 0.5)),
             };
             let h = 10f64.powf(-4.0 + 6.0 * rng.next());
             let (a, ea) = step_fast::<true>(&p, &u, s0, h, p.inertial_mass());
