@@ -305,18 +305,8 @@ const STANDARD: [(&str, u8); 34] = [
 /// Functions whose capability flag is false in the model description: the standard forbids
 /// calling them at all, and the README documents fmi2Error for them in every state.
 fn not_provided(fmu: &Fmu) -> Vec<&'static str> {
-    let cs = fmu.model_description().co_simulation.clone().unwrap();
-    let mut out = Vec::new();
-    if !cs.provides_directional_derivative {
-        out.push("fmi2GetDirectionalDerivative");
-    }
-    if !cs.can_interpolate_inputs {
-        out.push("fmi2SetRealInputDerivatives");
-    }
-    if cs.max_output_derivative_order == 0 {
-        out.push("fmi2GetRealOutputDerivatives");
-    }
-    out
+    let cs = fmu.model_description().co_simulation.as_ref();
+    fmi2_loader::Fmi2Functions::not_declared(cs.expect("a CS FMU"))
 }
 
 fn state_bit(s: Reach) -> u8 {

@@ -110,6 +110,22 @@ macro_rules! fmi2_functions {
     };
 }
 
+impl Fmi2Functions {
+    /// The functions whose capability flag `cs` leaves false: the standard forbids calling them
+    /// at all (an FMU returns fmi2Error for them in every state). The status functions, which no
+    /// flag requires, are not among them.
+    pub fn not_declared(cs: &CoSimulation) -> Vec<&'static str> {
+        Fmi2Functions::NAMES
+            .iter()
+            .copied()
+            .filter(|name| {
+                matches!(Fmi2Functions::requirement(name),
+                    Some(flag) if !flag.is_empty() && !capability(cs, flag))
+            })
+            .collect()
+    }
+}
+
 /// Whether the capability `flag` of [`Fmi2Functions::requirement`] is declared.
 fn capability(cs: &CoSimulation, flag: &str) -> bool {
     match flag {

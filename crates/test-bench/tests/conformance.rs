@@ -112,22 +112,8 @@ fn functions() -> Vec<&'static str> {
 
 /// Functions whose capability the model description denies: refused in every state.
 fn denied(fmu: &Fmu) -> Vec<&'static str> {
-    let cs = fmu
-        .model_description()
-        .co_simulation
-        .clone()
-        .expect("a CS FMU");
-    let mut out = Vec::new();
-    if !cs.provides_directional_derivative {
-        out.push("fmi2GetDirectionalDerivative");
-    }
-    if !cs.can_interpolate_inputs {
-        out.push("fmi2SetRealInputDerivatives");
-    }
-    if cs.max_output_derivative_order == 0 {
-        out.push("fmi2GetRealOutputDerivatives");
-    }
-    out
+    let cs = fmu.model_description().co_simulation.as_ref();
+    fmi2_loader::Fmi2Functions::not_declared(cs.expect("a CS FMU"))
 }
 
 /// The status an allowed call returns.
