@@ -208,15 +208,6 @@ fn run(p: &Params, v0: f64, h: f64, steps: u64, inputs: impl Fn(u64) -> Inputs) 
     }
 }
 
-fn inputs(f_traction: f64, f_brake: f64, theta: f64) -> Inputs {
-    Inputs {
-        f_traction,
-        f_brake,
-        theta,
-        v_wind: 0.0,
-    }
-}
-
 const STEP_SIZES: [f64; 13] = [
     1e-12, 1e-9, 1e-6, 1e-3, 0.01, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6,
 ];
@@ -229,10 +220,10 @@ fn step_sizes_from_1e_minus_12_to_1e6_seconds() {
     for h in STEP_SIZES {
         // Accelerate from rest; brake to a stop from 30 m/s; roll back down a hill; drive up it.
         let scenarios: [(f64, Inputs); 4] = [
-            (0.0, inputs(2000.0, 0.0, 0.0)),
-            (30.0, inputs(0.0, 5000.0, 0.0)),
-            (5.0, inputs(0.0, 0.0, 0.1)),
-            (-3.0, inputs(2500.0, 0.0, 0.05)),
+            (0.0, Inputs::still_air(2000.0, 0.0, 0.0)),
+            (30.0, Inputs::still_air(0.0, 5000.0, 0.0)),
+            (5.0, Inputs::still_air(0.0, 0.0, 0.1)),
+            (-3.0, Inputs::still_air(2500.0, 0.0, 0.05)),
         ];
         for (v0, u) in scenarios {
             let r = run(&p, v0, h, 200, |_| u);
@@ -247,7 +238,7 @@ fn step_sizes_from_1e_minus_12_to_1e6_seconds() {
 fn any_step_size_gives_the_same_motion() {
     // 100 s in steps of 0.001 s and in one step: the closed form does not depend on h.
     let p = Params::default();
-    let u = inputs(1800.0, 0.0, 0.03);
+    let u = Inputs::still_air(1800.0, 0.0, 0.03);
     let fine = run(&p, 2.0, 1e-3, 100_000, |_| u);
     assert_eq!(fine.steps, 100_000);
     let a = (0..100_000).fold(State { x: 0.0, v: 2.0 }, |s, _| {
@@ -290,7 +281,7 @@ fn forces_up_to_1e9_newton_slopes_of_half_pi_speeds_near_zero() {
             for &theta in &thetas {
                 for &v0 in &speeds {
                     for &h in &hs {
-                        let u = inputs(ft, fb, theta);
+                        let u = Inputs::still_air(ft, fb, theta);
                         let r = run(&p, v0, h, 4, |_| u);
                         worst = worst.max(r.max_imbalance);
                         runs += 1;
@@ -324,7 +315,7 @@ fn overflowing_inputs_are_refused_never_nan() {
     ] {
         let f = start(&p, 10.0);
         let before = all_outputs(&f);
-        set_inputs(&f, &inputs(ft, 0.0, 0.0));
+        set_inputs(&f, &Inputs::still_air(ft, 0.0, 0.0));
         let mut t = 0.0;
         for _ in 0..3 {
             let got = unsafe { fmu::fmi2DoStep(f.c, t, h, fmi2True) };
@@ -355,7 +346,7 @@ fn overflowing_inputs_are_refused_never_nan() {
             }
             t += h;
         }
-        set_inputs(&f, &inputs(1000.0, 0.0, 0.0));
+        set_inputs(&f, &Inputs::still_air(1000.0, 0.0, 0.0));
         let got = unsafe { fmu::fmi2DoStep(f.c, t, 1.0, fmi2True) };
         assert_eq!(
             got,
@@ -376,10 +367,10 @@ fn million_steps_in_one_run() {
     let p = Params::default();
     let h = 1e-3;
     let drive = |k: u64| match (k / 2500) % 4 {
-        0 => inputs(2500.0, 0.0, 0.0),
-        1 => inputs(0.0, 0.0, 0.02),
-        2 => inputs(0.0, 4000.0, 0.0),
-        _ => inputs(300.0, 0.0, -0.05),
+        0 => Inputs::still_air(2500.0, 0.0, 0.0),
+        1 => Inputs::still_air(0.0, 0.0, 0.02),
+        2 => Inputs::still_air(0.0, 4000.0, 0.0),
+        _ => Inputs::still_air(300.0, 0.0, -0.05),
     };
     let every = 1000;
     // The FMU alone, timed: DoStep every step, the inputs when they change, v and x read back.

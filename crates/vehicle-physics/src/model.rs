@@ -304,6 +304,18 @@ pub struct Inputs {
     pub v_wind: f64,
 }
 
+impl Inputs {
+    /// The paper's inputs: traction, brake and slope, in still air (`v_wind = 0`).
+    pub fn still_air(f_traction: f64, f_brake: f64, theta: f64) -> Inputs {
+        Inputs {
+            f_traction,
+            f_brake,
+            theta,
+            v_wind: 0.0,
+        }
+    }
+}
+
 /// The state: position and speed.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct State {
@@ -1851,15 +1863,6 @@ mod tests {
         }
     }
 
-    fn inputs(f_traction: f64, f_brake: f64, theta: f64) -> Inputs {
-        Inputs {
-            f_traction,
-            f_brake,
-            theta,
-            v_wind: 0.0,
-        }
-    }
-
     fn at(v: f64) -> State {
         State { x: 0.0, v }
     }
@@ -1888,7 +1891,7 @@ mod tests {
     #[test]
     fn accelerates_from_rest_toward_terminal_speed() {
         let p = Params::default();
-        let u = inputs(2000.0, 0.0, 0.0);
+        let u = Inputs::still_air(2000.0, 0.0, 0.0);
         let f = 2000.0 - p.cr * p.m * p.g;
         let (alpha, beta) = (f / p.m, p.drag_k() / p.m);
         let v_t = (f / p.drag_k()).sqrt();
@@ -1913,7 +1916,7 @@ mod tests {
             cr: 0.0,
             ..Params::default()
         };
-        let u = inputs(0.0, 0.0, 0.0);
+        let u = Inputs::still_air(0.0, 0.0, 0.0);
         let beta = p.drag_k() / p.m;
         let (mut ev, mut ex) = (0.0_f64, 0.0_f64);
         for v0 in [40.0, -40.0, 1e-6, 3e5] {
@@ -1939,7 +1942,7 @@ mod tests {
             (50.0, 7460.0, -0.05),
             (1e-3, 300.0, 0.0),
         ] {
-            let u = inputs(0.0, f_b, theta);
+            let u = Inputs::still_air(0.0, f_b, theta);
             let sg: f64 = v0.signum();
             // Net decelerating force along the motion, and the textbook tan solution.
             let fm = f_b + p.cr * p.m * p.g * theta.cos() + sg * p.m * p.g * theta.sin();
@@ -1983,10 +1986,10 @@ mod tests {
         let roll = p.cr * p.m * p.g * theta.cos();
         let s0 = State { x: 123.0, v: 0.0 };
         for u in [
-            inputs(0.0, 1.000001 * (pull - roll), theta),
-            inputs(0.0, 1.000001 * (pull + roll), -theta),
-            inputs(500.0, 7460.0, theta),
-            inputs(0.0, 0.0, 0.5 * p.cr), // rolling resistance alone holds on a gentle slope
+            Inputs::still_air(0.0, 1.000001 * (pull - roll), theta),
+            Inputs::still_air(0.0, 1.000001 * (pull + roll), -theta),
+            Inputs::still_air(500.0, 7460.0, theta),
+            Inputs::still_air(0.0, 0.0, 0.5 * p.cr), // rolling resistance alone holds on a gentle slope
         ] {
             for h in [1e-12, 1e-3, 1.0, 1e6] {
                 assert_eq!(advance(&p, &u, s0, h), s0);
@@ -2002,7 +2005,7 @@ mod tests {
     fn rolls_back_with_too_little_brake() {
         let p = Params::default();
         let theta: f64 = 0.2;
-        let u = inputs(0.0, 500.0, theta);
+        let u = Inputs::still_air(0.0, 500.0, theta);
         let f = p.m * p.g * theta.sin() - 500.0 - p.cr * p.m * p.g * theta.cos();
         let (alpha, beta) = (f / p.m, p.drag_k() / p.m);
         let v_t = (alpha / beta).sqrt();
@@ -2022,7 +2025,7 @@ mod tests {
     fn climbs_stops_and_rolls_back() {
         let p = Params::default();
         let theta: f64 = 0.15;
-        let u = inputs(0.0, 0.0, theta);
+        let u = Inputs::still_air(0.0, 0.0, theta);
         let (sn, cs) = theta.sin_cos();
         let beta = p.drag_k() / p.m;
         let v0 = 15.0;
@@ -2054,16 +2057,41 @@ mod tests {
         let p = Params::default();
         let no_drag = Params { c_d: 0.0, ..p };
         vec![
-            ("accelerate from rest", p, inputs(2000.0, 0.0, 0.0), 0.0),
-            ("coast at speed", p, inputs(0.0, 0.0, 0.0), 40.0),
-            ("brake to a stop, hold", p, inputs(0.0, 3000.0, 0.0), 30.0),
-            ("climb, stop, roll back", p, inputs(0.0, 0.0, 0.15), 15.0),
-            ("downhill above terminal", p, inputs(0.0, 0.0, -0.1), 60.0),
-            ("reverse, stop, drive", p, inputs(1500.0, 0.0, 0.0), -20.0),
+            (
+                "accelerate from rest",
+                p,
+                Inputs::still_air(2000.0, 0.0, 0.0),
+                0.0,
+            ),
+            ("coast at speed", p, Inputs::still_air(0.0, 0.0, 0.0), 40.0),
+            (
+                "brake to a stop, hold",
+                p,
+                Inputs::still_air(0.0, 3000.0, 0.0),
+                30.0,
+            ),
+            (
+                "climb, stop, roll back",
+                p,
+                Inputs::still_air(0.0, 0.0, 0.15),
+                15.0,
+            ),
+            (
+                "downhill above terminal",
+                p,
+                Inputs::still_air(0.0, 0.0, -0.1),
+                60.0,
+            ),
+            (
+                "reverse, stop, drive",
+                p,
+                Inputs::still_air(1500.0, 0.0, 0.0),
+                -20.0,
+            ),
             (
                 "no drag, brake uphill",
                 no_drag,
-                inputs(0.0, 800.0, 0.05),
+                Inputs::still_air(0.0, 800.0, 0.05),
                 25.0,
             ),
         ]
@@ -2134,7 +2162,7 @@ mod tests {
         let mut s = at(0.0);
         let mut total = Energy::default();
         for _ in 0..50_000 {
-            let mut u = inputs(
+            let mut u = Inputs::still_air(
                 rng.some(0.5, 2500.0),
                 rng.some(0.3, 7460.0),
                 0.2 * (rng.next() - 0.5),
@@ -2221,7 +2249,8 @@ mod tests {
                 sum += v3(i as f64 * dt) * if i % 2 == 1 { 4.0 } else { 2.0 };
             }
             let quad = k * sum * dt / 3.0;
-            let (_, e) = advance_with_energy(&p, &inputs(2000.0, 0.0, 0.0), at(0.0), t_end);
+            let (_, e) =
+                advance_with_energy(&p, &Inputs::still_air(2000.0, 0.0, 0.0), at(0.0), t_end);
             worst = worst.max(rel(e.aero, quad));
         }
         // Coasting from speed with a brake: v = w tan(atan(v0/w) - gamma t).
@@ -2235,7 +2264,7 @@ mod tests {
         for i in 1..n {
             sum += v3(i as f64 * dt) * if i % 2 == 1 { 4.0 } else { 2.0 };
         }
-        let (_, e) = advance_with_energy(&p, &inputs(0.0, 3000.0, 0.0), at(v0), t_end);
+        let (_, e) = advance_with_energy(&p, &Inputs::still_air(0.0, 3000.0, 0.0), at(v0), t_end);
         worst = worst.max(rel(e.aero, k * sum * dt / 3.0));
         eprintln!("aero loss vs Simpson: worst rel err {worst:.1e}");
         assert!(worst < 1e-12, "{worst:e}");
@@ -2249,12 +2278,12 @@ mod tests {
         for h in [1e-12, 1e-10, 1e-8] {
             // From rest: x = a h²/2 (next term relative ~ (gamma h)² < 1e-19).
             let a = (2000.0 - p.cr * p.m * p.g) / p.m;
-            let s = advance(&p, &inputs(2000.0, 0.0, 0.0), at(0.0), h);
+            let s = advance(&p, &Inputs::still_air(2000.0, 0.0, 0.0), at(0.0), h);
             worst = worst.max(rel(s.v, a * h)).max(rel(s.x, 0.5 * a * h * h));
             // Braking from a crawl: x to second order; v - v0 to the resolution of v itself.
             let v0 = 1e-3;
             let a = -(3000.0 + p.cr * p.m * p.g + k * v0 * v0) / p.m;
-            let s = advance(&p, &inputs(0.0, 3000.0, 0.0), at(v0), h);
+            let s = advance(&p, &Inputs::still_air(0.0, 3000.0, 0.0), at(v0), h);
             assert!((s.v - v0 - a * h).abs() <= 2.0 * v0 * f64::EPSILON);
             worst = worst.max(rel(s.x, v0 * h + 0.5 * a * h * h));
         }
@@ -2290,7 +2319,7 @@ mod tests {
             for &f_t in &forces_t {
                 for &f_b in &forces_b {
                     for &theta in &thetas {
-                        let u = inputs(f_t, f_b, theta);
+                        let u = Inputs::still_air(f_t, f_b, theta);
                         let d = f_t - p.m * p.g * theta.sin();
                         let r = f_b + p.cr * p.m * p.g * theta.cos().max(0.0);
                         for &v0 in &v0s {
@@ -2344,7 +2373,7 @@ mod tests {
         let k = p.drag_k();
         let mg = p.m * p.g;
         let theta: f64 = 0.05;
-        let u = inputs(1000.0, 2000.0, theta);
+        let u = Inputs::still_air(1000.0, 2000.0, theta);
         // Forward, uphill: every resistive force points backwards.
         let f = forces(&p, &u, 20.0);
         assert_eq!(f.f_aero, -k * 400.0);
@@ -2358,19 +2387,23 @@ mod tests {
         assert!(b.f_aero > 0.0 && b.f_roll > 0.0 && b.f_brake == 2000.0);
         assert_eq!(b.f_slope, f.f_slope);
         // Held on the hill: a = 0, rolling resistance first, the brake supplies the rest.
-        let h = forces(&p, &inputs(0.0, 2000.0, theta), 0.0);
+        let h = forces(&p, &Inputs::still_air(0.0, 2000.0, theta), 0.0);
         assert_eq!(h.a, 0.0);
         assert!(rel(h.f_roll, p.cr * mg * theta.cos()) < 1e-15);
         assert!(rel(h.f_roll + h.f_brake, mg * theta.sin()) < 1e-15);
         assert!(h.f_brake > 0.0 && h.f_brake < 2000.0);
         // Parked on the flat: no force at all.
-        let z = forces(&p, &inputs(0.0, 5000.0, 0.0), 0.0);
+        let z = forces(&p, &Inputs::still_air(0.0, 5000.0, 0.0), 0.0);
         assert_eq!(z, Forces::default());
         // Not held: starts downhill against the full brake and roll.
-        let g = forces(&p, &inputs(0.0, 100.0, theta), 0.0);
+        let g = forces(&p, &Inputs::still_air(0.0, 100.0, theta), 0.0);
         assert!(g.a < 0.0 && g.f_brake == 100.0 && g.f_roll > 0.0);
         // `a` is the derivative of `advance` (central difference).
-        for (v, uu) in [(20.0, u), (-20.0, u), (0.0, inputs(0.0, 100.0, theta))] {
+        for (v, uu) in [
+            (20.0, u),
+            (-20.0, u),
+            (0.0, Inputs::still_air(0.0, 100.0, theta)),
+        ] {
             let dt = 1e-5;
             let a_fd = if v == 0.0 {
                 2.0 * advance(&p, &uu, at(v), dt).v / dt - forces(&p, &uu, 0.0).a
@@ -2609,7 +2642,7 @@ mod tests {
             } else {
                 1.0
             };
-            let mut u = inputs(lg(-9.0, 10.0, 0.2), lg(-9.0, 10.0, 0.3), theta);
+            let mut u = Inputs::still_air(lg(-9.0, 10.0, 0.2), lg(-9.0, 10.0, 0.3), theta);
             if extended {
                 u.v_wind = sw * lg(-6.0, 4.0, 0.2);
             }
@@ -2666,10 +2699,10 @@ mod tests {
     fn cost() {
         let p = Params::default();
         let cases = [
-            ("cruise", inputs(400.0, 0.0, 0.0), 25.0),
-            ("brake+stop", inputs(0.0, 7000.0, 0.0), 0.05),
-            ("hill", inputs(1000.0, 0.0, 0.05), 10.0),
-            ("held", inputs(0.0, 1000.0, 0.0), 0.0),
+            ("cruise", Inputs::still_air(400.0, 0.0, 0.0), 25.0),
+            ("brake+stop", Inputs::still_air(0.0, 7000.0, 0.0), 0.05),
+            ("hill", Inputs::still_air(1000.0, 0.0, 0.05), 10.0),
+            ("held", Inputs::still_air(0.0, 1000.0, 0.0), 0.0),
         ];
         time_steps(&p, &cases, 5_000_000);
     }
@@ -3237,7 +3270,7 @@ mod tests {
                 m_rot: rng.zero_or(0.5, |r| 200.0 * r.next()),
                 ..Params::default()
             };
-            let u = inputs(
+            let u = Inputs::still_air(
                 rng.some(0.5, 5000.0),
                 rng.some(0.3, 8000.0),
                 rng.zero_or(0.3, |r| 0.6 * (r.next() - 0.5)),
