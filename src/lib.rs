@@ -72,8 +72,15 @@ const fn same(a: &str, b: &str) -> bool {
     true
 }
 
+/// The parameters as the Real values hold them. Indexed with the constant slots one by one
+/// (not `PARAM_SLOTS.map`, which went through `try_map` out of line: 48 instructions a call,
+/// against 8 loads), so that after [`sized`] no bounds check is left.
+#[inline(always)]
 fn params(r: &[f64]) -> Params {
-    Params::from_array(PARAM_SLOTS.map(|slot| r[slot]))
+    let s = PARAM_SLOTS;
+    Params::from_array([
+        r[s[0]], r[s[1]], r[s[2]], r[s[3]], r[s[4]], r[s[5]], r[s[6]], r[s[7]],
+    ])
 }
 
 /// The value arrays have the table's sizes (the glue makes them so). Said once up front, it lets
