@@ -5,7 +5,8 @@
 //!   against an independent reference model of the FMI 2.0 CS state machine (`common/robust.rs`);
 //! - NULL and bad pointers and arguments to every function.
 //!
-//! `VB_LONG_TESTS=1` runs more and longer sequences; `VB_FUZZ_SEED=<u64>|random` picks the seed.
+//! `VB_LONG_TESTS=1` runs more and longer sequences; `VB_FUZZ_SEED=<u64>|random` picks the seed
+//! (shard `k` of the two runs from the seed + k; each prints the seed it ran).
 
 #[path = "common/robust.rs"]
 mod robust;
@@ -36,11 +37,25 @@ fn seed() -> u64 {
     }
 }
 
+/// The random sequences in two shards of their own seeds, two tests that the harness runs on two
+/// threads: the long run's 20,000 sequences took one core for over two minutes of CI while the
+/// other idled.
 #[test]
-fn random_call_sequences_follow_the_reference_model() {
+fn random_call_sequences_follow_the_reference_model_shard_0() {
+    random_call_sequences(0);
+}
+
+#[test]
+fn random_call_sequences_follow_the_reference_model_shard_1() {
+    random_call_sequences(1);
+}
+
+/// Shard `shard` of 2: 10,000 sequences of up to 300 calls with `VB_LONG_TESTS=1`, else 2,000 of
+/// up to 120 calls, from the seed `seed() + shard`.
+fn random_call_sequences(shard: u64) {
     start_watchdog(Duration::from_secs(60));
-    let (cases, max_len) = if long() { (20_000, 300) } else { (2_000, 120) };
-    let seed = seed();
+    let (cases, max_len) = if long() { (10_000, 300) } else { (2_000, 120) };
+    let seed = seed().wrapping_add(shard);
     let mut bytes = [0u8; 32];
     bytes[..8].copy_from_slice(&seed.to_le_bytes());
     let mut runner = TestRunner::new_with_rng(
@@ -71,7 +86,7 @@ fn random_call_sequences_follow_the_reference_model() {
         "error",
     ];
     println!(
-        "random sequences (seed {seed}): {} sequences, {} FMI calls ({} OK, {} Error, {} Discard, \
+        "random sequences (shard {shard}, seed {seed}): {} sequences, {} FMI calls ({} OK, {} Error, {} Discard, \
          {} Warning), {} instances, {} log records, in {:.2?}; longest call {:?}",
         s.sequences,
         s.calls,
