@@ -612,6 +612,39 @@ fn cr_cell(cr: f64) -> String {
     }
 }
 
+/// One line per graded cycle under the demand table: its steepest descent and climb, and the
+/// resistances of the climb that the demand's peaks carry (summary.json's `road_theta_*`).
+fn road_extremes(w: &mut String, o: &Outcome) {
+    let graded: Vec<_> = o
+        .cycles
+        .iter()
+        .filter_map(|r| {
+            let d = &r.demand;
+            Some((r, d.road_theta_min_rad?, d.road_theta_max_rad?))
+        })
+        .collect();
+    if graded.is_empty() {
+        return;
+    }
+    let _ = writeln!(w);
+    let pct = |theta: f64| 100.0 * theta.tan();
+    for (r, lo, hi) in graded {
+        let _ = writeln!(
+            w,
+            "- **{}** runs on a graded road: its steepest descent is {:.2} % (θ = {:.4} rad), its \
+             steepest climb {:.2} % (θ = {:.4} rad), where rolling resistance is {:.1} N and the \
+             slope force {:.1} N.",
+            r.key,
+            pct(lo),
+            lo,
+            pct(hi),
+            hi,
+            r.demand.f_roll_n,
+            r.demand.f_slope_n
+        );
+    }
+}
+
 /// `report.md`.
 pub fn markdown(o: &Outcome) -> String {
     let mut s = String::new();
@@ -744,6 +777,7 @@ pub fn markdown(o: &Outcome) -> String {
         l.f_brake_max,
         l.p_traction_max / 1e3
     );
+    road_extremes(w, o);
 
     let _ = writeln!(w, "\n## Closed loop through the FMU\n");
     let cfg = o.driver;

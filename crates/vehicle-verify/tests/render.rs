@@ -194,3 +194,41 @@ fn a_car_that_cannot_move_prints_dashes_for_its_ratios() {
         serde_json::Value::Null
     );
 }
+
+/// A graded cycle's road extremes are in report.md, from the outcome (summary.json's
+/// `road_theta_*`); a cycle without a grade column gets no such line.
+#[test]
+fn report_md_shows_a_graded_roads_extremes() {
+    let hill = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cycles/hwfet_hill.csv");
+    let o = outcome(&[hill.to_str().unwrap(), "udds"], &[]);
+    let md = markdown(&o);
+    let graded = &o.cycles[0];
+    let (lo, hi) = (
+        graded.demand.road_theta_min_rad.expect("a graded cycle"),
+        graded.demand.road_theta_max_rad.expect("a graded cycle"),
+    );
+    assert!(
+        lo < 0.0 && hi > 0.0,
+        "the hill climbs and descends: {lo} {hi}"
+    );
+    let row = md
+        .lines()
+        .find(|l| l.starts_with(&format!("- **{}** runs on a graded road", graded.key)))
+        .unwrap_or_else(|| panic!("no road line in\n{md}"));
+    for figure in [
+        format!("{:.2} %", 100.0 * lo.tan()),
+        format!("{hi:.4} rad"),
+        format!(
+            "{:.1} N and the slope force {:.1} N",
+            graded.demand.f_roll_n, graded.demand.f_slope_n
+        ),
+    ] {
+        assert!(row.contains(&figure), "{figure:?} not in {row:?}");
+    }
+    assert_eq!(o.cycles[1].demand.road_theta_max_rad, None);
+    assert_eq!(
+        md.matches("runs on a graded road").count(),
+        1,
+        "only the graded cycle"
+    );
+}
