@@ -79,12 +79,12 @@ fn lossy(p: *const c_char) -> String {
     }
 }
 
-/// The logger, with the fixed arguments only. `status` is taken as `c_int` so that a bad value
-/// from the FMU is recorded rather than being UB here.
+/// The logger, with the fixed arguments only. `status` is an `fmi2Status`, a transparent `c_int`,
+/// so that a bad value from the FMU is recorded (as its raw number) rather than being UB here.
 unsafe extern "C" fn capture(
     env: *mut c_void,
     name: *const c_char,
-    status: c_int,
+    status: fmi2Status,
     category: *const c_char,
     message: *const c_char,
 ) {
@@ -96,36 +96,19 @@ unsafe extern "C" fn capture(
     if let Ok(mut recs) = sink.recs.try_borrow_mut() {
         recs.push(Rec {
             name: lossy(name),
-            status,
+            status: status.0,
             category: lossy(category),
             message: lossy(message),
         });
     }
 }
 
-type FixedLogger =
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
-
 /// The capturing logger as the standard's variadic type. Stable Rust cannot define a C-variadic
 /// function; on x86-64 SysV (and AArch64 Linux) a variadic call passes the fixed arguments
 /// exactly as a non-variadic call does (plus `%al`, which a non-variadic callee ignores), and the
 /// FMU passes no variadic arguments. Not for Miri, which rightly calls this a signature mismatch.
 pub fn capturing_logger() -> fmi2CallbackLogger {
-    let f: FixedLogger = capture;
-    // SAFETY: see above; both are `extern "C"` function pointers of the same size.
-    Some(unsafe {
-        std::mem::transmute::<
-            FixedLogger,
-            unsafe extern "C" fn(
-                fmi2ComponentEnvironment,
-                fmi2String,
-                fmi2Status,
-                fmi2String,
-                fmi2String,
-                ...
-            ),
-        >(f)
-    })
+    fmi2_sys::variadic_logger(capture)
 }
 
 /// Is `msg` a printf format without conversions and without `#...#` references, i.e. is every

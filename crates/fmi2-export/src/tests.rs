@@ -687,24 +687,11 @@ mod logged {
         });
     }
 
-    type Fixed =
-        unsafe extern "C" fn(*mut c_void, *const c_char, fmi2Status, *const c_char, *const c_char);
-
-    type Variadic = unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        ...
-    );
-
     /// A toy instance whose log lands in [`LOG`] (see tests/common/robust.rs for why the
     /// transmute is sound on the platforms we test on).
     pub fn logged_instance(name: &CStr) -> fmi2Component {
-        let f: Fixed = capture;
         let cb = fmi2CallbackFunctions {
-            logger: Some(unsafe { std::mem::transmute::<Fixed, Variadic>(f) }),
+            logger: fmi2_sys::variadic_logger(capture),
             ..callbacks()
         };
         LOG.with(|l| l.borrow_mut().clear());

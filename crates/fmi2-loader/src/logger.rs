@@ -33,7 +33,7 @@
 //! is mapped with [`fmi2Status::from_raw`]. `fmi2Status` is a C enum, an `int` on these ABIs.
 
 use std::collections::VecDeque;
-use std::ffi::{CStr, c_char, c_int, c_void};
+use std::ffi::{CStr, c_char, c_void};
 use std::fmt;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -171,21 +171,7 @@ impl CallbackEnvironment {
 /// The logger as the variadic pointer type of the FMI headers; see the module documentation
 /// for why this cast is sound on the supported ABIs.
 fn logger_callback() -> fmi2CallbackLogger {
-    type Fixed =
-        unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, c_int, fmi2String, fmi2String);
-    type Variadic = unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        ...
-    );
-    let fixed: Fixed = log_message;
-    // SAFETY: both are function pointers of the same size. Rust never calls through the
-    // transmuted pointer; C calls it with the variadic convention, which on the supported
-    // ABIs passes the five fixed arguments exactly as the fixed signature expects (module doc).
-    Some(unsafe { std::mem::transmute::<Fixed, Variadic>(fixed) })
+    fmi2_sys::variadic_logger(log_message)
 }
 
 /// Copies a C string the FMU passed; NULL becomes empty, invalid UTF-8 is replaced.
@@ -222,7 +208,7 @@ pub fn unescape_percent(format: &str) -> String {
 unsafe extern "C" fn log_message(
     env: fmi2ComponentEnvironment,
     instance_name: fmi2String,
-    status: c_int,
+    status: fmi2Status,
     category: fmi2String,
     message: fmi2String,
 ) {
@@ -244,7 +230,7 @@ unsafe extern "C" fn log_message(
         };
         env.push(LogMessage {
             instance_name,
-            status: fmi2Status::from_raw(status),
+            status: status.normalized(),
             category,
             message: unescape_percent(&format),
         });
@@ -314,14 +300,14 @@ mod tests {
             log_message(
                 env.environment_pointer(),
                 c"inst".as_ptr(),
-                3,
+                fmi2Status(3),
                 c"logError".as_ptr(),
                 c"50%% off".as_ptr(),
             );
             log_message(
                 env.environment_pointer(),
                 std::ptr::null(),
-                42,
+                fmi2Status(42),
                 std::ptr::null(),
                 std::ptr::null(),
             );

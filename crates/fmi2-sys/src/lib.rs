@@ -103,6 +103,30 @@ pub type fmi2CallbackLogger = Option<
         ...
     ),
 >;
+/// The five fixed parameters of [`fmi2CallbackLogger`], without the varargs: the type of a
+/// logger written in stable Rust, which cannot define a C-variadic function.
+pub type fmi2CallbackLoggerFixed =
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+
+/// `logger` as the header's variadic [`fmi2CallbackLogger`], for an importer's logger or an
+/// exporter's relay written in Rust. A variadic call on x86-64 (SysV and Windows) and AArch64
+/// Linux passes the fixed arguments exactly as a non-variadic call does (on SysV plus `%al`,
+/// which a non-variadic callee ignores), and FMUs pass the message without varargs when they
+/// follow the escaping rule (`%%`). Not for Miri, which rightly calls it a signature mismatch.
+pub fn variadic_logger(logger: fmi2CallbackLoggerFixed) -> fmi2CallbackLogger {
+    type Variadic = unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        ...
+    );
+    // SAFETY: both are `extern "C"` function pointers of the same size; Rust never calls
+    // through the result, C calls it as described above.
+    Some(unsafe { std::mem::transmute::<fmi2CallbackLoggerFixed, Variadic>(logger) })
+}
+
 pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;
 pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(*mut c_void)>;
 pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>;
