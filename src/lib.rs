@@ -366,6 +366,10 @@ fn output_jacobian(values: &Values) -> Result<impl Fn(usize) -> [f64; 4], String
 // The 34 `extern "C"` functions, also callable in-process as `vehicle_body::fmi2_exports::*`.
 fmi2_export::export_fmi2!(VehicleBody);
 
+// The 75 `extern "C"` functions of FMI 3.0 (Co-Simulation; the rest refused), in the same
+// library: `vehicle_body::fmi3_exports::*`. The FMI 3 archive carries this same binary.
+fmi3_export::export_fmi3!(VehicleBody);
+
 /// The start value of a Real variable as declared in the XML.
 pub fn real_start(name: &str) -> Option<f64> {
     match MODEL_INFO.by_name(name)?.start? {

@@ -1487,6 +1487,16 @@ impl<M: Model> Component<M> {
         self.core.time
     }
 
+    /// The state of the instance (for a glue of another FMI version layered on this one).
+    pub fn phase(&self) -> Phase {
+        self.core.phase
+    }
+
+    /// A panic made the instance unusable: only fmi2FreeInstance is accepted.
+    pub fn is_fatal(&self) -> bool {
+        self.fatal
+    }
+
     /// Why the last refused call on this instance was refused (its message went to the log).
     pub fn last_error(&self) -> Option<&Error> {
         self.last_error.as_ref()

@@ -1,0 +1,1052 @@
+//! The FMI 3.0 Co-Simulation glue for any [`Model`], layered on the FMI 2.0 glue
+//! ([`fmi2_export::glue`]) as the Reference FMUs layer `fmi2Functions.c` and `fmi3Functions.c`
+//! on one model instance: an FMI 3 instance owns one FMI 2 [`Component`], checks the FMI 3
+//! state machine and arguments, translates the types (`fmi3Boolean` is C's `bool`, FMI 3 passes
+//! the number of values, the logger has another signature, the resources come as a path), and
+//! calls the FMI 2 glue for everything else. So the input policy (clipping with one warning per
+//! variable and run, non-finite values refused), the value checks, the FMU states and their
+//! serialization, the directional derivatives and the step are the same code, and the results
+//! bit for bit the same, in both versions.
+//!
+//! What this FMU provides in FMI 3.0: Co-Simulation without Event Mode, intermediate update,
+//! clocks, configuration mode, adjoint derivatives or output derivatives. Every other function
+//! is exported and refused with `fmi3Error` and a message (never a crash). Model Exchange and
+//! Scheduled Execution instantiation return NULL, with a message.
+//!
+//! Messages: the FMI 2 glue's messages reach the FMI 3 logger with the FMI 3 function's name in
+//! front (it names its own FMI 2 function) and without the FMI 2 printf escaping.
+
+use crate::error::Error;
+use fmi2_export::glue::{self as g2, Component, MAX_NVR, Model, Phase};
+use fmi2_sys::*;
+use fmi3_sys::*;
+use std::cell::Cell;
+use std::ffi::{CStr, CString, c_int, c_void};
+use std::marker::PhantomData;
+use std::ptr::{null, null_mut};
+
+/// The FMI 3.0 Co-Simulation states this FMU enters (FMI 3.0, section 4.3.1): no Event Mode,
+/// Configuration Mode or Intermediate Update Mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum State {
+    Instantiated = 1,
+    InitializationMode = 2,
+    StepMode = 4,
+    Terminated = 8,
+}
+
+impl State {
+    /// The FMI 3 state of an FMI 2 phase. The FMI 2 glue enters only instantiated,
+    /// initializationMode, stepComplete and terminated (it refuses to restore a state in any
+    /// other phase), so the rest is unreachable; it counts as terminated.
+    pub fn of(phase: Phase) -> State {
+        match phase {
+            Phase::Instantiated => State::Instantiated,
+            Phase::InitializationMode => State::InitializationMode,
+            Phase::StepComplete => State::StepMode,
+            _ => State::Terminated,
+        }
+    }
+
+    /// The standard's name of the state.
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "Initialization Mode",
+            State::StepMode => "Step Mode",
+            State::Terminated => "Terminated",
+        }
+    }
+}
+
+/// The states in which each function may be called (bit masks of [`State`]). Each is a subset
+/// of the FMI 2 glue's mask for the function it calls, so the FMI 2 glue never refuses a call
+/// for its state that this table allowed.
+pub mod allowed {
+    use super::State::*;
+    pub const ANY: u8 =
+        Instantiated as u8 | InitializationMode as u8 | StepMode as u8 | Terminated as u8;
+    pub const SET_DEBUG_LOGGING: u8 = ANY;
+    pub const ENTER_INITIALIZATION_MODE: u8 = Instantiated as u8;
+    pub const EXIT_INITIALIZATION_MODE: u8 = InitializationMode as u8;
+    pub const TERMINATE: u8 = StepMode as u8;
+    pub const RESET: u8 = ANY;
+    pub const GET: u8 = InitializationMode as u8 | StepMode as u8 | Terminated as u8;
+    pub const SET: u8 = Instantiated as u8 | InitializationMode as u8 | StepMode as u8;
+    pub const FMU_STATE: u8 = ANY;
+    pub const DIRECTIONAL_DERIVATIVE: u8 = GET;
+    pub const DO_STEP: u8 = StepMode as u8;
+}
+
+/// The importer's logger, and the FMI 3 function being called (whose name replaces the FMI 2
+/// function's name in the FMI 2 glue's messages).
+struct Sink {
+    log: fmi3LogMessageCallback,
+    env: fmi3InstanceEnvironment,
+    function: Cell<&'static str>,
+}
+
+impl Sink {
+    fn log(&self, status: fmi3Status, category: &str, msg: &str) {
+        let Some(log) = self.log else { return };
+        let cat = CString::new(category).unwrap_or_default();
+        let msg = CString::new(msg.replace('\0', "\\0")).unwrap_or_default();
+        // SAFETY: the importer's logger, with valid NUL-terminated strings.
+        unsafe { log(self.env, status, cat.as_ptr(), msg.as_ptr()) }
+    }
+}
+
+/// The FMI 2 glue's logger calls, passed on to the FMI 3 logger (`env` is the [`Sink`]).
+///
+/// # Safety
+/// `env` is a live [`Sink`]; the strings are NUL-terminated (the FMI 2 glue passes them so).
+unsafe extern "C" fn relay(
+    env: fmi2ComponentEnvironment,
+    _instance_name: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    message: fmi2String,
+) {
+    // SAFETY: per the contract.
+    let sink = unsafe { &*(env as *const Sink) };
+    let Some(log) = sink.log else { return };
+    // SAFETY: per the contract.
+    let msg = unsafe { CStr::from_ptr(message) }.to_string_lossy();
+    let text = CString::new(fmi3_message(&msg, sink.function.get())).unwrap_or_default();
+    // SAFETY: the importer's logger, with valid NUL-terminated strings.
+    unsafe { log(sink.env, status3(status), category, text.as_ptr()) }
+}
+
+/// An FMI 2 glue message as the FMI 3 logger gets it: the FMI 2 escaping of `%` and `#` undone
+/// (FMI 3 messages are plain text), and the FMI 2 function name that starts it
+/// (`fmi2SetReal: ...`, or only `fmi2SetReal` under logCalls) replaced by `function`.
+pub fn fmi3_message(fmi2_message: &str, function: &str) -> String {
+    let text = fmi2_message.replace("%%", "%").replace("##", "#");
+    if let Some(rest) = text.strip_prefix("fmi2") {
+        let end = rest.find(':').unwrap_or(rest.len());
+        if end > 0 && rest[..end].bytes().all(|b| b.is_ascii_alphanumeric()) {
+            return format!("{function}{}", &rest[end..]);
+        }
+    }
+    text
+}
+
+/// An FMI 2 status as FMI 3 has it: the same numbers, and no `fmi2Pending` (the FMI 2 glue's
+/// step is synchronous; anything else would be a fault, reported as an error).
+pub fn status3(s: fmi2Status) -> fmi3Status {
+    if (0..=4).contains(&s.0) {
+        fmi3Status(s.0)
+    } else {
+        fmi3Status::fmi3Error
+    }
+}
+
+fn failed(s: fmi3Status) -> bool {
+    !matches!(s, fmi3Status::fmi3OK | fmi3Status::fmi3Warning)
+}
+
+/// One FMI 3 instance of a model: what `fmi3Instance` points to.
+pub struct Instance<M: Model> {
+    /// The FMI 2 instance that holds the model, its values and its FMU states.
+    inner: fmi2Component,
+    /// Boxed: the FMI 2 instance keeps its address as its logger's environment.
+    sink: Box<Sink>,
+    /// The last refusal of the FMI 3 layer (the FMI 2 glue's own are
+    /// [`Component::last_error`]).
+    last_error: Option<Error>,
+    /// The value reference of the independent variable `time` ([`crate::time_value_reference`]).
+    time_vr: u32,
+    _model: PhantomData<M>,
+}
+
+impl<M: Model> Instance<M> {
+    /// The FMI 2 instance underneath.
+    pub fn component(&self) -> &Component<M> {
+        // SAFETY: `inner` is the live instance this one created and frees.
+        unsafe { &*(self.inner as *const Component<M>) }
+    }
+
+    /// The FMI 3 state.
+    pub fn state(&self) -> State {
+        State::of(self.component().phase())
+    }
+
+    /// Why the FMI 3 layer last refused a call (its message went to the log).
+    pub fn last_error(&self) -> Option<&Error> {
+        self.last_error.as_ref()
+    }
+
+    fn refuse(&mut self, function: &str, e: Error) -> fmi3Status {
+        self.sink.log(
+            fmi3Status::fmi3Error,
+            g2::LOG_STATUS_ERROR,
+            &format!("{function}: {e}"),
+        );
+        self.last_error = Some(e);
+        fmi3Status::fmi3Error
+    }
+}
+
+/// Runs `f` on the instance behind `instance` after the checks every function makes: NULL
+/// (`fmi3Error`), a panic earlier (`fmi3Fatal`), the state (`fmi3Error`, logged). `f` gets the
+/// FMI 2 instance underneath to call the FMI 2 glue with.
+///
+/// # Safety
+/// `instance` must be NULL or a live instance of `M` from this glue.
+pub unsafe fn with_instance<M: Model>(
+    instance: fmi3Instance,
+    function: &'static str,
+    mask: u8,
+    f: impl FnOnce(&mut Instance<M>, fmi2Component) -> fmi3Status,
+) -> fmi3Status {
+    if instance.is_null() {
+        return fmi3Status::fmi3Error;
+    }
+    // SAFETY: per the contract (FMI forbids concurrent calls on one instance).
+    let inst = unsafe { &mut *(instance as *mut Instance<M>) };
+    if inst.component().is_fatal() {
+        return fmi3Status::fmi3Fatal;
+    }
+    let state = inst.state();
+    if state as u8 & mask == 0 {
+        return inst.refuse(function, Error::NotAllowedInState { state });
+    }
+    inst.sink.function.set(function);
+    let inner = inst.inner;
+    f(inst, inner)
+}
+
+/// A function this FMU does not provide (a mode it never enters, a capability it lacks):
+/// `fmi3Error` with `why` in every state.
+///
+/// # Safety
+/// As [`with_instance`].
+pub unsafe fn unsupported<M: Model>(
+    instance: fmi3Instance,
+    function: &'static str,
+    why: &'static str,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, function, allowed::ANY, |inst, _| {
+            inst.refuse(function, Error::Unsupported(why))
+        })
+    }
+}
+
+pub fn get_version() -> *const std::ffi::c_char {
+    c"3.0".as_ptr()
+}
+
+/// A native directory path as the `file:` URI the FMI 2 glue decodes
+/// ([`fmi2_export::resource::file_uri_to_path`]): FMI 3 passes `resourcePath` as a path, FMI 2
+/// `fmuResourceLocation` as a URI. (The loader's `fmi2_loader::file_uri` is the importer's
+/// encoder; this one is the exporter's, from a path it did not choose.)
+pub fn path_to_file_uri(path: &str) -> String {
+    let mut text = path.replace('\\', "/");
+    if !text.starts_with('/') {
+        text.insert(0, '/'); // Windows: C:/x -> /C:/x
+    }
+    let mut uri = String::from("file://");
+    for b in text.bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'/' | b':' => {
+                uri.push(b as char)
+            }
+            _ => uri.push_str(&format!("%{b:02X}")),
+        }
+    }
+    uri
+}
+
+/// `fmi3InstantiateCoSimulation`: NULL, with a message when there is a logger, for a wrong
+/// token, an empty name, `eventModeUsed` (this FMU has no Event Mode) or intermediate
+/// variables (it has no intermediate update). `earlyReturnAllowed` is accepted either way: the
+/// FMU never returns early.
+///
+/// # Safety
+/// Pointer arguments must be NULL or valid as the standard says.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate_co_simulation<M: Model>(
+    instance_name: fmi3String,
+    instantiation_token: fmi3String,
+    resource_path: fmi3String,
+    visible: fmi3Boolean,
+    logging_on: fmi3Boolean,
+    event_mode_used: fmi3Boolean,
+    _early_return_allowed: fmi3Boolean,
+    _required_intermediate_variables: *const fmi3ValueReference,
+    n_required_intermediate_variables: usize,
+    instance_environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+    _intermediate_update: fmi3IntermediateUpdateCallback,
+) -> fmi3Instance {
+    const FUNCTION: &str = "fmi3InstantiateCoSimulation";
+    let sink = Box::new(Sink {
+        log: log_message,
+        env: instance_environment,
+        function: Cell::new(FUNCTION),
+    });
+    let refuse = |e: Error| {
+        sink.log(
+            fmi3Status::fmi3Error,
+            g2::LOG_STATUS_ERROR,
+            &format!("{FUNCTION}: {e}; no instance was created"),
+        );
+        null_mut()
+    };
+    if event_mode_used {
+        return refuse(Error::EventModeRequested);
+    }
+    if n_required_intermediate_variables > 0 {
+        return refuse(Error::Unsupported(
+            "this FMU provides no intermediate update (providesIntermediateUpdate = false)",
+        ));
+    }
+    let uri = if resource_path.is_null() {
+        None
+    } else {
+        // SAFETY: a non-null resourcePath is a NUL-terminated string.
+        let path = unsafe { CStr::from_ptr(resource_path) }.to_string_lossy();
+        Some(CString::new(path_to_file_uri(&path)).unwrap_or_default())
+    };
+    // The FMI 2 glue logs through `relay`, which passes each message on to the FMI 3 logger.
+    let logger = log_message.and_then(|_| variadic_logger(relay));
+    let callbacks = fmi2CallbackFunctions {
+        logger,
+        componentEnvironment: &*sink as *const Sink as *mut c_void,
+        ..Default::default()
+    };
+    // SAFETY: valid arguments per the contract; the glue copies the callbacks.
+    let inner = unsafe {
+        g2::instantiate::<M>(
+            instance_name,
+            fmi2Type::fmi2CoSimulation as c_int,
+            instantiation_token,
+            uri.as_ref().map_or(null(), |u| u.as_ptr()),
+            &callbacks,
+            fmi2Boolean::from(visible),
+            fmi2Boolean::from(logging_on),
+        )
+    };
+    if inner.is_null() {
+        return null_mut();
+    }
+    Box::into_raw(Box::new(Instance::<M> {
+        inner,
+        sink,
+        last_error: None,
+        time_vr: crate::time_value_reference(M::INFO.variables.iter().map(|v| v.value_reference)),
+        _model: PhantomData,
+    })) as fmi3Instance
+}
+
+/// `fmi3InstantiateModelExchange` and `fmi3InstantiateScheduledExecution`: NULL, with a
+/// message to the logger. The FMI 3 archive declares Co-Simulation only.
+///
+/// # Safety
+/// `log_message` must be NULL or the importer's logger.
+pub unsafe fn instantiate_refused(
+    function: &'static str,
+    interface: &'static str,
+    instance_environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    let sink = Sink {
+        log: log_message,
+        env: instance_environment,
+        function: Cell::new(function),
+    };
+    sink.log(
+        fmi3Status::fmi3Error,
+        g2::LOG_STATUS_ERROR,
+        &format!(
+            "{function}: {}; no instance was created",
+            Error::InterfaceNotProvided(interface)
+        ),
+    );
+    null_mut()
+}
+
+/// `fmi3FreeInstance`: in every state; frees the FMU states the instance handed out.
+///
+/// # Safety
+/// `instance` must be NULL or a live instance of `M`; it is invalid afterwards.
+pub unsafe fn free_instance<M: Model>(instance: fmi3Instance) {
+    if instance.is_null() {
+        return;
+    }
+    // SAFETY: per the contract, from Box::into_raw in instantiate_co_simulation.
+    let inst = unsafe { Box::from_raw(instance as *mut Instance<M>) };
+    inst.sink.function.set("fmi3FreeInstance");
+    // SAFETY: the instance's own FMI 2 instance, freed once; the sink outlives it.
+    unsafe { g2::free_instance::<M>(inst.inner) };
+}
+
+/// `fmi3SetDebugLogging`.
+///
+/// # Safety
+/// As [`with_instance`]; `categories` must hold `n` strings when non-null.
+pub unsafe fn set_debug_logging<M: Model>(
+    instance: fmi3Instance,
+    logging_on: fmi3Boolean,
+    n: usize,
+    categories: *const fmi3String,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3SetDebugLogging",
+            allowed::SET_DEBUG_LOGGING,
+            |_, c| {
+                status3(g2::set_debug_logging::<M>(
+                    c,
+                    fmi2Boolean::from(logging_on),
+                    n,
+                    categories,
+                ))
+            },
+        )
+    }
+}
+
+/// `fmi3EnterInitializationMode`: the experiment (FMI 2's fmi2SetupExperiment), then
+/// Initialization Mode. A refused experiment leaves the instance in Instantiated.
+///
+/// # Safety
+/// As [`with_instance`].
+pub unsafe fn enter_initialization_mode<M: Model>(
+    instance: fmi3Instance,
+    tolerance_defined: fmi3Boolean,
+    tolerance: fmi3Float64,
+    start_time: fmi3Float64,
+    stop_time_defined: fmi3Boolean,
+    stop_time: fmi3Float64,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3EnterInitializationMode",
+            allowed::ENTER_INITIALIZATION_MODE,
+            |_, c| {
+                let s = status3(g2::setup_experiment::<M>(
+                    c,
+                    fmi2Boolean::from(tolerance_defined),
+                    tolerance,
+                    start_time,
+                    fmi2Boolean::from(stop_time_defined),
+                    stop_time,
+                ));
+                if failed(s) {
+                    return s;
+                }
+                status3(g2::enter_initialization_mode::<M>(c))
+            },
+        )
+    }
+}
+
+macro_rules! delegate {
+    ($(#[$doc:meta])* $name:ident, $fmi3:literal, $mask:expr, $fmi2:path) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// As [`with_instance`].
+        pub unsafe fn $name<M: Model>(instance: fmi3Instance) -> fmi3Status {
+            unsafe { with_instance::<M>(instance, $fmi3, $mask, |_, c| status3($fmi2(c))) }
+        }
+    };
+}
+
+delegate!(
+    /// `fmi3ExitInitializationMode`: computes the initial state and enters Step Mode
+    /// (`eventModeUsed` is never true); inconsistent parameters are refused and the instance
+    /// stays in Initialization Mode.
+    exit_initialization_mode,
+    "fmi3ExitInitializationMode",
+    allowed::EXIT_INITIALIZATION_MODE,
+    g2::exit_initialization_mode::<M>
+);
+delegate!(
+    /// `fmi3Terminate`.
+    terminate,
+    "fmi3Terminate",
+    allowed::TERMINATE,
+    g2::terminate::<M>
+);
+delegate!(
+    /// `fmi3Reset`: back to Instantiated with every start value; logging settings and the FMU
+    /// states handed out stay.
+    reset,
+    "fmi3Reset",
+    allowed::RESET,
+    g2::reset::<M>
+);
+
+/// FMI 3 get/set functions take the number of values besides the number of references; with
+/// scalar variables only, they must be equal.
+fn check_counts(n_refs: usize, n_values: usize) -> Result<(), Error> {
+    if n_refs == n_values {
+        Ok(())
+    } else {
+        Err(Error::ValueCount { n_refs, n_values })
+    }
+}
+
+/// A get or set whose value array the FMI 2 glue reads or writes as is (`f64`, C strings,
+/// `int`).
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+unsafe fn same_type<M: Model>(
+    instance: fmi3Instance,
+    function: &'static str,
+    mask: u8,
+    n_refs: usize,
+    n_values: usize,
+    call: impl FnOnce(fmi2Component) -> fmi2Status,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, function, mask, |inst, c| {
+            match check_counts(n_refs, n_values) {
+                Ok(()) => status3(call(c)),
+                Err(e) => inst.refuse(function, e),
+            }
+        })
+    }
+}
+
+/// `fmi3GetFloat64`: the Reals of the model, and the independent variable `time` (the current
+/// time). A call without `time` goes to the FMI 2 glue as it is.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn get_float64<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *mut fmi3Float64,
+    n_values: usize,
+) -> fmi3Status {
+    const FUNCTION: &str = "fmi3GetFloat64";
+    unsafe {
+        with_instance::<M>(instance, FUNCTION, allowed::GET, |inst, c| {
+            if let Err(e) = check_counts(n_refs, n_values) {
+                return inst.refuse(FUNCTION, e);
+            }
+            if refused_before_read(vr, n_refs)
+                || refused_before_read(values, n_refs)
+                || !std::slice::from_raw_parts(vr, n_refs).contains(&inst.time_vr)
+            {
+                return status3(g2::get_real::<M>(c, vr, n_refs, values));
+            }
+            // The model's Reals into a copy, then `time` where it was asked for: a refused
+            // call writes nothing.
+            let refs = std::slice::from_raw_parts(vr, n_refs);
+            let others: Vec<u32> = refs
+                .iter()
+                .copied()
+                .filter(|r| *r != inst.time_vr)
+                .collect();
+            let mut got = vec![0.0; others.len()];
+            let s = g2::get_real::<M>(c, others.as_ptr(), others.len(), got.as_mut_ptr());
+            if failed(status3(s)) {
+                return status3(s);
+            }
+            let time = inst.component().time();
+            let out = std::slice::from_raw_parts_mut(values, n_refs);
+            let mut got = got.into_iter();
+            for (o, r) in out.iter_mut().zip(refs) {
+                *o = if *r == inst.time_vr {
+                    time
+                } else {
+                    got.next().unwrap_or(f64::NAN)
+                };
+            }
+            status3(s)
+        })
+    }
+}
+
+/// `fmi3SetFloat64`: the FMI 2 glue's checks and input policy.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn set_float64<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *const fmi3Float64,
+    n_values: usize,
+) -> fmi3Status {
+    const FUNCTION: &str = "fmi3SetFloat64";
+    unsafe {
+        with_instance::<M>(instance, FUNCTION, allowed::SET, |inst, c| {
+            if let Err(e) = check_counts(n_refs, n_values) {
+                return inst.refuse(FUNCTION, e);
+            }
+            if !refused_before_read(vr, n_refs)
+                && std::slice::from_raw_parts(vr, n_refs).contains(&inst.time_vr)
+            {
+                return inst.refuse(FUNCTION, Error::TimeNotSettable);
+            }
+            status3(g2::set_real::<M>(c, vr, n_refs, values))
+        })
+    }
+}
+
+/// `fmi3GetInt32` (and `fmi3GetInt64`, through [`get_int64`]): the Integers of the model (FMI
+/// 2 Integer, and Enumerations, which FMI 2 stores with them).
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn get_int32<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *mut fmi3Int32,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        same_type::<M>(
+            instance,
+            "fmi3GetInt32",
+            allowed::GET,
+            n_refs,
+            n_values,
+            |c| g2::get_integer::<M>(c, vr, n_refs, values),
+        )
+    }
+}
+
+/// `fmi3SetInt32`.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn set_int32<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *const fmi3Int32,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        same_type::<M>(
+            instance,
+            "fmi3SetInt32",
+            allowed::SET,
+            n_refs,
+            n_values,
+            |c| g2::set_integer::<M>(c, vr, n_refs, values),
+        )
+    }
+}
+
+/// `fmi3GetString`: the pointers stay valid until the next fmi3GetString on the instance.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn get_string<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *mut fmi3String,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        same_type::<M>(
+            instance,
+            "fmi3GetString",
+            allowed::GET,
+            n_refs,
+            n_values,
+            |c| g2::get_string::<M>(c, vr, n_refs, values),
+        )
+    }
+}
+
+/// `fmi3SetString`.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null, each a
+/// NUL-terminated string.
+pub unsafe fn set_string<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *const fmi3String,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        same_type::<M>(
+            instance,
+            "fmi3SetString",
+            allowed::SET,
+            n_refs,
+            n_values,
+            |c| g2::set_string::<M>(c, vr, n_refs, values),
+        )
+    }
+}
+
+/// Whether the FMI 2 glue can refuse an array of `n` at `p` before reading it (empty, NULL, or
+/// more than it ever reads): then the converting functions pass it on without converting.
+fn refused_before_read<T>(p: *const T, n: usize) -> bool {
+    n == 0 || p.is_null() || n > MAX_NVR
+}
+
+/// `fmi3GetBoolean`: read as FMI 2 `int`s, written as C `bool`s; nothing is written when the
+/// call is refused.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn get_boolean<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *mut fmi3Boolean,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        same_type::<M>(
+            instance,
+            "fmi3GetBoolean",
+            allowed::GET,
+            n_refs,
+            n_values,
+            |c| {
+                if refused_before_read(values, n_refs) {
+                    return g2::get_boolean::<M>(c, vr, n_refs, null_mut());
+                }
+                let mut ints = vec![fmi2False; n_refs];
+                let s = g2::get_boolean::<M>(c, vr, n_refs, ints.as_mut_ptr());
+                if !failed(status3(s)) {
+                    let out = std::slice::from_raw_parts_mut(values, n_refs);
+                    for (o, i) in out.iter_mut().zip(&ints) {
+                        *o = *i != fmi2False;
+                    }
+                }
+                s
+            },
+        )
+    }
+}
+
+/// `fmi3SetBoolean`.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn set_boolean<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *const fmi3Boolean,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        same_type::<M>(
+            instance,
+            "fmi3SetBoolean",
+            allowed::SET,
+            n_refs,
+            n_values,
+            |c| {
+                if refused_before_read(values, n_refs) {
+                    return g2::set_boolean::<M>(c, vr, n_refs, null());
+                }
+                let ints: Vec<fmi2Boolean> = std::slice::from_raw_parts(values, n_refs)
+                    .iter()
+                    .map(|b| fmi2Boolean::from(*b))
+                    .collect();
+                g2::set_boolean::<M>(c, vr, n_refs, ints.as_ptr())
+            },
+        )
+    }
+}
+
+/// `fmi3GetInt64`: the Integers and Enumerations (FMI 3 reads Enumerations as Int64).
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn get_int64<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *mut fmi3Int64,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe {
+        same_type::<M>(
+            instance,
+            "fmi3GetInt64",
+            allowed::GET,
+            n_refs,
+            n_values,
+            |c| {
+                if refused_before_read(values, n_refs) {
+                    return g2::get_integer::<M>(c, vr, n_refs, null_mut());
+                }
+                let mut ints = vec![0; n_refs];
+                let s = g2::get_integer::<M>(c, vr, n_refs, ints.as_mut_ptr());
+                if !failed(status3(s)) {
+                    let out = std::slice::from_raw_parts_mut(values, n_refs);
+                    for (o, i) in out.iter_mut().zip(&ints) {
+                        *o = i64::from(*i);
+                    }
+                }
+                s
+            },
+        )
+    }
+}
+
+/// `fmi3SetInt64`: a value outside the 32-bit range of the model's Integers is refused.
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+pub unsafe fn set_int64<M: Model>(
+    instance: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *const fmi3Int64,
+    n_values: usize,
+) -> fmi3Status {
+    const FUNCTION: &str = "fmi3SetInt64";
+    unsafe {
+        with_instance::<M>(instance, FUNCTION, allowed::SET, |inst, c| {
+            if let Err(e) = check_counts(n_refs, n_values) {
+                return inst.refuse(FUNCTION, e);
+            }
+            if refused_before_read(values, n_refs) {
+                return status3(g2::set_integer::<M>(c, vr, n_refs, null()));
+            }
+            let mut ints = Vec::with_capacity(n_refs);
+            for (k, x) in std::slice::from_raw_parts(values, n_refs)
+                .iter()
+                .enumerate()
+            {
+                match i32::try_from(*x) {
+                    Ok(i) => ints.push(i),
+                    Err(_) => {
+                        return inst.refuse(FUNCTION, Error::Int64OutOfRange { k, value: *x });
+                    }
+                }
+            }
+            status3(g2::set_integer::<M>(c, vr, n_refs, ints.as_ptr()))
+        })
+    }
+}
+
+/// A get or set of a type the model has no variable of (FMI 3's Float32, Int8, ..., Binary):
+/// `fmi3OK` for no references, else `fmi3Error` naming the first.
+///
+/// # Safety
+/// As [`with_instance`]; `vr` must hold `n_refs` references when non-null.
+pub unsafe fn no_variables_of_type<M: Model>(
+    instance: fmi3Instance,
+    function: &'static str,
+    mask: u8,
+    type_name: &'static str,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, function, mask, |inst, _| {
+            if n_refs == 0 {
+                return fmi3Status::fmi3OK;
+            }
+            let first = if vr.is_null() { None } else { Some(*vr) };
+            inst.refuse(
+                function,
+                Error::NoVariableOfType {
+                    type_name,
+                    vr: first,
+                },
+            )
+        })
+    }
+}
+
+/// `fmi3DoStep`: synchronous, the inputs held over the step. The FMU never needs event
+/// handling, never asks to terminate, never returns early; `lastSuccessfulTime` is the time
+/// reached (the current time when the step was refused).
+///
+/// # Safety
+/// As [`with_instance`]; the output pointers must be NULL or writable.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn do_step<M: Model>(
+    instance: fmi3Instance,
+    current_communication_point: fmi3Float64,
+    communication_step_size: fmi3Float64,
+    no_set_fmu_state_prior_to_current_point: fmi3Boolean,
+    event_handling_needed: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+    early_return: *mut fmi3Boolean,
+    last_successful_time: *mut fmi3Float64,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, "fmi3DoStep", allowed::DO_STEP, |inst, c| {
+            let s = status3(g2::do_step::<M>(
+                c,
+                current_communication_point,
+                communication_step_size,
+                fmi2Boolean::from(no_set_fmu_state_prior_to_current_point),
+            ));
+            for flag in [event_handling_needed, terminate_simulation, early_return] {
+                if !flag.is_null() {
+                    *flag = false;
+                }
+            }
+            if !last_successful_time.is_null() {
+                *last_successful_time = inst.component().time();
+            }
+            s
+        })
+    }
+}
+
+/// `fmi3GetFMUState`.
+///
+/// # Safety
+/// As [`with_instance`]; `state` must be NULL or point to a writable `fmi3FMUState`.
+pub unsafe fn get_fmu_state<M: Model>(
+    instance: fmi3Instance,
+    state: *mut fmi3FMUState,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, "fmi3GetFMUState", allowed::FMU_STATE, |_, c| {
+            status3(g2::get_fmu_state::<M>(c, state))
+        })
+    }
+}
+
+/// `fmi3SetFMUState`.
+///
+/// # Safety
+/// As [`with_instance`].
+pub unsafe fn set_fmu_state<M: Model>(instance: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, "fmi3SetFMUState", allowed::FMU_STATE, |_, c| {
+            status3(g2::set_fmu_state::<M>(c, state))
+        })
+    }
+}
+
+/// `fmi3FreeFMUState`.
+///
+/// # Safety
+/// As [`with_instance`]; `state` must be NULL or point to a writable `fmi3FMUState`.
+pub unsafe fn free_fmu_state<M: Model>(
+    instance: fmi3Instance,
+    state: *mut fmi3FMUState,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, "fmi3FreeFMUState", allowed::FMU_STATE, |_, c| {
+            status3(g2::free_fmu_state::<M>(c, state))
+        })
+    }
+}
+
+/// `fmi3SerializedFMUStateSize`.
+///
+/// # Safety
+/// As [`with_instance`]; `size` must be NULL or writable.
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    instance: fmi3Instance,
+    state: fmi3FMUState,
+    size: *mut usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3SerializedFMUStateSize",
+            allowed::FMU_STATE,
+            |_, c| status3(g2::serialized_fmu_state_size::<M>(c, state, size)),
+        )
+    }
+}
+
+/// `fmi3SerializeFMUState`: the FMI 2 glue's bytes (the same in both versions).
+///
+/// # Safety
+/// As [`with_instance`]; `bytes` must hold `size` writable bytes when non-null.
+pub unsafe fn serialize_fmu_state<M: Model>(
+    instance: fmi3Instance,
+    state: fmi3FMUState,
+    bytes: *mut fmi3Byte,
+    size: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3SerializeFMUState",
+            allowed::FMU_STATE,
+            |_, c| status3(g2::serialize_fmu_state::<M>(c, state, bytes.cast(), size)),
+        )
+    }
+}
+
+/// `fmi3DeserializeFMUState`: refuses bytes that are not a complete, intact, possible state of
+/// this model.
+///
+/// # Safety
+/// As [`with_instance`]; `bytes` must hold `size` readable bytes when non-null; `state` must
+/// be NULL or point to a writable `fmi3FMUState`.
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    instance: fmi3Instance,
+    bytes: *const fmi3Byte,
+    size: usize,
+    state: *mut fmi3FMUState,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3DeserializeFMUState",
+            allowed::FMU_STATE,
+            |_, c| status3(g2::deserialize_fmu_state::<M>(c, bytes.cast(), size, state)),
+        )
+    }
+}
+
+/// `fmi3GetDirectionalDerivative`: `sensitivity = J seed` for output unknowns and input knowns
+/// (scalars: `nSeed = nKnowns`, `nSensitivity = nUnknowns`).
+///
+/// # Safety
+/// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn get_directional_derivative<M: Model>(
+    instance: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+) -> fmi3Status {
+    const FUNCTION: &str = "fmi3GetDirectionalDerivative";
+    unsafe {
+        with_instance::<M>(
+            instance,
+            FUNCTION,
+            allowed::DIRECTIONAL_DERIVATIVE,
+            |inst, c| {
+                if let Err(e) = check_counts(n_knowns, n_seed)
+                    .and_then(|()| check_counts(n_unknowns, n_sensitivity))
+                {
+                    return inst.refuse(FUNCTION, e);
+                }
+                status3(g2::get_directional_derivative::<M>(
+                    c,
+                    unknowns,
+                    n_unknowns,
+                    knowns,
+                    n_knowns,
+                    seed,
+                    sensitivity,
+                ))
+            },
+        )
+    }
+}

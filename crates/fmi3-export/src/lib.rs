@@ -1,0 +1,33 @@
+//! The exported FMI 3.0 Co-Simulation C API, generic over the same model trait as the FMI 2.0
+//! glue ([`fmi2_export::model::Model`]). It knows no vehicle, and it copies nothing of the FMI 2
+//! glue: an FMI 3 instance is an FMI 2 instance underneath ([`glue`]), so the variable table,
+//! the input policy, the checks, the FMU states and their serialization, the resources and the
+//! model's step are [`fmi2_export`]'s, in both versions.
+//!
+//! - [`types`]: the C types of the FMI 3.0 headers (the `fmi3-sys` crate).
+//! - [`glue`]: the FMI 3 state machine and calls, translated to the FMI 2 glue.
+//! - [`error`]: why the FMI 3 layer refused a call.
+//! - [`export`]: the [`export_fmi3!`] macro that emits all the `extern "C"` functions of
+//!   `fmi3Functions.h`.
+//! - `model_description` (feature `xml`): the FMI 3.0 `modelDescription.xml` written from the
+//!   FMI 2.0 one, so the variables have one source of truth.
+pub mod error;
+pub mod export;
+pub mod glue;
+#[cfg(feature = "xml")]
+pub mod model_description;
+
+pub use error::Error;
+
+/// The name of the independent variable, which FMI 3.0 requires (exactly one) and FMI 2.0 does
+/// not: the FMI 3 model description declares it, the FMI 3 glue answers fmi3GetFloat64 for it
+/// with the current time.
+pub const TIME_NAME: &str = "time";
+
+/// The value reference of [`TIME_NAME`]: one more than the largest of the model's variables
+/// (`vrs`), so it is free in FMI 3's single value-reference space. The model description
+/// writer and the glue both derive it so, from the same variables.
+pub fn time_value_reference(vrs: impl IntoIterator<Item = u32>) -> u32 {
+    vrs.into_iter().max().map_or(0, |m| m + 1)
+}
+pub use fmi3_sys as types;

@@ -1,0 +1,948 @@
+//! The FMI 3.0 Co-Simulation interface through the exported `extern "C"` functions, in-process
+//! (`vehicle_body::fmi3_exports`): every function in every state the FMU enters, allowed or
+//! refused as the FMI 3 state machine says, never a crash; the same results as the FMI 2
+//! interface bit for bit (steps, FMU states, serialized states, directional derivatives); the
+//! FMI 2 glue's input policy and messages reaching the FMI 3 logger under FMI 3 names.
+use fmi3_export::glue::{Instance, State};
+use fmi3_export::types::*;
+use std::cell::RefCell;
+use std::ffi::{CStr, CString, c_void};
+use std::ptr::{null, null_mut};
+use vehicle_body::fmi2_exports as f2;
+use vehicle_body::fmi3_exports::*;
+use vehicle_body::{MODEL_INFO, VehicleBody, real};
+
+const OK: fmi3Status = fmi3Status::fmi3OK;
+const WARNING: fmi3Status = fmi3Status::fmi3Warning;
+const ERROR: fmi3Status = fmi3Status::fmi3Error;
+
+/// One log record: status, category, message.
+type Rec = (fmi3Status, String, String);
+
+/// The log of one instance; boxed so that its address, the instance environment, stays put.
+struct Log(RefCell<Vec<Rec>>);
+
+unsafe extern "C" fn capture(
+    env: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    category: fmi3String,
+    message: fmi3String,
+) {
+    let log = unsafe { &*(env as *const Log) };
+    let text = |s: fmi3String| unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned();
+    log.0
+        .borrow_mut()
+        .push((status, text(category), text(message)));
+}
+
+/// An instance and its log.
+struct Fmu {
+    inst: fmi3Instance,
+    log: Box<Log>,
+}
+
+impl Fmu {
+    fn new(logging_on: bool) -> Fmu {
+        Fmu::with_token(MODEL_INFO.guid, logging_on).expect("instantiated")
+    }
+
+    fn with_token(token: &str, logging_on: bool) -> Result<Fmu, Vec<Rec>> {
+        let log = Box::new(Log(RefCell::new(Vec::new())));
+        let token = CString::new(token).unwrap();
+        let inst = unsafe {
+            fmi3InstantiateCoSimulation(
+                c"car".as_ptr(),
+                token.as_ptr(),
+                c"/tmp/no such dir/resources/".as_ptr(),
+                false,
+                logging_on,
+                false,
+                false,
+                null(),
+                0,
+                &*log as *const Log as *mut c_void,
+                Some(capture),
+                None,
+            )
+        };
+        if inst.is_null() {
+            Err(log.0.take())
+        } else {
+            Ok(Fmu { inst, log })
+        }
+    }
+
+    fn take_logs(&self) -> Vec<Rec> {
+        self.log.0.take()
+    }
+
+    fn instance(&self) -> &Instance<VehicleBody> {
+        unsafe { &*(self.inst as *const Instance<VehicleBody>) }
+    }
+
+    fn state(&self) -> State {
+        self.instance().state()
+    }
+
+    fn set(&self, vr: u32, x: f64) -> fmi3Status {
+        unsafe { fmi3SetFloat64(self.inst, &vr, 1, &x, 1) }
+    }
+
+    fn get(&self, vr: u32) -> f64 {
+        let mut x = f64::NAN;
+        assert_eq!(unsafe { fmi3GetFloat64(self.inst, &vr, 1, &mut x, 1) }, OK);
+        x
+    }
+
+    /// Brought to `state` the standard way, moving at 10 m/s once initialized.
+    fn in_state(state: State) -> Fmu {
+        let f = Fmu::new(false);
+        assert_eq!(f.set(real::V0 as u32, 10.0), OK);
+        unsafe {
+            if state != State::Instantiated {
+                assert_eq!(
+                    fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, true, 1000.0),
+                    OK
+                );
+            }
+            if matches!(state, State::StepMode | State::Terminated) {
+                assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
+            }
+            if state == State::Terminated {
+                assert_eq!(fmi3Terminate(f.inst), OK);
+            }
+        }
+        assert_eq!(f.state(), state);
+        f.take_logs();
+        f
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi3FreeInstance(self.inst) };
+    }
+}
+
+/// vr of the Real variable `name`.
+fn vr(name: &str) -> u32 {
+    MODEL_INFO.by_name(name).unwrap().value_reference
+}
+
+use State::*;
+const ALL: &[State] = &[Instantiated, InitializationMode, StepMode, Terminated];
+const GET: &[State] = &[InitializationMode, StepMode, Terminated];
+const SET: &[State] = &[Instantiated, InitializationMode, StepMode];
+const NONE: &[State] = &[];
+
+type Call = fn(fmi3Instance) -> fmi3Status;
+
+/// Every function of `fmi3Functions.h` that takes an instance (the three instantiate functions,
+/// fmi3FreeInstance and fmi3GetVersion aside), with arguments valid in any state, and the
+/// states in which the FMI 3 state machine and this FMU's capabilities allow it.
+fn calls() -> Vec<(&'static str, &'static [State], Call)> {
+    vec![
+        ("fmi3SetDebugLogging", ALL, |i| unsafe {
+            fmi3SetDebugLogging(i, true, 0, null())
+        }),
+        ("fmi3EnterInitializationMode", &[Instantiated], |i| unsafe {
+            fmi3EnterInitializationMode(i, false, 0.0, 0.0, false, 0.0)
+        }),
+        (
+            "fmi3ExitInitializationMode",
+            &[InitializationMode],
+            |i| unsafe { fmi3ExitInitializationMode(i) },
+        ),
+        ("fmi3EnterEventMode", NONE, |i| unsafe {
+            fmi3EnterEventMode(i)
+        }),
+        ("fmi3Terminate", &[StepMode], |i| unsafe {
+            fmi3Terminate(i)
+        }),
+        ("fmi3Reset", ALL, |i| unsafe { fmi3Reset(i) }),
+        ("fmi3GetFloat32", GET, |i| unsafe {
+            fmi3GetFloat32(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetFloat64", GET, |i| unsafe {
+            let mut x = [0.0; 2];
+            fmi3GetFloat64(i, [14, 16].as_ptr(), 2, x.as_mut_ptr(), 2)
+        }),
+        ("fmi3GetInt8", GET, |i| unsafe {
+            fmi3GetInt8(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetUInt8", GET, |i| unsafe {
+            fmi3GetUInt8(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetInt16", GET, |i| unsafe {
+            fmi3GetInt16(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetUInt16", GET, |i| unsafe {
+            fmi3GetUInt16(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetInt32", GET, |i| unsafe {
+            fmi3GetInt32(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetUInt32", GET, |i| unsafe {
+            fmi3GetUInt32(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetInt64", GET, |i| unsafe {
+            fmi3GetInt64(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetUInt64", GET, |i| unsafe {
+            fmi3GetUInt64(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetBoolean", GET, |i| unsafe {
+            let mut b = [true; 2];
+            fmi3GetBoolean(i, [100, 101].as_ptr(), 2, b.as_mut_ptr(), 2)
+        }),
+        ("fmi3GetString", GET, |i| unsafe {
+            fmi3GetString(i, null(), 0, null_mut(), 0)
+        }),
+        ("fmi3GetBinary", GET, |i| unsafe {
+            fmi3GetBinary(i, null(), 0, null_mut(), null_mut(), 0)
+        }),
+        ("fmi3GetClock", GET, |i| unsafe {
+            fmi3GetClock(i, null(), 0, null_mut())
+        }),
+        ("fmi3SetFloat32", SET, |i| unsafe {
+            fmi3SetFloat32(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetFloat64", SET, |i| unsafe {
+            fmi3SetFloat64(i, [0, 1].as_ptr(), 2, [100.0, 0.0].as_ptr(), 2)
+        }),
+        ("fmi3SetInt8", SET, |i| unsafe {
+            fmi3SetInt8(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetUInt8", SET, |i| unsafe {
+            fmi3SetUInt8(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetInt16", SET, |i| unsafe {
+            fmi3SetInt16(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetUInt16", SET, |i| unsafe {
+            fmi3SetUInt16(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetInt32", SET, |i| unsafe {
+            fmi3SetInt32(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetUInt32", SET, |i| unsafe {
+            fmi3SetUInt32(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetInt64", SET, |i| unsafe {
+            fmi3SetInt64(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetUInt64", SET, |i| unsafe {
+            fmi3SetUInt64(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetBoolean", SET, |i| unsafe {
+            fmi3SetBoolean(i, [100].as_ptr(), 1, [true].as_ptr(), 1)
+        }),
+        ("fmi3SetString", SET, |i| unsafe {
+            fmi3SetString(i, null(), 0, null(), 0)
+        }),
+        ("fmi3SetBinary", SET, |i| unsafe {
+            fmi3SetBinary(i, null(), 0, null(), null(), 0)
+        }),
+        ("fmi3SetClock", SET, |i| unsafe {
+            fmi3SetClock(i, null(), 0, null())
+        }),
+        ("fmi3GetNumberOfVariableDependencies", NONE, |i| unsafe {
+            let mut n = 0;
+            fmi3GetNumberOfVariableDependencies(i, 14, &mut n)
+        }),
+        ("fmi3GetVariableDependencies", NONE, |i| unsafe {
+            fmi3GetVariableDependencies(i, 14, null_mut(), null_mut(), null_mut(), null_mut(), 0)
+        }),
+        ("fmi3GetFMUState", ALL, |i| unsafe {
+            let mut s = null_mut();
+            let st = fmi3GetFMUState(i, &mut s);
+            fmi3FreeFMUState(i, &mut s);
+            st
+        }),
+        ("fmi3SetFMUState", ALL, |i| unsafe {
+            let mut s = null_mut();
+            fmi3GetFMUState(i, &mut s);
+            let st = fmi3SetFMUState(i, s);
+            fmi3FreeFMUState(i, &mut s);
+            st
+        }),
+        ("fmi3FreeFMUState", ALL, |i| unsafe {
+            let mut s = null_mut();
+            fmi3GetFMUState(i, &mut s);
+            fmi3FreeFMUState(i, &mut s)
+        }),
+        ("fmi3SerializedFMUStateSize", ALL, |i| unsafe {
+            let mut s = null_mut();
+            fmi3GetFMUState(i, &mut s);
+            let mut n = 0;
+            let st = fmi3SerializedFMUStateSize(i, s, &mut n);
+            fmi3FreeFMUState(i, &mut s);
+            st
+        }),
+        ("fmi3SerializeFMUState", ALL, |i| unsafe {
+            let mut s = null_mut();
+            fmi3GetFMUState(i, &mut s);
+            let mut buf = vec![0u8; 4096];
+            let st = fmi3SerializeFMUState(i, s, buf.as_mut_ptr(), buf.len());
+            fmi3FreeFMUState(i, &mut s);
+            st
+        }),
+        ("fmi3DeserializeFMUState", ALL, |i| unsafe {
+            let mut s = null_mut();
+            fmi3GetFMUState(i, &mut s);
+            let mut n = 0;
+            fmi3SerializedFMUStateSize(i, s, &mut n);
+            let mut buf = vec![0u8; n];
+            fmi3SerializeFMUState(i, s, buf.as_mut_ptr(), n);
+            let mut t = null_mut();
+            let st = fmi3DeserializeFMUState(i, buf.as_ptr(), n, &mut t);
+            fmi3FreeFMUState(i, &mut s);
+            fmi3FreeFMUState(i, &mut t);
+            st
+        }),
+        ("fmi3GetDirectionalDerivative", GET, |i| unsafe {
+            let mut d = 0.0;
+            fmi3GetDirectionalDerivative(
+                i,
+                [16].as_ptr(),
+                1,
+                [0].as_ptr(),
+                1,
+                [1.0].as_ptr(),
+                1,
+                &mut d,
+                1,
+            )
+        }),
+        ("fmi3GetAdjointDerivative", NONE, |i| unsafe {
+            let mut d = 0.0;
+            fmi3GetAdjointDerivative(
+                i,
+                [16].as_ptr(),
+                1,
+                [0].as_ptr(),
+                1,
+                [1.0].as_ptr(),
+                1,
+                &mut d,
+                1,
+            )
+        }),
+        ("fmi3EnterConfigurationMode", NONE, |i| unsafe {
+            fmi3EnterConfigurationMode(i)
+        }),
+        ("fmi3ExitConfigurationMode", NONE, |i| unsafe {
+            fmi3ExitConfigurationMode(i)
+        }),
+        ("fmi3GetIntervalDecimal", NONE, |i| unsafe {
+            fmi3GetIntervalDecimal(i, null(), 0, null_mut(), null_mut())
+        }),
+        ("fmi3GetIntervalFraction", NONE, |i| unsafe {
+            fmi3GetIntervalFraction(i, null(), 0, null_mut(), null_mut(), null_mut())
+        }),
+        ("fmi3GetShiftDecimal", NONE, |i| unsafe {
+            fmi3GetShiftDecimal(i, null(), 0, null_mut())
+        }),
+        ("fmi3GetShiftFraction", NONE, |i| unsafe {
+            fmi3GetShiftFraction(i, null(), 0, null_mut(), null_mut())
+        }),
+        ("fmi3SetIntervalDecimal", NONE, |i| unsafe {
+            fmi3SetIntervalDecimal(i, null(), 0, null())
+        }),
+        ("fmi3SetIntervalFraction", NONE, |i| unsafe {
+            fmi3SetIntervalFraction(i, null(), 0, null(), null())
+        }),
+        ("fmi3SetShiftDecimal", NONE, |i| unsafe {
+            fmi3SetShiftDecimal(i, null(), 0, null())
+        }),
+        ("fmi3SetShiftFraction", NONE, |i| unsafe {
+            fmi3SetShiftFraction(i, null(), 0, null(), null())
+        }),
+        ("fmi3EvaluateDiscreteStates", NONE, |i| unsafe {
+            fmi3EvaluateDiscreteStates(i)
+        }),
+        ("fmi3UpdateDiscreteStates", NONE, |i| unsafe {
+            let mut b = [false; 5];
+            let mut t = 0.0;
+            let p = b.as_mut_ptr();
+            fmi3UpdateDiscreteStates(i, p, p.add(1), p.add(2), p.add(3), p.add(4), &mut t)
+        }),
+        ("fmi3EnterContinuousTimeMode", NONE, |i| unsafe {
+            fmi3EnterContinuousTimeMode(i)
+        }),
+        ("fmi3CompletedIntegratorStep", NONE, |i| unsafe {
+            let (mut a, mut b) = (false, false);
+            fmi3CompletedIntegratorStep(i, true, &mut a, &mut b)
+        }),
+        ("fmi3SetTime", NONE, |i| unsafe { fmi3SetTime(i, 1.0) }),
+        ("fmi3SetContinuousStates", NONE, |i| unsafe {
+            fmi3SetContinuousStates(i, [0.0, 1.0].as_ptr(), 2)
+        }),
+        ("fmi3GetContinuousStateDerivatives", NONE, |i| unsafe {
+            let mut x = [0.0; 2];
+            fmi3GetContinuousStateDerivatives(i, x.as_mut_ptr(), 2)
+        }),
+        ("fmi3GetEventIndicators", NONE, |i| unsafe {
+            let mut x = [0.0; 2];
+            fmi3GetEventIndicators(i, x.as_mut_ptr(), 2)
+        }),
+        ("fmi3GetContinuousStates", NONE, |i| unsafe {
+            let mut x = [0.0; 2];
+            fmi3GetContinuousStates(i, x.as_mut_ptr(), 2)
+        }),
+        ("fmi3GetNominalsOfContinuousStates", NONE, |i| unsafe {
+            let mut x = [0.0; 2];
+            fmi3GetNominalsOfContinuousStates(i, x.as_mut_ptr(), 2)
+        }),
+        ("fmi3GetNumberOfEventIndicators", NONE, |i| unsafe {
+            let mut n = 0;
+            fmi3GetNumberOfEventIndicators(i, &mut n)
+        }),
+        ("fmi3GetNumberOfContinuousStates", NONE, |i| unsafe {
+            let mut n = 0;
+            fmi3GetNumberOfContinuousStates(i, &mut n)
+        }),
+        ("fmi3EnterStepMode", NONE, |i| unsafe {
+            fmi3EnterStepMode(i)
+        }),
+        ("fmi3GetOutputDerivatives", NONE, |i| unsafe {
+            let mut x = 0.0;
+            fmi3GetOutputDerivatives(i, [14].as_ptr(), 1, [1].as_ptr(), &mut x, 1)
+        }),
+        ("fmi3DoStep", &[StepMode], |i| unsafe {
+            let (mut a, mut b, mut c, mut t) = (true, true, true, f64::NAN);
+            let st = fmi3DoStep(i, 0.0, 0.1, false, &mut a, &mut b, &mut c, &mut t);
+            if st == OK {
+                assert!(!a && !b && !c && t == 0.1, "fmi3DoStep's outputs");
+            }
+            st
+        }),
+        ("fmi3ActivateModelPartition", NONE, |i| unsafe {
+            fmi3ActivateModelPartition(i, 0, 0.0)
+        }),
+    ]
+}
+
+#[test]
+fn every_function_in_every_state_is_allowed_or_refused_as_the_state_machine_says() {
+    let calls = calls();
+    // Every function of the header but the five that take no instance.
+    assert_eq!(calls.len(), FUNCTION_NAMES.len() - 5);
+    for name in FUNCTION_NAMES {
+        let no_instance = matches!(
+            name,
+            "fmi3GetVersion"
+                | "fmi3InstantiateModelExchange"
+                | "fmi3InstantiateCoSimulation"
+                | "fmi3InstantiateScheduledExecution"
+                | "fmi3FreeInstance"
+        );
+        assert!(
+            no_instance || calls.iter().any(|(n, _, _)| *n == name),
+            "{name} is not tested"
+        );
+    }
+    let (mut allowed, mut refused) = (0, 0);
+    for &state in ALL {
+        for (name, states, call) in &calls {
+            let f = Fmu::in_state(state);
+            let before = f.state();
+            let status = call(f.inst);
+            let logs = f.take_logs();
+            if states.contains(&state) {
+                allowed += 1;
+                assert_eq!(status, OK, "{name} in {state:?}: {logs:?}");
+                assert!(logs.is_empty(), "{name} in {state:?} logged {logs:?}");
+            } else {
+                refused += 1;
+                assert_eq!(status, ERROR, "{name} in {state:?}");
+                assert_eq!(f.state(), before, "{name} in {state:?} changed the state");
+                assert_eq!(logs.len(), 1, "{name} in {state:?}: {logs:?}");
+                let (st, cat, msg) = &logs[0];
+                assert_eq!((*st, cat.as_str()), (ERROR, "logStatusError"));
+                assert!(msg.starts_with(&format!("{name}: ")), "{msg}");
+                // The instance still works after the refusal.
+                assert_eq!(unsafe { fmi3Reset(f.inst) }, OK);
+                assert_eq!(f.state(), Instantiated);
+            }
+        }
+    }
+    assert_eq!(allowed + refused, ALL.len() * calls.len());
+    println!(
+        "{allowed} calls allowed, {refused} refused, in {} states",
+        ALL.len()
+    );
+}
+
+#[test]
+fn a_null_instance_is_an_error_and_free_accepts_it() {
+    for (name, _, call) in calls() {
+        assert_eq!(call(null_mut()), ERROR, "{name}(NULL)");
+    }
+    unsafe { fmi3FreeInstance(null_mut()) };
+    assert_eq!(
+        unsafe { CStr::from_ptr(fmi3GetVersion()) }.to_str(),
+        Ok("3.0")
+    );
+}
+
+#[test]
+fn refused_instantiations_return_null_and_say_why() {
+    let logs = Fmu::with_token("{not the token}", false).err().unwrap();
+    assert_eq!(logs.len(), 1);
+    assert!(
+        logs[0]
+            .2
+            .starts_with("fmi3InstantiateCoSimulation: fmuGUID"),
+        "{logs:?}"
+    );
+    // Event mode asked for, an FMU without it.
+    let log = Box::new(Log(RefCell::new(Vec::new())));
+    let env = &*log as *const Log as *mut c_void;
+    let token = CString::new(MODEL_INFO.guid).unwrap();
+    let inst = unsafe {
+        fmi3InstantiateCoSimulation(
+            c"car".as_ptr(),
+            token.as_ptr(),
+            null(),
+            false,
+            false,
+            true,
+            false,
+            null(),
+            0,
+            env,
+            Some(capture),
+            None,
+        )
+    };
+    assert!(inst.is_null());
+    assert!(log.0.take()[0].2.contains("hasEventMode = false"));
+    let me = unsafe {
+        fmi3InstantiateModelExchange(
+            c"car".as_ptr(),
+            token.as_ptr(),
+            null(),
+            false,
+            false,
+            env,
+            Some(capture),
+        )
+    };
+    let se = unsafe {
+        fmi3InstantiateScheduledExecution(
+            c"car".as_ptr(),
+            token.as_ptr(),
+            null(),
+            false,
+            false,
+            env,
+            Some(capture),
+            None,
+            None,
+            None,
+        )
+    };
+    assert!(me.is_null() && se.is_null());
+    let logs = log.0.take();
+    assert_eq!(logs.len(), 2);
+    assert!(logs[0].2.starts_with("fmi3InstantiateModelExchange: "));
+    assert!(logs[1].2.starts_with("fmi3InstantiateScheduledExecution: "));
+}
+
+/// An FMI 2 instance of the same library, initialized with `m` and `v0`.
+fn fmi2_instance(m: f64, v0: f64) -> fmi2_export::types::fmi2Component {
+    use fmi2_export::types::*;
+    let token = CString::new(MODEL_INFO.guid).unwrap();
+    let cb = fmi2CallbackFunctions::default();
+    unsafe {
+        let c = f2::fmi2Instantiate(c"car".as_ptr(), 1, token.as_ptr(), null(), &cb, 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(
+            f2::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            fmi2Status::fmi2OK
+        );
+        assert_eq!(f2::fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
+        let vrs = [real::M as u32, real::V0 as u32];
+        assert_eq!(
+            f2::fmi2SetReal(c, vrs.as_ptr(), 2, [m, v0].as_ptr()),
+            fmi2Status::fmi2OK
+        );
+        assert_eq!(f2::fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+        c
+    }
+}
+
+fn fmi3_instance(m: f64, v0: f64) -> Fmu {
+    let f = Fmu::new(false);
+    unsafe {
+        assert_eq!(
+            fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, false, 0.0),
+            OK
+        );
+        let vrs = [real::M as u32, real::V0 as u32];
+        assert_eq!(
+            fmi3SetFloat64(f.inst, vrs.as_ptr(), 2, [m, v0].as_ptr(), 2),
+            OK
+        );
+        assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
+    }
+    f
+}
+
+/// Every Real output's value reference.
+fn outputs() -> Vec<u32> {
+    MODEL_INFO
+        .variables
+        .iter()
+        .filter(|v| {
+            v.causality == fmi2_export::table::Causality::Output
+                && v.ty == fmi2_export::table::VariableType::Real
+        })
+        .map(|v| v.value_reference)
+        .collect()
+}
+
+/// A deterministic drive: traction, braking, slopes, wind, stops and roll-backs, steps of
+/// different sizes.
+fn drive(k: usize) -> ([f64; 4], f64) {
+    let s = (k as f64 * 0.37).sin();
+    let ft = if k % 97 < 60 {
+        2400.0 * s.abs()
+    } else {
+        -300.0 * s
+    };
+    let fb = if k % 97 >= 70 { 5000.0 * s.abs() } else { 0.0 };
+    let theta = 0.08 * (k as f64 * 0.011).cos();
+    let wind = 8.0 * (k as f64 * 0.005).sin();
+    let h = [0.01, 0.05, 0.1, 1.0, 0.003][k % 5];
+    ([ft, fb, theta, wind], h)
+}
+
+#[test]
+fn steps_are_bit_identical_to_fmi2() {
+    use fmi2_export::types::fmi2Status;
+    let c2 = fmi2_instance(1500.0, 3.0);
+    let f3 = fmi3_instance(1500.0, 3.0);
+    let ins = [0u32, 1, 2, vr("v_wind")];
+    let outs = outputs();
+    let (mut y2, mut y3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
+    let (mut t, mut stops) = (0.0, 0);
+    for k in 0..20_000 {
+        let (u, h) = drive(k);
+        unsafe {
+            assert_eq!(
+                f2::fmi2SetReal(c2, ins.as_ptr(), 4, u.as_ptr()),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(fmi3SetFloat64(f3.inst, ins.as_ptr(), 4, u.as_ptr(), 4), OK);
+            assert_eq!(f2::fmi2DoStep(c2, t, h, 1), fmi2Status::fmi2OK);
+            let mut last = f64::NAN;
+            let (mut e, mut term, mut early) = (true, true, true);
+            assert_eq!(
+                fmi3DoStep(
+                    f3.inst, t, h, true, &mut e, &mut term, &mut early, &mut last
+                ),
+                OK
+            );
+            t += h;
+            assert_eq!(last.to_bits(), (t).to_bits());
+            f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
+            fmi3GetFloat64(
+                f3.inst,
+                outs.as_ptr(),
+                outs.len(),
+                y3.as_mut_ptr(),
+                outs.len(),
+            );
+        }
+        for (a, b) in y2.iter().zip(&y3) {
+            assert_eq!(a.to_bits(), b.to_bits(), "step {k}");
+        }
+        if y3[0] == 0.0 {
+            stops += 1;
+        }
+    }
+    // The drive holds the car at rest part of the time (the hybrid branch is exercised).
+    assert!(stops > 0);
+    unsafe { f2::fmi2FreeInstance(c2) };
+}
+
+#[test]
+fn fmu_states_round_trip_and_serialize_as_in_fmi2() {
+    let f = fmi3_instance(1524.0, 12.0);
+    let v = vr("v");
+    unsafe {
+        let mut s = null_mut();
+        assert_eq!(fmi3GetFMUState(f.inst, &mut s), OK);
+        let v_saved = f.get(v);
+        let mut n = 0;
+        assert_eq!(fmi3SerializedFMUStateSize(f.inst, s, &mut n), OK);
+        let mut bytes = vec![0u8; n];
+        assert_eq!(fmi3SerializeFMUState(f.inst, s, bytes.as_mut_ptr(), n), OK);
+        for k in 0..50 {
+            let (u, h) = drive(k);
+            f.set(0, u[0]);
+            let mut last = 0.0;
+            let (mut a, mut b, mut c) = (false, false, false);
+            let t = f.instance().component().time();
+            assert_eq!(
+                fmi3DoStep(f.inst, t, h, false, &mut a, &mut b, &mut c, &mut last),
+                OK
+            );
+        }
+        let v_after = f.get(v);
+        assert_ne!(v_after, v_saved);
+        assert_eq!(fmi3SetFMUState(f.inst, s), OK);
+        assert_eq!(f.get(v).to_bits(), v_saved.to_bits());
+        // Deserialized: the same state again, in this instance and in an FMI 2 instance of the
+        // same library (one format for both versions).
+        let mut t = null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(f.inst, bytes.as_ptr(), n, &mut t),
+            OK
+        );
+        assert_eq!(fmi3SetFMUState(f.inst, t), OK);
+        assert_eq!(f.get(v).to_bits(), v_saved.to_bits());
+        let c2 = fmi2_instance(1000.0, 0.0);
+        let mut s2 = null_mut();
+        assert_eq!(
+            f2::fmi2DeSerializeFMUstate(c2, bytes.as_ptr().cast(), n, &mut s2),
+            fmi2_export::types::fmi2Status::fmi2OK
+        );
+        assert_eq!(
+            f2::fmi2SetFMUstate(c2, s2),
+            fmi2_export::types::fmi2Status::fmi2OK
+        );
+        let mut v2 = 0.0;
+        f2::fmi2GetReal(c2, &v, 1, &mut v2);
+        assert_eq!(v2.to_bits(), v_saved.to_bits());
+        f2::fmi2FreeFMUstate(c2, &mut s2);
+        f2::fmi2FreeInstance(c2);
+        // Damaged bytes are refused, and nothing is handed out.
+        let mut bad = bytes.clone();
+        bad[n / 2] ^= 0x40;
+        let mut u = null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(f.inst, bad.as_ptr(), n, &mut u),
+            ERROR
+        );
+        assert!(u.is_null());
+        // A state this instance did not hand out is refused without being dereferenced.
+        let mut foreign = 0u64;
+        assert_eq!(
+            fmi3SetFMUState(f.inst, &mut foreign as *mut u64 as fmi3FMUState),
+            ERROR
+        );
+        assert_eq!(fmi3FreeFMUState(f.inst, &mut s), OK);
+        assert!(s.is_null());
+        assert_eq!(fmi3FreeFMUState(f.inst, &mut t), OK);
+    }
+}
+
+#[test]
+fn directional_derivatives_equal_fmi2s() {
+    let outs = outputs();
+    let ins = [0u32, 1, 2, vr("v_wind")];
+    for (v0, u) in [
+        (20.0, [1000.0, 0.0, 0.03, 2.0]),
+        (-1.5, [0.0, 300.0, 0.1, 0.0]),
+        (5.0, [3000.0, 0.0, 0.0, -4.0]),
+    ] {
+        let c2 = fmi2_instance(1524.0, v0);
+        let f3 = fmi3_instance(1524.0, v0);
+        unsafe {
+            f2::fmi2SetReal(c2, ins.as_ptr(), 4, u.as_ptr());
+            assert_eq!(fmi3SetFloat64(f3.inst, ins.as_ptr(), 4, u.as_ptr(), 4), OK);
+            for seed in [
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.3, -2.0, 5.0, 1.0],
+            ] {
+                let (mut d2, mut d3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
+                let s2 = f2::fmi2GetDirectionalDerivative(
+                    c2,
+                    outs.as_ptr(),
+                    outs.len(),
+                    ins.as_ptr(),
+                    4,
+                    seed.as_ptr(),
+                    d2.as_mut_ptr(),
+                );
+                assert_eq!(s2, fmi2_export::types::fmi2Status::fmi2OK);
+                let s3 = fmi3GetDirectionalDerivative(
+                    f3.inst,
+                    outs.as_ptr(),
+                    outs.len(),
+                    ins.as_ptr(),
+                    4,
+                    seed.as_ptr(),
+                    4,
+                    d3.as_mut_ptr(),
+                    outs.len(),
+                );
+                assert_eq!(s3, OK);
+                assert_eq!(
+                    d2.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    d3.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                );
+                assert!(d3.iter().any(|d| *d != 0.0));
+            }
+            // A seed of the wrong length is refused.
+            let mut d = 0.0;
+            assert_eq!(
+                fmi3GetDirectionalDerivative(
+                    f3.inst,
+                    outs.as_ptr(),
+                    1,
+                    ins.as_ptr(),
+                    2,
+                    [1.0].as_ptr(),
+                    1,
+                    &mut d,
+                    1
+                ),
+                ERROR
+            );
+            f2::fmi2FreeInstance(c2);
+        }
+    }
+}
+
+#[test]
+fn the_input_policy_and_messages_are_fmi2s_under_fmi3_names() {
+    let f = Fmu::in_state(StepMode);
+    let fb = vr("F_brake");
+    // A finite input below its minimum: clipped, one warning naming the variable, once per run.
+    assert_eq!(f.set(fb, -5.0), WARNING);
+    assert_eq!(f.get(fb), 0.0);
+    let logs = f.take_logs();
+    assert_eq!(logs.len(), 1, "{logs:?}");
+    let (st, cat, msg) = &logs[0];
+    assert_eq!((*st, cat.as_str()), (WARNING, "logStatusWarning"));
+    assert!(
+        msg.starts_with("fmi3SetFloat64: F_brake = -5 is outside"),
+        "{msg}"
+    );
+    assert_eq!(f.set(fb, -7.0), OK);
+    assert!(f.take_logs().is_empty());
+    // NaN and infinity are refused, and change nothing.
+    f.set(0, 100.0);
+    assert_eq!(f.set(0, f64::NAN), ERROR);
+    assert_eq!(f.set(0, f64::INFINITY), ERROR);
+    assert_eq!(f.get(0), 100.0);
+    let logs = f.take_logs();
+    assert_eq!(logs.len(), 2);
+    assert!(
+        logs.iter()
+            .all(|(s, _, m)| *s == ERROR && m.starts_with("fmi3SetFloat64: "))
+    );
+    // A fixed parameter after initialization, the number of values not the number of
+    // references, a type the model has none of, Int64 outside Int32: refused.
+    assert_eq!(f.set(real::M as u32, 1000.0), ERROR);
+    unsafe {
+        assert_eq!(
+            fmi3SetFloat64(f.inst, [0].as_ptr(), 1, [1.0, 2.0].as_ptr(), 2),
+            ERROR
+        );
+        let mut x = 0.0f32;
+        assert_eq!(fmi3GetFloat32(f.inst, [0].as_ptr(), 1, &mut x, 1), ERROR);
+        assert_eq!(
+            fmi3SetInt64(f.inst, [0].as_ptr(), 1, [1i64 << 40].as_ptr(), 1),
+            ERROR
+        );
+        let mut i = 0i32;
+        assert_eq!(fmi3GetInt32(f.inst, [0].as_ptr(), 1, &mut i, 1), ERROR);
+        // Booleans cross as C bool both ways.
+        assert_eq!(
+            fmi3SetBoolean(f.inst, [100].as_ptr(), 1, [true].as_ptr(), 1),
+            OK
+        );
+        let mut b = [false; 2];
+        assert_eq!(
+            fmi3GetBoolean(f.inst, [100, 101].as_ptr(), 2, b.as_mut_ptr(), 2),
+            OK
+        );
+        assert!(b[0]);
+        // A refused get writes nothing.
+        let mut y = [7.0; 2];
+        assert_eq!(
+            fmi3GetFloat64(f.inst, [14, 999].as_ptr(), 2, y.as_mut_ptr(), 2),
+            ERROR
+        );
+        assert_eq!(y, [7.0; 2]);
+        let mut bb = [true; 2];
+        assert_eq!(
+            fmi3GetBoolean(f.inst, [100, 999].as_ptr(), 2, bb.as_mut_ptr(), 2),
+            ERROR
+        );
+        assert_eq!(bb, [true; 2]);
+    }
+    let logs = f.take_logs();
+    assert_eq!(logs.len(), 7, "{logs:?}");
+    for (_, _, m) in &logs {
+        assert!(m.starts_with("fmi3"), "{m}");
+        assert!(!m.starts_with("fmi2"), "{m}");
+    }
+    // fmi3Reset starts a new run: the clip is reported again.
+    unsafe {
+        assert_eq!(fmi3Reset(f.inst), OK);
+    }
+    assert_eq!(f.set(fb, -1.0), WARNING);
+}
+
+#[test]
+fn log_calls_and_messages_carry_fmi3_names_and_plain_text() {
+    let f = Fmu::new(true);
+    unsafe {
+        assert_eq!(
+            fmi3SetDebugLogging(f.inst, true, 1, [c"logCalls".as_ptr()].as_ptr()),
+            OK
+        );
+    }
+    f.take_logs();
+    assert_eq!(f.set(0, 1.0), OK);
+    let logs = f.take_logs();
+    assert_eq!(logs.len(), 1, "{logs:?}");
+    assert_eq!(logs[0].1, "logCalls");
+    assert_eq!(logs[0].2, "fmi3SetFloat64");
+    // An unknown category is refused with the FMI 3 name, and a % in it reaches the logger
+    // unescaped (FMI 3 messages are not printf formats).
+    unsafe {
+        assert_eq!(
+            fmi3SetDebugLogging(f.inst, true, 1, [c"50% #1".as_ptr()].as_ptr()),
+            ERROR
+        );
+    }
+    let logs = f.take_logs();
+    let err = logs.iter().find(|(s, _, _)| *s == ERROR).unwrap();
+    assert!(err.2.starts_with("fmi3SetDebugLogging: "), "{}", err.2);
+    assert!(
+        err.2.contains("50% #1") && !err.2.contains("%%"),
+        "{}",
+        err.2
+    );
+}
+
+#[test]
+fn the_messages_are_rewritten_only_where_they_name_an_fmi2_function() {
+    use fmi3_export::glue::fmi3_message;
+    assert_eq!(
+        fmi3_message("fmi2GetReal: no", "fmi3GetFloat64"),
+        "fmi3GetFloat64: no"
+    );
+    assert_eq!(fmi3_message("fmi2DoStep", "fmi3DoStep"), "fmi3DoStep");
+    assert_eq!(fmi3_message("100%% of ##3", "fmi3DoStep"), "100% of #3");
+    assert_eq!(
+        fmi3_message("fmi2 is old: x", "fmi3DoStep"),
+        "fmi2 is old: x"
+    );
+    assert_eq!(
+        fmi3_export::glue::path_to_file_uri("/tmp/a b/r%s/"),
+        "file:///tmp/a%20b/r%25s/"
+    );
+    assert_eq!(
+        fmi3_export::glue::path_to_file_uri("C:\\FMU\\resources\\"),
+        "file:///C:/FMU/resources/"
+    );
+}
