@@ -1,6 +1,7 @@
 //! Packaging an FMU: its cdylib built with cargo for each platform, its `modelDescription.xml`,
 //! its `resources/` and a documentation page, zipped as the FMI 2.0 standard lays out an `.fmu`
-//! (section 2.3). It knows no model: a [`FmuSource`] names the cargo package and where its files
+//! (section 2.3), and the FMI 3.0 archive of the same binaries ([`FmuSource::write_fmu3`]), its
+//! model description generated from the FMI 2.0 one. It knows no model: a [`FmuSource`] names the cargo package and where its files
 //! are, all found at run time (no path is fixed at build time).
 //!
 //! - [`FmuSource`]: one FMU of a workspace; [`FmuSource::build_library`], [`FmuSource::write_fmu`],
@@ -17,11 +18,14 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::SystemTime;
 
-/// A platform folder of an FMU and how libraries are named there and by cargo.
+/// A platform folder of an FMU and how libraries are named there and by cargo. One row of
+/// [`PLATFORMS`] per platform: a new platform is a new row (and its tools in [`missing_tools`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Platform {
-    /// The FMI platform folder under `binaries/`.
+    /// The FMI 2.0 platform folder under `binaries/`.
     pub folder: &'static str,
+    /// The FMI 3.0 platform tuple, its folder under `binaries/` in the FMI 3 archive.
+    pub fmi3_folder: &'static str,
     /// The Rust target triple that builds it.
     pub target: &'static str,
     /// What cargo puts before a cdylib's name (`lib` on Linux).
@@ -32,6 +36,7 @@ pub struct Platform {
 
 pub const LINUX64: Platform = Platform {
     folder: "linux64",
+    fmi3_folder: "x86_64-linux",
     target: "x86_64-unknown-linux-gnu",
     cargo_prefix: "lib",
     extension: "so",
@@ -39,6 +44,7 @@ pub const LINUX64: Platform = Platform {
 
 pub const WIN64: Platform = Platform {
     folder: "win64",
+    fmi3_folder: "x86_64-windows",
     target: "x86_64-pc-windows-gnu",
     cargo_prefix: "",
     extension: "dll",
@@ -75,10 +81,33 @@ impl Platform {
 
     /// The path of the binary inside the FMU for `model_identifier`.
     pub fn fmu_entry(self, model_identifier: &str) -> String {
-        format!(
-            "binaries/{}/{model_identifier}.{}",
-            self.folder, self.extension
-        )
+        self.entry(FmiVersion::Fmi2, model_identifier)
+    }
+
+    /// The path of the binary inside the FMU of FMI version `version` for `model_identifier`.
+    pub fn entry(self, version: FmiVersion, model_identifier: &str) -> String {
+        let folder = match version {
+            FmiVersion::Fmi2 => self.folder,
+            FmiVersion::Fmi3 => self.fmi3_folder,
+        };
+        format!("binaries/{folder}/{model_identifier}.{}", self.extension)
+    }
+}
+
+/// The FMI version of an archive: the same binary serves both (it exports `fmi2*` and `fmi3*`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiVersion {
+    Fmi2,
+    Fmi3,
+}
+
+impl FmiVersion {
+    /// As the documentation page names the interface.
+    pub fn label(self) -> &'static str {
+        match self {
+            FmiVersion::Fmi2 => "FMI 2.0 Co-Simulation",
+            FmiVersion::Fmi3 => "FMI 3.0 Co-Simulation",
+        }
     }
 }
 
@@ -247,6 +276,11 @@ pub enum PackageError {
     },
     #[error("{path} declares no <CoSimulation> (no modelIdentifier to name the binary)")]
     NoCoSimulation { path: PathBuf },
+    #[error("{path}: no FMI 3.0 model description: {source}")]
+    Fmi3Xml {
+        path: PathBuf,
+        source: fmi3_export::model_description::Fmi3XmlError,
+    },
     #[error("reading {path}: {source}")]
     Read {
         path: PathBuf,
@@ -430,7 +464,37 @@ impl FmuSource {
         binaries: &[(Platform, PathBuf)],
     ) -> Result<(), PackageError> {
         let (xml, md) = self.model_description()?;
-        let id = model_identifier(&md, self)?;
+        self.write_archive(out, FmiVersion::Fmi2, &xml, &md, binaries)
+    }
+
+    /// Writes the FMI 3.0 archive of the same binaries at `out` (by convention
+    /// `fmus/fmi3/<modelIdentifier>.fmu`): its model description generated from the FMI 2.0
+    /// one ([`fmi3_export::model_description::from_fmi2`]), each binary in its FMI 3 platform
+    /// folder, the same resources. The binaries must export the `fmi3*` functions.
+    pub fn write_fmu3(
+        &self,
+        out: &Path,
+        binaries: &[(Platform, PathBuf)],
+    ) -> Result<(), PackageError> {
+        let (_, md) = self.model_description()?;
+        let xml = fmi3_export::model_description::from_fmi2(&md).map_err(|source| {
+            PackageError::Fmi3Xml {
+                path: self.model_description_path(),
+                source,
+            }
+        })?;
+        self.write_archive(out, FmiVersion::Fmi3, &xml, &md, binaries)
+    }
+
+    fn write_archive(
+        &self,
+        out: &Path,
+        version: FmiVersion,
+        xml: &str,
+        md: &ModelDescription,
+        binaries: &[(Platform, PathBuf)],
+    ) -> Result<(), PackageError> {
+        let id = model_identifier(md, self)?;
         let io = |source| PackageError::Io {
             path: out.to_path_buf(),
             source,
@@ -458,7 +522,7 @@ impl FmuSource {
                 path: lib.clone(),
                 source,
             })?;
-            zip.start_file(platform.fmu_entry(id), options.unix_permissions(0o755))
+            zip.start_file(platform.entry(version, id), options.unix_permissions(0o755))
                 .map_err(zerr)?;
             zip.write_all(&bytes).map_err(io)?;
         }
@@ -471,7 +535,7 @@ impl FmuSource {
         }
         zip.start_file("documentation/index.html", options)
             .map_err(zerr)?;
-        zip.write_all(documentation_html(&md).as_bytes())
+        zip.write_all(documentation_page(md, version).as_bytes())
             .map_err(io)?;
         zip.finish().map_err(zerr)?;
         std::fs::rename(&tmp, out).map_err(io)?;
@@ -554,9 +618,11 @@ pub fn carried_platforms(fmu: &Path) -> Vec<Platform> {
     PLATFORMS
         .into_iter()
         .filter(|p| {
-            names
-                .iter()
-                .any(|n| n.starts_with(&format!("binaries/{}/", p.folder)))
+            names.iter().any(|n| {
+                [p.folder, p.fmi3_folder]
+                    .iter()
+                    .any(|f| n.starts_with(&format!("binaries/{f}/")))
+            })
         })
         .collect()
 }
@@ -617,6 +683,11 @@ fn html_escape(s: &str) -> String {
 /// `documentation/index.html`: what the FMU is (the model description's `description`) and a
 /// table of its variables with their descriptions, all from the XML.
 pub fn documentation_html(md: &ModelDescription) -> String {
+    documentation_page(md, FmiVersion::Fmi2)
+}
+
+/// [`documentation_html`] for the archive of FMI version `version`.
+pub fn documentation_page(md: &ModelDescription, version: FmiVersion) -> String {
     let mut rows = String::new();
     for v in &md.model_variables {
         let start = match v.start() {
@@ -654,7 +725,7 @@ pub fn documentation_html(md: &ModelDescription) -> String {
 </head><body>
 <h1>{name}</h1>
 <p>{description}</p>
-<p>FMI 2.0 Co-Simulation. Inputs: {inputs}.</p>
+<p>{label}. Inputs: {inputs}.</p>
 <h2>Variables</h2>
 <table><tr><th>name</th><th>value reference</th><th>causality</th><th>variability</th><th>unit / type</th><th>start</th><th>description</th></tr>
 {rows}</table>
@@ -667,7 +738,8 @@ pub fn documentation_html(md: &ModelDescription) -> String {
         } else {
             inputs
         },
-        guid = html_escape(&md.guid)
+        guid = html_escape(&md.guid),
+        label = version.label(),
     )
 }
 
@@ -704,6 +776,14 @@ mod tests {
         assert_eq!(
             WIN64.fmu_entry("VehicleBody"),
             "binaries/win64/VehicleBody.dll"
+        );
+        assert_eq!(
+            LINUX64.entry(FmiVersion::Fmi3, "VehicleBody"),
+            "binaries/x86_64-linux/VehicleBody.so"
+        );
+        assert_eq!(
+            WIN64.entry(FmiVersion::Fmi3, "VehicleBody"),
+            "binaries/x86_64-windows/VehicleBody.dll"
         );
     }
 

@@ -35,7 +35,8 @@ enum PlatformArg {
 #[derive(Subcommand)]
 enum Command {
     /// Build the FMUs' libraries in release mode and write fmus/VehicleBody.fmu,
-    /// fmus/DriveCycle.fmu, fmus/Driver.fmu and the test bench fmus/VehicleTestBench.ssp.
+    /// fmus/DriveCycle.fmu, fmus/Driver.fmu, the test bench fmus/VehicleTestBench.ssp and the
+    /// FMI 3.0 archive fmus/fmi3/VehicleBody.fmu (the same binaries).
     Package {
         /// Write only VehicleBody.fmu, at this path [default: all of them, in fmus/ of the
         /// workspace].
@@ -444,6 +445,21 @@ fn run(cli: Cli) -> Result<bool, Failure> {
             for fmu in &written.fmus {
                 println!("wrote {} ({folders})", fmu.display());
             }
+            // The FMI 3.0 archive of VehicleBody: the binaries just built (they export fmi3*
+            // too), in the FMI 3 platform folders.
+            let body = verify::vehicle_body_source()?;
+            let binaries: Vec<_> = platforms
+                .iter()
+                .map(|&p| (p, body.library_path(p)))
+                .collect();
+            let fmi2 = body.default_fmu_path()?;
+            let fmi3 = root
+                .join("fmus")
+                .join("fmi3")
+                .join(fmi2.file_name().unwrap_or_default());
+            body.write_fmu3(&fmi3, &binaries)?;
+            let tuples: Vec<_> = platforms.iter().map(|p| p.fmi3_folder).collect();
+            println!("wrote {} ({})", fmi3.display(), tuples.join(", "));
             println!("wrote {}", written.ssp.display());
             Ok(true)
         }
