@@ -946,3 +946,47 @@ fn the_messages_are_rewritten_only_where_they_name_an_fmi2_function() {
         "file:///C:/FMU/resources/"
     );
 }
+
+#[test]
+fn the_independent_variable_time_reads_the_current_time_and_is_not_settable() {
+    let time =
+        fmi3_export::time_value_reference(MODEL_INFO.variables.iter().map(|v| v.value_reference));
+    assert!(
+        MODEL_INFO
+            .variables
+            .iter()
+            .all(|v| v.value_reference != time)
+    );
+    let f = Fmu::in_state(StepMode);
+    let (mut a, mut b, mut c, mut last) = (false, false, false, 0.0);
+    unsafe {
+        assert_eq!(
+            fmi3DoStep(f.inst, 0.0, 0.25, true, &mut a, &mut b, &mut c, &mut last),
+            OK
+        );
+        // time among other variables, in any position; a refused call writes nothing.
+        let mut y = [f64::NAN; 3];
+        assert_eq!(
+            fmi3GetFloat64(f.inst, [14, time, 15].as_ptr(), 3, y.as_mut_ptr(), 3),
+            OK
+        );
+        assert_eq!(y[1], 0.25);
+        assert_eq!(y[0].to_bits(), f.get(14).to_bits());
+        assert_eq!(y[2].to_bits(), f.get(15).to_bits());
+        let mut z = [7.0; 2];
+        assert_eq!(
+            fmi3GetFloat64(f.inst, [time, 999].as_ptr(), 2, z.as_mut_ptr(), 2),
+            ERROR
+        );
+        assert_eq!(z, [7.0; 2]);
+    }
+    f.take_logs();
+    assert_eq!(f.set(time, 3.0), ERROR);
+    let logs = f.take_logs();
+    assert!(
+        logs[0]
+            .2
+            .starts_with("fmi3SetFloat64: the independent variable time"),
+        "{logs:?}"
+    );
+}

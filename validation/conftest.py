@@ -16,13 +16,25 @@ import vehicle as V
 ROOT = V.ROOT
 
 
-@pytest.fixture(scope="session")
-def fmu_path() -> str:
-    path = Path(os.environ.get("VEHICLE_BODY_FMU", ROOT / "fmus" / "VehicleBody.fmu"))
+def _packaged(env: str, relative: str) -> str:
+    """The FMU `env` names, else `relative` in the repo's fmus/; fails when it is not there."""
+    path = Path(os.environ.get(env, ROOT / "fmus" / relative))
     if not path.exists():
-        pytest.fail(f"{path} does not exist: set VEHICLE_BODY_FMU, or in the repo run "
+        pytest.fail(f"{path} does not exist: set {env}, or in the repo run "
                     f"`cargo run --release -- package` first")
     return str(path)
+
+
+def _extracted(path: str, tmp_path_factory) -> str:
+    """The FMU extracted once; `simulate_fmu`, `FMU2Slave` and `FMU3Slave` accept the directory."""
+    from fmpy import extract
+
+    return str(extract(path, tmp_path_factory.mktemp(Path(path).name)))
+
+
+@pytest.fixture(scope="session")
+def fmu_path() -> str:
+    return _packaged("VEHICLE_BODY_FMU", "VehicleBody.fmu")
 
 
 @pytest.fixture(scope="session")
@@ -34,10 +46,25 @@ def model_description(fmu_path):
 
 @pytest.fixture(scope="session")
 def fmu_dir(fmu_path, tmp_path_factory) -> str:
-    """The FMU extracted once; `simulate_fmu` and `FMU2Slave` accept the directory."""
-    from fmpy import extract
+    return _extracted(fmu_path, tmp_path_factory)
 
-    return str(extract(fmu_path, tmp_path_factory.mktemp("VehicleBody.fmu")))
+
+@pytest.fixture(scope="session")
+def fmu3_path() -> str:
+    """The FMI 3.0 archive (issue #17), the same binary as the FMI 2.0 one."""
+    return _packaged("VEHICLE_BODY_FMU3", "fmi3/VehicleBody.fmu")
+
+
+@pytest.fixture(scope="session")
+def md3(fmu3_path):
+    from fmpy import read_model_description
+
+    return read_model_description(fmu3_path)
+
+
+@pytest.fixture(scope="session")
+def fmu3_dir(fmu3_path, tmp_path_factory) -> str:
+    return _extracted(fmu3_path, tmp_path_factory)
 
 
 @pytest.fixture(scope="session")
