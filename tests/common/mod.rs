@@ -51,3 +51,22 @@ pub fn fmu() -> &'static Path {
         out
     })
 }
+
+/// The FMI 3.0 archive of the same [`library`], packaged once per test binary.
+pub fn fmu3() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let exe = std::env::current_exe().unwrap();
+        let stem = exe.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = exe
+            .parent()
+            .unwrap()
+            .join("test-fmus")
+            .join("fmi3")
+            .join(format!("{stem}.fmu"));
+        source()
+            .write_fmu3(&out, &[(platform(), library())])
+            .expect("package the FMI 3 archive");
+        out
+    })
+}
