@@ -493,8 +493,9 @@ fn check_counts(n_refs: usize, n_values: usize) -> Result<(), Error> {
     }
 }
 
-/// A get or set whose value array the FMI 2 glue reads or writes as is (`f64`, C strings,
-/// `int`).
+/// A get or set: the number of values checked against the number of references, then `call`,
+/// which reaches the FMI 2 glue (with the caller's array when the types agree, through a
+/// converted copy when they do not).
 ///
 /// # Safety
 /// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
