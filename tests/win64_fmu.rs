@@ -3,9 +3,11 @@
 //! Compiled for `x86_64-pc-windows-gnu` and run under Wine (`scripts/win64-test`, or
 //! `cargo test --release --target x86_64-pc-windows-gnu --test win64_fmu` with the runner of
 //! `.cargo/config.toml`), the loader loads `binaries/win64/VehicleBody.dll`: the Windows binary,
-//! tested for real. Compiled natively on Linux it loads `binaries/linux64/VehicleBody.so` and
-//! writes the reference for the bit-identity check: one fixed scenario's outputs as hex `f64`
-//! bits, which the Windows run compares against its own, value by value.
+//! tested for real. Compiled for `aarch64-unknown-linux-gnu` and run under qemu-user
+//! (`scripts/aarch64-test`), it loads `binaries/aarch64-linux/VehicleBody.so` the same way.
+//! Compiled natively on x86-64 Linux it loads `binaries/linux64/VehicleBody.so` and writes the
+//! reference for the bit-identity check: one fixed scenario's outputs as hex `f64` bits, which
+//! the Windows and the AArch64 runs compare against their own, value by value.
 //!
 //! Which FMU: `VEHICLE_BODY_FMU` when set (`scripts/win64-test` sets it to the FMU that
 //! `vehicle-body package --platform all` wrote, so the shipped artifact is what is tested, both
@@ -595,7 +597,8 @@ fn bits_file(platform: &str) -> PathBuf {
     scratch().join(format!("{platform}.bits"))
 }
 
-/// Writes this platform's scenario results; on win64 compares them against linux64's.
+/// Writes this platform's scenario results; on win64 or aarch64-linux compares them against
+/// linux64's.
 #[test]
 fn scenario_bits_match_linux64() {
     let fmu = open();
@@ -620,7 +623,8 @@ fn scenario_bits_match_linux64() {
     if fmu_from_env().is_none() {
         eprintln!(
             "{}: NOT compared with linux64: set VEHICLE_BODY_FMU to an FMU packaged with \
-             --platform all and run this test on both platforms (scripts/win64-test does)",
+             --platform all and run this test on both platforms (scripts/win64-test and \
+             scripts/aarch64-test do)",
             platform()
         );
         return;
@@ -629,7 +633,7 @@ fn scenario_bits_match_linux64() {
     let theirs = std::fs::read_to_string(&reference).unwrap_or_else(|e| {
         panic!(
             "no linux64 reference at {} ({e}): run `cargo test --release --test win64_fmu` on \
-             Linux with the same FMU first (scripts/win64-test does)",
+             Linux with the same FMU first (scripts/win64-test and scripts/aarch64-test do)",
             reference.display()
         )
     });
@@ -675,7 +679,7 @@ fn scenario_bits_match_linux64() {
     let mut i = stepping(&fmu, 0.0);
     let s: FmuState = i
         .deserialize_fmu_state(&linux_state)
-        .expect("a state serialized by linux64 deserializes on win64");
+        .expect("a state serialized by linux64 deserializes here");
     i.set_fmu_state(&s).unwrap();
     let t = time(&mut i);
     assert_eq!(step(&mut i, t, 1.5), OK);

@@ -8,11 +8,7 @@ use std::sync::OnceLock;
 
 /// The platform of the test build.
 pub fn platform() -> Platform {
-    if cfg!(windows) {
-        fmu_package::WIN64
-    } else {
-        fmu_package::LINUX64
-    }
+    Platform::host().expect("a platform FMUs can carry")
 }
 
 /// The VehicleBody package of this checkout (the root of the workspace).

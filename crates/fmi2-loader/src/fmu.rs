@@ -20,6 +20,10 @@ pub fn platform_folder() -> Option<&'static str> {
         Some("linux64")
     } else if cfg!(all(target_os = "windows", target_arch = "x86_64")) {
         Some("win64")
+    } else if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
+        // FMI 2.0 names no folder for 64-bit ARM Linux; the FMI 3 platform tuple, as our
+        // packager writes it.
+        Some("aarch64-linux")
     } else if cfg!(all(
         target_os = "macos",
         any(target_arch = "x86_64", target_arch = "aarch64")

@@ -50,12 +50,52 @@ pub const WIN64: Platform = Platform {
     extension: "dll",
 };
 
+/// Linux on 64-bit ARM, cross-compiled with Debian's `gcc-aarch64-linux-gnu`. FMI 2.0 names no
+/// folder for it (its folders are linux64, win64, darwin64 and the 32-bit ones); the FMI 2
+/// archive uses the FMI 3 platform tuple, which our loader looks for on such a machine. fmpy on
+/// aarch64 looks for `linux64` in an FMI 2 archive: there, take the FMI 3 archive.
+pub const AARCH64_LINUX: Platform = Platform {
+    folder: "aarch64-linux",
+    fmi3_folder: "aarch64-linux",
+    target: "aarch64-unknown-linux-gnu",
+    cargo_prefix: "lib",
+    extension: "so",
+};
+
 /// Every platform this crate knows how to build, in packaging order.
-pub const PLATFORMS: [Platform; 2] = [LINUX64, WIN64];
+pub const PLATFORMS: [Platform; 3] = [LINUX64, WIN64, AARCH64_LINUX];
 
 /// The MinGW-w64 linker that `.cargo/config.toml` names for `x86_64-pc-windows-gnu` (and
 /// rustc's own default for that target); `CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER` overrides.
 pub const MINGW_LINKER: &str = "x86_64-w64-mingw32-gcc";
+
+/// The cross linker that `.cargo/config.toml` names for `aarch64-unknown-linux-gnu`;
+/// `CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER` overrides.
+pub const AARCH64_LINKER: &str = "aarch64-linux-gnu-gcc";
+
+/// The linker a cross platform needs: the variable that overrides it, its default name, what
+/// it is and how to install it. `None` for a platform rustc links with the host's tools.
+fn cross_linker(
+    platform: Platform,
+) -> Option<(&'static str, &'static str, &'static str, &'static str)> {
+    if platform == WIN64 {
+        Some((
+            "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
+            MINGW_LINKER,
+            "the MinGW-w64 linker",
+            "apt-get install gcc-mingw-w64-x86-64",
+        ))
+    } else if platform == AARCH64_LINUX {
+        Some((
+            "CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER",
+            AARCH64_LINKER,
+            "the AArch64 cross linker",
+            "apt-get install gcc-aarch64-linux-gnu libc6-dev-arm64-cross",
+        ))
+    } else {
+        None
+    }
+}
 
 impl Platform {
     /// The platform of the running program, if it is one an FMU of ours can carry.
@@ -64,6 +104,8 @@ impl Platform {
             Some(LINUX64)
         } else if cfg!(all(windows, target_arch = "x86_64", target_env = "gnu")) {
             Some(WIN64)
+        } else if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
+            Some(AARCH64_LINUX)
         } else {
             None
         }
@@ -141,13 +183,12 @@ pub fn missing_tools(platform: Platform) -> Vec<Missing> {
             fix: format!("rustup target add {}", platform.target),
         });
     }
-    if platform == WIN64 {
-        let linker = std::env::var("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER")
-            .unwrap_or_else(|_| MINGW_LINKER.into());
+    if let Some((var, default, what, fix)) = cross_linker(platform) {
+        let linker = std::env::var(var).unwrap_or_else(|_| default.into());
         if find_program(&linker).is_none() {
             missing.push(Missing {
-                what: format!("the MinGW-w64 linker {linker}"),
-                fix: "apt-get install gcc-mingw-w64-x86-64".into(),
+                what: format!("{what} {linker}"),
+                fix: fix.into(),
             });
         }
     }

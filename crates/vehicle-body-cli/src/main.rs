@@ -23,12 +23,18 @@ struct Cli {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum PlatformArg {
-    /// Every platform this machine can build (linux64, and win64 when the Rust target and the
-    /// MinGW-w64 linker are installed); says which it left out and why.
+    /// Every platform this machine can build (linux64, and win64 or aarch64-linux when their
+    /// Rust target and cross linker are installed); says which it left out and why.
     Auto,
+    /// This machine's platform only.
+    Host,
     Linux64,
     Win64,
-    /// linux64 and win64; fails at once, naming what to install, when one cannot be built.
+    /// Linux on 64-bit ARM (the FMI 3 platform tuple; FMI 2.0 names no folder for it).
+    #[value(name = "aarch64-linux")]
+    Aarch64Linux,
+    /// linux64, win64 and aarch64-linux; fails at once, naming what to install, when one
+    /// cannot be built.
     All,
 }
 
@@ -42,9 +48,10 @@ enum Command {
         /// workspace].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Which platform binaries to put in the FMU.
-        #[arg(long, value_enum, default_value_t = PlatformArg::Auto)]
-        platform: PlatformArg,
+        /// Which platform binaries to put in the FMU (several separated by commas:
+        /// `--platform linux64,aarch64-linux`).
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "auto")]
+        platform: Vec<PlatformArg>,
     },
     /// Verify the FMU against drive cycles: the paper's force demand beside its Table 2, and a
     /// closed loop (feedforward + PI driver) through the FMU. Writes per cycle a CSV and a PNG,
@@ -417,22 +424,40 @@ fn run(cli: Cli) -> Result<bool, Failure> {
             Ok(true)
         }
         Command::Package { out, platform } => {
-            let platforms = match platform {
-                PlatformArg::Auto => {
-                    let (buildable, left_out) = package::buildable_platforms();
-                    for (p, missing) in &left_out {
-                        eprintln!(
-                            "note: {} left out: missing {}",
-                            p.folder,
-                            package::describe_missing(missing)
-                        );
+            let mut platforms: Vec<package::Platform> = Vec::new();
+            for arg in platform {
+                let these = match arg {
+                    PlatformArg::Auto => {
+                        let (buildable, left_out) = package::buildable_platforms();
+                        for (p, missing) in &left_out {
+                            eprintln!(
+                                "note: {} left out: missing {}",
+                                p.folder,
+                                package::describe_missing(missing)
+                            );
+                        }
+                        buildable
                     }
-                    buildable
+                    PlatformArg::Host => vec![package::Platform::host().ok_or_else(|| {
+                        format!(
+                            "this machine ({} {}) is not a platform FMUs of ours can carry",
+                            std::env::consts::OS,
+                            std::env::consts::ARCH
+                        )
+                    })?],
+                    PlatformArg::Linux64 => vec![package::LINUX64],
+                    PlatformArg::Win64 => vec![package::WIN64],
+                    PlatformArg::Aarch64Linux => vec![package::AARCH64_LINUX],
+                    PlatformArg::All => package::PLATFORMS.to_vec(),
+                };
+                for p in these {
+                    if !platforms.contains(&p) {
+                        platforms.push(p);
+                    }
                 }
-                PlatformArg::Linux64 => vec![package::LINUX64],
-                PlatformArg::Win64 => vec![package::WIN64],
-                PlatformArg::All => package::PLATFORMS.to_vec(),
-            };
+            }
+            // The archive's order is the table's, whatever the order asked for.
+            platforms.sort_by_key(|p| package::PLATFORMS.iter().position(|q| q == p));
             let folders: Vec<_> = platforms.iter().map(|p| p.folder).collect();
             let folders = folders.join(", ");
             if let Some(out) = out {

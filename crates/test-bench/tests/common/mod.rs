@@ -6,10 +6,10 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use fmi2_loader::{Fmu, Instance};
-use fmu_package::{FmuSource, LINUX64, Platform, WIN64};
+use fmu_package::{FmuSource, Platform};
 
 fn platform() -> Platform {
-    if cfg!(windows) { WIN64 } else { LINUX64 }
+    Platform::host().expect("a platform FMUs can carry")
 }
 
 fn workspace() -> PathBuf {
