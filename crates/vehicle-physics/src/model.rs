@@ -497,16 +497,7 @@ pub fn forces(p: &Params, u: &Inputs, v: f64) -> Forces {
                 }
             }
         } else {
-            let sg = v.signum();
-            let f_aero = -c.k * v * v.abs();
-            Forces {
-                a: (c.d - sg * c.resist + f_aero) / p.m,
-                f_aero,
-                f_roll: -sg * c.roll,
-                f_slope,
-                f_brake: -sg * c.brake,
-                f_linear: 0.0,
-            }
+            moving(p, u, &c, v, v.signum())
         };
     }
     let me = p.inertial_mass();
@@ -536,19 +527,55 @@ pub fn forces(p: &Params, u: &Inputs, v: f64) -> Forces {
             }
         }
     } else {
-        let sg = v.signum();
-        let air = v + w;
-        let f_aero = -c.k * air * air.abs();
-        let f_linear = -p.f1 * v;
-        Forces {
-            a: (c.d - sg * c.resist + f_aero + f_linear) / me,
+        moving(p, u, &c, v, v.signum())
+    }
+}
+
+/// The forces on the car moving in direction `sg` (+1 forward, -1 backward) at speed `v`: brake
+/// and rolling resistance against `sg`. [`forces`] takes `sg = sgn(v)`; Model Exchange
+/// ([`crate::hybrid`]) takes the direction of its mode, which continues the same expression
+/// smoothly through `v = 0` until the stop event. The paper's model is computed exactly as it
+/// always was (bit for bit).
+#[inline(always)]
+fn moving(p: &Params, u: &Inputs, c: &Setup, v: f64, sg: f64) -> Forces {
+    let f_slope = -c.slope;
+    if paper_model(p, u) {
+        let f_aero = -c.k * v * v.abs();
+        return Forces {
+            a: (c.d - sg * c.resist + f_aero) / p.m,
             f_aero,
             f_roll: -sg * c.roll,
             f_slope,
             f_brake: -sg * c.brake,
-            f_linear,
-        }
+            f_linear: 0.0,
+        };
     }
+    let air = v + u.v_wind;
+    let f_aero = -c.k * air * air.abs();
+    let f_linear = -p.f1 * v;
+    Forces {
+        a: (c.d - sg * c.resist + f_aero + f_linear) / p.inertial_mass(),
+        f_aero,
+        f_roll: -sg * c.roll,
+        f_slope,
+        f_brake: -sg * c.brake,
+        f_linear,
+    }
+}
+
+/// [`moving`] for Model Exchange: the forces while the mode says the car moves in direction
+/// `sg`, whatever the sign of `v` (the solver may step just past a stop before it locates it).
+pub(crate) fn moving_forces(p: &Params, u: &Inputs, v: f64, sg: f64) -> Forces {
+    moving(p, u, &Setup::new(p, u), v, sg)
+}
+
+/// At standstill: the driving force `D_s` (traction, slope and the wind's force on the parked
+/// car) and `R`, brake plus rolling resistance, the static friction that can hold the car. The
+/// car is held while `|D_s| <= R`, as in [`forces`].
+pub(crate) fn standstill_balance(p: &Params, u: &Inputs) -> (f64, f64) {
+    let c = Setup::new(p, u);
+    let w = u.v_wind;
+    (c.d + -c.k * w * w.abs(), c.resist)
 }
 
 /// Partial derivatives of [`forces`] with respect to the inputs
@@ -1719,7 +1746,7 @@ mod params_names_tests {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
 
     //! Every expected value here is written out independently of the implementation (plain
     //! `tanh`, `cosh`, `atan`, ... of the textbook solutions), never by calling the module's
@@ -2741,7 +2768,8 @@ mod tests {
     // Issue #15: the linear road-load term, the rotating mass and wind.
     // -----------------------------------------------------------------------------------------
 
-    fn windy(f_traction: f64, f_brake: f64, theta: f64, v_wind: f64) -> Inputs {
+    /// Inputs with wind (also for the hybrid model's tests).
+    pub(crate) fn windy(f_traction: f64, f_brake: f64, theta: f64, v_wind: f64) -> Inputs {
         Inputs {
             f_traction,
             f_brake,

@@ -1,0 +1,319 @@
+//! The body as a hybrid system for a host's integrator (FMI Model Exchange): the right-hand side
+//! `(dx/dt, dv/dt)` in a discrete [`Mode`], the event indicator that locates a stop or a
+//! breakaway, and the event update. No FMI here: the binding maps these onto the standard.
+//!
+//! The modes carry what the closed-form step ([`crate::advance`]) decides inside a step:
+//!
+//! - [`Mode::Forward`], [`Mode::Backward`]: moving, brake and rolling resistance against the
+//!   direction of the mode. The acceleration is that of [`crate::forces`] at the same speed; it is
+//!   continued smoothly through `v = 0` (the direction does not flip with the sign of `v`), so the
+//!   solver sees no discontinuity before the stop event it locates with the indicator `v` (or
+//!   `-v`).
+//! - [`Mode::Held`]: at standstill, static friction holds the car: `dx/dt = dv/dt = 0`. The
+//!   indicator `R - |D_s|` (brake plus rolling resistance minus the driving force at rest) turns
+//!   negative when the driving force breaks the car away.
+//!
+//! [`event_update`] is the event iteration's step: at a stop (`v` reached 0 against the mode's
+//! direction) the car is held if static friction can hold it, or rolls back (the net force at
+//! rest points the other way); held, it breaks away in the direction of `D_s` once
+//! `|D_s| > R`. It settles in one update: applied to its own result it changes nothing.
+
+use crate::model::{Forces, Inputs, Params, State, forces, moving_forces, standstill_balance};
+
+/// The discrete state of the hybrid body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Moving forward (`v >= 0`), or about to: brake and rolling resistance act along `-x`.
+    Forward,
+    /// Rolling back (`v <= 0`): brake and rolling resistance act along `+x`.
+    Backward,
+    /// At standstill, held by static friction.
+    Held,
+}
+
+impl Mode {
+    /// The mode as an integer, for an FMU's discrete variable: 1 forward, -1 backward, 0 held.
+    pub fn code(self) -> i32 {
+        match self {
+            Mode::Forward => 1,
+            Mode::Backward => -1,
+            Mode::Held => 0,
+        }
+    }
+
+    /// The mode of [`Mode::code`]; `None` for any other integer.
+    pub fn from_code(code: i32) -> Option<Mode> {
+        match code {
+            1 => Some(Mode::Forward),
+            -1 => Some(Mode::Backward),
+            0 => Some(Mode::Held),
+            _ => None,
+        }
+    }
+
+    /// The direction of motion, +1 or -1; 0 when held.
+    fn sign(self) -> f64 {
+        match self {
+            Mode::Forward => 1.0,
+            Mode::Backward => -1.0,
+            Mode::Held => 0.0,
+        }
+    }
+
+    /// The mode of a car at speed `v` with the inputs `u`: the direction of `v` while moving; at
+    /// standstill held, or moving off in the direction of the driving force when it exceeds
+    /// static friction (the branches of [`forces`] at `v = 0`).
+    pub fn at(p: &Params, u: &Inputs, v: f64) -> Mode {
+        if v > 0.0 {
+            Mode::Forward
+        } else if v < 0.0 {
+            Mode::Backward
+        } else {
+            at_rest(p, u)
+        }
+    }
+}
+
+/// At standstill: held while `|D_s| <= R`, else moving off in the direction of `D_s`.
+fn at_rest(p: &Params, u: &Inputs) -> Mode {
+    let (ds, resist) = standstill_balance(p, u);
+    if ds.abs() <= resist {
+        Mode::Held
+    } else if ds > 0.0 {
+        Mode::Forward
+    } else {
+        Mode::Backward
+    }
+}
+
+/// The forces in `mode` at speed `v`. Moving, those of [`forces`] with brake and rolling
+/// resistance against the mode's direction (identical to [`forces`] whenever `v` has that
+/// direction); held, those of [`forces`] at rest with the acceleration 0 (until the event
+/// update lets the car break away).
+pub fn forces_in_mode(p: &Params, u: &Inputs, mode: Mode, v: f64) -> Forces {
+    match mode {
+        Mode::Held => Forces {
+            a: 0.0,
+            ..forces(p, u, 0.0)
+        },
+        Mode::Forward | Mode::Backward => moving_forces(p, u, v, mode.sign()),
+    }
+}
+
+/// The right-hand side `(dx/dt, dv/dt)` in `mode` at state `s`.
+pub fn derivatives(p: &Params, u: &Inputs, mode: Mode, s: State) -> (f64, f64) {
+    match mode {
+        Mode::Held => (0.0, 0.0),
+        _ => (s.v, forces_in_mode(p, u, mode, s.v).a),
+    }
+}
+
+/// The event indicator in `mode`: its sign changes at the event the mode waits for. Moving, the
+/// speed along the mode's direction (the stop at `v = 0`); held, `R - |D_s|` (breakaway when
+/// negative).
+pub fn event_indicator(p: &Params, u: &Inputs, mode: Mode, s: State) -> f64 {
+    match mode {
+        Mode::Held => {
+            let (ds, resist) = standstill_balance(p, u);
+            resist - ds.abs()
+        }
+        _ => mode.sign() * s.v,
+    }
+}
+
+/// The event update: the mode and state after an event at state `s` in `mode`.
+///
+/// - Moving, when the speed reached 0 or crossed it against the mode's direction (the solver
+///   locates the stop to its tolerance, on either side): the speed is set to exactly 0 and the
+///   car is held, or rolls the other way when the net force at rest points there.
+/// - Held: the car breaks away in the direction of `D_s` when `|D_s| > R`, from `v = 0`.
+/// - Otherwise nothing changes. The result is a fixed point: updating it again changes nothing.
+pub fn event_update(p: &Params, u: &Inputs, mode: Mode, s: State) -> (Mode, State) {
+    match mode {
+        Mode::Held => (at_rest(p, u), State { x: s.x, v: 0.0 }),
+        // At rest the mode is that of a car at rest: held, rolling the other way, or (just
+        // after a breakaway, or when the inputs jumped at the event) on in the same direction.
+        _ if mode.sign() * s.v <= 0.0 => (at_rest(p, u), State { x: s.x, v: 0.0 }),
+        _ => (mode, s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::advance;
+    use crate::model::tests::windy;
+
+    fn cases() -> Vec<(Params, Inputs)> {
+        let paper = Params::default();
+        let ext = Params {
+            m_rot: 40.0,
+            f1: 3.5,
+            ..Params::default()
+        };
+        let mut out = Vec::new();
+        for p in [paper, ext] {
+            for u in [
+                Inputs::still_air(2000.0, 0.0, 0.0),
+                Inputs::still_air(0.0, 1500.0, 0.0),
+                Inputs::still_air(0.0, 0.0, 0.08),
+                Inputs::still_air(300.0, 100.0, -0.05),
+                Inputs::still_air(0.0, 3000.0, 0.1),
+                windy(500.0, 0.0, 0.02, 6.0),
+                windy(0.0, 0.0, 0.0, -12.0),
+            ] {
+                out.push((p, u));
+            }
+        }
+        out
+    }
+
+    /// Moving in the direction of its speed, the right-hand side is the acceleration of
+    /// `forces`, bit for bit, and dx/dt is the speed.
+    #[test]
+    fn rhs_is_the_acceleration_of_forces() {
+        for (p, u) in cases() {
+            for v in [-30.0, -1.0, -1e-9, 1e-300, 0.5, 12.0, 45.0] {
+                let mode = Mode::at(&p, &u, v);
+                let s = State { x: 7.0, v };
+                let (dx, dv) = derivatives(&p, &u, mode, s);
+                assert_eq!(dx, v);
+                assert_eq!(dv.to_bits(), forces(&p, &u, v).a.to_bits(), "{u:?} v = {v}");
+                assert_eq!(forces_in_mode(&p, &u, mode, v), forces(&p, &u, v));
+            }
+            // At rest: held gives 0 as forces does; moving off gives forces' acceleration to
+            // rounding (D_s - R summed in another order).
+            let mode = Mode::at(&p, &u, 0.0);
+            let (_, dv) = derivatives(&p, &u, mode, State::default());
+            let a = forces(&p, &u, 0.0).a;
+            assert!((dv - a).abs() <= 1e-15 * a.abs(), "{u:?}: {dv} vs {a}");
+            assert_eq!(mode == Mode::Held, a == 0.0, "{u:?}");
+        }
+    }
+
+    /// Continued past the stop (the solver's overshoot), the acceleration keeps the mode's
+    /// direction: it is continuous through v = 0, and it differs from `forces` there.
+    #[test]
+    fn rhs_is_continuous_through_a_stop() {
+        let p = Params::default();
+        let u = Inputs::still_air(0.0, 1500.0, 0.0);
+        let a = |v: f64| derivatives(&p, &u, Mode::Forward, State { x: 0.0, v }).1;
+        assert!((a(1e-9) - a(-1e-9)).abs() < 1e-12);
+        // forces() flips the brake with the sign of v: 2 (brake + roll) / m apart.
+        let jump = forces(&p, &u, 1e-9).a - forces(&p, &u, -1e-9).a;
+        assert!(jump < -1.0, "{jump}");
+    }
+
+    #[test]
+    fn a_stop_while_braking_is_held() {
+        let p = Params::default();
+        let u = Inputs::still_air(0.0, 1500.0, 0.0);
+        let s = State { x: 40.0, v: 3.0 };
+        assert!(event_indicator(&p, &u, Mode::Forward, s) > 0.0);
+        // Not yet stopped: nothing changes.
+        assert_eq!(event_update(&p, &u, Mode::Forward, s), (Mode::Forward, s));
+        // Overshoot, and a stop located from above: both held at v = 0.
+        for v in [-1e-10, 0.0] {
+            let (m, s1) = event_update(&p, &u, Mode::Forward, State { x: 40.0, v });
+            assert_eq!((m, s1), (Mode::Held, State { x: 40.0, v: 0.0 }));
+            assert!(event_indicator(&p, &u, m, s1) > 0.0);
+            assert_eq!(derivatives(&p, &u, m, s1), (0.0, 0.0));
+            // Settled: a second update changes nothing.
+            assert_eq!(event_update(&p, &u, m, s1), (m, s1));
+        }
+        // Backward, the same.
+        let (m, s1) = event_update(&p, &u, Mode::Backward, State { x: 1.0, v: 1e-12 });
+        assert_eq!((m, s1.v), (Mode::Held, 0.0));
+    }
+
+    #[test]
+    fn a_stop_uphill_without_brake_rolls_back() {
+        let p = Params::default();
+        let u = Inputs::still_air(0.0, 0.0, 0.08);
+        let (m, s1) = event_update(&p, &u, Mode::Forward, State { x: 3.0, v: -1e-11 });
+        assert_eq!((m, s1), (Mode::Backward, State { x: 3.0, v: 0.0 }));
+        let (_, dv) = derivatives(&p, &u, m, s1);
+        assert!(dv < 0.0);
+        assert_eq!(event_update(&p, &u, m, s1), (m, s1));
+        // The closed form does the same: from rest it rolls back.
+        assert!(advance(&p, &u, s1, 1.0).v < 0.0);
+    }
+
+    #[test]
+    fn breakaway_from_held_when_the_driving_force_exceeds_static_friction() {
+        let p = Params::default();
+        let s = State { x: 5.0, v: 0.0 };
+        let (_, resist) = standstill_balance(&p, &Inputs::still_air(0.0, 400.0, 0.0));
+        // Just below and just above brake + rolling resistance.
+        let hold = Inputs::still_air(resist * (1.0 - 1e-9), 400.0, 0.0);
+        let go = Inputs::still_air(resist * (1.0 + 1e-9), 400.0, 0.0);
+        assert!(event_indicator(&p, &hold, Mode::Held, s) > 0.0);
+        assert!(event_indicator(&p, &go, Mode::Held, s) < 0.0);
+        assert_eq!(event_update(&p, &hold, Mode::Held, s), (Mode::Held, s));
+        assert_eq!(event_update(&p, &go, Mode::Held, s), (Mode::Forward, s));
+        let (_, dv) = derivatives(&p, &go, Mode::Forward, s);
+        assert!(dv > 0.0);
+        // Downhill with the brake released: away backward... and forward downhill.
+        let down = Inputs::still_air(0.0, 0.0, -0.1);
+        assert_eq!(event_update(&p, &down, Mode::Held, s).0, Mode::Forward);
+        let up = Inputs::still_air(0.0, 10.0, 0.1);
+        assert_eq!(event_update(&p, &up, Mode::Held, s).0, Mode::Backward);
+        // A tailwind pushing the parked car.
+        let wind = windy(0.0, 0.0, 0.0, -40.0);
+        assert_eq!(event_update(&p, &wind, Mode::Held, s).0, Mode::Forward);
+    }
+
+    #[test]
+    fn mode_codes_round_trip() {
+        for m in [Mode::Forward, Mode::Backward, Mode::Held] {
+            assert_eq!(Mode::from_code(m.code()), Some(m));
+        }
+        assert_eq!(Mode::from_code(2), None);
+    }
+
+    /// An explicit Euler integration of the hybrid system with located events follows the
+    /// closed form through a braking stop and a roll-back, to the integration error.
+    #[test]
+    fn integrated_hybrid_system_follows_the_closed_form() {
+        let p = Params::default();
+        // Braking to a stop on an uphill slope strong enough to roll back once released.
+        let u = Inputs::still_air(0.0, 300.0, 0.06);
+        let h = 1e-4;
+        let (mut s, mut mode) = (State { x: 0.0, v: 8.0 }, Mode::Forward);
+        let mut t = 0.0;
+        let mut stop_t = None;
+        while t < 20.0 - 1e-12 {
+            // Second-order (Heun) step, events located by linear interpolation of v.
+            let (dx0, dv0) = derivatives(&p, &u, mode, s);
+            let mid = State {
+                x: s.x + h * dx0,
+                v: s.v + h * dv0,
+            };
+            let (dx1, dv1) = derivatives(&p, &u, mode, mid);
+            let next = State {
+                x: s.x + h / 2.0 * (dx0 + dx1),
+                v: s.v + h / 2.0 * (dv0 + dv1),
+            };
+            let z0 = event_indicator(&p, &u, mode, s);
+            let z1 = event_indicator(&p, &u, mode, next);
+            if z0 > 0.0 && z1 <= 0.0 && stop_t.is_none() {
+                stop_t = Some(t + h * z0 / (z0 - z1));
+            }
+            s = next;
+            t += h;
+            if z1 <= 0.0 {
+                (mode, s) = event_update(&p, &u, mode, s);
+            }
+        }
+        let exact = advance(&p, &u, State { x: 0.0, v: 8.0 }, 20.0);
+        assert_eq!(mode, Mode::Backward);
+        assert!((s.v - exact.v).abs() < 1e-3, "{s:?} vs {exact:?}");
+        assert!((s.x - exact.x).abs() < 1e-2, "{s:?} vs {exact:?}");
+        // The stop: where the closed form reaches 0 (dv/dt constant before it, no drag term
+        // is small: compare with the closed form's speed just before and after).
+        let t_stop = stop_t.unwrap();
+        let before = advance(&p, &u, State { x: 0.0, v: 8.0 }, t_stop - 1e-3);
+        let after = advance(&p, &u, State { x: 0.0, v: 8.0 }, t_stop + 1e-3);
+        assert!(before.v > 0.0 && after.v <= 0.0, "{before:?} {after:?}");
+    }
+}
