@@ -15,7 +15,17 @@
   license="MIT OR Apache-2.0"
   generationTool="vehicle-body (Rust)"
   variableNamingConvention="flat"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+
+  <ModelExchange
+    modelIdentifier="VehicleBody"
+    needsExecutionTool="false"
+    completedIntegratorStepNotNeeded="true"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="true"/>
 
   <CoSimulation
     modelIdentifier="VehicleBody"
@@ -85,12 +95,12 @@
       <Real unit="W" start="92500" min="0"/></ScalarVariable>
     <!-- 15 --><ScalarVariable name="clip_to_limits" valueReference="100" causality="parameter" variability="tunable" initial="exact" description="If true, the applied forces are clipped to the limits (traction to min(F_traction_max, P_traction_max/|v|) at the start of the step, brake to F_brake_max)">
       <Boolean start="false"/></ScalarVariable>
-    <!-- 16 --><ScalarVariable name="v" valueReference="14" causality="output" variability="continuous" initial="calculated" description="Speed (negative when rolling backwards)">
-      <Real unit="m/s"/></ScalarVariable>
-    <!-- 17 --><ScalarVariable name="x" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Distance travelled">
+    <!-- 16 --><ScalarVariable name="v" valueReference="14" causality="output" variability="continuous" initial="calculated" description="Speed (negative when rolling backwards); under Model Exchange a continuous state, and the derivative of x">
+      <Real unit="m/s" derivative="17"/></ScalarVariable>
+    <!-- 17 --><ScalarVariable name="x" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Distance travelled; under Model Exchange a continuous state">
       <Real unit="m"/></ScalarVariable>
-    <!-- 18 --><ScalarVariable name="a" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Acceleration for the current inputs, (F_traction_applied - F_brake - F_aero - F_roll - F_slope - F1 v) / (m + m_rot) while moving (0 while held at standstill)">
-      <Real unit="m/s2"/></ScalarVariable>
+    <!-- 18 --><ScalarVariable name="a" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Acceleration for the current inputs, (F_traction_applied - F_brake - F_aero - F_roll - F_slope - F1 v) / (m + m_rot) while moving (0 while held at standstill); under Model Exchange the derivative of v">
+      <Real unit="m/s2" derivative="16"/></ScalarVariable>
     <!-- 19 --><ScalarVariable name="F_aero" valueReference="17" causality="output" variability="continuous" initial="calculated" description="Aerodynamic drag on the air speed, 1/2 rho_a C_d A_f (v + v_wind)|v + v_wind| (Eq. 4; v_wind = 0 gives the paper's 1/2 rho_a C_d A_f v|v|); negative when a tailwind faster than the car pushes it, and the wind's force on the car at standstill">
       <Real unit="N"/></ScalarVariable>
     <!-- 20 --><ScalarVariable name="F_roll" valueReference="18" causality="output" variability="continuous" initial="calculated" description="Rolling resistance, Cr m g cos(theta) while moving (Eq. 3)">
@@ -105,7 +115,7 @@
       <Real unit="W"/></ScalarVariable>
     <!-- 25 --><ScalarVariable name="limit_exceeded" valueReference="101" causality="output" variability="discrete" initial="calculated" description="True while an input exceeds F_traction_max, F_brake_max or P_traction_max">
       <Boolean/></ScalarVariable>
-    <!-- 26 --><ScalarVariable name="E_traction" valueReference="23" causality="output" variability="continuous" initial="calculated" description="Work of the applied traction force on the car since initialization, the integral of F_traction_applied * v (negative while rolling back against traction); exact over every step">
+    <!-- 26 --><ScalarVariable name="E_traction" valueReference="23" causality="output" variability="continuous" initial="calculated" description="Work of the applied traction force on the car since initialization, the integral of F_traction_applied * v (negative while rolling back against traction); exact over every step (Co-Simulation only: under Model Exchange the energies stay 0)">
       <Real unit="J"/></ScalarVariable>
     <!-- 27 --><ScalarVariable name="E_brake" valueReference="24" causality="output" variability="continuous" initial="calculated" description="Energy the brake took from the car since initialization, the integral of F_brake_applied * |v| (>= 0; nothing while it holds the car at rest); exact over every step">
       <Real unit="J"/></ScalarVariable>
@@ -144,6 +154,10 @@
       <Unknown index="30" dependencies=""/>
       <Unknown index="34" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="16" dependencies="16"/>
+      <Unknown index="18" dependencies="1 2 3 16 31"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="16" dependencies="10"/>
       <Unknown index="17" dependencies="11"/>

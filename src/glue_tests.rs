@@ -116,9 +116,10 @@ fn null_and_bad_arguments() {
         assert_eq!(fmi2SetFMUstate(n, n), ERROR);
         assert_eq!(fmi2Reset(n), ERROR);
         fmi2FreeInstance(n);
-        // Refused instantiations: NULL callbacks, Model Exchange, no such fmuType, GUID.
+        // Refused instantiations: NULL callbacks, no such fmuType, GUID. (Model Exchange is
+        // accepted: src/me_tests.rs.)
         assert!(fmi2Instantiate(c"x".as_ptr(), 1, g.as_ptr(), null(), null(), 0, 0).is_null());
-        assert!(fmi2Instantiate(c"x".as_ptr(), 0, g.as_ptr(), null(), &cb, 0, 0).is_null());
+        assert!(fmi2Instantiate(c"x".as_ptr(), 0, g.as_ptr(), null(), null(), 0, 0).is_null());
         assert!(fmi2Instantiate(c"x".as_ptr(), 7, g.as_ptr(), null(), &cb, 0, 0).is_null());
         assert!(fmi2Instantiate(c"x".as_ptr(), 1, c"{x}".as_ptr(), null(), &cb, 0, 0).is_null());
         assert!(fmi2Instantiate(null(), 1, g.as_ptr(), null(), &cb, 0, 0).is_null());

@@ -827,16 +827,10 @@ fn instantiate_refuses_bad_arguments_with_null_and_a_message() {
     let name = CString::new("x").unwrap();
     let empty = CString::new("").unwrap();
     let bad_guid = CString::new("{not-our-guid}").unwrap();
-    let cases: [(&str, *const c_char, c_int, *const c_char, &str); 6] = [
+    // (Model Exchange, fmuType 0, is accepted: tests/model_exchange.rs.)
+    let cases: [(&str, *const c_char, c_int, *const c_char, &str); 5] = [
         ("wrong GUID", name.as_ptr(), 1, bad_guid.as_ptr(), "fmuGUID"),
         ("NULL GUID", name.as_ptr(), 1, null(), "fmuGUID"),
-        (
-            "Model Exchange",
-            name.as_ptr(),
-            0,
-            guid.as_ptr(),
-            "Model Exchange",
-        ),
         (
             "fmuType 7",
             name.as_ptr(),

@@ -481,7 +481,7 @@ fn callbacks_null_and_logger_null() {
         // NULL logger with a refused instantiation: NULL, nothing to log through.
         let c = fmu::fmi2Instantiate(
             c"q".as_ptr(),
-            0,
+            2,
             guid.as_ptr(),
             std::ptr::null(),
             &*cb,
@@ -496,8 +496,8 @@ fn callbacks_null_and_logger_null() {
 fn refused_instantiations_return_null_and_say_why() {
     let guid = CString::new(GUID).unwrap();
     let bad_guid = c"{%s%n#r1#-not-it}";
-    let cases: [(Option<&std::ffi::CStr>, i32, Option<&std::ffi::CStr>, &str); 8] = [
-        (Some(c"me"), 0, Some(&guid), "Model Exchange"),
+    // (Model Exchange, fmuType 0, is accepted: tests/model_exchange.rs.)
+    let cases: [(Option<&std::ffi::CStr>, i32, Option<&std::ffi::CStr>, &str); 7] = [
         (Some(c"type2"), 2, Some(&guid), "fmuType 2"),
         (Some(c"type-1"), -1, Some(&guid), "fmuType -1"),
         (

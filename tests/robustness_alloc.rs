@@ -115,8 +115,10 @@ fn instantiate_free_cycles_leak_nothing() {
         for k in 0..n {
             let cbp = if k % 2 == 0 { &*cb } else { &*quiet };
             // Every 10th cycle a refused instantiation (wrong type or GUID): NULL, nothing kept.
+            // (fmuType 0, Model Exchange, is accepted: it is freed like the others.)
             let (ty, g) = match k % 10 {
-                3 => (0, guid.as_ptr()),
+                3 => (2, guid.as_ptr()),
+                5 => (0, guid.as_ptr()),
                 7 => (1, c"{wrong}".as_ptr()),
                 _ => (1, guid.as_ptr()),
             };

@@ -220,9 +220,9 @@ fn instantiate_checks_guid_and_type() {
             && m.contains("fmuGUID")),
         "the refusal is logged as an error naming the GUID: {log:?}"
     );
-    let (null, log) = raw_instantiate(&fmu, MODEL_INFO.guid, fmi2Type::fmi2ModelExchange);
-    assert!(null, "Model Exchange must give NULL");
-    assert!(log.iter().any(|m| m.contains("Model Exchange")), "{log:?}");
+    // The model description declares <ModelExchange>: the same binary accepts it.
+    let (null, _) = raw_instantiate(&fmu, MODEL_INFO.guid, fmi2Type::fmi2ModelExchange);
+    assert!(!null, "Model Exchange gives an instance");
     let (null, _) = raw_instantiate(&fmu, MODEL_INFO.guid, fmi2Type::fmi2CoSimulation);
     assert!(!null, "the right GUID gives an instance");
     // Two independent instances at once.

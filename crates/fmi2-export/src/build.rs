@@ -76,7 +76,63 @@ pub fn check(md: &ModelDescription, expected: &[Expected]) -> Result<(), String>
         return Err("the model description declares no <CoSimulation>".into());
     }
     check_against_binding(&md.model_variables, expected)?;
-    check_model_structure(md)
+    check_model_structure(md)?;
+    model_exchange_states(md).map(|_| ())
+}
+
+/// With `<ModelExchange>`: its identifier is that of `<CoSimulation>` (one binary), and the
+/// continuous states are the Real variables that ModelStructure/Derivatives names through the
+/// `derivative` attribute of each derivative, every such variable listed. Returns
+/// `(state, derivative)` positions in ModelVariables (0-based), in the order of Derivatives;
+/// `None` without `<ModelExchange>`.
+fn model_exchange_states(md: &ModelDescription) -> Result<Option<Vec<(usize, usize)>>, String> {
+    let Some(me_id) = &md.model_exchange_identifier else {
+        return Ok(None);
+    };
+    let cs = md.co_simulation.as_ref().expect("checked");
+    if *me_id != cs.model_identifier {
+        return Err(format!(
+            "<ModelExchange modelIdentifier=\"{me_id}\"> differs from <CoSimulation \
+             modelIdentifier=\"{}\">: the glue exports both from one binary",
+            cs.model_identifier
+        ));
+    }
+    let vars = &md.model_variables;
+    let mut pairs = Vec::new();
+    for u in &md.model_structure.derivatives {
+        let der = &vars[u.index - 1];
+        let Some(state) = der.derivative() else {
+            return Err(format!(
+                "ModelStructure/Derivatives lists `{}`, which has no derivative attribute",
+                der.name
+            ));
+        };
+        let state = state as usize;
+        if state == 0 || state > vars.len() {
+            return Err(format!(
+                "`{}`: derivative=\"{state}\" is not a variable index",
+                der.name
+            ));
+        }
+        for v in [der, &vars[state - 1]] {
+            if v.variable_type() != VariableType::Real {
+                return Err(format!(
+                    "`{}`: a continuous state or derivative must be Real",
+                    v.name
+                ));
+            }
+        }
+        pairs.push((state - 1, u.index - 1));
+    }
+    for (i, v) in vars.iter().enumerate() {
+        if v.derivative().is_some() && !pairs.iter().any(|p| p.1 == i) {
+            return Err(format!(
+                "`{}` has a derivative attribute but is not in ModelStructure/Derivatives",
+                v.name
+            ));
+        }
+    }
+    Ok(Some(pairs))
 }
 
 /// The XML and the binding must declare the same variables, with the same type, causality and
@@ -307,6 +363,27 @@ fn table_source(md: &ModelDescription, xml_path: &str) -> String {
         code,
         "static VARIABLES: [VarSpec; {}] = [\n{specs}];\n",
         vars.len()
+    );
+    // The Real slot of each variable position (the storage order of the loop above).
+    let real_slot = |pos: usize| {
+        vars[..pos]
+            .iter()
+            .filter(|v| v.variable_type().access_type() == VariableType::Real)
+            .count()
+    };
+    let me = match model_exchange_states(md).expect("checked") {
+        Some(pairs) => format!(
+            "Some(&MeInfo {{ states: &{:?}, derivatives: &{:?}, n_event_indicators: {} }})",
+            pairs.iter().map(|p| real_slot(p.0)).collect::<Vec<_>>(),
+            pairs.iter().map(|p| real_slot(p.1)).collect::<Vec<_>>(),
+            md.number_of_event_indicators.unwrap_or(0)
+        ),
+        None => "None".into(),
+    };
+    let _ = writeln!(
+        code,
+        "/// The Model Exchange interface of `{xml_path}` (`None`: Co-Simulation only).\n\
+         pub const MODEL_EXCHANGE: Option<&MeInfo> = {me};\n"
     );
     for ty in STORAGE {
         let module = module_name(ty);

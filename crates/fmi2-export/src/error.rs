@@ -109,6 +109,15 @@ pub enum Error {
     },
     /// A function the FMU does not provide (its capability flag is false): why.
     Unsupported(&'static str),
+    /// A Model Exchange function on an instance of Co-Simulation (or of a model without
+    /// `<ModelExchange>`).
+    NotModelExchange,
+    /// A Model Exchange array of the wrong length (`nx`, `ni`).
+    WrongLength {
+        what: &'static str,
+        n: usize,
+        expected: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -210,6 +219,12 @@ impl fmt::Display for Error {
                 "{name} (value reference {vr}) is a {causality}, not an {wanted}"
             ),
             Unsupported(why) => f.write_str(why),
+            NotModelExchange => f.write_str(
+                "a Model Exchange function, and this instance is not one of Model Exchange",
+            ),
+            WrongLength { what, n, expected } => {
+                write!(f, "{what} = {n}, but the FMU has {expected}")
+            }
         }
     }
 }

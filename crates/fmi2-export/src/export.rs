@@ -1,5 +1,8 @@
 //! [`export_fmi2!`](crate::export_fmi2): the 34 `extern "C"` functions of FMI 2.0
-//! Co-Simulation for one [`Model`](super::glue::Model), each a thin call into the generic glue.
+//! Co-Simulation and the 10 of Model Exchange for one [`Model`](super::glue::Model), each a thin
+//! call into the generic glue ([`crate::glue`], [`crate::me`]). A Co-Simulation-only model
+//! exports the Model Exchange functions too; they refuse every call (no instance of Model
+//! Exchange can be created).
 //!
 //! Enum arguments (`fmi2Type`, `fmi2StatusKind`) are taken as `c_int`, so that an out-of-range
 //! value from an importer is refused instead of being undefined behaviour; every other
@@ -391,6 +394,102 @@ macro_rules! export_fmi2 {
             ) -> fmi2Status {
                 unsafe { g::get_status::<M, _>(c, "fmi2GetStringStatus", kind, value, |_, _| None) }
             }
+
+            // Model Exchange (crate::me).
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                unsafe { $crate::me::enter_event_mode::<M>(c) }
+            }
+            const _: fmi2EnterEventModeTYPE = fmi2EnterEventMode;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                info: *mut fmi2EventInfo,
+            ) -> fmi2Status {
+                unsafe { $crate::me::new_discrete_states::<M>(c, info) }
+            }
+            const _: fmi2NewDiscreteStatesTYPE = fmi2NewDiscreteStates;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                unsafe { $crate::me::enter_continuous_time_mode::<M>(c) }
+            }
+            const _: fmi2EnterContinuousTimeModeTYPE = fmi2EnterContinuousTimeMode;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                no_set_prior: fmi2Boolean,
+                enter_event_mode: *mut fmi2Boolean,
+                terminate: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe {
+                    $crate::me::completed_integrator_step::<M>(
+                        c,
+                        no_set_prior,
+                        enter_event_mode,
+                        terminate,
+                    )
+                }
+            }
+            const _: fmi2CompletedIntegratorStepTYPE = fmi2CompletedIntegratorStep;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, t: fmi2Real) -> fmi2Status {
+                unsafe { $crate::me::set_time::<M>(c, t) }
+            }
+            const _: fmi2SetTimeTYPE = fmi2SetTime;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                x: *const fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { $crate::me::set_continuous_states::<M>(c, x, nx) }
+            }
+            const _: fmi2SetContinuousStatesTYPE = fmi2SetContinuousStates;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                dx: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { $crate::me::get_derivatives::<M>(c, dx, nx) }
+            }
+            const _: fmi2GetDerivativesTYPE = fmi2GetDerivatives;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                z: *mut fmi2Real,
+                ni: usize,
+            ) -> fmi2Status {
+                unsafe { $crate::me::get_event_indicators::<M>(c, z, ni) }
+            }
+            const _: fmi2GetEventIndicatorsTYPE = fmi2GetEventIndicators;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                x: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { $crate::me::get_continuous_states::<M>(c, x, nx) }
+            }
+            const _: fmi2GetContinuousStatesTYPE = fmi2GetContinuousStates;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                x_nominal: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { $crate::me::get_nominals_of_continuous_states::<M>(c, x_nominal, nx) }
+            }
+            const _: fmi2GetNominalsOfContinuousStatesTYPE = fmi2GetNominalsOfContinuousStates;
         }
     };
 }

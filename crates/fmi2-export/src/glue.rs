@@ -16,46 +16,69 @@ pub use crate::error::Error;
 pub use crate::model::{Environment, Model, ModelError, Values};
 use crate::state;
 pub use crate::state::{ComponentState, Phase};
-use crate::table::{Causality, VarSpec, VariableType};
+use crate::table::{Causality, VarSpec, Variability, VariableType};
 use fmi2_sys::*;
 use std::collections::HashSet;
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-/// The states in which each function may be called (bit masks of [`Phase`]).
+/// The states in which each function may be called (bit masks of [`Phase`]): the tables of the
+/// standard for Co-Simulation (4.2.4) and Model Exchange (3.2.3; its event and continuous-time
+/// modes, [`crate::me`]).
 pub mod allowed {
     use super::Phase::*;
-    const ANY: u8 = Instantiated as u8
-        | InitializationMode as u8
-        | StepComplete as u8
-        | StepInProgress as u8
-        | StepFailed as u8
-        | StepCanceled as u8
-        | Terminated as u8
-        | Error as u8;
-    const ALL_BUT_IN_PROGRESS: u8 = ANY & !(StepInProgress as u8);
-    pub const SET_DEBUG_LOGGING: u8 = ANY;
-    pub const SETUP_EXPERIMENT: u8 = Instantiated as u8;
-    pub const ENTER_INITIALIZATION_MODE: u8 = Instantiated as u8;
-    pub const EXIT_INITIALIZATION_MODE: u8 = InitializationMode as u8;
-    pub const TERMINATE: u8 = StepComplete as u8 | StepFailed as u8;
-    pub const RESET: u8 = ALL_BUT_IN_PROGRESS;
-    pub const GET: u8 = InitializationMode as u8
-        | StepComplete as u8
-        | StepFailed as u8
-        | StepCanceled as u8
-        | Terminated as u8
-        | Error as u8;
-    pub const SET: u8 = Instantiated as u8 | InitializationMode as u8 | StepComplete as u8;
-    pub const FMU_STATE: u8 = ALL_BUT_IN_PROGRESS;
-    pub const DIRECTIONAL_DERIVATIVE: u8 = GET;
-    pub const SET_REAL_INPUT_DERIVATIVES: u8 = SET;
-    pub const GET_REAL_OUTPUT_DERIVATIVES: u8 =
-        StepComplete as u8 | StepFailed as u8 | StepCanceled as u8 | Terminated as u8 | Error as u8;
-    pub const DO_STEP: u8 = StepComplete as u8;
-    pub const CANCEL_STEP: u8 = StepInProgress as u8;
-    pub const GET_STATUS: u8 =
-        StepComplete as u8 | StepInProgress as u8 | StepFailed as u8 | Terminated as u8;
+    /// A set of phases.
+    pub type Mask = u16;
+    const ANY: Mask = Instantiated as Mask
+        | InitializationMode as Mask
+        | StepComplete as Mask
+        | StepInProgress as Mask
+        | StepFailed as Mask
+        | StepCanceled as Mask
+        | Terminated as Mask
+        | Error as Mask
+        | ME_MODES;
+    /// Model Exchange's event and continuous-time modes.
+    pub const ME_MODES: Mask = EventMode as Mask | ContinuousTimeMode as Mask;
+    const ALL_BUT_IN_PROGRESS: Mask = ANY & !(StepInProgress as Mask);
+    pub const SET_DEBUG_LOGGING: Mask = ANY;
+    pub const SETUP_EXPERIMENT: Mask = Instantiated as Mask;
+    pub const ENTER_INITIALIZATION_MODE: Mask = Instantiated as Mask;
+    pub const EXIT_INITIALIZATION_MODE: Mask = InitializationMode as Mask;
+    pub const TERMINATE: Mask = StepComplete as Mask | StepFailed as Mask | ME_MODES;
+    pub const RESET: Mask = ALL_BUT_IN_PROGRESS;
+    pub const GET: Mask = InitializationMode as Mask
+        | StepComplete as Mask
+        | StepFailed as Mask
+        | StepCanceled as Mask
+        | Terminated as Mask
+        | Error as Mask
+        | ME_MODES;
+    /// In continuous-time mode only continuous inputs (the glue checks the variable).
+    pub const SET: Mask =
+        Instantiated as Mask | InitializationMode as Mask | StepComplete as Mask | ME_MODES;
+    pub const FMU_STATE: Mask = ALL_BUT_IN_PROGRESS;
+    pub const DIRECTIONAL_DERIVATIVE: Mask = GET;
+    pub const SET_REAL_INPUT_DERIVATIVES: Mask =
+        Instantiated as Mask | InitializationMode as Mask | StepComplete as Mask;
+    pub const GET_REAL_OUTPUT_DERIVATIVES: Mask = StepComplete as Mask
+        | StepFailed as Mask
+        | StepCanceled as Mask
+        | Terminated as Mask
+        | Error as Mask;
+    pub const DO_STEP: Mask = StepComplete as Mask;
+    pub const CANCEL_STEP: Mask = StepInProgress as Mask;
+    pub const GET_STATUS: Mask =
+        StepComplete as Mask | StepInProgress as Mask | StepFailed as Mask | Terminated as Mask;
+    // Model Exchange (3.2.3).
+    pub const ENTER_EVENT_MODE: Mask = ME_MODES;
+    pub const NEW_DISCRETE_STATES: Mask = EventMode as Mask;
+    pub const ENTER_CONTINUOUS_TIME_MODE: Mask = EventMode as Mask;
+    pub const COMPLETED_INTEGRATOR_STEP: Mask = ContinuousTimeMode as Mask;
+    pub const SET_TIME: Mask = ME_MODES;
+    pub const SET_CONTINUOUS_STATES: Mask = ContinuousTimeMode as Mask;
+    pub const GET_ME: Mask =
+        InitializationMode as Mask | Terminated as Mask | Error as Mask | ME_MODES;
 }
 
 /// Log categories the glue uses; the model description must declare them (a test checks).
@@ -78,11 +101,13 @@ pub struct Component<M: Model> {
     categories: Vec<bool>,
     /// Set after a panic: nothing but fmi2FreeInstance is accepted.
     fatal: bool,
-    core: ComponentState,
+    pub(crate) core: ComponentState,
+    /// Instantiated as fmi2ModelExchange (else Co-Simulation).
+    pub(crate) model_exchange: bool,
     /// FMU states handed out by this instance and not yet freed.
     states: HashSet<usize>,
     /// The model's per-instance data.
-    model: M,
+    pub(crate) model: M,
     /// Per variable of `M::INFO.variables`: a clipped input was reported in this run.
     warned: Vec<bool>,
     /// The last refusal, for diagnostics and for tests that match its variant.
@@ -253,15 +278,23 @@ fn range_text(var: &VarSpec) -> String {
 /// enters (a step in progress could not even be reset), non-finite times, an
 /// input or parameter no set would have accepted, and inconsistent parameters in a state past
 /// initialization (fmi2ExitInitializationMode would have refused them).
-fn check_restored<M: Model>(core: &ComponentState) -> Result<(), Error> {
+fn check_restored<M: Model>(core: &ComponentState, model_exchange: bool) -> Result<(), Error> {
     let bad = |why: String| Err(Error::ImpossibleState { why });
     // The glue never enters the other phases (fmi2DoStep is synchronous, refused calls change
     // nothing), so a state in one of them was not written by this FMU; set, stepInProgress
-    // would leave an instance that accepts nothing but fmi2FreeInstance.
-    if !matches!(
-        core.phase,
-        Phase::Instantiated | Phase::InitializationMode | Phase::StepComplete | Phase::Terminated
-    ) {
+    // would leave an instance that accepts nothing but fmi2FreeInstance. An instance enters the
+    // phases of its own interface only.
+    let running = if model_exchange {
+        matches!(core.phase, Phase::EventMode | Phase::ContinuousTimeMode)
+    } else {
+        core.phase == Phase::StepComplete
+    };
+    if !(running
+        || matches!(
+            core.phase,
+            Phase::Instantiated | Phase::InitializationMode | Phase::Terminated
+        ))
+    {
         return bad(format!(
             "phase \"{}\" is one this FMU never enters",
             core.phase.name()
@@ -371,8 +404,8 @@ impl<M: Model> Component<M> {
     }
 
     #[inline]
-    fn check_phase(&mut self, function: &str, mask: u8) -> Result<(), fmi2Status> {
-        if self.core.phase as u8 & mask != 0 {
+    fn check_phase(&mut self, function: &str, mask: allowed::Mask) -> Result<(), fmi2Status> {
+        if self.core.phase as allowed::Mask & mask != 0 {
             Ok(())
         } else {
             Err(self.refuse_in_phase(function))
@@ -390,7 +423,7 @@ impl<M: Model> Component<M> {
         status
     }
 
-    fn refresh_outputs(&mut self) -> Result<(), Error> {
+    pub(crate) fn refresh_outputs(&mut self) -> Result<(), Error> {
         if self.core.dirty {
             match self.core.phase {
                 Phase::Instantiated => {}
@@ -400,6 +433,7 @@ impl<M: Model> Component<M> {
                         .initialize(&mut self.core.values)
                         .map_err(Error::Model)?
                 }
+                _ if self.model_exchange => self.model.me_update_outputs(&mut self.core.values),
                 _ => self.model.update_outputs(&mut self.core.values),
             }
             self.core.dirty = false;
@@ -410,7 +444,11 @@ impl<M: Model> Component<M> {
     /// The variable of type `ty` with reference `vr`. The error is built only on a miss (`ok_or`
     /// would build and drop an `Error` on every lookup: a third of a short call's instructions).
     #[inline(always)]
-    fn lookup(&self, ty: VariableType, vr: fmi2ValueReference) -> Result<&'static VarSpec, Error> {
+    pub(crate) fn lookup(
+        &self,
+        ty: VariableType,
+        vr: fmi2ValueReference,
+    ) -> Result<&'static VarSpec, Error> {
         match M::INFO.lookup(ty, vr) {
             Some(var) => Ok(var),
             None => Err(no_such_variable(ty, vr)),
@@ -424,10 +462,20 @@ impl<M: Model> Component<M> {
             self.core.phase,
             Phase::Instantiated | Phase::InitializationMode
         );
-        var.settable(initialized).map_err(|why| Error::NotSettable {
-            name: var.name,
-            why,
-        })
+        var.settable(initialized)
+            .map_err(|why| Error::NotSettable {
+                name: var.name,
+                why,
+            })?;
+        if self.core.phase == Phase::ContinuousTimeMode
+            && !(var.causality == Causality::Input && var.variability == Variability::Continuous)
+        {
+            return Err(Error::NotSettable {
+                name: var.name,
+                why: "in continuous-time mode only continuous inputs may be set (enter event mode first)",
+            });
+        }
+        Ok(())
     }
 
     /// Writes `out[k]` for each `vr[k]` of storage type `ty` with `read(values, slot)`, after
@@ -735,7 +783,7 @@ impl<M: Model> Component<M> {
 pub unsafe fn with_instance<M: Model>(
     c: fmi2Component,
     function: &str,
-    mask: u8,
+    mask: allowed::Mask,
     f: impl FnOnce(&mut Component<M>) -> Result<fmi2Status, Error>,
 ) -> fmi2Status {
     if c.is_null() {
@@ -848,7 +896,10 @@ pub unsafe fn instantiate<M: Model>(
             Ok(n) => n,
             Err(e) => return refuse(e),
         };
-        if fmu_type != fmi2Type::fmi2CoSimulation as std::ffi::c_int {
+        let model_exchange = fmu_type == fmi2Type::fmi2ModelExchange as std::ffi::c_int;
+        if fmu_type != fmi2Type::fmi2CoSimulation as std::ffi::c_int
+            && !(model_exchange && M::ME.is_some())
+        {
             return refuse(Error::NotCoSimulation {
                 model_identifier: M::INFO.model_identifier,
                 fmu_type,
@@ -892,6 +943,7 @@ pub unsafe fn instantiate<M: Model>(
             categories: vec![logging_on != fmi2False; M::INFO.log_categories.len()],
             fatal: false,
             core: ComponentState::fresh(M::INFO),
+            model_exchange,
             states: HashSet::new(),
             model,
             warned: vec![false; M::INFO.variables.len()],
@@ -1050,7 +1102,12 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
                 M::check_parameters(&values).map_err(Error::Model)?;
                 inst.model.initialize(&mut values).map_err(Error::Model)?;
                 inst.core.values = values;
-                inst.core.phase = Phase::StepComplete;
+                // Model Exchange continues in event mode (the initial event iteration).
+                inst.core.phase = if inst.model_exchange {
+                    Phase::EventMode
+                } else {
+                    Phase::StepComplete
+                };
                 inst.core.dirty = false;
                 Ok(fmi2Status::fmi2OK)
             },
@@ -1354,7 +1411,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
             let core = state::deserialize(M::INFO, data)?;
-            check_restored::<M>(&core)?;
+            check_restored::<M>(&core, inst.model_exchange)?;
             inst.store_state(state, core)?;
             Ok(fmi2Status::fmi2OK)
         })
@@ -1402,7 +1459,22 @@ pub unsafe fn get_directional_derivative<M: Model>(
                         .collect()
                 };
                 let us = slots(unknown, Causality::Output)?;
-                let ks = slots(known, Causality::Input)?;
+                // Model Exchange: the continuous states are knowns too (the Jacobian of the
+                // derivatives).
+                let ks = match M::ME.filter(|_| inst.model_exchange) {
+                    Some(me) => known
+                        .iter()
+                        .map(|r| {
+                            let var = inst.lookup(VariableType::Real, *r)?;
+                            if me.states.contains(&var.slot) {
+                                Ok(var.slot)
+                            } else {
+                                slots(std::slice::from_ref(r), Causality::Input).map(|s| s[0])
+                            }
+                        })
+                        .collect::<Result<Vec<_>, Error>>()?,
+                    None => slots(known, Causality::Input)?,
+                };
                 inst.refresh_outputs()?;
                 inst.model
                     .directional_derivative(&inst.core.values, &us, &ks, dk, du)
@@ -1420,7 +1492,7 @@ pub unsafe fn get_directional_derivative<M: Model>(
 pub unsafe fn unsupported<M: Model>(
     c: fmi2Component,
     function: &'static str,
-    mask: u8,
+    mask: allowed::Mask,
     why: &'static str,
 ) -> fmi2Status {
     unsafe { with_instance::<M>(c, function, mask, |_| Err(Error::Unsupported(why))) }

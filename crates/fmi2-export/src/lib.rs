@@ -1,4 +1,4 @@
-//! The exported FMI 2.0 Co-Simulation C API, generic over a model. It knows no vehicle: a model
+//! The exported FMI 2.0 Co-Simulation and Model Exchange C API, generic over a model. It knows no vehicle: a model
 //! brings its equations (a [`model::Model`]), its XML and a short binding.
 //!
 //! - [`types`]: the C types of the standard headers (the `fmi2-sys` crate, shared with the
@@ -7,6 +7,7 @@
 //!   description.
 //! - [`model`]: the [`model::Model`] trait a model implements, its [`model::Values`].
 //! - [`glue`]: the state machine, argument checks, logging, the input policy and FMU states.
+//! - [`me`]: the Model Exchange functions and their state machine, over the same instance.
 //! - [`resource`]: `fmuResourceLocation` (a `file:` URI) as a path.
 //! - [`state`]: a component's state ([`state::Phase`], time, values) and its serialized bytes.
 //! - `build` (feature `build`): for a model's `build.rs`, the table generator.
@@ -17,6 +18,7 @@ pub mod build;
 pub mod error;
 pub mod export;
 pub mod glue;
+pub mod me;
 pub mod model;
 pub mod resource;
 pub mod state;

@@ -2,7 +2,7 @@
 //! it learns at instantiation ([`Environment`]). The glue ([`crate::glue`]) calls these; they
 //! know nothing of the glue.
 
-use crate::table::{ModelInfo, VarSpec};
+use crate::table::{MeInfo, ModelInfo, VarSpec};
 
 /// The values of an instance, one typed array per storage type, indexed by [`VarSpec::slot`].
 /// Enumerations are stored with the Integers (FMI 2.0 accesses them with fmi2Get/SetInteger).
@@ -34,6 +34,20 @@ pub struct Environment<'a> {
     pub resource_dir: Option<std::path::PathBuf>,
     /// `visible`: the importer allows the FMU to interact with the user.
     pub visible: bool,
+}
+
+/// What a Model Exchange event update ([`Model::event_update`]) reports to the glue, which
+/// passes it on in `fmi2EventInfo`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct EventUpdate {
+    /// Another update is needed before the discrete states settle (`newDiscreteStatesNeeded`).
+    pub again: bool,
+    /// The update changed a continuous state (`valuesOfContinuousStatesChanged`).
+    pub states_changed: bool,
+    /// The simulation must end (`terminateSimulation`).
+    pub terminate: bool,
+    /// The next time event, if the model has one.
+    pub next_time_event: Option<f64>,
 }
 
 /// What a model provides to be exported. Everything it sees is safe Rust.
@@ -97,6 +111,37 @@ pub trait Model: Sized + 'static {
     /// is not set and nothing changes. The default keeps the data as it is.
     fn restored(&mut self, _values: &Values, _initialized: bool) -> Result<(), ModelError> {
         Ok(())
+    }
+
+    /// Model Exchange: the states, derivatives and event indicators, from the XML's
+    /// `<ModelExchange>` (the generated table's `MODEL_EXCHANGE`). `None`, the default: the model
+    /// is Co-Simulation only, fmi2Instantiate refuses fmi2ModelExchange and every Model Exchange
+    /// function is refused. A model that sets it implements the `me_*` methods below, and sets its discrete states in
+    /// [`Model::initialize`].
+    const ME: Option<&'static MeInfo> = None;
+
+    /// Model Exchange: recomputes the derivatives and outputs from the continuous and discrete
+    /// states and the inputs (after fmi2SetTime, fmi2SetContinuousStates or an input changed).
+    /// The default is [`Model::update_outputs`].
+    fn me_update_outputs(&mut self, values: &mut Values) {
+        self.update_outputs(values)
+    }
+
+    /// Model Exchange: the event indicators (`z.len()` is `ME.n_event_indicators`), from values
+    /// whose outputs are up to date. The default refuses.
+    fn me_event_indicators(&self, _values: &Values, _z: &mut [f64]) -> Result<(), ModelError> {
+        Err("Model Exchange is not provided by this FMU".into())
+    }
+
+    /// Model Exchange, fmi2NewDiscreteStates at time `t`: the event update of the discrete
+    /// (and, after a state event, continuous) states. All or nothing, like [`Model::do_step`].
+    /// The default refuses.
+    fn me_event_update(
+        &mut self,
+        _values: &mut Values,
+        _t: f64,
+    ) -> Result<EventUpdate, ModelError> {
+        Err("Model Exchange is not provided by this FMU".into())
     }
 
     /// Directional derivatives of the unknowns `unknown` with respect to the knowns `known`,

@@ -8,7 +8,7 @@
 //! 12      4     GUID length g (u32 LE)
 //! 16      g     GUID of the model description (a state of another FMU is refused)
 //! 16+g    8     payload length p (u64 LE)
-//! 24+g    p     payload: phase u8, time f64, start time f64, stop defined u8, stop f64,
+//! 24+g    p     payload: phase u8 (Phase::to_u8), time f64, start time f64, stop defined u8, stop f64,
 //!               dirty u8, n_real u32, reals f64 x n_real, n_integer u32, integers i32 x n,
 //!               n_boolean u32, booleans u8 x n, n_string u32, strings (length u32, UTF-8) x n
 //! 24+g+p  8     FNV-1a 64 checksum of all bytes before it (u64 LE)
@@ -18,9 +18,11 @@
 use crate::model::Values;
 use crate::table::ModelInfo;
 
-/// The states of the FMI 2.0 Co-Simulation state machine (standard, section 4.2.4).
+/// The states of the FMI 2.0 state machines: Co-Simulation (standard, section 4.2.4) and Model
+/// Exchange (section 3.2.3, its event and continuous-time modes). Each a bit, so that a set of
+/// states is a mask.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
+#[repr(u16)]
 pub enum Phase {
     Instantiated = 1,
     InitializationMode = 2,
@@ -30,23 +32,39 @@ pub enum Phase {
     StepCanceled = 32,
     Terminated = 64,
     Error = 128,
+    /// Model Exchange: event mode (after initialization, and at each event).
+    EventMode = 256,
+    /// Model Exchange: continuous-time mode (the host integrates).
+    ContinuousTimeMode = 512,
 }
 
 impl Phase {
+    const ALL: [Phase; 10] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepInProgress,
+        Phase::StepFailed,
+        Phase::StepCanceled,
+        Phase::Terminated,
+        Phase::Error,
+        Phase::EventMode,
+        Phase::ContinuousTimeMode,
+    ];
+
+    /// The phase's byte in a serialized state: its bit for the Co-Simulation phases (the
+    /// layout of format 2), 3 and 5 (no single bit) for the two Model Exchange modes.
+    pub fn to_u8(self) -> u8 {
+        match self {
+            Phase::EventMode => 3,
+            Phase::ContinuousTimeMode => 5,
+            p => p as u16 as u8,
+        }
+    }
+
+    /// The phase of [`Phase::to_u8`]'s byte.
     pub fn from_u8(b: u8) -> Option<Phase> {
-        use Phase::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-        ]
-        .into_iter()
-        .find(|p| *p as u8 == b)
+        Phase::ALL.into_iter().find(|p| p.to_u8() == b)
     }
 
     pub fn name(self) -> &'static str {
@@ -59,6 +77,8 @@ impl Phase {
             Phase::StepCanceled => "step canceled",
             Phase::Terminated => "terminated",
             Phase::Error => "error",
+            Phase::EventMode => "event mode",
+            Phase::ContinuousTimeMode => "continuous-time mode",
         }
     }
 }
@@ -137,7 +157,7 @@ pub fn serialize(info: &ModelInfo, core: &ComponentState) -> Vec<u8> {
     out.extend_from_slice(&(info.guid.len() as u32).to_le_bytes());
     out.extend_from_slice(info.guid.as_bytes());
     out.extend_from_slice(&(payload_len(core) as u64).to_le_bytes());
-    out.push(core.phase as u8);
+    out.push(core.phase.to_u8());
     out.extend_from_slice(&core.time.to_le_bytes());
     out.extend_from_slice(&core.start_time.to_le_bytes());
     out.push(core.stop_time.is_some() as u8);

@@ -154,3 +154,16 @@ impl ModelInfo {
         out
     }
 }
+
+/// What the glue knows of a model's Model Exchange interface, generated from the XML with the
+/// table: the continuous states, their derivatives and the number of event indicators.
+#[derive(Debug)]
+pub struct MeInfo {
+    /// The Real slots of the continuous states, in the order of ModelStructure/Derivatives (the
+    /// order of the state vector of fmi2GetContinuousStates).
+    pub states: &'static [usize],
+    /// The Real slots of their derivatives, in the same order.
+    pub derivatives: &'static [usize],
+    /// `numberOfEventIndicators`.
+    pub n_event_indicators: usize,
+}

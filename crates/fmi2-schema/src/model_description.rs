@@ -288,6 +288,15 @@ impl ScalarVariable {
         }
     }
 
+    /// The `derivative` attribute of a Real (Model Exchange): the 1-based index of the state
+    /// this variable is the derivative of.
+    pub fn derivative(&self) -> Option<u32> {
+        match &self.kind {
+            VariableKind::Real(a) => a.derivative,
+            _ => None,
+        }
+    }
+
     /// The `start` attribute as a [`Value`] (Enumeration as `Integer`).
     pub fn start(&self) -> Option<Value> {
         match &self.kind {

@@ -32,25 +32,6 @@ pub enum Mode {
 }
 
 impl Mode {
-    /// The mode as an integer, for an FMU's discrete variable: 1 forward, -1 backward, 0 held.
-    pub fn code(self) -> i32 {
-        match self {
-            Mode::Forward => 1,
-            Mode::Backward => -1,
-            Mode::Held => 0,
-        }
-    }
-
-    /// The mode of [`Mode::code`]; `None` for any other integer.
-    pub fn from_code(code: i32) -> Option<Mode> {
-        match code {
-            1 => Some(Mode::Forward),
-            -1 => Some(Mode::Backward),
-            0 => Some(Mode::Held),
-            _ => None,
-        }
-    }
-
     /// The direction of motion, +1 or -1; 0 when held.
     fn sign(self) -> f64 {
         match self {
@@ -261,14 +242,6 @@ mod tests {
         // A tailwind pushing the parked car.
         let wind = windy(0.0, 0.0, 0.0, -40.0);
         assert_eq!(event_update(&p, &wind, Mode::Held, s).0, Mode::Forward);
-    }
-
-    #[test]
-    fn mode_codes_round_trip() {
-        for m in [Mode::Forward, Mode::Backward, Mode::Held] {
-            assert_eq!(Mode::from_code(m.code()), Some(m));
-        }
-        assert_eq!(Mode::from_code(2), None);
     }
 
     /// An explicit Euler integration of the hybrid system with located events follows the
