@@ -209,7 +209,8 @@ fn loggingon_false_then_one_category_turns_on_that_one() {
     unsafe { fmi2FreeInstance(c) };
 }
 
-fn serialize(c: fmi2Component, s: fmi2FMUstate) -> Vec<u8> {
+/// The serialized bytes of the FMU state `s` of `c` (also for src/me_tests.rs).
+pub(crate) fn serialize(c: fmi2Component, s: fmi2FMUstate) -> Vec<u8> {
     let mut n = 0;
     unsafe {
         assert_eq!(fmi2SerializedFMUstateSize(c, s, &mut n), OK);

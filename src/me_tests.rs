@@ -1,0 +1,490 @@
+//! Model Exchange through the VehicleBody's exported `extern "C"` functions, in-process with a
+//! NULL logger (as src/glue_tests.rs; these run under Miri too): the ME state machine with every
+//! Model Exchange function in every state it can be called in, the arguments it refuses, the
+//! right-hand side and the event iteration against the physics, FMU states, and the Jacobian.
+//!
+//! The expected masks are written here from the standard's table (FMI 2.0, section 3.2.3), not
+//! taken from the glue.
+use crate::MODEL_INFO;
+use crate::fmi2_exports::*;
+use crate::glue_tests::serialize;
+use fmi2_export::state::{self, Phase};
+use fmi2_export::types::*;
+use std::ptr::{null, null_mut};
+use vehicle_physics::hybrid::{self, Mode};
+use vehicle_physics::{Inputs, Params, State};
+
+const OK: fmi2Status = fmi2Status::fmi2OK;
+const ERROR: fmi2Status = fmi2Status::fmi2Error;
+
+/// Value references of the model description.
+const VR_F_BRAKE: u32 = 1;
+const VR_THETA: u32 = 2;
+const VR_CR: u32 = 5;
+const VR_V0: u32 = 9;
+const VR_F_TRACTION_MAX: u32 = 11;
+const VR_V: u32 = 14;
+const VR_X: u32 = 15;
+const VR_A: u32 = 16;
+
+fn instantiate(fmu_type: i32) -> fmi2Component {
+    let g = std::ffi::CString::new(MODEL_INFO.guid).unwrap();
+    let cb = fmi2CallbackFunctions::default();
+    let c = unsafe { fmi2Instantiate(c"me".as_ptr(), fmu_type, g.as_ptr(), null(), &cb, 0, 0) };
+    assert!(!c.is_null());
+    c
+}
+
+/// The phase the instance is in, read back through its serialized FMU state.
+fn phase(c: fmi2Component) -> Phase {
+    unsafe {
+        let mut s = null_mut();
+        assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
+        let bytes = serialize(c, s);
+        assert_eq!(fmi2FreeFMUstate(c, &mut s), OK);
+        state::deserialize(&MODEL_INFO, &bytes).unwrap().phase
+    }
+}
+
+/// The ME states an instance passes through, in order.
+const ME_STATES: [Phase; 5] = [
+    Phase::Instantiated,
+    Phase::InitializationMode,
+    Phase::EventMode,
+    Phase::ContinuousTimeMode,
+    Phase::Terminated,
+];
+
+/// A Model Exchange instance in `target`: from 20 m/s with 3000 N of brake.
+fn me_in(target: Phase) -> fmi2Component {
+    let c = instantiate(0);
+    let k = ME_STATES.iter().position(|p| *p == target).unwrap();
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(
+            fmi2SetReal(c, [VR_V0, VR_F_BRAKE].as_ptr(), 2, [20.0, 3000.0].as_ptr()),
+            OK
+        );
+        if k >= 1 {
+            assert_eq!(fmi2EnterInitializationMode(c), OK);
+        }
+        if k >= 2 {
+            assert_eq!(fmi2ExitInitializationMode(c), OK);
+        }
+        if k >= 3 {
+            let mut info = fmi2EventInfo::default();
+            assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+            assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
+            assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
+        }
+        if k >= 4 {
+            assert_eq!(fmi2Terminate(c), OK);
+        }
+    }
+    assert_eq!(phase(c), target);
+    c
+}
+
+/// One call of a Model Exchange (or related) function with valid arguments.
+type Call = fn(fmi2Component) -> fmi2Status;
+
+fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
+    use Phase::*;
+    const GETS: &[Phase] = &[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+    ];
+    vec![
+        (
+            "fmi2EnterEventMode",
+            |c| unsafe { fmi2EnterEventMode(c) },
+            &[EventMode, ContinuousTimeMode],
+        ),
+        (
+            "fmi2NewDiscreteStates",
+            |c| unsafe { fmi2NewDiscreteStates(c, &mut fmi2EventInfo::default()) },
+            &[EventMode],
+        ),
+        (
+            "fmi2EnterContinuousTimeMode",
+            |c| unsafe { fmi2EnterContinuousTimeMode(c) },
+            &[EventMode],
+        ),
+        (
+            "fmi2CompletedIntegratorStep",
+            |c| unsafe {
+                let (mut e, mut t) = (-1, -1);
+                let s = fmi2CompletedIntegratorStep(c, 1, &mut e, &mut t);
+                if s == OK {
+                    assert_eq!((e, t), (fmi2False, fmi2False));
+                }
+                s
+            },
+            &[ContinuousTimeMode],
+        ),
+        (
+            "fmi2SetTime",
+            |c| unsafe { fmi2SetTime(c, 0.5) },
+            &[EventMode, ContinuousTimeMode],
+        ),
+        (
+            "fmi2SetContinuousStates",
+            |c| unsafe { fmi2SetContinuousStates(c, [1.0, 19.0].as_ptr(), 2) },
+            &[ContinuousTimeMode],
+        ),
+        (
+            "fmi2GetDerivatives",
+            |c| unsafe { fmi2GetDerivatives(c, [0.0; 2].as_mut_ptr(), 2) },
+            GETS,
+        ),
+        (
+            "fmi2GetEventIndicators",
+            |c| unsafe { fmi2GetEventIndicators(c, [0.0; 1].as_mut_ptr(), 1) },
+            GETS,
+        ),
+        (
+            "fmi2GetContinuousStates",
+            |c| unsafe { fmi2GetContinuousStates(c, [0.0; 2].as_mut_ptr(), 2) },
+            GETS,
+        ),
+        (
+            "fmi2GetNominalsOfContinuousStates",
+            |c| unsafe { fmi2GetNominalsOfContinuousStates(c, [0.0; 2].as_mut_ptr(), 2) },
+            GETS,
+        ),
+        // The common functions where Model Exchange differs from Co-Simulation.
+        (
+            "fmi2Terminate",
+            |c| unsafe { fmi2Terminate(c) },
+            &[EventMode, ContinuousTimeMode],
+        ),
+        (
+            "fmi2GetReal",
+            |c| unsafe { fmi2GetReal(c, [VR_V].as_ptr(), 1, [0.0].as_mut_ptr()) },
+            GETS,
+        ),
+        (
+            "fmi2SetReal (continuous input)",
+            |c| unsafe { fmi2SetReal(c, [VR_THETA].as_ptr(), 1, [0.01].as_ptr()) },
+            &[
+                Instantiated,
+                InitializationMode,
+                EventMode,
+                ContinuousTimeMode,
+            ],
+        ),
+        (
+            "fmi2SetReal (tunable parameter)",
+            |c| unsafe { fmi2SetReal(c, [VR_F_TRACTION_MAX].as_ptr(), 1, [2400.0].as_ptr()) },
+            &[Instantiated, InitializationMode, EventMode],
+        ),
+        (
+            "fmi2SetReal (fixed parameter)",
+            |c| unsafe { fmi2SetReal(c, [VR_CR].as_ptr(), 1, [0.02].as_ptr()) },
+            &[Instantiated, InitializationMode],
+        ),
+        ("fmi2DoStep", |c| unsafe { fmi2DoStep(c, 0.0, 0.1, 0) }, &[]),
+        (
+            "fmi2EnterInitializationMode",
+            |c| unsafe { fmi2EnterInitializationMode(c) },
+            &[Instantiated],
+        ),
+        (
+            "fmi2ExitInitializationMode",
+            |c| unsafe { fmi2ExitInitializationMode(c) },
+            &[InitializationMode],
+        ),
+    ]
+}
+
+/// The phase a successful call leaves the instance in.
+fn after(name: &str, before: Phase) -> Phase {
+    match name {
+        "fmi2EnterEventMode" => Phase::EventMode,
+        "fmi2EnterContinuousTimeMode" => Phase::ContinuousTimeMode,
+        "fmi2Terminate" => Phase::Terminated,
+        "fmi2EnterInitializationMode" => Phase::InitializationMode,
+        "fmi2ExitInitializationMode" => Phase::EventMode,
+        _ => before,
+    }
+}
+
+/// Every function of the table in every state of the ME state machine, each on a fresh instance:
+/// allowed where the standard allows it (and the next state is the standard's), refused with
+/// fmi2Error elsewhere, the state unchanged.
+#[test]
+fn every_me_function_in_every_state() {
+    let mut refused = 0;
+    for (name, call, allowed) in calls() {
+        for p in ME_STATES {
+            let c = me_in(p);
+            let got = call(c);
+            if allowed.contains(&p) {
+                assert_eq!(got, OK, "{name} in {}", p.name());
+                assert_eq!(phase(c), after(name, p), "{name} in {}", p.name());
+            } else {
+                assert_eq!(got, ERROR, "{name} in {}", p.name());
+                assert_eq!(phase(c), p, "{name} in {}: the state changed", p.name());
+                refused += 1;
+            }
+            // fmi2Reset brings it back from anywhere.
+            unsafe {
+                assert_eq!(fmi2Reset(c), OK);
+                assert_eq!(phase(c), Phase::Instantiated);
+                fmi2FreeInstance(c);
+            }
+        }
+    }
+    // 18 functions in 5 states: 41 allowed by the table, 49 refused.
+    assert_eq!(refused, 49);
+}
+
+/// A Co-Simulation instance refuses every Model Exchange function, in every state it enters.
+#[test]
+fn co_simulation_refuses_model_exchange_functions() {
+    let states = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::Terminated,
+    ];
+    for (k, p) in states.into_iter().enumerate() {
+        for (name, call, _) in calls().into_iter().take(10) {
+            let c = instantiate(1);
+            unsafe {
+                if k >= 1 {
+                    assert_eq!(fmi2EnterInitializationMode(c), OK);
+                }
+                if k >= 2 {
+                    assert_eq!(fmi2ExitInitializationMode(c), OK);
+                }
+                if k >= 3 {
+                    assert_eq!(fmi2Terminate(c), OK);
+                }
+            }
+            assert_eq!(call(c), ERROR, "{name} in {}", p.name());
+            assert_eq!(phase(c), p);
+            unsafe { fmi2FreeInstance(c) };
+        }
+    }
+}
+
+/// Wrong lengths, NULL arrays, non-finite states and times: fmi2Error, nothing changes.
+#[test]
+fn bad_arguments_are_refused_and_change_nothing() {
+    let c = me_in(Phase::ContinuousTimeMode);
+    let states = |c| {
+        let mut x = [f64::NAN; 2];
+        assert_eq!(unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), 2) }, OK);
+        x
+    };
+    let x0 = states(c);
+    assert_eq!(x0, [0.0, 20.0]);
+    unsafe {
+        let mut buf = [7.0; 3];
+        for n in [0, 1, 3] {
+            assert_eq!(fmi2GetDerivatives(c, buf.as_mut_ptr(), n), ERROR);
+            assert_eq!(fmi2GetContinuousStates(c, buf.as_mut_ptr(), n), ERROR);
+            assert_eq!(fmi2SetContinuousStates(c, buf.as_ptr(), n), ERROR);
+            assert_eq!(
+                fmi2GetNominalsOfContinuousStates(c, buf.as_mut_ptr(), n),
+                ERROR
+            );
+        }
+        assert_eq!(fmi2GetEventIndicators(c, buf.as_mut_ptr(), 2), ERROR);
+        assert_eq!(buf, [7.0; 3], "a refused get wrote");
+        assert_eq!(fmi2GetDerivatives(c, null_mut(), 2), ERROR);
+        assert_eq!(fmi2GetEventIndicators(c, null_mut(), 1), ERROR);
+        assert_eq!(fmi2SetContinuousStates(c, null(), 2), ERROR);
+        assert_eq!(
+            fmi2SetContinuousStates(c, [1.0, f64::NAN].as_ptr(), 2),
+            ERROR
+        );
+        assert_eq!(
+            fmi2SetContinuousStates(c, [f64::INFINITY, 1.0].as_ptr(), 2),
+            ERROR
+        );
+        assert_eq!(fmi2SetTime(c, f64::NAN), ERROR);
+        let (mut e, mut t) = (0, 0);
+        assert_eq!(fmi2CompletedIntegratorStep(c, 0, null_mut(), &mut t), ERROR);
+        assert_eq!(fmi2CompletedIntegratorStep(c, 0, &mut e, null_mut()), ERROR);
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        assert_eq!(fmi2NewDiscreteStates(c, null_mut()), ERROR);
+        // Outputs, parameters and locals are not continuous states' business.
+        assert_eq!(fmi2SetReal(c, [VR_V].as_ptr(), 1, [3.0].as_ptr()), ERROR);
+        assert_eq!(phase(c), Phase::EventMode);
+        fmi2FreeInstance(c);
+    }
+    assert_eq!(x0, [0.0, 20.0]);
+}
+
+fn derivatives(c: fmi2Component) -> [f64; 2] {
+    let mut dx = [f64::NAN; 2];
+    assert_eq!(unsafe { fmi2GetDerivatives(c, dx.as_mut_ptr(), 2) }, OK);
+    dx
+}
+
+fn indicator(c: fmi2Component) -> f64 {
+    let mut z = [f64::NAN];
+    assert_eq!(unsafe { fmi2GetEventIndicators(c, z.as_mut_ptr(), 1) }, OK);
+    z[0]
+}
+
+fn set_states(c: fmi2Component, x: f64, v: f64) {
+    assert_eq!(
+        unsafe { fmi2SetContinuousStates(c, [x, v].as_ptr(), 2) },
+        OK
+    );
+}
+
+/// The right-hand side is the physics' hybrid model, bit for bit; a stop is an event whose
+/// update holds the car (the states changed, one update settles), and a released brake uphill
+/// rolls it back at the next event.
+#[test]
+fn rhs_indicator_and_event_update_are_the_physics() {
+    let p = Params::default();
+    let u = Inputs::still_air(0.0, 3000.0, 0.0);
+    let c = me_in(Phase::ContinuousTimeMode);
+    unsafe {
+        for v in [20.0, 7.5, 1e-3] {
+            set_states(c, 10.0, v);
+            let s = State { x: 10.0, v };
+            let (dx, dv) = hybrid::derivatives(&p, &u, Mode::Forward, s);
+            assert_eq!(
+                derivatives(c).map(f64::to_bits),
+                [dx.to_bits(), dv.to_bits()]
+            );
+            assert_eq!(
+                indicator(c),
+                hybrid::event_indicator(&p, &u, Mode::Forward, s)
+            );
+            // The output a is the derivative.
+            let mut a = 0.0;
+            assert_eq!(fmi2GetReal(c, [VR_A].as_ptr(), 1, &mut a), OK);
+            assert_eq!(a.to_bits(), dv.to_bits());
+        }
+        // Past the stop (the solver's overshoot): the brake still acts backward, the indicator
+        // has changed sign.
+        set_states(c, 50.0, -1e-9);
+        assert!(derivatives(c)[1] < -1.0);
+        assert!(indicator(c) < 0.0);
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        let mut info = fmi2EventInfo::default();
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(info.valuesOfContinuousStatesChanged, fmi2True);
+        assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
+        assert_eq!(info.terminateSimulation, fmi2False);
+        assert_eq!(info.nextEventTimeDefined, fmi2False);
+        // Settled: a second update changes nothing.
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(info.valuesOfContinuousStatesChanged, fmi2False);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
+        let mut x = [f64::NAN; 2];
+        assert_eq!(fmi2GetContinuousStates(c, x.as_mut_ptr(), 2), OK);
+        assert_eq!(x, [50.0, 0.0]);
+        assert_eq!(derivatives(c), [0.0, 0.0]);
+        assert!(
+            indicator(c) > 0.0,
+            "held: brake plus rolling resistance to spare"
+        );
+        // Brake released on a 10 % slope, at an event: the car rolls back.
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        assert_eq!(
+            fmi2SetReal(c, [VR_F_BRAKE, VR_THETA].as_ptr(), 2, [0.0, 0.1].as_ptr()),
+            OK
+        );
+        assert!(indicator(c) < 0.0);
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(info.valuesOfContinuousStatesChanged, fmi2False);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
+        let back = Inputs::still_air(0.0, 0.0, 0.1);
+        let rest = State { x: 50.0, v: 0.0 };
+        let (_, dv) = hybrid::derivatives(&p, &back, Mode::Backward, rest);
+        assert!(dv < 0.0);
+        assert_eq!(derivatives(c), [0.0, dv]);
+        fmi2FreeInstance(c);
+    }
+}
+
+/// An FMU state saved in continuous-time mode comes back with its states and mode; the
+/// (de)serialized one too.
+#[test]
+fn fmu_states_restore_the_continuous_states_and_the_mode() {
+    let c = me_in(Phase::ContinuousTimeMode);
+    unsafe {
+        set_states(c, 3.0, 12.0);
+        let before = derivatives(c);
+        let mut s = null_mut();
+        assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
+        // Stop the car (held), then restore the moving state.
+        set_states(c, 9.0, 0.0);
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        let mut info = fmi2EventInfo::default();
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(derivatives(c), [0.0, 0.0]);
+        assert_eq!(fmi2SetFMUstate(c, s), OK);
+        assert_eq!(phase(c), Phase::ContinuousTimeMode);
+        assert_eq!(derivatives(c), before);
+        let bytes = serialize(c, s);
+        let n = bytes.len();
+        let other = instantiate(0);
+        let mut t = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(other, bytes.as_ptr() as *const fmi2Byte, n, &mut t),
+            OK
+        );
+        assert_eq!(fmi2SetFMUstate(other, t), OK);
+        assert_eq!(derivatives(other), before);
+        // A Co-Simulation instance refuses a state in a Model Exchange mode.
+        let cs = instantiate(1);
+        let mut r = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(cs, bytes.as_ptr() as *const fmi2Byte, n, &mut r),
+            ERROR
+        );
+        fmi2FreeInstance(cs);
+        fmi2FreeInstance(other);
+        fmi2FreeInstance(c);
+    }
+}
+
+/// The Jacobian of the derivatives: d(v, a)/d(x, v) and d a / d inputs from the physics'
+/// forces_jacobian, through fmi2GetDirectionalDerivative with the states as knowns.
+#[test]
+fn directional_derivatives_of_the_derivatives() {
+    let p = Params::default();
+    let c = me_in(Phase::ContinuousTimeMode);
+    set_states(c, 3.0, 15.0);
+    let u = Inputs::still_air(0.0, 3000.0, 0.0);
+    let j = vehicle_physics::forces_jacobian(&p, &u, 15.0).unwrap();
+    let dd = |unknown: u32, known: u32| {
+        let mut d = f64::NAN;
+        let s = unsafe {
+            fmi2GetDirectionalDerivative(c, &unknown, 1, &known, 1, [1.0].as_ptr(), &mut d)
+        };
+        (s, d)
+    };
+    assert_eq!(dd(VR_A, VR_V), (OK, j.da_dv));
+    assert_eq!(dd(VR_A, VR_X), (OK, 0.0));
+    assert_eq!(dd(VR_V, VR_V), (OK, 1.0));
+    assert_eq!(dd(VR_V, VR_X), (OK, 0.0));
+    assert_eq!(dd(VR_X, VR_X), (OK, 1.0));
+    assert_eq!(dd(VR_A, VR_F_BRAKE), (OK, j.a[1]));
+    // Other outputs with respect to the states: not provided, refused.
+    assert_eq!(dd(17, VR_V).0, ERROR);
+    // A Co-Simulation instance takes inputs only as knowns.
+    let cs = instantiate(1);
+    unsafe {
+        assert_eq!(fmi2EnterInitializationMode(cs), OK);
+        assert_eq!(fmi2ExitInitializationMode(cs), OK);
+        let mut d = 0.0;
+        assert_eq!(
+            fmi2GetDirectionalDerivative(cs, &VR_A, 1, &VR_V, 1, [1.0].as_ptr(), &mut d),
+            ERROR
+        );
+        fmi2FreeInstance(cs);
+        fmi2FreeInstance(c);
+    }
+}
