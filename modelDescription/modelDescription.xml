@@ -9,7 +9,7 @@
   fmiVersion="2.0"
   modelName="VehicleBody"
   guid="{8c4e810f-3df3-4a00-8276-176fa3c9f001}"
-  description="Longitudinal body dynamics of a Proton Perdana (Eq. 1 to 4 and Table 1 of 'Simple model verification of Proton Perdana longitudinal dynamic using standard drive cycles'). Forces in, motion out; inputs held over a step and integrated exactly in closed form. Cr defaults to 0.013: the printed 0.31 gives a rolling resistance of 4.6 kN, more than the car's 2.5 kN peak traction, so the car could not move."
+  description="Longitudinal body dynamics of a Proton Perdana (Eq. 1 to 4 and Table 1 of 'Simple model verification of Proton Perdana longitudinal dynamic using standard drive cycles'). Forces in, motion out. Co-Simulation (exact): inputs held over a step and integrated in closed form at any step size, stops and roll-backs split inside the step; choose it for verification, test benches and reproducible runs. Model Exchange: the host's solver integrates the states x and v (derivatives v and a) with one event indicator for stops and breakaways (a discrete mode: forward, rolling back, held by static friction); choose it to couple the car tightly to continuous models in the host; as accurate as the host's solver, and the energy outputs E_* stay 0. Cr defaults to 0.013: the printed 0.31 gives a rolling resistance of 4.6 kN, more than the car's 2.5 kN peak traction, so the car could not move."
   author="VehicleBody developers"
   version="0.1.0"
   license="MIT OR Apache-2.0"

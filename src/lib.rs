@@ -480,7 +480,7 @@ fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64),
     Ok((rows, da_dv))
 }
 
-// The 34 `extern "C"` functions, also callable in-process as `vehicle_body::fmi2_exports::*`.
+// The 44 `extern "C"` functions (34 Co-Simulation and common, 10 Model Exchange), also callable in-process as `vehicle_body::fmi2_exports::*`.
 fmi2_export::export_fmi2!(VehicleBody);
 
 /// The start value of a Real variable as declared in the XML.
@@ -499,6 +499,16 @@ mod me_tests;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// build.rs reads the Model Exchange interface from the XML: the states x, v in the order
+    /// of ModelStructure/Derivatives, their derivatives v, a, one event indicator.
+    #[test]
+    fn model_exchange_table_is_the_xml() {
+        let me = MODEL_EXCHANGE.expect("the XML declares <ModelExchange>");
+        assert_eq!(me.states, [real::X, real::V]);
+        assert_eq!(me.derivatives, [real::V, real::A]);
+        assert_eq!(me.n_event_indicators, 1);
+    }
 
     #[test]
     fn xml_start_values_are_the_physics_defaults() {

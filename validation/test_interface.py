@@ -130,8 +130,13 @@ def test_capabilities_and_identity(model_description, fmu_path):
     assert md.fmiVersion == "2.0"
     assert md.modelName == "VehicleBody"
     assert GUID_RE.match(md.guid), md.guid
-    assert md.modelExchange is None, "the FMU is Co-Simulation only"
-    assert md.numberOfEventIndicators == 0
+    # Model Exchange from the same binary (test_model_exchange.py runs it).
+    me = md.modelExchange
+    assert me is not None and me.modelIdentifier == md.coSimulation.modelIdentifier
+    assert me.canGetAndSetFMUstate is True and me.canSerializeFMUstate is True
+    assert me.providesDirectionalDerivative is True
+    assert me.needsCompletedIntegratorStep is False  # completedIntegratorStepNotNeeded="true"
+    assert md.numberOfEventIndicators == 1
     cs = md.coSimulation
     assert cs.modelIdentifier == "VehicleBody"
     assert cs.canHandleVariableCommunicationStepSize is True

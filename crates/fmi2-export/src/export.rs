@@ -9,7 +9,7 @@
 //! signature is checked against the standard's function types at compile time.
 
 /// Exports `$model` (a type implementing [`Model`](crate::glue::Model)) as the FMI 2.0
-/// Co-Simulation C API. Invoke once per shared library.
+/// Co-Simulation and Model Exchange C API. Invoke once per shared library.
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {

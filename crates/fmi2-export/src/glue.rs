@@ -1,8 +1,9 @@
-//! The generic FMI 2.0 Co-Simulation glue: the standard's state machine, argument checks,
-//! logging, the input policy and FMU states, for any [`Model`].
+//! The generic FMI 2.0 glue: the standard's state machine, argument checks, logging, the input
+//! policy and FMU states, for any [`Model`]; Co-Simulation here, the Model Exchange functions
+//! over the same instance in [`crate::me`].
 //!
 //! The glue knows a model only through its variable table ([`crate::table::ModelInfo`]) and the
-//! few functions of [`Model`]; [`crate::export_fmi2!`] turns a `Model` into the 34 `extern "C"`
+//! few functions of [`Model`]; [`crate::export_fmi2!`] turns a `Model` into the 44 `extern "C"`
 //! functions of the standard.
 //!
 //! Policy (documented in the README): a refused call (wrong state, bad argument) returns

@@ -12,7 +12,7 @@
 //! - [`state`]: a component's state ([`state::Phase`], time, values) and its serialized bytes.
 //! - `build` (feature `build`): for a model's `build.rs`, the table generator.
 //! - [`error`]: why a call was refused ([`Error`]), by kind.
-//! - [`export`]: the [`export_fmi2!`] macro that emits the 34 `extern "C"` functions.
+//! - [`export`]: the [`export_fmi2!`] macro that emits the 34 Co-Simulation and 10 Model Exchange `extern "C"` functions.
 #[cfg(feature = "build")]
 pub mod build;
 pub mod error;
