@@ -321,8 +321,14 @@ fn fmi_schema_parses_our_model_description() {
     assert_eq!(theirs.guid, ours.guid);
     assert_eq!(packaged.guid, ours.guid);
     assert_eq!(theirs.variable_naming_convention.as_deref(), Some("flat"));
-    assert_eq!(theirs.number_of_event_indicators, Some(0));
-    assert!(theirs.model_exchange.is_none(), "Co-Simulation only");
+    // Model Exchange beside Co-Simulation, one binary: one event indicator.
+    assert_eq!(theirs.number_of_event_indicators, Some(1));
+    let me = theirs.model_exchange.as_ref().expect("<ModelExchange>");
+    assert_eq!(me.model_identifier, "VehicleBody");
+    assert_eq!(
+        ours.model_exchange_identifier.as_deref(),
+        Some("VehicleBody")
+    );
 
     let cs = theirs.co_simulation.as_ref().expect("<CoSimulation>");
     let o = ours.co_simulation.as_ref().unwrap();
@@ -527,7 +533,23 @@ fn fmi_schema_parses_our_model_description() {
         ms.outputs.unknowns.len(),
         by_causality(loader::Causality::Output)
     );
-    assert!(ms.derivatives.unknowns.is_empty());
+    // The derivatives of the states x and v: v (index 16) and a (18), as our parser reads them.
+    assert_eq!(
+        ms.derivatives
+            .unknowns
+            .iter()
+            .map(|u| u.index as usize)
+            .collect::<Vec<_>>(),
+        [16, 18]
+    );
+    assert_eq!(
+        theirs_deps(&ms.derivatives.unknowns),
+        ours.model_structure
+            .derivatives
+            .iter()
+            .map(deps)
+            .collect::<Vec<_>>()
+    );
     assert_eq!(
         theirs_deps(&ms.initial_unknowns.unknowns),
         ours.model_structure

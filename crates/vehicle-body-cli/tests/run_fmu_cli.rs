@@ -122,7 +122,8 @@ fn no_co_simulation() {
     let path = broken(
         dir.path(),
         "me.fmu",
-        edit_xml("<CoSimulation", "<ModelExchange"),
+        // The FMU declares <ModelExchange> too: without its <CoSimulation> it is an ME-only FMU.
+        edit_xml("<CoSimulation", "<CoSimulationX"),
     );
     let err = refused(&path);
     assert!(
