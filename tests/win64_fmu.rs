@@ -9,10 +9,11 @@
 //! reference for the bit-identity check: one fixed scenario's outputs as hex `f64` bits, which
 //! the Windows and the AArch64 runs compare against their own, value by value.
 //!
-//! Which FMU: `VEHICLE_BODY_FMU` when set (`scripts/win64-test` sets it to the FMU that
-//! `vehicle-body package --platform all` wrote, so the shipped artifact is what is tested, both
-//! runs from the same file); otherwise one packaged from the library this test build compiled
-//! (`tests/common`), so that a bare `cargo test` tests the current code. The cross-platform
+//! Which FMU: `VEHICLE_BODY_FMU` when set (`scripts/win64-test` and `scripts/aarch64-test` set
+//! it to the FMU that `vehicle-body package --platform linux64,win64` or `linux64,aarch64-linux`
+//! wrote, so the shipped artifact is what is tested, both runs from the same file); otherwise
+//! one packaged from the library this test build compiled (`tests/common`), so that a bare
+//! `cargo test` tests the current code. The cross-platform
 //! comparison needs the former: without it the win64 run says so and does not compare.
 #![deny(unsafe_op_in_unsafe_fn)]
 
@@ -74,7 +75,7 @@ fn open() -> Fmu {
     Fmu::open(&path).unwrap_or_else(|e| {
         panic!(
             "cannot open {} for {}: {e}\n(VEHICLE_BODY_FMU names an FMU packaged with \
-             `cargo run --release -- package --platform all`)",
+             `cargo run --release -- package --platform linux64,<this platform>`)",
             path.display(),
             platform()
         )
@@ -623,8 +624,8 @@ fn scenario_bits_match_linux64() {
     if fmu_from_env().is_none() {
         eprintln!(
             "{}: NOT compared with linux64: set VEHICLE_BODY_FMU to an FMU packaged with \
-             --platform all and run this test on both platforms (scripts/win64-test and \
-             scripts/aarch64-test do)",
+             --platform linux64,<this platform> and run this test on both platforms \
+             (scripts/win64-test and scripts/aarch64-test do)",
             platform()
         );
         return;
