@@ -1,8 +1,9 @@
-//! The FMI 3.0 Co-Simulation interface through the exported `extern "C"` functions, in-process
-//! (`vehicle_body::fmi3_exports`): every function in every state the FMU enters, allowed or
-//! refused as the FMI 3 state machine says, never a crash; the same results as the FMI 2
-//! interface bit for bit (steps, FMU states, serialized states, directional derivatives); the
-//! FMI 2 glue's input policy and messages reaching the FMI 3 logger under FMI 3 names.
+//! The FMI 3.0 Co-Simulation and Model Exchange interfaces through the exported `extern "C"`
+//! functions, in-process (`vehicle_body::fmi3_exports`): every function in every state the FMU
+//! enters, in each interface, allowed or refused as the FMI 3 state machine says, never a crash;
+//! the same results as the FMI 2 interface bit for bit (steps, FMU states, serialized states,
+//! directional derivatives; Model Exchange's derivatives, event indicators and event updates);
+//! the FMI 2 glue's input policy and messages reaching the FMI 3 logger under FMI 3 names.
 use fmi3_export::glue::{Instance, State};
 use fmi3_export::types::*;
 use std::cell::RefCell;
@@ -47,23 +48,44 @@ impl Fmu {
     }
 
     fn with_token(token: &str, logging_on: bool) -> Result<Fmu, Vec<Rec>> {
+        Fmu::instantiate(false, token, logging_on)
+    }
+
+    /// A Model Exchange instance.
+    fn model_exchange(logging_on: bool) -> Fmu {
+        Fmu::instantiate(true, MODEL_INFO.guid, logging_on).expect("instantiated")
+    }
+
+    fn instantiate(me: bool, token: &str, logging_on: bool) -> Result<Fmu, Vec<Rec>> {
         let log = Box::new(Log(RefCell::new(Vec::new())));
         let token = CString::new(token).unwrap();
         let inst = unsafe {
-            fmi3InstantiateCoSimulation(
-                c"car".as_ptr(),
-                token.as_ptr(),
-                c"/tmp/no such dir/resources/".as_ptr(),
-                false,
-                logging_on,
-                false,
-                false,
-                null(),
-                0,
-                &*log as *const Log as *mut c_void,
-                Some(capture),
-                None,
-            )
+            if me {
+                fmi3InstantiateModelExchange(
+                    c"car".as_ptr(),
+                    token.as_ptr(),
+                    c"/tmp/no such dir/resources/".as_ptr(),
+                    false,
+                    logging_on,
+                    &*log as *const Log as *mut c_void,
+                    Some(capture),
+                )
+            } else {
+                fmi3InstantiateCoSimulation(
+                    c"car".as_ptr(),
+                    token.as_ptr(),
+                    c"/tmp/no such dir/resources/".as_ptr(),
+                    false,
+                    logging_on,
+                    false,
+                    false,
+                    null(),
+                    0,
+                    &*log as *const Log as *mut c_void,
+                    Some(capture),
+                    None,
+                )
+            }
         };
         if inst.is_null() {
             Err(log.0.take())
@@ -107,6 +129,34 @@ impl Fmu {
             }
             if matches!(state, State::StepMode | State::Terminated) {
                 assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
+            }
+            if state == State::Terminated {
+                assert_eq!(fmi3Terminate(f.inst), OK);
+            }
+        }
+        assert_eq!(f.state(), state);
+        f.take_logs();
+        f
+    }
+
+    /// A Model Exchange instance brought to `state` the standard way, moving at 10 m/s once
+    /// initialized.
+    fn me_in_state(state: State) -> Fmu {
+        let f = Fmu::model_exchange(false);
+        assert_eq!(f.set(real::V0 as u32, 10.0), OK);
+        unsafe {
+            if state != State::Instantiated {
+                assert_eq!(
+                    fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, true, 1000.0),
+                    OK
+                );
+            }
+            if matches!(state, EventMode | ContinuousTimeMode | Terminated) {
+                assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
+                assert_eq!(f.state(), EventMode);
+            }
+            if state == ContinuousTimeMode {
+                assert_eq!(fmi3EnterContinuousTimeMode(f.inst), OK);
             }
             if state == State::Terminated {
                 assert_eq!(fmi3Terminate(f.inst), OK);
@@ -383,8 +433,8 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             fmi3GetContinuousStateDerivatives(i, x.as_mut_ptr(), 2)
         }),
         ("fmi3GetEventIndicators", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetEventIndicators(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; 1];
+            fmi3GetEventIndicators(i, x.as_mut_ptr(), 1)
         }),
         ("fmi3GetContinuousStates", NONE, |i| unsafe {
             let mut x = [0.0; 2];
@@ -423,6 +473,116 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
     ]
 }
 
+/// The states of a Model Exchange instance, in the order it passes through them.
+const ME_ALL: &[State] = &[
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+];
+
+/// The states in which a Model Exchange instance allows `name` (FMI 3.0, section 3.2, written
+/// here from the standard's state machine, not taken from the glue; [`calls`] has the
+/// arguments).
+fn me_states(name: &str) -> &'static [State] {
+    const GET_ME: &[State] = &[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+    ];
+    match name {
+        "fmi3SetDebugLogging"
+        | "fmi3Reset"
+        | "fmi3GetNumberOfEventIndicators"
+        | "fmi3GetNumberOfContinuousStates" => ME_ALL,
+        n if n.contains("FMUState") => ME_ALL,
+        "fmi3EnterInitializationMode" => &[Instantiated],
+        "fmi3ExitInitializationMode" => &[InitializationMode],
+        "fmi3EnterEventMode" | "fmi3Terminate" | "fmi3SetTime" => &[EventMode, ContinuousTimeMode],
+        "fmi3UpdateDiscreteStates" | "fmi3EnterContinuousTimeMode" => &[EventMode],
+        "fmi3CompletedIntegratorStep" | "fmi3SetContinuousStates" => &[ContinuousTimeMode],
+        "fmi3GetContinuousStateDerivatives"
+        | "fmi3GetEventIndicators"
+        | "fmi3GetContinuousStates"
+        | "fmi3GetNominalsOfContinuousStates"
+        | "fmi3GetDirectionalDerivative" => GET_ME,
+        // A Boolean input is discrete: not in Continuous-Time Mode.
+        "fmi3SetBoolean" => &[Instantiated, InitializationMode, EventMode],
+        n if n.starts_with("fmi3Get")
+            && !matches!(
+                n,
+                "fmi3GetNumberOfVariableDependencies"
+                    | "fmi3GetVariableDependencies"
+                    | "fmi3GetAdjointDerivative"
+                    | "fmi3GetOutputDerivatives"
+            )
+            && !n.starts_with("fmi3GetInterval")
+            && !n.starts_with("fmi3GetShift") =>
+        {
+            GET_ME
+        }
+        n if n.starts_with("fmi3Set")
+            && !n.starts_with("fmi3SetInterval")
+            && !n.starts_with("fmi3SetShift") =>
+        {
+            &[
+                Instantiated,
+                InitializationMode,
+                EventMode,
+                ContinuousTimeMode,
+            ]
+        }
+        _ => NONE,
+    }
+}
+
+/// `call` (the function `name`) on `f`, which the state machine allows in `states`: OK and
+/// silent if it is allowed in `f`'s state, else refused with one message, the state unchanged,
+/// and the instance still usable. Whether it was allowed.
+fn check_call(f: &Fmu, name: &str, call: Call, states: &[State]) -> bool {
+    let state = f.state();
+    let status = call(f.inst);
+    let logs = f.take_logs();
+    if states.contains(&state) {
+        assert_eq!(status, OK, "{name} in {state:?}: {logs:?}");
+        assert!(logs.is_empty(), "{name} in {state:?} logged {logs:?}");
+        true
+    } else {
+        assert_eq!(status, ERROR, "{name} in {state:?}");
+        assert_eq!(f.state(), state, "{name} in {state:?} changed the state");
+        assert_eq!(logs.len(), 1, "{name} in {state:?}: {logs:?}");
+        let (st, cat, msg) = &logs[0];
+        assert_eq!((*st, cat.as_str()), (ERROR, "logStatusError"));
+        assert!(msg.starts_with(&format!("{name}: ")), "{msg}");
+        // The instance still works after the refusal.
+        assert_eq!(unsafe { fmi3Reset(f.inst) }, OK);
+        assert_eq!(f.state(), Instantiated);
+        false
+    }
+}
+
+#[test]
+fn every_model_exchange_function_in_every_state_is_allowed_or_refused_as_the_standard_says() {
+    let (mut allowed, mut refused) = (0, 0);
+    for &state in ME_ALL {
+        for (name, _, call) in &calls() {
+            if check_call(&Fmu::me_in_state(state), name, *call, me_states(name)) {
+                allowed += 1;
+            } else {
+                refused += 1;
+            }
+        }
+    }
+    println!(
+        "Model Exchange: {allowed} calls allowed, {refused} refused, in {} states",
+        ME_ALL.len()
+    );
+    // The ones the mode switches and the ME getters left out: each is exercised above.
+    assert!(allowed > 0 && refused > 0);
+}
+
 #[test]
 fn every_function_in_every_state_is_allowed_or_refused_as_the_state_machine_says() {
     let calls = calls();
@@ -445,25 +605,10 @@ fn every_function_in_every_state_is_allowed_or_refused_as_the_state_machine_says
     let (mut allowed, mut refused) = (0, 0);
     for &state in ALL {
         for (name, states, call) in &calls {
-            let f = Fmu::in_state(state);
-            let before = f.state();
-            let status = call(f.inst);
-            let logs = f.take_logs();
-            if states.contains(&state) {
+            if check_call(&Fmu::in_state(state), name, *call, states) {
                 allowed += 1;
-                assert_eq!(status, OK, "{name} in {state:?}: {logs:?}");
-                assert!(logs.is_empty(), "{name} in {state:?} logged {logs:?}");
             } else {
                 refused += 1;
-                assert_eq!(status, ERROR, "{name} in {state:?}");
-                assert_eq!(f.state(), before, "{name} in {state:?} changed the state");
-                assert_eq!(logs.len(), 1, "{name} in {state:?}: {logs:?}");
-                let (st, cat, msg) = &logs[0];
-                assert_eq!((*st, cat.as_str()), (ERROR, "logStatusError"));
-                assert!(msg.starts_with(&format!("{name}: ")), "{msg}");
-                // The instance still works after the refusal.
-                assert_eq!(unsafe { fmi3Reset(f.inst) }, OK);
-                assert_eq!(f.state(), Instantiated);
             }
         }
     }
@@ -518,10 +663,12 @@ fn refused_instantiations_return_null_and_say_why() {
     };
     assert!(inst.is_null());
     assert!(log.0.take()[0].2.contains("hasEventMode = false"));
+    // Model Exchange with a wrong token: the FMI 2 glue's check, under the FMI 3 name.
+    let bad = CString::new("{not the token}").unwrap();
     let me = unsafe {
         fmi3InstantiateModelExchange(
             c"car".as_ptr(),
-            token.as_ptr(),
+            bad.as_ptr(),
             null(),
             false,
             false,

@@ -326,7 +326,9 @@ fn fmi_schema_parses_our_model_description() {
     let me = theirs.model_exchange.as_ref().expect("<ModelExchange>");
     assert_eq!(me.model_identifier, "VehicleBody");
     assert_eq!(
-        ours.model_exchange_identifier.as_deref(),
+        ours.model_exchange
+            .as_ref()
+            .map(|m| m.model_identifier.as_str()),
         Some("VehicleBody")
     );
 

@@ -86,7 +86,7 @@ pub fn check(md: &ModelDescription, expected: &[Expected]) -> Result<(), String>
 /// `(state, derivative)` positions in ModelVariables (0-based), in the order of Derivatives;
 /// `None` without `<ModelExchange>`.
 fn model_exchange_states(md: &ModelDescription) -> Result<Option<Vec<(usize, usize)>>, String> {
-    let Some(me_id) = &md.model_exchange_identifier else {
+    let Some(me_id) = md.model_exchange.as_ref().map(|m| &m.model_identifier) else {
         return Ok(None);
     };
     let cs = md.co_simulation.as_ref().expect("checked");

@@ -1565,6 +1565,11 @@ impl<M: Model> Component<M> {
         self.core.phase
     }
 
+    /// Whether the instance was instantiated for Model Exchange.
+    pub fn is_model_exchange(&self) -> bool {
+        self.model_exchange
+    }
+
     /// A panic made the instance unusable: only fmi2FreeInstance is accepted.
     pub fn is_fatal(&self) -> bool {
         self.fatal

@@ -181,7 +181,7 @@ fn model_description_is_parsed_completely() {
     assert!(!cs.provides_directional_derivative && !cs.can_be_instantiated_only_once_per_process);
     assert_eq!(cs.max_output_derivative_order, 0);
     assert_eq!(cs.source_files, ["bouncing_counter.c"]);
-    assert!(md.model_exchange_identifier.is_none());
+    assert!(md.model_exchange.is_none());
 
     assert_eq!(md.unit_definitions.len(), 4);
     let m = &md.unit_definitions[0];

@@ -37,8 +37,8 @@ pub struct ModelDescription {
     pub number_of_event_indicators: Option<u32>,
     /// `None` when the FMU does not implement Co-Simulation.
     pub co_simulation: Option<CoSimulation>,
-    /// Only the identifier is kept: this importer runs Co-Simulation only.
-    pub model_exchange_identifier: Option<String>,
+    /// `None` when the FMU does not implement Model Exchange.
+    pub model_exchange: Option<ModelExchange>,
     pub unit_definitions: Vec<Unit>,
     pub type_definitions: Vec<SimpleType>,
     pub log_categories: Vec<LogCategory>,
@@ -54,6 +54,19 @@ pub enum VariableNamingConvention {
     #[default]
     Flat,
     Structured,
+}
+
+/// The `<ModelExchange>` element: identifier and capability flags.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct ModelExchange {
+    pub model_identifier: String,
+    pub needs_execution_tool: bool,
+    pub completed_integrator_step_not_needed: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub can_not_use_memory_management_functions: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub provides_directional_derivative: bool,
 }
 
 /// The `<CoSimulation>` element: identifier and capability flags.
@@ -501,9 +514,9 @@ struct RawModelDescription {
     #[serde(rename = "@numberOfEventIndicators")]
     number_of_event_indicators: Option<String>,
     #[serde(rename = "ModelExchange")]
-    model_exchange: Option<RawModelExchange>,
+    model_exchange: Option<RawInterface>,
     #[serde(rename = "CoSimulation")]
-    co_simulation: Option<RawCoSimulation>,
+    co_simulation: Option<RawInterface>,
     #[serde(rename = "UnitDefinitions")]
     unit_definitions: Option<RawUnitDefinitions>,
     #[serde(rename = "TypeDefinitions")]
@@ -518,18 +531,15 @@ struct RawModelDescription {
     model_structure: Option<RawModelStructure>,
 }
 
+/// `<CoSimulation>` and `<ModelExchange>`: one set of attributes, each element reading its own.
 #[derive(Deserialize)]
-struct RawModelExchange {
-    #[serde(rename = "@modelIdentifier")]
-    model_identifier: Option<String>,
-}
-
-#[derive(Deserialize)]
-struct RawCoSimulation {
+struct RawInterface {
     #[serde(rename = "@modelIdentifier")]
     model_identifier: Option<String>,
     #[serde(rename = "@needsExecutionTool")]
     needs_execution_tool: Option<String>,
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_integrator_step_not_needed: Option<String>,
     #[serde(rename = "@canHandleVariableCommunicationStepSize")]
     can_handle_variable_communication_step_size: Option<String>,
     #[serde(rename = "@canInterpolateInputs")]
@@ -878,14 +888,12 @@ impl RawModelDescription {
             INT,
         )?;
 
-        let model_exchange_identifier = match self.model_exchange {
-            Some(me) => {
-                Some(Ctx("ModelExchange").required("modelIdentifier", me.model_identifier)?)
-            }
-            None => None,
-        };
+        let model_exchange = self
+            .model_exchange
+            .map(convert_model_exchange)
+            .transpose()?;
         let co_simulation = self.co_simulation.map(convert_co_simulation).transpose()?;
-        if co_simulation.is_none() && model_exchange_identifier.is_none() {
+        if co_simulation.is_none() && model_exchange.is_none() {
             return Err(ModelDescriptionError::NoInterface);
         }
 
@@ -969,7 +977,7 @@ impl RawModelDescription {
             variable_naming_convention,
             number_of_event_indicators,
             co_simulation,
-            model_exchange_identifier,
+            model_exchange,
             unit_definitions,
             type_definitions,
             log_categories,
@@ -981,7 +989,33 @@ impl RawModelDescription {
     }
 }
 
-fn convert_co_simulation(cs: RawCoSimulation) -> Result<CoSimulation, ModelDescriptionError> {
+fn convert_model_exchange(me: RawInterface) -> Result<ModelExchange, ModelDescriptionError> {
+    let c = Ctx("ModelExchange");
+    Ok(ModelExchange {
+        model_identifier: c.required("modelIdentifier", me.model_identifier)?,
+        needs_execution_tool: c.flag("needsExecutionTool", &me.needs_execution_tool)?,
+        completed_integrator_step_not_needed: c.flag(
+            "completedIntegratorStepNotNeeded",
+            &me.completed_integrator_step_not_needed,
+        )?,
+        can_be_instantiated_only_once_per_process: c.flag(
+            "canBeInstantiatedOnlyOncePerProcess",
+            &me.can_be_instantiated_only_once_per_process,
+        )?,
+        can_not_use_memory_management_functions: c.flag(
+            "canNotUseMemoryManagementFunctions",
+            &me.can_not_use_memory_management_functions,
+        )?,
+        can_get_and_set_fmu_state: c.flag("canGetAndSetFMUstate", &me.can_get_and_set_fmu_state)?,
+        can_serialize_fmu_state: c.flag("canSerializeFMUstate", &me.can_serialize_fmu_state)?,
+        provides_directional_derivative: c.flag(
+            "providesDirectionalDerivative",
+            &me.provides_directional_derivative,
+        )?,
+    })
+}
+
+fn convert_co_simulation(cs: RawInterface) -> Result<CoSimulation, ModelDescriptionError> {
     let c = Ctx("CoSimulation");
     let model_identifier = c.required("modelIdentifier", cs.model_identifier)?;
     // The identifier names the binary: refuse anything that could leave the binaries folder.

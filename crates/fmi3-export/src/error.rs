@@ -20,6 +20,10 @@ pub enum Error {
     ValueCount { n_refs: usize, n_values: usize },
     /// `values[k]` of fmi3SetInt64 does not fit the model's 32-bit Integers.
     Int64OutOfRange { k: usize, value: i64 },
+    /// A Model Exchange function on a Co-Simulation instance.
+    NotModelExchange,
+    /// A required pointer argument is NULL.
+    NullArgument(&'static str),
     /// fmi3SetFloat64 of the independent variable.
     TimeNotSettable,
     /// A get or set of a type the model has no variable of (`vr`: the first reference).
@@ -41,9 +45,13 @@ impl fmt::Display for Error {
             ),
             Error::InterfaceNotProvided(what) => write!(
                 f,
-                "this FMU provides {what} only in its FMI 2.0 archive, or not at all; its FMI 3.0 \
-                 archive declares Co-Simulation"
+                "this FMU does not provide {what}; its FMI 3.0 archive declares Co-Simulation and \
+                 Model Exchange"
             ),
+            Error::NotModelExchange => f.write_str(
+                "a Model Exchange function, but the instance was instantiated for Co-Simulation",
+            ),
+            Error::NullArgument(what) => write!(f, "{what} is NULL"),
             Error::ValueCount { n_refs, n_values } => write!(
                 f,
                 "{n_values} values for {n_refs} value references: every variable of this FMU is \
@@ -55,7 +63,8 @@ impl fmt::Display for Error {
             ),
             Error::TimeNotSettable => f.write_str(
                 "the independent variable time is not settable: the time is the start time of \
-                 fmi3EnterInitializationMode and advances with fmi3DoStep",
+                 fmi3EnterInitializationMode and advances with fmi3DoStep (Co-Simulation) or fmi3SetTime \
+                 (Model Exchange)",
             ),
             Error::NoVariableOfType { type_name, vr } => match vr {
                 Some(vr) => write!(

@@ -8,7 +8,7 @@
 //! beside this macro): one binary per platform serves the FMI 2 and the FMI 3 archive.
 
 /// Exports `$model` (a type implementing [`Model`](fmi2_export::model::Model)) as the FMI 3.0
-/// Co-Simulation C API, in a module `fmi3_exports`. Invoke once per shared library.
+/// Co-Simulation and Model Exchange C API, in a module `fmi3_exports`. Invoke once per shared library.
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
@@ -37,7 +37,7 @@ macro_rules! export_fmi3 {
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateModelExchange(a0: fmi3String, a1: fmi3String, a2: fmi3String, a3: fmi3Boolean, a4: fmi3Boolean, a5: fmi3InstanceEnvironment, a6: fmi3LogMessageCallback) -> fmi3Instance {
-                unsafe { g::instantiate_refused("fmi3InstantiateModelExchange", "Model Exchange", a5, a6) }
+                unsafe { g::instantiate_model_exchange::<M>(a0, a1, a2, a3, a4, a5, a6) }
             }
             const _: fmi3InstantiateModelExchangeTYPE = fmi3InstantiateModelExchange;
 
@@ -73,7 +73,7 @@ macro_rules! export_fmi3 {
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterEventMode(a0: fmi3Instance) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3EnterEventMode", "this FMU has no Event Mode (hasEventMode = false)") }
+                unsafe { g::enter_event_mode::<M>(a0) }
             }
             const _: fmi3EnterEventModeTYPE = fmi3EnterEventMode;
 
@@ -379,73 +379,73 @@ macro_rules! export_fmi3 {
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(a0: fmi3Instance) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3EvaluateDiscreteStates", "this FMU has no Event Mode (hasEventMode = false)") }
+                unsafe { g::unsupported::<M>(a0, "fmi3EvaluateDiscreteStates", "this FMU has no clocks, so no discrete states to evaluate (providesEvaluateDiscreteStates = false)") }
             }
             const _: fmi3EvaluateDiscreteStatesTYPE = fmi3EvaluateDiscreteStates;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3UpdateDiscreteStates(a0: fmi3Instance, a1: *mut fmi3Boolean, a2: *mut fmi3Boolean, a3: *mut fmi3Boolean, a4: *mut fmi3Boolean, a5: *mut fmi3Boolean, a6: *mut fmi3Float64) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3UpdateDiscreteStates", "this FMU has no Event Mode (hasEventMode = false)") }
+                unsafe { g::update_discrete_states::<M>(a0, a1, a2, a3, a4, a5, a6) }
             }
             const _: fmi3UpdateDiscreteStatesTYPE = fmi3UpdateDiscreteStates;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(a0: fmi3Instance) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3EnterContinuousTimeMode", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::enter_continuous_time_mode::<M>(a0) }
             }
             const _: fmi3EnterContinuousTimeModeTYPE = fmi3EnterContinuousTimeMode;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3CompletedIntegratorStep(a0: fmi3Instance, a1: fmi3Boolean, a2: *mut fmi3Boolean, a3: *mut fmi3Boolean) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3CompletedIntegratorStep", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::completed_integrator_step::<M>(a0, a1, a2, a3) }
             }
             const _: fmi3CompletedIntegratorStepTYPE = fmi3CompletedIntegratorStep;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetTime(a0: fmi3Instance, a1: fmi3Float64) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3SetTime", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::set_time::<M>(a0, a1) }
             }
             const _: fmi3SetTimeTYPE = fmi3SetTime;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetContinuousStates(a0: fmi3Instance, a1: *const fmi3Float64, a2: usize) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3SetContinuousStates", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::set_continuous_states::<M>(a0, a1, a2) }
             }
             const _: fmi3SetContinuousStatesTYPE = fmi3SetContinuousStates;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(a0: fmi3Instance, a1: *mut fmi3Float64, a2: usize) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3GetContinuousStateDerivatives", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::get_continuous_state_derivatives::<M>(a0, a1, a2) }
             }
             const _: fmi3GetContinuousStateDerivativesTYPE = fmi3GetContinuousStateDerivatives;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetEventIndicators(a0: fmi3Instance, a1: *mut fmi3Float64, a2: usize) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3GetEventIndicators", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::get_event_indicators::<M>(a0, a1, a2) }
             }
             const _: fmi3GetEventIndicatorsTYPE = fmi3GetEventIndicators;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetContinuousStates(a0: fmi3Instance, a1: *mut fmi3Float64, a2: usize) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3GetContinuousStates", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::get_continuous_states::<M>(a0, a1, a2) }
             }
             const _: fmi3GetContinuousStatesTYPE = fmi3GetContinuousStates;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(a0: fmi3Instance, a1: *mut fmi3Float64, a2: usize) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3GetNominalsOfContinuousStates", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::get_nominals_of_continuous_states::<M>(a0, a1, a2) }
             }
             const _: fmi3GetNominalsOfContinuousStatesTYPE = fmi3GetNominalsOfContinuousStates;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(a0: fmi3Instance, a1: *mut usize) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3GetNumberOfEventIndicators", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::get_number_of_event_indicators::<M>(a0, a1) }
             }
             const _: fmi3GetNumberOfEventIndicatorsTYPE = fmi3GetNumberOfEventIndicators;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(a0: fmi3Instance, a1: *mut usize) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3GetNumberOfContinuousStates", "a Model Exchange function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::get_number_of_continuous_states::<M>(a0, a1) }
             }
             const _: fmi3GetNumberOfContinuousStatesTYPE = fmi3GetNumberOfContinuousStates;
 
@@ -469,7 +469,7 @@ macro_rules! export_fmi3 {
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3ActivateModelPartition(a0: fmi3Instance, a1: fmi3ValueReference, a2: fmi3Float64) -> fmi3Status {
-                unsafe { g::unsupported::<M>(a0, "fmi3ActivateModelPartition", "a Scheduled Execution function: this FMU's FMI 3.0 interface is Co-Simulation only") }
+                unsafe { g::unsupported::<M>(a0, "fmi3ActivateModelPartition", "a Scheduled Execution function: this FMU's FMI 3.0 interfaces are Co-Simulation and Model Exchange") }
             }
             const _: fmi3ActivateModelPartitionTYPE = fmi3ActivateModelPartition;
         }

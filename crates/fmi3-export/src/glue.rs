@@ -9,9 +9,11 @@
 //! bit for bit the same, in both versions.
 //!
 //! What this FMU provides in FMI 3.0: Co-Simulation without Event Mode, intermediate update,
-//! clocks, configuration mode, adjoint derivatives or output derivatives. Every other function
-//! is exported and refused with `fmi3Error` and a message (never a crash). Model Exchange and
-//! Scheduled Execution instantiation return NULL, with a message.
+//! clocks, configuration mode, adjoint derivatives or output derivatives; and Model Exchange
+//! over the FMI 2 glue's ([`fmi2_export::me`]: its modes, event update and getters, with the FMI
+//! 3 state table and argument translation here). Every other function is exported and refused
+//! with `fmi3Error` and a message (never a crash). Scheduled Execution instantiation returns
+//! NULL, with a message.
 //!
 //! Messages: the FMI 2 glue's messages reach the FMI 3 logger with the FMI 3 function's name in
 //! front (it names its own FMI 2 function) and without the FMI 2 printf escaping.
@@ -25,8 +27,9 @@ use std::ffi::{CStr, CString, c_int, c_void};
 use std::marker::PhantomData;
 use std::ptr::{null, null_mut};
 
-/// The FMI 3.0 Co-Simulation states this FMU enters (FMI 3.0, section 4.3.1): no Event Mode,
-/// Configuration Mode or Intermediate Update Mode.
+/// The FMI 3.0 states this FMU enters: Co-Simulation's (section 4.3.1) without Event Mode,
+/// Configuration Mode or Intermediate Update Mode, and Model Exchange's (section 3.2) Event Mode
+/// and Continuous-Time Mode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
 pub enum State {
@@ -34,17 +37,22 @@ pub enum State {
     InitializationMode = 2,
     StepMode = 4,
     Terminated = 8,
+    EventMode = 16,
+    ContinuousTimeMode = 32,
 }
 
 impl State {
     /// The FMI 3 state of an FMI 2 phase. The FMI 2 glue enters only instantiated,
-    /// initializationMode, stepComplete and terminated (it refuses to restore a state in any
-    /// other phase), so the rest is unreachable; it counts as terminated.
+    /// initializationMode, stepComplete, terminated and, for Model Exchange, eventMode and
+    /// continuousTimeMode (it refuses to restore a state in any other phase), so the rest is
+    /// unreachable; it counts as terminated.
     pub fn of(phase: Phase) -> State {
         match phase {
             Phase::Instantiated => State::Instantiated,
             Phase::InitializationMode => State::InitializationMode,
             Phase::StepComplete => State::StepMode,
+            Phase::EventMode => State::EventMode,
+            Phase::ContinuousTimeMode => State::ContinuousTimeMode,
             _ => State::Terminated,
         }
     }
@@ -56,27 +64,47 @@ impl State {
             State::InitializationMode => "Initialization Mode",
             State::StepMode => "Step Mode",
             State::Terminated => "Terminated",
+            State::EventMode => "Event Mode",
+            State::ContinuousTimeMode => "Continuous-Time Mode",
         }
     }
 }
 
 /// The states in which each function may be called (bit masks of [`State`]). Each is a subset
 /// of the FMI 2 glue's mask for the function it calls, so the FMI 2 glue never refuses a call
-/// for its state that this table allowed.
+/// for its state that this table allowed. Whether the instance is one of Model Exchange is the
+/// FMI 2 glue's check (a Co-Simulation instance never enters the ME modes).
 pub mod allowed {
     use super::State::*;
-    pub const ANY: u8 =
-        Instantiated as u8 | InitializationMode as u8 | StepMode as u8 | Terminated as u8;
+    /// Model Exchange's Event Mode and Continuous-Time Mode.
+    pub const ME_MODES: u8 = EventMode as u8 | ContinuousTimeMode as u8;
+    pub const ANY: u8 = Instantiated as u8
+        | InitializationMode as u8
+        | StepMode as u8
+        | Terminated as u8
+        | ME_MODES;
     pub const SET_DEBUG_LOGGING: u8 = ANY;
     pub const ENTER_INITIALIZATION_MODE: u8 = Instantiated as u8;
     pub const EXIT_INITIALIZATION_MODE: u8 = InitializationMode as u8;
-    pub const TERMINATE: u8 = StepMode as u8;
+    pub const TERMINATE: u8 = StepMode as u8 | ME_MODES;
     pub const RESET: u8 = ANY;
-    pub const GET: u8 = InitializationMode as u8 | StepMode as u8 | Terminated as u8;
-    pub const SET: u8 = Instantiated as u8 | InitializationMode as u8 | StepMode as u8;
+    pub const GET: u8 = InitializationMode as u8 | StepMode as u8 | Terminated as u8 | ME_MODES;
+    /// In Continuous-Time Mode only continuous inputs (the FMI 2 glue checks the variable).
+    pub const SET: u8 = Instantiated as u8 | InitializationMode as u8 | StepMode as u8 | ME_MODES;
     pub const FMU_STATE: u8 = ANY;
     pub const DIRECTIONAL_DERIVATIVE: u8 = GET;
     pub const DO_STEP: u8 = StepMode as u8;
+    // Model Exchange (section 3.2).
+    pub const ENTER_EVENT_MODE: u8 = ME_MODES;
+    pub const UPDATE_DISCRETE_STATES: u8 = EventMode as u8;
+    pub const ENTER_CONTINUOUS_TIME_MODE: u8 = EventMode as u8;
+    pub const COMPLETED_INTEGRATOR_STEP: u8 = ContinuousTimeMode as u8;
+    pub const SET_TIME: u8 = ME_MODES;
+    pub const SET_CONTINUOUS_STATES: u8 = ContinuousTimeMode as u8;
+    /// The states, derivatives, event indicators and nominals.
+    pub const GET_ME: u8 = InitializationMode as u8 | Terminated as u8 | ME_MODES;
+    /// The numbers of states and event indicators (fixed by the model description).
+    pub const GET_NUMBER: u8 = ANY;
 }
 
 /// The importer's logger, and the FMI 3 function being called (whose name replaces the FMI 2
@@ -303,6 +331,65 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             "this FMU provides no intermediate update (providesIntermediateUpdate = false)",
         ));
     }
+    unsafe {
+        instantiate::<M>(
+            sink,
+            fmi2Type::fmi2CoSimulation,
+            instance_name,
+            instantiation_token,
+            resource_path,
+            visible,
+            logging_on,
+        )
+    }
+}
+
+/// `fmi3InstantiateModelExchange`: an FMI 3 instance over an FMI 2 Model Exchange instance
+/// (NULL, with a message, when the model has no Model Exchange, for a wrong token or an empty
+/// name: the FMI 2 glue's checks).
+///
+/// # Safety
+/// Pointer arguments must be NULL or valid as the standard says.
+pub unsafe fn instantiate_model_exchange<M: Model>(
+    instance_name: fmi3String,
+    instantiation_token: fmi3String,
+    resource_path: fmi3String,
+    visible: fmi3Boolean,
+    logging_on: fmi3Boolean,
+    instance_environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    let sink = Box::new(Sink {
+        log: log_message,
+        env: instance_environment,
+        function: Cell::new("fmi3InstantiateModelExchange"),
+    });
+    unsafe {
+        instantiate::<M>(
+            sink,
+            fmi2Type::fmi2ModelExchange,
+            instance_name,
+            instantiation_token,
+            resource_path,
+            visible,
+            logging_on,
+        )
+    }
+}
+
+/// The FMI 2 instance of `fmu_type` underneath a new FMI 3 instance, logging to `sink`.
+///
+/// # Safety
+/// Pointer arguments must be NULL or valid as the standard says.
+unsafe fn instantiate<M: Model>(
+    sink: Box<Sink>,
+    fmu_type: fmi2Type,
+    instance_name: fmi3String,
+    instantiation_token: fmi3String,
+    resource_path: fmi3String,
+    visible: fmi3Boolean,
+    logging_on: fmi3Boolean,
+) -> fmi3Instance {
     let uri = if resource_path.is_null() {
         None
     } else {
@@ -311,7 +398,7 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
         Some(CString::new(path_to_file_uri(&path)).unwrap_or_default())
     };
     // The FMI 2 glue logs through `relay`, which passes each message on to the FMI 3 logger.
-    let logger = log_message.and_then(|_| variadic_logger(relay));
+    let logger = sink.log.and_then(|_| variadic_logger(relay));
     let callbacks = fmi2CallbackFunctions {
         logger,
         componentEnvironment: &*sink as *const Sink as *mut c_void,
@@ -321,7 +408,7 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
     let inner = unsafe {
         g2::instantiate::<M>(
             instance_name,
-            fmi2Type::fmi2CoSimulation as c_int,
+            fmu_type as c_int,
             instantiation_token,
             uri.as_ref().map_or(null(), |u| u.as_ptr()),
             &callbacks,
@@ -341,8 +428,8 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
     })) as fmi3Instance
 }
 
-/// `fmi3InstantiateModelExchange` and `fmi3InstantiateScheduledExecution`: NULL, with a
-/// message to the logger. The FMI 3 archive declares Co-Simulation only.
+/// `fmi3InstantiateScheduledExecution`: NULL, with a message to the logger. The FMI 3 archive
+/// declares Co-Simulation and Model Exchange.
 ///
 /// # Safety
 /// `log_message` must be NULL or the importer's logger.
@@ -517,8 +604,11 @@ unsafe fn same_type<M: Model>(
     }
 }
 
-/// `fmi3GetFloat64`: the Reals of the model, and the independent variable `time` (the current
-/// time). A call without `time` goes to the FMI 2 glue as it is.
+/// `fmi3GetFloat64`: the Reals of the model, the independent variable `time` (the current
+/// time) and the event indicators the FMI 3 model description adds
+/// ([`crate::event_indicator_value_reference`]; fmi3GetEventIndicators' values, so only where
+/// that is allowed, of a Model Exchange instance). A call without these goes to the FMI 2 glue
+/// as it is.
 ///
 /// # Safety
 /// As [`with_instance`]; the arrays must hold their announced lengths when non-null.
@@ -535,36 +625,59 @@ pub unsafe fn get_float64<M: Model>(
             if let Err(e) = check_counts(n_refs, n_values) {
                 return inst.refuse(FUNCTION, e);
             }
+            let n_z = M::ME.map_or(0, |me| me.n_event_indicators);
+            let time_vr = inst.time_vr;
+            let indicator = |r: u32| {
+                (0..n_z).find(|k| crate::event_indicator_value_reference(time_vr, *k) == r)
+            };
+            let added = |r: u32| r == time_vr || indicator(r).is_some();
             if refused_before_read(vr, n_refs)
                 || refused_before_read(values, n_refs)
-                || !std::slice::from_raw_parts(vr, n_refs).contains(&inst.time_vr)
+                || !std::slice::from_raw_parts(vr, n_refs)
+                    .iter()
+                    .any(|r| added(*r))
             {
                 return status3(g2::get_real::<M>(c, vr, n_refs, values));
             }
-            // The model's Reals into a copy, then `time` where it was asked for: a refused
-            // call writes nothing.
+            // The model's Reals and the event indicators into copies, then each where it was
+            // asked for: a refused call writes nothing.
             let refs = std::slice::from_raw_parts(vr, n_refs);
-            let others: Vec<u32> = refs
-                .iter()
-                .copied()
-                .filter(|r| *r != inst.time_vr)
-                .collect();
+            let others: Vec<u32> = refs.iter().copied().filter(|r| !added(*r)).collect();
             let mut got = vec![0.0; others.len()];
-            let s = g2::get_real::<M>(c, others.as_ptr(), others.len(), got.as_mut_ptr());
-            if failed(status3(s)) {
-                return status3(s);
+            let mut status = status3(g2::get_real::<M>(
+                c,
+                others.as_ptr(),
+                others.len(),
+                got.as_mut_ptr(),
+            ));
+            if failed(status) {
+                return status;
+            }
+            let mut z = vec![0.0; n_z];
+            if refs.iter().any(|r| indicator(*r).is_some()) {
+                let s = status3(fmi2_export::me::get_event_indicators::<M>(
+                    c,
+                    z.as_mut_ptr(),
+                    n_z,
+                ));
+                if failed(s) {
+                    return s;
+                }
+                status = fmi3Status(status.0.max(s.0));
             }
             let time = inst.component().time();
             let out = std::slice::from_raw_parts_mut(values, n_refs);
             let mut got = got.into_iter();
             for (o, r) in out.iter_mut().zip(refs) {
-                *o = if *r == inst.time_vr {
+                *o = if *r == time_vr {
                     time
+                } else if let Some(k) = indicator(*r) {
+                    z[k]
                 } else {
                     got.next().unwrap_or(f64::NAN)
                 };
             }
-            status3(s)
+            status
         })
     }
 }
@@ -1049,5 +1162,264 @@ pub unsafe fn get_directional_derivative<M: Model>(
                 ))
             },
         )
+    }
+}
+
+/// `fmi3EnterEventMode`: from Continuous-Time Mode (or Event Mode, as the FMI 2 glue allows).
+///
+/// # Safety
+/// As [`with_instance`].
+pub unsafe fn enter_event_mode<M: Model>(instance: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3EnterEventMode",
+            allowed::ENTER_EVENT_MODE,
+            |_, c| status3(fmi2_export::me::enter_event_mode::<M>(c)),
+        )
+    }
+}
+
+/// `fmi3UpdateDiscreteStates`: one event update of the FMI 2 glue (fmi2NewDiscreteStates), its
+/// `fmi2EventInfo` spread over the out arguments (each may be NULL); nothing is written when
+/// the update is refused.
+///
+/// # Safety
+/// As [`with_instance`]; the out arguments must be NULL or writable.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn update_discrete_states<M: Model>(
+    instance: fmi3Instance,
+    discrete_states_need_update: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+    nominals_of_continuous_states_changed: *mut fmi3Boolean,
+    values_of_continuous_states_changed: *mut fmi3Boolean,
+    next_event_time_defined: *mut fmi3Boolean,
+    next_event_time: *mut fmi3Float64,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3UpdateDiscreteStates",
+            allowed::UPDATE_DISCRETE_STATES,
+            |_, c| {
+                let mut info = fmi2EventInfo::default();
+                let s = status3(fmi2_export::me::new_discrete_states::<M>(c, &mut info));
+                if failed(s) {
+                    return s;
+                }
+                let out = |p: *mut fmi3Boolean, b: fmi2Boolean| {
+                    if !p.is_null() {
+                        *p = b != fmi2False;
+                    }
+                };
+                out(discrete_states_need_update, info.newDiscreteStatesNeeded);
+                out(terminate_simulation, info.terminateSimulation);
+                out(
+                    nominals_of_continuous_states_changed,
+                    info.nominalsOfContinuousStatesChanged,
+                );
+                out(
+                    values_of_continuous_states_changed,
+                    info.valuesOfContinuousStatesChanged,
+                );
+                out(next_event_time_defined, info.nextEventTimeDefined);
+                if !next_event_time.is_null() {
+                    *next_event_time = info.nextEventTime;
+                }
+                s
+            },
+        )
+    }
+}
+
+/// `fmi3EnterContinuousTimeMode`.
+///
+/// # Safety
+/// As [`with_instance`].
+pub unsafe fn enter_continuous_time_mode<M: Model>(instance: fmi3Instance) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3EnterContinuousTimeMode",
+            allowed::ENTER_CONTINUOUS_TIME_MODE,
+            |_, c| status3(fmi2_export::me::enter_continuous_time_mode::<M>(c)),
+        )
+    }
+}
+
+/// `fmi3CompletedIntegratorStep`: the flags as the FMI 2 glue sets them (the model has no step
+/// events); both must be non-NULL.
+///
+/// # Safety
+/// As [`with_instance`]; the flags must be NULL or writable.
+pub unsafe fn completed_integrator_step<M: Model>(
+    instance: fmi3Instance,
+    no_set_fmu_state_prior_to_current_point: fmi3Boolean,
+    enter_event_mode: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3CompletedIntegratorStep",
+            allowed::COMPLETED_INTEGRATOR_STEP,
+            |_, c| {
+                let (mut enter, mut terminate) = (fmi2False, fmi2False);
+                let s = status3(fmi2_export::me::completed_integrator_step::<M>(
+                    c,
+                    fmi2Boolean::from(no_set_fmu_state_prior_to_current_point),
+                    if enter_event_mode.is_null() {
+                        null_mut()
+                    } else {
+                        &mut enter
+                    },
+                    if terminate_simulation.is_null() {
+                        null_mut()
+                    } else {
+                        &mut terminate
+                    },
+                ));
+                if !failed(s) {
+                    *enter_event_mode = enter != fmi2False;
+                    *terminate_simulation = terminate != fmi2False;
+                }
+                s
+            },
+        )
+    }
+}
+
+/// `fmi3SetTime`.
+///
+/// # Safety
+/// As [`with_instance`].
+pub unsafe fn set_time<M: Model>(instance: fmi3Instance, time: fmi3Float64) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, "fmi3SetTime", allowed::SET_TIME, |_, c| {
+            status3(fmi2_export::me::set_time::<M>(c, time))
+        })
+    }
+}
+
+/// `fmi3SetContinuousStates`: all finite, or nothing is set.
+///
+/// # Safety
+/// As [`with_instance`]; `x` must hold `nx` values when non-null.
+pub unsafe fn set_continuous_states<M: Model>(
+    instance: fmi3Instance,
+    x: *const fmi3Float64,
+    nx: usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(
+            instance,
+            "fmi3SetContinuousStates",
+            allowed::SET_CONTINUOUS_STATES,
+            |_, c| status3(fmi2_export::me::set_continuous_states::<M>(c, x, nx)),
+        )
+    }
+}
+
+/// The getters of Model Exchange, each the FMI 2 glue's (the same types, the same lengths).
+macro_rules! me_getter {
+    ($(#[$doc:meta])* $name:ident, $fmi3:literal, $fmi2:path) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// As [`with_instance`]; the array must hold `n` writable values when non-null.
+        pub unsafe fn $name<M: Model>(
+            instance: fmi3Instance,
+            out: *mut fmi3Float64,
+            n: usize,
+        ) -> fmi3Status {
+            unsafe {
+                with_instance::<M>(instance, $fmi3, allowed::GET_ME, |_, c| {
+                    status3($fmi2(c, out, n))
+                })
+            }
+        }
+    };
+}
+
+me_getter!(
+    /// `fmi3GetContinuousStates`.
+    get_continuous_states,
+    "fmi3GetContinuousStates",
+    fmi2_export::me::get_continuous_states::<M>
+);
+me_getter!(
+    /// `fmi3GetContinuousStateDerivatives` (FMI 2's fmi2GetDerivatives).
+    get_continuous_state_derivatives,
+    "fmi3GetContinuousStateDerivatives",
+    fmi2_export::me::get_derivatives::<M>
+);
+me_getter!(
+    /// `fmi3GetEventIndicators`.
+    get_event_indicators,
+    "fmi3GetEventIndicators",
+    fmi2_export::me::get_event_indicators::<M>
+);
+me_getter!(
+    /// `fmi3GetNominalsOfContinuousStates`.
+    get_nominals_of_continuous_states,
+    "fmi3GetNominalsOfContinuousStates",
+    fmi2_export::me::get_nominals_of_continuous_states::<M>
+);
+
+/// `fmi3GetNumberOfContinuousStates` and `fmi3GetNumberOfEventIndicators`: the model's
+/// numbers, for a Model Exchange instance only.
+///
+/// # Safety
+/// As [`with_instance`]; `n` must be NULL or writable.
+unsafe fn get_number<M: Model>(
+    instance: fmi3Instance,
+    function: &'static str,
+    n: *mut usize,
+    pick: fn(&fmi2_export::table::MeInfo) -> usize,
+) -> fmi3Status {
+    unsafe {
+        with_instance::<M>(instance, function, allowed::GET_NUMBER, |inst, _| {
+            let me = match M::ME {
+                Some(me) if inst.component().is_model_exchange() => me,
+                _ => {
+                    return inst.refuse(function, Error::NotModelExchange);
+                }
+            };
+            if n.is_null() {
+                return inst.refuse(function, Error::NullArgument("the out argument"));
+            }
+            *n = pick(me);
+            fmi3Status::fmi3OK
+        })
+    }
+}
+
+/// `fmi3GetNumberOfContinuousStates`.
+///
+/// # Safety
+/// As [`get_number`].
+pub unsafe fn get_number_of_continuous_states<M: Model>(
+    instance: fmi3Instance,
+    n: *mut usize,
+) -> fmi3Status {
+    unsafe {
+        get_number::<M>(instance, "fmi3GetNumberOfContinuousStates", n, |me| {
+            me.states.len()
+        })
+    }
+}
+
+/// `fmi3GetNumberOfEventIndicators`.
+///
+/// # Safety
+/// As [`get_number`].
+pub unsafe fn get_number_of_event_indicators<M: Model>(
+    instance: fmi3Instance,
+    n: *mut usize,
+) -> fmi3Status {
+    unsafe {
+        get_number::<M>(instance, "fmi3GetNumberOfEventIndicators", n, |me| {
+            me.n_event_indicators
+        })
     }
 }

@@ -30,4 +30,19 @@ pub const TIME_NAME: &str = "time";
 pub fn time_value_reference(vrs: impl IntoIterator<Item = u32>) -> u32 {
     vrs.into_iter().max().map_or(0, |m| m + 1)
 }
+
+/// The name of the `k`-th event indicator (0-based; the name counts from 1). FMI 3.0 lists
+/// event indicators as variables in `<ModelStructure>`, FMI 2.0 only counts them
+/// (`numberOfEventIndicators`): the FMI 3 model description declares one local Float64 for
+/// each, and the FMI 3 glue answers fmi3GetFloat64 for it with fmi3GetEventIndicators' value.
+pub fn event_indicator_name(k: usize) -> String {
+    format!("eventIndicator{}", k + 1)
+}
+
+/// The value reference of the `k`-th event indicator: the ones after `time`
+/// ([`time_value_reference`]), so they are free as well.
+pub fn event_indicator_value_reference(time_vr: u32, k: usize) -> u32 {
+    time_vr + 1 + k as u32
+}
+
 pub use fmi3_sys as types;

@@ -11,6 +11,11 @@
 //!   has one space for all).
 //! - `<ModelStructure>`: `<Output>` and `<InitialUnknown>` by value reference instead of the FMI 2
 //!   1-based index, their dependencies too (`derivative` likewise).
+//! - `<ModelExchange>` (when the FMI 2 one has it) with the same capabilities, FMI 3's names
+//!   (`needsCompletedIntegratorStep` is the negation of `completedIntegratorStepNotNeeded`);
+//!   `<ContinuousStateDerivative>` from `<Derivatives>`; the `numberOfEventIndicators` event
+//!   indicators as local Float64 variables ([`crate::event_indicator_name`], value references
+//!   after `time`) listed as `<EventIndicator>`, which FMI 3 needs.
 //! - `<CoSimulation>` with the same capabilities, named as FMI 3 names them
 //!   (`canGetAndSetFMUState`, `providesDirectionalDerivatives`); the FMI 2 flags FMI 3 dropped
 //!   (`canInterpolateInputs`, `canRunAsynchronuously`, `canNotUseMemoryManagementFunctions`) go,
@@ -25,7 +30,7 @@ use std::fmt::Write;
 /// Why an FMI 2 model description has no FMI 3 Co-Simulation counterpart.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Fmi3XmlError {
-    /// No `<CoSimulation>`: the FMI 3 glue is Co-Simulation only.
+    /// No `<CoSimulation>`: the FMI 3 archive declares Co-Simulation (and Model Exchange).
     NoCoSimulation,
     /// A `<ModelStructure>` index that names no variable.
     BadIndex(usize),
@@ -34,14 +39,16 @@ pub enum Fmi3XmlError {
     SharedValueReference { vr: u32, a: String, b: String },
     /// A variable is named like the independent variable FMI 3 adds.
     TimeNameTaken,
+    /// A variable is named like an event indicator FMI 3 adds.
+    EventIndicatorNameTaken(String),
 }
 
 impl std::fmt::Display for Fmi3XmlError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Fmi3XmlError::NoCoSimulation => f.write_str(
-                "the FMI 2.0 model description declares no <CoSimulation>, the one interface of \
-                 the FMI 3.0 glue",
+                "the FMI 2.0 model description declares no <CoSimulation>, which the FMI 3.0 \
+                 archive is written for (Model Exchange beside it)",
             ),
             Fmi3XmlError::BadIndex(i) => write!(
                 f,
@@ -56,6 +63,10 @@ impl std::fmt::Display for Fmi3XmlError {
                 f,
                 "a variable is named \"{}\", the name of the independent variable FMI 3.0 adds",
                 crate::TIME_NAME
+            ),
+            Fmi3XmlError::EventIndicatorNameTaken(name) => write!(
+                f,
+                "a variable is named \"{name}\", the name of an event indicator FMI 3.0 adds"
             ),
         }
     }
@@ -162,10 +173,21 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
             .map(|v| v.value_reference)
             .ok_or(Fmi3XmlError::BadIndex(index))
     };
+    let n_event_indicators = if md.model_exchange.is_some() {
+        md.number_of_event_indicators.unwrap_or(0) as usize
+    } else {
+        0
+    };
+    let indicator_names: Vec<String> = (0..n_event_indicators)
+        .map(crate::event_indicator_name)
+        .collect();
     let mut seen = std::collections::HashMap::new();
     for v in &md.model_variables {
         if v.name == crate::TIME_NAME {
             return Err(Fmi3XmlError::TimeNameTaken);
+        }
+        if indicator_names.contains(&v.name) {
+            return Err(Fmi3XmlError::EventIndicatorNameTaken(v.name.clone()));
         }
         if let Some(other) = seen.insert(v.value_reference, &v.name) {
             return Err(Fmi3XmlError::SharedValueReference {
@@ -202,7 +224,33 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
     );
     let naming = format!("{:?}", md.variable_naming_convention).to_lowercase();
     attr(&mut x, "variableNamingConvention", Some(naming));
-    x.push_str(">\n\n  <CoSimulation");
+    x.push_str(">\n");
+    if let Some(me) = &md.model_exchange {
+        x.push_str("\n  <ModelExchange");
+        attr(&mut x, "modelIdentifier", Some(&me.model_identifier));
+        flag(&mut x, "needsExecutionTool", me.needs_execution_tool);
+        flag(
+            &mut x,
+            "canBeInstantiatedOnlyOncePerProcess",
+            me.can_be_instantiated_only_once_per_process,
+        );
+        flag(&mut x, "canGetAndSetFMUState", me.can_get_and_set_fmu_state);
+        flag(&mut x, "canSerializeFMUState", me.can_serialize_fmu_state);
+        flag(
+            &mut x,
+            "providesDirectionalDerivatives",
+            me.provides_directional_derivative,
+        );
+        flag(&mut x, "providesAdjointDerivatives", false);
+        flag(
+            &mut x,
+            "needsCompletedIntegratorStep",
+            !me.completed_integrator_step_not_needed,
+        );
+        flag(&mut x, "providesEvaluateDiscreteStates", false);
+        x.push_str("/>\n");
+    }
+    x.push_str("\n  <CoSimulation");
     attr(&mut x, "modelIdentifier", Some(&cs.model_identifier));
     flag(&mut x, "needsExecutionTool", cs.needs_execution_tool);
     flag(
@@ -360,6 +408,16 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
          FMI 3.0 requires)\"/>",
         crate::TIME_NAME
     );
+    for (k, name) in indicator_names.iter().enumerate() {
+        let _ = writeln!(
+            x,
+            "    <Float64 name=\"{name}\" valueReference=\"{}\" causality=\"local\" \
+             variability=\"continuous\" description=\"Event indicator {} of Model Exchange \
+             (FMI 2.0 counts them, FMI 3.0 names them)\"/>",
+            crate::event_indicator_value_reference(time_vr, k),
+            k + 1
+        );
+    }
     for v in &md.model_variables {
         let element = match &v.kind {
             VariableKind::Real(_) => "Float64",
@@ -457,8 +515,20 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
     for u in &md.model_structure.outputs {
         unknown(&mut x, "Output", u)?;
     }
+    if md.model_exchange.is_some() {
+        for u in &md.model_structure.derivatives {
+            unknown(&mut x, "ContinuousStateDerivative", u)?;
+        }
+    }
     for u in &md.model_structure.initial_unknowns {
         unknown(&mut x, "InitialUnknown", u)?;
+    }
+    for k in 0..n_event_indicators {
+        let _ = writeln!(
+            x,
+            "    <EventIndicator valueReference=\"{}\"/>",
+            crate::event_indicator_value_reference(time_vr, k)
+        );
     }
     x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     Ok(x)
