@@ -697,13 +697,19 @@ fn refused_instantiations_return_null_and_say_why() {
     assert!(logs[1].2.starts_with("fmi3InstantiateScheduledExecution: "));
 }
 
-/// An FMI 2 instance of the same library, initialized with `m` and `v0`.
+/// An FMI 2 Co-Simulation instance of the same library, initialized with `m` and `v0`.
 fn fmi2_instance(m: f64, v0: f64) -> fmi2_export::types::fmi2Component {
+    fmi2_instance_of(1, m, v0)
+}
+
+/// An FMI 2 instance of `fmu_type` (0: Model Exchange, 1: Co-Simulation), initialized with `m`
+/// and `v0`.
+fn fmi2_instance_of(fmu_type: i32, m: f64, v0: f64) -> fmi2_export::types::fmi2Component {
     use fmi2_export::types::*;
     let token = CString::new(MODEL_INFO.guid).unwrap();
     let cb = fmi2CallbackFunctions::default();
     unsafe {
-        let c = f2::fmi2Instantiate(c"car".as_ptr(), 1, token.as_ptr(), null(), &cb, 0, 0);
+        let c = f2::fmi2Instantiate(c"car".as_ptr(), fmu_type, token.as_ptr(), null(), &cb, 0, 0);
         assert!(!c.is_null());
         assert_eq!(
             f2::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
@@ -721,7 +727,11 @@ fn fmi2_instance(m: f64, v0: f64) -> fmi2_export::types::fmi2Component {
 }
 
 fn fmi3_instance(m: f64, v0: f64) -> Fmu {
-    let f = Fmu::new(false);
+    fmi3_instance_of(Fmu::new(false), m, v0)
+}
+
+/// `f` (just instantiated) initialized with `m` and `v0`.
+fn fmi3_instance_of(f: Fmu, m: f64, v0: f64) -> Fmu {
     unsafe {
         assert_eq!(
             fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, false, 0.0),
@@ -1136,4 +1146,137 @@ fn the_independent_variable_time_reads_the_current_time_and_is_not_settable() {
             .starts_with("fmi3SetFloat64: the independent variable time"),
         "{logs:?}"
     );
+}
+
+#[test]
+fn model_exchange_is_fmi2s_bit_for_bit() {
+    use fmi2_export::types::{fmi2EventInfo, fmi2False, fmi2Status};
+    const OK2: fmi2Status = fmi2Status::fmi2OK;
+    let c2 = fmi2_instance_of(0, 1500.0, 3.0);
+    let f3 = fmi3_instance_of(Fmu::model_exchange(false), 1500.0, 3.0);
+    assert_eq!(f3.state(), EventMode);
+    let time =
+        fmi3_export::time_value_reference(MODEL_INFO.variables.iter().map(|v| v.value_reference));
+    let z_vr = fmi3_export::event_indicator_value_reference(time, 0);
+    let ins = [0u32, 1, 2, vr("v_wind")];
+    let outs = outputs();
+    let (mut nx, mut nz) = (0, 0);
+    unsafe {
+        assert_eq!(fmi3GetNumberOfContinuousStates(f3.inst, &mut nx), OK);
+        assert_eq!(fmi3GetNumberOfEventIndicators(f3.inst, &mut nz), OK);
+    }
+    assert_eq!((nx, nz), (2, 1));
+    let (mut updates, mut changed, mut differing) = (0, 0, 0);
+    // An event update on both: the same flags, the same states after it.
+    let update = |updates: &mut usize, changed: &mut usize| unsafe {
+        let mut info = fmi2EventInfo::default();
+        assert_eq!(f2::fmi2NewDiscreteStates(c2, &mut info), OK2);
+        let mut b = [true; 5];
+        let mut next = f64::NAN;
+        let p = b.as_mut_ptr();
+        assert_eq!(
+            fmi3UpdateDiscreteStates(
+                f3.inst,
+                p,
+                p.add(1),
+                p.add(2),
+                p.add(3),
+                p.add(4),
+                &mut next
+            ),
+            OK
+        );
+        let flags = [
+            info.newDiscreteStatesNeeded,
+            info.terminateSimulation,
+            info.nominalsOfContinuousStatesChanged,
+            info.valuesOfContinuousStatesChanged,
+            info.nextEventTimeDefined,
+        ]
+        .map(|x| x != fmi2False);
+        assert_eq!(b, flags);
+        assert_eq!(next.to_bits(), info.nextEventTime.to_bits());
+        *updates += 1;
+        *changed += usize::from(b[3]);
+    };
+    update(&mut updates, &mut changed);
+    unsafe {
+        assert_eq!(f2::fmi2EnterContinuousTimeMode(c2), OK2);
+        assert_eq!(fmi3EnterContinuousTimeMode(f3.inst), OK);
+    }
+    let (mut x2, mut x3) = ([0.0; 2], [0.0; 2]);
+    let (mut dx2, mut dx3) = ([0.0; 2], [0.0; 2]);
+    let (mut z2, mut z3, mut zv) = ([0.0; 1], [0.0; 1], [0.0; 1]);
+    let (mut y2, mut y3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
+    for k in 0..5_000 {
+        let (u, h) = drive(k);
+        let t = k as f64 * 0.01;
+        // States through stops and roll-backs: v crosses 0, and is 0 exactly now and then.
+        let s = [
+            k as f64 * 0.3,
+            if k % 17 == 0 {
+                0.0
+            } else {
+                12.0 * (k as f64 * 0.05).sin()
+            },
+        ];
+        unsafe {
+            assert_eq!(f2::fmi2SetTime(c2, t), OK2);
+            assert_eq!(fmi3SetTime(f3.inst, t), OK);
+            assert_eq!(f2::fmi2SetReal(c2, ins.as_ptr(), 4, u.as_ptr()), OK2);
+            assert_eq!(fmi3SetFloat64(f3.inst, ins.as_ptr(), 4, u.as_ptr(), 4), OK);
+            assert_eq!(f2::fmi2SetContinuousStates(c2, s.as_ptr(), 2), OK2);
+            assert_eq!(fmi3SetContinuousStates(f3.inst, s.as_ptr(), 2), OK);
+            assert_eq!(f2::fmi2GetDerivatives(c2, dx2.as_mut_ptr(), 2), OK2);
+            assert_eq!(
+                fmi3GetContinuousStateDerivatives(f3.inst, dx3.as_mut_ptr(), 2),
+                OK
+            );
+            assert_eq!(f2::fmi2GetEventIndicators(c2, z2.as_mut_ptr(), 1), OK2);
+            assert_eq!(fmi3GetEventIndicators(f3.inst, z3.as_mut_ptr(), 1), OK);
+            assert_eq!(fmi3GetFloat64(f3.inst, &z_vr, 1, zv.as_mut_ptr(), 1), OK);
+            assert_eq!(f2::fmi2GetContinuousStates(c2, x2.as_mut_ptr(), 2), OK2);
+            assert_eq!(fmi3GetContinuousStates(f3.inst, x3.as_mut_ptr(), 2), OK);
+            f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
+            fmi3GetFloat64(
+                f3.inst,
+                outs.as_ptr(),
+                outs.len(),
+                y3.as_mut_ptr(),
+                outs.len(),
+            );
+            let (mut enter, mut term) = (true, true);
+            assert_eq!(
+                fmi3CompletedIntegratorStep(f3.inst, true, &mut enter, &mut term),
+                OK
+            );
+            assert!(!enter && !term);
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&dx3), bits(&dx2), "derivatives at k = {k}");
+        assert_eq!(bits(&z3), bits(&z2), "event indicator at k = {k}");
+        assert_eq!(bits(&zv), bits(&z2), "eventIndicator1 at k = {k}");
+        assert_eq!(bits(&x3), bits(&x2), "states at k = {k}");
+        assert_eq!(bits(&y3), bits(&y2), "outputs at k = {k}");
+        differing += usize::from(dx2[1] != 0.0);
+        // Every few samples an event: both switch the mode (the update may stop or release
+        // the car), then continue.
+        if h >= 0.1 {
+            unsafe {
+                assert_eq!(f2::fmi2EnterEventMode(c2), OK2);
+                assert_eq!(fmi3EnterEventMode(f3.inst), OK);
+            }
+            update(&mut updates, &mut changed);
+            unsafe {
+                assert_eq!(f2::fmi2EnterContinuousTimeMode(c2), OK2);
+                assert_eq!(fmi3EnterContinuousTimeMode(f3.inst), OK);
+            }
+        }
+    }
+    // The run covered events that changed the states and derivatives that are not 0.
+    assert!(
+        updates > 1000 && changed > 0 && differing > 1000,
+        "{updates} {changed} {differing}"
+    );
+    unsafe { f2::fmi2FreeInstance(c2) };
 }
