@@ -25,7 +25,8 @@ STEP = 0.1
 def test_fmpy_validate_finds_no_problem(fmu3_path, md3):
     assert validate_fmu(fmu3_path) == []
     assert md3.fmiVersion == "3.0"
-    assert md3.coSimulation is not None and md3.modelExchange is None
+    assert md3.coSimulation is not None and md3.modelExchange is not None
+    assert md3.modelExchange.modelIdentifier == md3.coSimulation.modelIdentifier
 
 
 def _co_simulation(fmu: str) -> dict:
@@ -44,6 +45,11 @@ def test_the_model_description_says_what_the_fmi2_one_says(fmu_path, model_descr
     assert v3.pop("time").causality == "independent"
     assert md3.modelVariables[0].name == "time"
     assert md3.modelVariables[0].valueReference not in {v.valueReference for v in v3.values()}
+    # ... and the event indicators of Model Exchange, which FMI 3 lists as variables.
+    z = [v3.pop(f"eventIndicator{k + 1}") for k in range(md2.numberOfEventIndicators)]
+    assert [e.variable.valueReference for e in md3.eventIndicators] == \
+        [v.valueReference for v in z]
+    assert all(v.causality == "local" and v.variability == "continuous" for v in z)
     assert list(v3) == list(v2)
     types = {"Real": "Float64", "Boolean": "Boolean", "Integer": "Int32",
              "Enumeration": "Enumeration", "String": "String"}
@@ -60,6 +66,9 @@ def test_the_model_description_says_what_the_fmi2_one_says(fmu_path, model_descr
                          sorted(d.valueReference for d in (u.dependencies or []))) for u in us]
     assert by_vr(md3.outputs) == by_vr(md2.outputs)
     assert by_vr(md3.initialUnknowns) == by_vr(md2.initialUnknowns)
+    assert by_vr(md3.derivatives) == by_vr(md2.derivatives)
+    assert [(d.variable.name, d.variable.derivative.name) for d in md3.derivatives] == \
+        [(d.variable.name, d.variable.derivative.name) for d in md2.derivatives]
     # The capabilities, from the XML itself: fmpy 0.3 reads FMI 3's
     # providesDirectionalDerivatives under its FMI 2 name and so misses it.
     cs2 = _co_simulation(fmu_path)
