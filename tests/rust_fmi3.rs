@@ -82,11 +82,15 @@ fn fmi_schema_parses_the_generated_model_description_with_the_same_variables() {
         .iter()
         .map(|v| (v.name.clone(), v.value_reference))
         .collect();
-    // FMI 3's independent variable first, then the FMI 2 variables in their order.
+    // FMI 3's independent variable first, then the event indicator it lists as a variable
+    // (FMI 2 only counts it), then the FMI 2 variables in their order.
     assert_eq!(vars3[0].0, "time");
-    assert_eq!(vars3[1..], vars2[..]);
+    assert_eq!(vars3[1].0, fmi3_export::event_indicator_name(0));
+    assert_eq!(vars3[2..], vars2[..]);
     let cs = md3.co_simulation.as_ref().expect("<CoSimulation>");
     assert_eq!(cs.model_identifier, "VehicleBody");
+    let me = md3.model_exchange.as_ref().expect("<ModelExchange>");
+    assert_eq!(me.model_identifier, "VehicleBody");
 }
 
 unsafe extern "C" fn no_log(

@@ -1,11 +1,13 @@
-//! The exported FMI 3.0 Co-Simulation C API, generic over the same model trait as the FMI 2.0
-//! glue ([`fmi2_export::model::Model`]). It knows no vehicle, and it copies nothing of the FMI 2
-//! glue: an FMI 3 instance is an FMI 2 instance underneath ([`glue`]), so the variable table,
-//! the input policy, the checks, the FMU states and their serialization, the resources and the
-//! model's step are [`fmi2_export`]'s, in both versions.
+//! The exported FMI 3.0 Co-Simulation and Model Exchange C API, generic over the same model
+//! trait as the FMI 2.0 glue ([`fmi2_export::model::Model`]). It knows no vehicle, and it copies
+//! nothing of the FMI 2 glue: an FMI 3 instance is an FMI 2 instance underneath ([`glue`]), so
+//! the variable table, the input policy, the checks, the FMU states and their serialization, the
+//! resources, the model's step and its Model Exchange equations are [`fmi2_export`]'s, in both
+//! versions.
 //!
 //! - [`types`]: the C types of the FMI 3.0 headers (the `fmi3-sys` crate).
-//! - [`glue`]: the FMI 3 state machine and calls, translated to the FMI 2 glue.
+//! - [`glue`]: the FMI 3 state machines (Co-Simulation, Model Exchange) and calls, translated to
+//!   the FMI 2 glue.
 //! - [`error`]: why the FMI 3 layer refused a call.
 //! - [`export`]: the [`export_fmi3!`] macro that emits all the `extern "C"` functions of
 //!   `fmi3Functions.h`.
