@@ -1,8 +1,9 @@
-//! The FMI 3.0 Co-Simulation interface through the exported `extern "C"` functions, in-process
-//! (`vehicle_body::fmi3_exports`): every function in every state the FMU enters, allowed or
-//! refused as the FMI 3 state machine says, never a crash; the same results as the FMI 2
-//! interface bit for bit (steps, FMU states, serialized states, directional derivatives); the
-//! FMI 2 glue's input policy and messages reaching the FMI 3 logger under FMI 3 names.
+//! The FMI 3.0 Co-Simulation and Model Exchange interfaces through the exported `extern "C"`
+//! functions, in-process (`vehicle_body::fmi3_exports`): every function in every state the FMU
+//! enters, in each interface, allowed or refused as the FMI 3 state machine says, never a crash;
+//! the same results as the FMI 2 interface bit for bit (steps, FMU states, serialized states,
+//! directional derivatives; Model Exchange's derivatives, event indicators and event updates);
+//! the FMI 2 glue's input policy and messages reaching the FMI 3 logger under FMI 3 names.
 use fmi3_export::glue::{Instance, State};
 use fmi3_export::types::*;
 use std::cell::RefCell;
@@ -47,23 +48,44 @@ impl Fmu {
     }
 
     fn with_token(token: &str, logging_on: bool) -> Result<Fmu, Vec<Rec>> {
+        Fmu::instantiate(false, token, logging_on)
+    }
+
+    /// A Model Exchange instance.
+    fn model_exchange(logging_on: bool) -> Fmu {
+        Fmu::instantiate(true, MODEL_INFO.guid, logging_on).expect("instantiated")
+    }
+
+    fn instantiate(me: bool, token: &str, logging_on: bool) -> Result<Fmu, Vec<Rec>> {
         let log = Box::new(Log(RefCell::new(Vec::new())));
         let token = CString::new(token).unwrap();
         let inst = unsafe {
-            fmi3InstantiateCoSimulation(
-                c"car".as_ptr(),
-                token.as_ptr(),
-                c"/tmp/no such dir/resources/".as_ptr(),
-                false,
-                logging_on,
-                false,
-                false,
-                null(),
-                0,
-                &*log as *const Log as *mut c_void,
-                Some(capture),
-                None,
-            )
+            if me {
+                fmi3InstantiateModelExchange(
+                    c"car".as_ptr(),
+                    token.as_ptr(),
+                    c"/tmp/no such dir/resources/".as_ptr(),
+                    false,
+                    logging_on,
+                    &*log as *const Log as *mut c_void,
+                    Some(capture),
+                )
+            } else {
+                fmi3InstantiateCoSimulation(
+                    c"car".as_ptr(),
+                    token.as_ptr(),
+                    c"/tmp/no such dir/resources/".as_ptr(),
+                    false,
+                    logging_on,
+                    false,
+                    false,
+                    null(),
+                    0,
+                    &*log as *const Log as *mut c_void,
+                    Some(capture),
+                    None,
+                )
+            }
         };
         if inst.is_null() {
             Err(log.0.take())
@@ -107,6 +129,34 @@ impl Fmu {
             }
             if matches!(state, State::StepMode | State::Terminated) {
                 assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
+            }
+            if state == State::Terminated {
+                assert_eq!(fmi3Terminate(f.inst), OK);
+            }
+        }
+        assert_eq!(f.state(), state);
+        f.take_logs();
+        f
+    }
+
+    /// A Model Exchange instance brought to `state` the standard way, moving at 10 m/s once
+    /// initialized.
+    fn me_in_state(state: State) -> Fmu {
+        let f = Fmu::model_exchange(false);
+        assert_eq!(f.set(real::V0 as u32, 10.0), OK);
+        unsafe {
+            if state != State::Instantiated {
+                assert_eq!(
+                    fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, true, 1000.0),
+                    OK
+                );
+            }
+            if matches!(state, EventMode | ContinuousTimeMode | Terminated) {
+                assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
+                assert_eq!(f.state(), EventMode);
+            }
+            if state == ContinuousTimeMode {
+                assert_eq!(fmi3EnterContinuousTimeMode(f.inst), OK);
             }
             if state == State::Terminated {
                 assert_eq!(fmi3Terminate(f.inst), OK);
@@ -383,8 +433,8 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             fmi3GetContinuousStateDerivatives(i, x.as_mut_ptr(), 2)
         }),
         ("fmi3GetEventIndicators", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetEventIndicators(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; 1];
+            fmi3GetEventIndicators(i, x.as_mut_ptr(), 1)
         }),
         ("fmi3GetContinuousStates", NONE, |i| unsafe {
             let mut x = [0.0; 2];
@@ -423,6 +473,116 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
     ]
 }
 
+/// The states of a Model Exchange instance, in the order it passes through them.
+const ME_ALL: &[State] = &[
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+];
+
+/// The states in which a Model Exchange instance allows `name` (FMI 3.0, section 3.2, written
+/// here from the standard's state machine, not taken from the glue; [`calls`] has the
+/// arguments).
+fn me_states(name: &str) -> &'static [State] {
+    const GET_ME: &[State] = &[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+    ];
+    match name {
+        "fmi3SetDebugLogging"
+        | "fmi3Reset"
+        | "fmi3GetNumberOfEventIndicators"
+        | "fmi3GetNumberOfContinuousStates" => ME_ALL,
+        n if n.contains("FMUState") => ME_ALL,
+        "fmi3EnterInitializationMode" => &[Instantiated],
+        "fmi3ExitInitializationMode" => &[InitializationMode],
+        "fmi3EnterEventMode" | "fmi3Terminate" | "fmi3SetTime" => &[EventMode, ContinuousTimeMode],
+        "fmi3UpdateDiscreteStates" | "fmi3EnterContinuousTimeMode" => &[EventMode],
+        "fmi3CompletedIntegratorStep" | "fmi3SetContinuousStates" => &[ContinuousTimeMode],
+        "fmi3GetContinuousStateDerivatives"
+        | "fmi3GetEventIndicators"
+        | "fmi3GetContinuousStates"
+        | "fmi3GetNominalsOfContinuousStates"
+        | "fmi3GetDirectionalDerivative" => GET_ME,
+        // A Boolean input is discrete: not in Continuous-Time Mode.
+        "fmi3SetBoolean" => &[Instantiated, InitializationMode, EventMode],
+        n if n.starts_with("fmi3Get")
+            && !matches!(
+                n,
+                "fmi3GetNumberOfVariableDependencies"
+                    | "fmi3GetVariableDependencies"
+                    | "fmi3GetAdjointDerivative"
+                    | "fmi3GetOutputDerivatives"
+            )
+            && !n.starts_with("fmi3GetInterval")
+            && !n.starts_with("fmi3GetShift") =>
+        {
+            GET_ME
+        }
+        n if n.starts_with("fmi3Set")
+            && !n.starts_with("fmi3SetInterval")
+            && !n.starts_with("fmi3SetShift") =>
+        {
+            &[
+                Instantiated,
+                InitializationMode,
+                EventMode,
+                ContinuousTimeMode,
+            ]
+        }
+        _ => NONE,
+    }
+}
+
+/// `call` (the function `name`) on `f`, which the state machine allows in `states`: OK and
+/// silent if it is allowed in `f`'s state, else refused with one message, the state unchanged,
+/// and the instance still usable. Whether it was allowed.
+fn check_call(f: &Fmu, name: &str, call: Call, states: &[State]) -> bool {
+    let state = f.state();
+    let status = call(f.inst);
+    let logs = f.take_logs();
+    if states.contains(&state) {
+        assert_eq!(status, OK, "{name} in {state:?}: {logs:?}");
+        assert!(logs.is_empty(), "{name} in {state:?} logged {logs:?}");
+        true
+    } else {
+        assert_eq!(status, ERROR, "{name} in {state:?}");
+        assert_eq!(f.state(), state, "{name} in {state:?} changed the state");
+        assert_eq!(logs.len(), 1, "{name} in {state:?}: {logs:?}");
+        let (st, cat, msg) = &logs[0];
+        assert_eq!((*st, cat.as_str()), (ERROR, "logStatusError"));
+        assert!(msg.starts_with(&format!("{name}: ")), "{msg}");
+        // The instance still works after the refusal.
+        assert_eq!(unsafe { fmi3Reset(f.inst) }, OK);
+        assert_eq!(f.state(), Instantiated);
+        false
+    }
+}
+
+#[test]
+fn every_model_exchange_function_in_every_state_is_allowed_or_refused_as_the_standard_says() {
+    let (mut allowed, mut refused) = (0, 0);
+    for &state in ME_ALL {
+        for (name, _, call) in &calls() {
+            if check_call(&Fmu::me_in_state(state), name, *call, me_states(name)) {
+                allowed += 1;
+            } else {
+                refused += 1;
+            }
+        }
+    }
+    println!(
+        "Model Exchange: {allowed} calls allowed, {refused} refused, in {} states",
+        ME_ALL.len()
+    );
+    // The ones the mode switches and the ME getters left out: each is exercised above.
+    assert!(allowed > 0 && refused > 0);
+}
+
 #[test]
 fn every_function_in_every_state_is_allowed_or_refused_as_the_state_machine_says() {
     let calls = calls();
@@ -445,25 +605,10 @@ fn every_function_in_every_state_is_allowed_or_refused_as_the_state_machine_says
     let (mut allowed, mut refused) = (0, 0);
     for &state in ALL {
         for (name, states, call) in &calls {
-            let f = Fmu::in_state(state);
-            let before = f.state();
-            let status = call(f.inst);
-            let logs = f.take_logs();
-            if states.contains(&state) {
+            if check_call(&Fmu::in_state(state), name, *call, states) {
                 allowed += 1;
-                assert_eq!(status, OK, "{name} in {state:?}: {logs:?}");
-                assert!(logs.is_empty(), "{name} in {state:?} logged {logs:?}");
             } else {
                 refused += 1;
-                assert_eq!(status, ERROR, "{name} in {state:?}");
-                assert_eq!(f.state(), before, "{name} in {state:?} changed the state");
-                assert_eq!(logs.len(), 1, "{name} in {state:?}: {logs:?}");
-                let (st, cat, msg) = &logs[0];
-                assert_eq!((*st, cat.as_str()), (ERROR, "logStatusError"));
-                assert!(msg.starts_with(&format!("{name}: ")), "{msg}");
-                // The instance still works after the refusal.
-                assert_eq!(unsafe { fmi3Reset(f.inst) }, OK);
-                assert_eq!(f.state(), Instantiated);
             }
         }
     }
@@ -518,10 +663,12 @@ fn refused_instantiations_return_null_and_say_why() {
     };
     assert!(inst.is_null());
     assert!(log.0.take()[0].2.contains("hasEventMode = false"));
+    // Model Exchange with a wrong token: the FMI 2 glue's check, under the FMI 3 name.
+    let bad = CString::new("{not the token}").unwrap();
     let me = unsafe {
         fmi3InstantiateModelExchange(
             c"car".as_ptr(),
-            token.as_ptr(),
+            bad.as_ptr(),
             null(),
             false,
             false,
@@ -550,13 +697,19 @@ fn refused_instantiations_return_null_and_say_why() {
     assert!(logs[1].2.starts_with("fmi3InstantiateScheduledExecution: "));
 }
 
-/// An FMI 2 instance of the same library, initialized with `m` and `v0`.
+/// An FMI 2 Co-Simulation instance of the same library, initialized with `m` and `v0`.
 fn fmi2_instance(m: f64, v0: f64) -> fmi2_export::types::fmi2Component {
+    fmi2_instance_of(1, m, v0)
+}
+
+/// An FMI 2 instance of `fmu_type` (0: Model Exchange, 1: Co-Simulation), initialized with `m`
+/// and `v0`.
+fn fmi2_instance_of(fmu_type: i32, m: f64, v0: f64) -> fmi2_export::types::fmi2Component {
     use fmi2_export::types::*;
     let token = CString::new(MODEL_INFO.guid).unwrap();
     let cb = fmi2CallbackFunctions::default();
     unsafe {
-        let c = f2::fmi2Instantiate(c"car".as_ptr(), 1, token.as_ptr(), null(), &cb, 0, 0);
+        let c = f2::fmi2Instantiate(c"car".as_ptr(), fmu_type, token.as_ptr(), null(), &cb, 0, 0);
         assert!(!c.is_null());
         assert_eq!(
             f2::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
@@ -574,7 +727,11 @@ fn fmi2_instance(m: f64, v0: f64) -> fmi2_export::types::fmi2Component {
 }
 
 fn fmi3_instance(m: f64, v0: f64) -> Fmu {
-    let f = Fmu::new(false);
+    fmi3_instance_of(Fmu::new(false), m, v0)
+}
+
+/// `f` (just instantiated) initialized with `m` and `v0`.
+fn fmi3_instance_of(f: Fmu, m: f64, v0: f64) -> Fmu {
     unsafe {
         assert_eq!(
             fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, false, 0.0),
@@ -989,4 +1146,137 @@ fn the_independent_variable_time_reads_the_current_time_and_is_not_settable() {
             .starts_with("fmi3SetFloat64: the independent variable time"),
         "{logs:?}"
     );
+}
+
+#[test]
+fn model_exchange_is_fmi2s_bit_for_bit() {
+    use fmi2_export::types::{fmi2EventInfo, fmi2False, fmi2Status};
+    const OK2: fmi2Status = fmi2Status::fmi2OK;
+    let c2 = fmi2_instance_of(0, 1500.0, 3.0);
+    let f3 = fmi3_instance_of(Fmu::model_exchange(false), 1500.0, 3.0);
+    assert_eq!(f3.state(), EventMode);
+    let time =
+        fmi3_export::time_value_reference(MODEL_INFO.variables.iter().map(|v| v.value_reference));
+    let z_vr = fmi3_export::event_indicator_value_reference(time, 0);
+    let ins = [0u32, 1, 2, vr("v_wind")];
+    let outs = outputs();
+    let (mut nx, mut nz) = (0, 0);
+    unsafe {
+        assert_eq!(fmi3GetNumberOfContinuousStates(f3.inst, &mut nx), OK);
+        assert_eq!(fmi3GetNumberOfEventIndicators(f3.inst, &mut nz), OK);
+    }
+    assert_eq!((nx, nz), (2, 1));
+    let (mut updates, mut changed, mut differing) = (0, 0, 0);
+    // An event update on both: the same flags, the same states after it.
+    let update = |updates: &mut usize, changed: &mut usize| unsafe {
+        let mut info = fmi2EventInfo::default();
+        assert_eq!(f2::fmi2NewDiscreteStates(c2, &mut info), OK2);
+        let mut b = [true; 5];
+        let mut next = f64::NAN;
+        let p = b.as_mut_ptr();
+        assert_eq!(
+            fmi3UpdateDiscreteStates(
+                f3.inst,
+                p,
+                p.add(1),
+                p.add(2),
+                p.add(3),
+                p.add(4),
+                &mut next
+            ),
+            OK
+        );
+        let flags = [
+            info.newDiscreteStatesNeeded,
+            info.terminateSimulation,
+            info.nominalsOfContinuousStatesChanged,
+            info.valuesOfContinuousStatesChanged,
+            info.nextEventTimeDefined,
+        ]
+        .map(|x| x != fmi2False);
+        assert_eq!(b, flags);
+        assert_eq!(next.to_bits(), info.nextEventTime.to_bits());
+        *updates += 1;
+        *changed += usize::from(b[3]);
+    };
+    update(&mut updates, &mut changed);
+    unsafe {
+        assert_eq!(f2::fmi2EnterContinuousTimeMode(c2), OK2);
+        assert_eq!(fmi3EnterContinuousTimeMode(f3.inst), OK);
+    }
+    let (mut x2, mut x3) = ([0.0; 2], [0.0; 2]);
+    let (mut dx2, mut dx3) = ([0.0; 2], [0.0; 2]);
+    let (mut z2, mut z3, mut zv) = ([0.0; 1], [0.0; 1], [0.0; 1]);
+    let (mut y2, mut y3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
+    for k in 0..5_000 {
+        let (u, h) = drive(k);
+        let t = k as f64 * 0.01;
+        // States through stops and roll-backs: v crosses 0, and is 0 exactly now and then.
+        let s = [
+            k as f64 * 0.3,
+            if k % 17 == 0 {
+                0.0
+            } else {
+                12.0 * (k as f64 * 0.05).sin()
+            },
+        ];
+        unsafe {
+            assert_eq!(f2::fmi2SetTime(c2, t), OK2);
+            assert_eq!(fmi3SetTime(f3.inst, t), OK);
+            assert_eq!(f2::fmi2SetReal(c2, ins.as_ptr(), 4, u.as_ptr()), OK2);
+            assert_eq!(fmi3SetFloat64(f3.inst, ins.as_ptr(), 4, u.as_ptr(), 4), OK);
+            assert_eq!(f2::fmi2SetContinuousStates(c2, s.as_ptr(), 2), OK2);
+            assert_eq!(fmi3SetContinuousStates(f3.inst, s.as_ptr(), 2), OK);
+            assert_eq!(f2::fmi2GetDerivatives(c2, dx2.as_mut_ptr(), 2), OK2);
+            assert_eq!(
+                fmi3GetContinuousStateDerivatives(f3.inst, dx3.as_mut_ptr(), 2),
+                OK
+            );
+            assert_eq!(f2::fmi2GetEventIndicators(c2, z2.as_mut_ptr(), 1), OK2);
+            assert_eq!(fmi3GetEventIndicators(f3.inst, z3.as_mut_ptr(), 1), OK);
+            assert_eq!(fmi3GetFloat64(f3.inst, &z_vr, 1, zv.as_mut_ptr(), 1), OK);
+            assert_eq!(f2::fmi2GetContinuousStates(c2, x2.as_mut_ptr(), 2), OK2);
+            assert_eq!(fmi3GetContinuousStates(f3.inst, x3.as_mut_ptr(), 2), OK);
+            f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
+            fmi3GetFloat64(
+                f3.inst,
+                outs.as_ptr(),
+                outs.len(),
+                y3.as_mut_ptr(),
+                outs.len(),
+            );
+            let (mut enter, mut term) = (true, true);
+            assert_eq!(
+                fmi3CompletedIntegratorStep(f3.inst, true, &mut enter, &mut term),
+                OK
+            );
+            assert!(!enter && !term);
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&dx3), bits(&dx2), "derivatives at k = {k}");
+        assert_eq!(bits(&z3), bits(&z2), "event indicator at k = {k}");
+        assert_eq!(bits(&zv), bits(&z2), "eventIndicator1 at k = {k}");
+        assert_eq!(bits(&x3), bits(&x2), "states at k = {k}");
+        assert_eq!(bits(&y3), bits(&y2), "outputs at k = {k}");
+        differing += usize::from(dx2[1] != 0.0);
+        // Every few samples an event: both switch the mode (the update may stop or release
+        // the car), then continue.
+        if h >= 0.1 {
+            unsafe {
+                assert_eq!(f2::fmi2EnterEventMode(c2), OK2);
+                assert_eq!(fmi3EnterEventMode(f3.inst), OK);
+            }
+            update(&mut updates, &mut changed);
+            unsafe {
+                assert_eq!(f2::fmi2EnterContinuousTimeMode(c2), OK2);
+                assert_eq!(fmi3EnterContinuousTimeMode(f3.inst), OK);
+            }
+        }
+    }
+    // The run covered events that changed the states and derivatives that are not 0.
+    assert!(
+        updates > 1000 && changed > 0 && differing > 1000,
+        "{updates} {changed} {differing}"
+    );
+    unsafe { f2::fmi2FreeInstance(c2) };
 }

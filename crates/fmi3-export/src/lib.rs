@@ -1,11 +1,13 @@
-//! The exported FMI 3.0 Co-Simulation C API, generic over the same model trait as the FMI 2.0
-//! glue ([`fmi2_export::model::Model`]). It knows no vehicle, and it copies nothing of the FMI 2
-//! glue: an FMI 3 instance is an FMI 2 instance underneath ([`glue`]), so the variable table,
-//! the input policy, the checks, the FMU states and their serialization, the resources and the
-//! model's step are [`fmi2_export`]'s, in both versions.
+//! The exported FMI 3.0 Co-Simulation and Model Exchange C API, generic over the same model
+//! trait as the FMI 2.0 glue ([`fmi2_export::model::Model`]). It knows no vehicle, and it copies
+//! nothing of the FMI 2 glue: an FMI 3 instance is an FMI 2 instance underneath ([`glue`]), so
+//! the variable table, the input policy, the checks, the FMU states and their serialization, the
+//! resources, the model's step and its Model Exchange equations are [`fmi2_export`]'s, in both
+//! versions.
 //!
 //! - [`types`]: the C types of the FMI 3.0 headers (the `fmi3-sys` crate).
-//! - [`glue`]: the FMI 3 state machine and calls, translated to the FMI 2 glue.
+//! - [`glue`]: the FMI 3 state machines (Co-Simulation, Model Exchange) and calls, translated to
+//!   the FMI 2 glue.
 //! - [`error`]: why the FMI 3 layer refused a call.
 //! - [`export`]: the [`export_fmi3!`] macro that emits all the `extern "C"` functions of
 //!   `fmi3Functions.h`.
@@ -30,4 +32,19 @@ pub const TIME_NAME: &str = "time";
 pub fn time_value_reference(vrs: impl IntoIterator<Item = u32>) -> u32 {
     vrs.into_iter().max().map_or(0, |m| m + 1)
 }
+
+/// The name of the `k`-th event indicator (0-based; the name counts from 1). FMI 3.0 lists
+/// event indicators as variables in `<ModelStructure>`, FMI 2.0 only counts them
+/// (`numberOfEventIndicators`): the FMI 3 model description declares one local Float64 for
+/// each, and the FMI 3 glue answers fmi3GetFloat64 for it with fmi3GetEventIndicators' value.
+pub fn event_indicator_name(k: usize) -> String {
+    format!("eventIndicator{}", k + 1)
+}
+
+/// The value reference of the `k`-th event indicator: the ones after `time`
+/// ([`time_value_reference`]), so they are free as well.
+pub fn event_indicator_value_reference(time_vr: u32, k: usize) -> u32 {
+    time_vr + 1 + k as u32
+}
+
 pub use fmi3_sys as types;
