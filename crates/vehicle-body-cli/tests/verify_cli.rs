@@ -46,7 +46,7 @@ fn all_cycles_pass_by_default_with_one_finding_on_udds() {
         // The test FMU carries the host's binary only: the warning says what installs win64.
         "platforms: linux64",
         "Simulink on Windows cannot load it",
-        "package --platform all",
+        "package --platform linux64,win64",
         "summary.json",
         " kB",
     ] {

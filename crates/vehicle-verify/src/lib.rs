@@ -797,7 +797,7 @@ pub fn win64_warning(platforms: &[String]) -> Option<String> {
         format!("install {}, then ", fmu_package::describe_missing(&missing))
     };
     Some(format!(
-        "the FMU carries no win64 binary ({}): Simulink on Windows cannot load it; {install}run `cargo run --release -- package --platform all`",
+        "the FMU carries no win64 binary ({}): Simulink on Windows cannot load it; {install}run `cargo run --release -- package --platform linux64,win64`",
         if platforms.is_empty() {
             "no binaries".to_string()
         } else {
