@@ -10,11 +10,10 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
 
 import closed_form as cf
 import vehicle as V
-from test_model_exchange import STOP_TOL, V_REL, X_REL, me, state_events
+from test_model_exchange import STOP_TOL, assert_follows_the_closed_form, me, state_events
 
 
 def _model_exchange(fmu: str) -> dict:
@@ -55,15 +54,7 @@ def test_cycles_are_fmi2_model_exchange_bit_for_bit(fmu_dir, model_description, 
     r2 = me(fmu_dir, model_description, **kw)
     assert len(r3) == len(r2) > cycle.duration
     assert _bits_equal(r3, r2, ["time", "v", "x", "a"]), name
-    ref = simulate_fmu(fmu_dir, model_description=model_description, fmi_type="CoSimulation",
-                       output=["v", "x"], **kw)
-    last = {round(t, 9): i for i, t in enumerate(r3["time"])}
-    rows = np.array([last[round(t, 9)] for t in ref["time"]])
-    dv = np.abs(r3["v"][rows] - ref["v"]).max()
-    dx = np.abs(r3["x"][rows] - ref["x"]).max()
-    assert dv < V_REL * np.abs(ref["v"]).max(), f"max |dv| = {dv} m/s"
-    assert dx < X_REL * ref["x"][-1], f"max |dx| = {dx} m"
-    assert r3["v"][rows].min() >= 0.0
+    assert_follows_the_closed_form(r3, fmu_dir, model_description, **kw)
 
 
 def test_a_braking_stop_is_located_and_held(fmu3_dir, md3):

@@ -40,6 +40,24 @@ def me(fmu_dir, md, **kw):
                         output=["v", "x", "a"], **kw)
 
 
+def assert_follows_the_closed_form(got, fmu_dir, md, **kw):
+    """A Model Exchange run `got` against the Co-Simulation's closed form of the same inputs
+    (`kw`: stop_time, output_interval, input), at the Co-Simulation's output times, within
+    V_REL and X_REL; and held at every stop (v never below 0)."""
+    ref = simulate_fmu(fmu_dir, model_description=md, fmi_type="CoSimulation",
+                       output=["v", "x"], **kw)
+    # fmpy records an event twice (before and after it): take the row after, at each second.
+    last = {round(t, 9): i for i, t in enumerate(got["time"])}
+    rows = np.array([last[round(t, 9)] for t in ref["time"]])
+    dv = np.abs(got["v"][rows] - ref["v"]).max()
+    dx = np.abs(got["x"][rows] - ref["x"]).max()
+    assert dv < V_REL * np.abs(ref["v"]).max(), f"max |dv| = {dv} m/s"
+    assert dx < X_REL * ref["x"][-1], f"max |dx| = {dx} m"
+    # Held at every cycle stop: no creeping back, no chattering through v = 0 (before a stop
+    # event fmpy records the solver's overshoot, ~1e-11 m/s below 0; after it, v is 0).
+    assert got["v"][rows].min() >= 0.0
+
+
 def test_model_description_declares_model_exchange(fmu_path, model_description):
     md = model_description
     assert validate_fmu(fmu_path) == []
@@ -57,21 +75,9 @@ def test_cycles_follow_the_closed_form(fmu_dir, model_description, name):
     interface lands on the Co-Simulation's closed form at every second, to its tolerance."""
     cycle = V.read_cycle(name)
     inputs = V.open_loop_inputs(V.demand(cycle))
-    got = me(fmu_dir, model_description, stop_time=cycle.duration, output_interval=1.0,
-             input=inputs)
-    ref = simulate_fmu(fmu_dir, model_description=model_description, fmi_type="CoSimulation",
-                       stop_time=cycle.duration, output_interval=1.0, input=inputs,
-                       output=["v", "x"])
-    # fmpy records an event twice (before and after it): take the row after, at each second.
-    last = {round(t, 9): i for i, t in enumerate(got["time"])}
-    rows = np.array([last[round(t, 9)] for t in ref["time"]])
-    dv = np.abs(got["v"][rows] - ref["v"]).max()
-    dx = np.abs(got["x"][rows] - ref["x"]).max()
-    assert dv < V_REL * np.abs(ref["v"]).max(), f"max |dv| = {dv} m/s"
-    assert dx < X_REL * ref["x"][-1], f"max |dx| = {dx} m"
-    # Held at every cycle stop: no creeping back, no chattering through v = 0 (before a stop
-    # event fmpy records the solver's overshoot, ~1e-11 m/s below 0; after it, v is 0).
-    assert got["v"][rows].min() >= 0.0
+    kw = dict(stop_time=cycle.duration, output_interval=1.0, input=inputs)
+    assert_follows_the_closed_form(me(fmu_dir, model_description, **kw), fmu_dir,
+                                   model_description, **kw)
 
 
 def state_events(res, input_times=()):
