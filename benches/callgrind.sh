@@ -6,7 +6,9 @@
 # per function (exclusive, top 25).
 #
 #   benches/callgrind.sh [workload ...]     (default: advance cosim closed_loop_10ms demand;
-#                                            also verify_10ms)
+#                                            also advance_with_energy, the physics the FMU's
+#                                            step computes; cosim_raw, the step through the raw
+#                                            C ABI without our loader; and verify_10ms)
 #
 # Needs valgrind. Builds the bench with `cargo bench -p vehicle-body --no-run` (release profile).
 set -euo pipefail

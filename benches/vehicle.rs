@@ -153,24 +153,38 @@ fn cosim<M: Measurement>(c: &mut Criterion<M>) {
         let (vr_in, vr_out) = (plant.vr_in, plant.vr_out);
         plant.inst.with_raw(|f, c| {
             let mut t = 0.0;
-            let mut out = [0.0; 3];
             b.iter(|| {
-                let u = black_box(u);
-                // SAFETY: a live, initialized component; arrays of 3 as announced.
-                let st = unsafe {
-                    [
-                        (f.fmi2SetReal)(c, vr_in.as_ptr(), 3, u.as_ptr()),
-                        (f.fmi2DoStep)(c, t, H, fmi2True),
-                        (f.fmi2GetReal)(c, vr_out.as_ptr(), 3, out.as_mut_ptr()),
-                    ]
-                };
-                assert!(st.iter().all(|s| *s == fmi2Status::fmi2OK));
+                let out = raw_step(f, c, &vr_in, &vr_out, t, black_box(u));
                 t += H;
                 out
             })
         })
     });
     g.finish();
+}
+
+/// One co-simulation step straight through the function pointers: set 3, `fmi2DoStep`, get 3
+/// (the `raw_c_abi` benchmark and the `cosim_raw` callgrind workload).
+#[inline(always)]
+fn raw_step(
+    f: &fmi2_loader::Fmi2Functions,
+    c: fmi2_sys::fmi2Component,
+    vr_in: &[u32; 3],
+    vr_out: &[u32; 3],
+    t: f64,
+    u: [f64; 3],
+) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    // SAFETY: a live, initialized component; arrays of 3 as announced.
+    let st = unsafe {
+        [
+            (f.fmi2SetReal)(c, vr_in.as_ptr(), 3, u.as_ptr()),
+            (f.fmi2DoStep)(c, t, H, fmi2True),
+            (f.fmi2GetReal)(c, vr_out.as_ptr(), 3, out.as_mut_ptr()),
+        ]
+    };
+    assert!(st.iter().all(|s| *s == fmi2Status::fmi2OK));
+    out
 }
 
 fn closed_loop<M: Measurement>(c: &mut Criterion<M>) {
@@ -298,6 +312,19 @@ fn callgrind(workload: &str) {
             }
             sink += s.v;
         }
+        "advance_with_energy" => {
+            let mut s = State {
+                x: 0.0,
+                v: STEADY_V0,
+            };
+            for _ in 0..n {
+                let (s1, e) =
+                    model::advance_with_energy(black_box(&p), black_box(&STEADY), s, black_box(H));
+                s = s1;
+                sink += e.aero;
+            }
+            sink += s.v;
+        }
         "cosim" => {
             let mut plant = LoaderPlant::new();
             plant.restart_at(STEADY_V0);
@@ -306,6 +333,18 @@ fn callgrind(workload: &str) {
                 sink += plant.step(t, H, black_box([STEADY_F, 0.0, 0.0]))[0];
                 t += H;
             }
+        }
+        "cosim_raw" => {
+            let mut plant = LoaderPlant::new();
+            plant.restart_at(STEADY_V0);
+            let (vr_in, vr_out) = (plant.vr_in, plant.vr_out);
+            plant.inst.with_raw(|f, c| {
+                let mut t = 0.0;
+                for _ in 0..n {
+                    sink += raw_step(f, c, &vr_in, &vr_out, t, black_box([STEADY_F, 0.0, 0.0]))[0];
+                    t += H;
+                }
+            });
         }
         "closed_loop_10ms" => {
             let cycle = udds();
@@ -333,7 +372,7 @@ fn callgrind(workload: &str) {
             }
         }
         other => panic!(
-            "unknown workload {other:?}: advance, cosim, closed_loop_10ms, verify_10ms, demand"
+            "unknown workload {other:?}: advance, advance_with_energy, cosim, cosim_raw, closed_loop_10ms, verify_10ms, demand"
         ),
     }
     println!("{workload} x {n}: {sink}");
