@@ -117,7 +117,9 @@ fn state(values: &Values) -> State {
 }
 
 /// The forces that act on the car at speed `v` for the inputs set, after the optional clipping
-/// to the measured limits, and whether an input exceeds a limit.
+/// to the measured limits, and whether an input exceeds a limit. Inlined: after [`sized`] its
+/// seven constant slot reads need no bounds checks (out of line it checked each, twice a step).
+#[inline(always)]
 fn applied_inputs(values: &Values, v: f64) -> (Inputs, bool) {
     let r = &values.real;
     let (ft, fb) = (r[real::F_TRACTION], r[real::F_BRAKE]);

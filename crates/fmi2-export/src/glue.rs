@@ -457,8 +457,24 @@ impl<M: Model> Component<M> {
     }
 
     /// May `var` be set now? `Err` says why not.
+    ///
+    /// The common case is decided by two compares: an input may be set in every phase that
+    /// allows a set, except a discrete one in continuous-time mode. Everything else (parameters,
+    /// refusals) takes [`Component::check_settable_slow`], which decides the same for inputs.
     #[inline(always)]
     fn check_settable(&self, var: &VarSpec) -> Result<(), Error> {
+        if var.causality == Causality::Input
+            && (var.variability == Variability::Continuous
+                || self.core.phase != Phase::ContinuousTimeMode)
+        {
+            return Ok(());
+        }
+        self.check_settable_slow(var)
+    }
+
+    /// [`Component::check_settable`] for any variable, out of line.
+    #[inline(never)]
+    fn check_settable_slow(&self, var: &VarSpec) -> Result<(), Error> {
         let initialized = !matches!(
             self.core.phase,
             Phase::Instantiated | Phase::InitializationMode
@@ -530,17 +546,25 @@ impl<M: Model> Component<M> {
         // each reference is looked up once.
         const SHORT: usize = 8;
         if vr.len() <= SHORT {
-            let mut slots = [(0usize, X::default(), false); SHORT];
-            for ((r, x), slot) in vr.iter().zip(val).zip(&mut slots) {
+            // The slots and values to store, and one bit per clipped value: the loop that
+            // writes them tests no flag per value unless a value was clipped.
+            let mut slots = [0usize; SHORT];
+            let mut stores = [X::default(); SHORT];
+            let mut clipped_bits = 0u8;
+            for (k, (r, x)) in vr.iter().zip(val).enumerate() {
                 let var = self.lookup(ty, *r)?;
                 self.check_settable(var)?;
                 let (stored, clipped) = check(var, *x)?;
-                *slot = (var.slot, stored, clipped);
+                slots[k] = var.slot;
+                stores[k] = stored;
+                clipped_bits |= u8::from(clipped) << k;
             }
-            for (k, (slot, stored, clipped)) in slots.iter().take(vr.len()).enumerate() {
+            for (slot, stored) in slots.iter().zip(&stores).take(vr.len()) {
                 write(&mut self.core.values, *slot, *stored);
-                if *clipped {
-                    status = self.clipped(function, ty, vr[k], val[k], *stored, status);
+            }
+            if clipped_bits != 0 {
+                for k in (0..vr.len()).filter(|k| clipped_bits & (1 << k) != 0) {
+                    status = self.clipped(function, ty, vr[k], val[k], stores[k], status);
                 }
             }
         } else {

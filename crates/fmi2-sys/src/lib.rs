@@ -36,11 +36,13 @@ impl fmi2Status {
     pub const fmi2Pending: fmi2Status = fmi2Status(5);
 
     /// The status from a raw C integer; anything out of range is treated as `fmi2Fatal`.
+    #[inline]
     pub fn from_raw(raw: c_int) -> fmi2Status {
         fmi2Status(raw).normalized()
     }
 
     /// `self`, or `fmi2Fatal` when it is not one of the six statuses of the standard.
+    #[inline]
     pub fn normalized(self) -> fmi2Status {
         if (0..=5).contains(&self.0) {
             self
