@@ -213,7 +213,8 @@ impl Model for VehicleBody {
     }
 
     fn check_real(var: &VarSpec, value: f64) -> Result<(), ModelError> {
-        if var.ty == VariableType::Real && var.slot == real::M {
+        // The slot first: it rules out every input with one compare.
+        if var.slot == real::M && var.ty == VariableType::Real {
             Params::check_mass(value)?;
         }
         Ok(())

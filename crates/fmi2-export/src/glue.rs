@@ -218,33 +218,46 @@ fn checked_integer<M: Model>(var: &VarSpec, i: i32) -> Result<(i32, bool), Error
 
 /// A value inside the range must be exactly what is stored; so `value` is returned untouched
 /// and a bound only where it was crossed (bounds of Integers are integers: `T::from_bound`).
+#[inline(always)]
 fn within_range<T: Bound>(var: &VarSpec, x: f64, value: T) -> Result<(T, bool), Error> {
+    // The common case, a value inside its range, in two compares and no select.
+    let below = matches!(var.min, Some(min) if x < min);
+    let above = matches!(var.max, Some(max) if x > max);
+    if !(below | above) {
+        return Ok((value, false));
+    }
+    outside_range(var, x)
+}
+
+/// [`within_range`] for a value below its minimum or above its maximum: clipped for an input,
+/// refused otherwise. Out of line: a controller's rounding, not every set, comes here.
+#[inline(never)]
+fn outside_range<T: Bound>(var: &VarSpec, x: f64) -> Result<(T, bool), Error> {
     let clip = var.causality == Causality::Input;
-    if let Some(min) = var.min
-        && x < min
-    {
-        if clip {
-            return Ok((T::from_bound(min), true));
+    match var.min {
+        Some(min) if x < min => {
+            if clip {
+                return Ok((T::from_bound(min), true));
+            }
+            Err(Error::BelowMinimum {
+                name: var.name,
+                value: x,
+                min,
+            })
         }
-        return Err(Error::BelowMinimum {
-            name: var.name,
-            value: x,
-            min,
-        });
-    }
-    if let Some(max) = var.max
-        && x > max
-    {
-        if clip {
-            return Ok((T::from_bound(max), true));
+        // Not below, so above its maximum (which is then declared).
+        _ => {
+            let max = var.max.unwrap_or(f64::INFINITY);
+            if clip {
+                return Ok((T::from_bound(max), true));
+            }
+            Err(Error::AboveMaximum {
+                name: var.name,
+                value: x,
+                max,
+            })
         }
-        return Err(Error::AboveMaximum {
-            name: var.name,
-            value: x,
-            max,
-        });
     }
-    Ok((value, false))
 }
 
 /// A min/max of the table as a value of the variable's type.
@@ -551,12 +564,13 @@ impl<M: Model> Component<M> {
             let mut slots = [0usize; SHORT];
             let mut stores = [X::default(); SHORT];
             let mut clipped_bits = 0u8;
-            for (k, (r, x)) in vr.iter().zip(val).enumerate() {
+            let to = slots.iter_mut().zip(&mut stores);
+            for (k, ((r, x), (slot, store))) in vr.iter().zip(val).zip(to).enumerate() {
                 let var = self.lookup(ty, *r)?;
                 self.check_settable(var)?;
                 let (stored, clipped) = check(var, *x)?;
-                slots[k] = var.slot;
-                stores[k] = stored;
+                *slot = var.slot;
+                *store = stored;
                 clipped_bits |= u8::from(clipped) << k;
             }
             for (slot, stored) in slots.iter().zip(&stores).take(vr.len()) {
