@@ -233,31 +233,30 @@ fn within_range<T: Bound>(var: &VarSpec, x: f64, value: T) -> Result<(T, bool), 
 /// refused otherwise. Out of line: a controller's rounding, not every set, comes here.
 #[inline(never)]
 fn outside_range<T: Bound>(var: &VarSpec, x: f64) -> Result<(T, bool), Error> {
-    let clip = var.causality == Causality::Input;
-    match var.min {
-        Some(min) if x < min => {
-            if clip {
-                return Ok((T::from_bound(min), true));
-            }
-            Err(Error::BelowMinimum {
-                name: var.name,
-                value: x,
-                min,
-            })
-        }
-        // Not below, so above its maximum (which is then declared).
-        _ => {
-            let max = var.max.unwrap_or(f64::INFINITY);
-            if clip {
-                return Ok((T::from_bound(max), true));
-            }
-            Err(Error::AboveMaximum {
-                name: var.name,
-                value: x,
-                max,
-            })
-        }
+    // Not below its minimum, so above its maximum (which is then declared).
+    let below = matches!(var.min, Some(min) if x < min);
+    let bound = if below {
+        var.min.unwrap_or(f64::NEG_INFINITY)
+    } else {
+        var.max.unwrap_or(f64::INFINITY)
+    };
+    if var.causality == Causality::Input {
+        return Ok((T::from_bound(bound), true));
     }
+    let (name, value) = (var.name, x);
+    Err(if below {
+        Error::BelowMinimum {
+            name,
+            value,
+            min: bound,
+        }
+    } else {
+        Error::AboveMaximum {
+            name,
+            value,
+            max: bound,
+        }
+    })
 }
 
 /// A min/max of the table as a value of the variable's type.
