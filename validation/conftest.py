@@ -78,6 +78,15 @@ def vehicle_body_bin() -> Path:
 
 
 @pytest.fixture(scope="session")
+def udds120(tmp_path_factory) -> Path:
+    """The first 120 s of UDDS as a cycle file (the sweep tests' short cycle)."""
+    d = tmp_path_factory.mktemp("cycles")
+    lines = (V.CYCLES_DIR / "udds.csv").read_text().splitlines()[:122]
+    (d / "udds120.csv").write_text("\n".join(lines) + "\n")
+    return d / "udds120.csv"
+
+
+@pytest.fixture(scope="session")
 def repo_file():
     """A file of the repo around the suite, or a skip saying which is missing."""
     def get(relative: str) -> Path:

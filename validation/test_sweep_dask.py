@@ -15,7 +15,6 @@ import pytest
 pytest.importorskip("distributed", reason="Dask distributed is not installed (requirements.txt)")
 
 import sweep_dask  # noqa: E402
-import vehicle as V  # noqa: E402
 
 SPEC = {
     "step_s": 0.1,
@@ -39,11 +38,8 @@ def _same(a: str, b: str) -> bool:
 
 
 @pytest.fixture(scope="module")
-def spec_path(tmp_path_factory):
-    d = tmp_path_factory.mktemp("sweep")
-    lines = (V.CYCLES_DIR / "udds.csv").read_text().splitlines()[:122]
-    (d / "udds120.csv").write_text("\n".join(lines) + "\n")
-    path = d / "spec.json"
+def spec_path(udds120):
+    path = udds120.parent / "spec.json"
     path.write_text(json.dumps(SPEC))
     return path
 

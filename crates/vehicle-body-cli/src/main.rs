@@ -90,13 +90,15 @@ enum Command {
         csv_step: verify::CsvStep,
     },
     /// Many closed-loop runs on every core: parameter ranges (grid, Monte Carlo) × cycles ×
-    /// seeds from a JSON spec (see examples/sweep-200.json), one CSV row per run in spec order:
+    /// seeds from a JSON spec (see examples/sweep-200.json), one row per run in spec order:
     /// parameters, verdict (fail = outside the EPA tolerance), findings (demand over a limit),
     /// demand peaks, limit margins, EPA violations, energy in Wh/km when the FMU has E_traction.
+    /// CSV, or Apache Parquet for `--out NAME.parquet` in a build with `--features parquet`.
     Sweep {
         /// The spec (JSON).
         spec: PathBuf,
-        /// The CSV to write.
+        /// The rows to write: CSV, or Parquet when the name ends in `.parquet` (a build with
+        /// `--features parquet`).
         #[arg(long, default_value = "out/sweep.csv")]
         out: PathBuf,
         /// Worker threads, each with one FMU instance [default: one per core].

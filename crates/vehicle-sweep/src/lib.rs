@@ -16,12 +16,16 @@
 //!   when the closed loop leaves the EPA tolerance (±2 mph within ±1 s) or the car cannot drive
 //!   (rolling resistance and slope reach the traction limit, a non-finite speed or demand); a
 //!   demand peak over a limit is a finding.
+//! - **Output**: CSV, or Apache Parquet when `--out` ends in `.parquet` and the crate is built
+//!   with its `parquet` feature ([`parquet_file`]); the same columns either way ([`row::columns`]).
 //! - **Energy** in Wh/km when the FMU has outputs `E_traction` and `E_brake` (detected by name,
 //!   over the cycle's distance); empty fields otherwise.
 //!
 //! `validation/sweep_dask.py` runs the same spec on Dask distributed through fmpy and gives the
 //! same rows.
 
+#[cfg(feature = "parquet")]
+pub mod parquet_file;
 pub mod row;
 pub mod spec;
 
@@ -76,8 +80,28 @@ pub enum SweepError {
     /// `--threads 0`.
     #[error("--threads 0: give at least one thread")]
     NoThreads,
+    /// `--out NAME.parquet` from a build without the `parquet` feature.
+    #[error(
+        "{}: Parquet output is not in this build; build with the `parquet` feature \
+         (`cargo run --release --features parquet -- sweep ...`), or write CSV (`--out NAME.csv`)",
+        path.display()
+    )]
+    ParquetNotBuilt {
+        /// The file asked for.
+        path: PathBuf,
+    },
+    /// Writing the Parquet file.
+    #[cfg(feature = "parquet")]
+    #[error("{}: {source}", path.display())]
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: ::parquet::errors::ParquetError,
+    },
     /// Writing the CSV.
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -200,6 +224,7 @@ fn energy_outputs(fmu: &Fmu) -> Option<[fmi2ValueReference; 2]> {
 /// Runs the sweep of `opts`; the progress bar and notes go to stderr.
 pub fn run(opts: &Options) -> Result<Summary, SweepError> {
     let started = Instant::now();
+    Format::of(&opts.out)?;
     let spec = Spec::from_path(&opts.spec)?;
     let cycles = vehicle_verify::resolve_cycles(&spec.cycles)?;
     let fmu_path = match &opts.fmu {
@@ -255,24 +280,19 @@ pub fn run(opts: &Options) -> Result<Summary, SweepError> {
         step: spec.step_s,
         energy,
     };
-    let io = |source| SweepError::Io {
-        path: opts.out.clone(),
-        source,
-    };
-    if let Some(dir) = opts.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let mut out = BufWriter::new(std::fs::File::create(&opts.out).map_err(io)?);
-    writeln!(out, "{}", row::header(&names)).map_err(io)?;
+    let mut sink = Sink::create(&opts.out, &names)?;
     let mut bar = Progress::new(jobs.len(), opts.progress && std::io::stderr().is_terminal());
     let runs_started = Instant::now();
-    let (passed, with_findings) = ctx.run_all(threads, |r| {
-        row::write_row(&mut out, r).map_err(io)?;
+    let ran = ctx.run_all(threads, |r| {
+        sink.write(r)?;
         bar.tick();
         Ok(())
-    })?;
-    out.flush().map_err(io)?;
+    });
     bar.finish();
+    // The rows written so far are kept (and a Parquet file closed readable) when a run failed.
+    let closed = sink.finish();
+    let (passed, with_findings) = ran?;
+    closed?;
     Ok(Summary {
         runs: jobs.len(),
         passed,
@@ -282,6 +302,104 @@ pub fn run(opts: &Options) -> Result<Summary, SweepError> {
         total_s: started.elapsed().as_secs_f64(),
         out: opts.out.clone(),
     })
+}
+
+/// The format of the rows, from the name of the file: Parquet for `.parquet`, else CSV.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Csv,
+    #[cfg(feature = "parquet")]
+    Parquet,
+}
+
+impl Format {
+    /// The format for `path`; a `.parquet` name without the `parquet` feature is refused.
+    fn of(path: &std::path::Path) -> Result<Format, SweepError> {
+        let parquet = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+        if !parquet {
+            return Ok(Format::Csv);
+        }
+        #[cfg(feature = "parquet")]
+        return Ok(Format::Parquet);
+        #[cfg(not(feature = "parquet"))]
+        Err(SweepError::ParquetNotBuilt {
+            path: path.to_path_buf(),
+        })
+    }
+}
+
+/// Where the rows go, in spec order.
+enum Sink {
+    Csv {
+        out: BufWriter<std::fs::File>,
+        path: PathBuf,
+    },
+    #[cfg(feature = "parquet")]
+    Parquet {
+        // Boxed: the writer is large, and one lives per sweep.
+        rows: Box<parquet_file::ParquetRows>,
+        path: PathBuf,
+    },
+}
+
+impl Sink {
+    /// Creates `path` (and its folder) with the header or schema of a sweep over `names`.
+    fn create(path: &std::path::Path, names: &[String]) -> Result<Sink, SweepError> {
+        let io = |source| SweepError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let format = Format::of(path)?;
+        let file = std::fs::File::create(path).map_err(io)?;
+        let path = path.to_path_buf();
+        match format {
+            Format::Csv => {
+                let mut out = BufWriter::new(file);
+                writeln!(out, "{}", row::header(names)).map_err(io)?;
+                Ok(Sink::Csv { out, path })
+            }
+            #[cfg(feature = "parquet")]
+            Format::Parquet => match parquet_file::ParquetRows::create(file, names) {
+                Ok(rows) => Ok(Sink::Parquet {
+                    rows: Box::new(rows),
+                    path,
+                }),
+                Err(source) => Err(SweepError::Parquet { path, source }),
+            },
+        }
+    }
+
+    fn write(&mut self, r: &Row) -> Result<(), SweepError> {
+        match self {
+            Sink::Csv { out, path } => row::write_row(out, r).map_err(|source| SweepError::Io {
+                path: path.clone(),
+                source,
+            }),
+            #[cfg(feature = "parquet")]
+            Sink::Parquet { rows, path } => rows.push(r).map_err(|source| SweepError::Parquet {
+                path: path.clone(),
+                source,
+            }),
+        }
+    }
+
+    /// Flushes the CSV, or writes the last row group and the footer of the Parquet file.
+    fn finish(self) -> Result<(), SweepError> {
+        match self {
+            Sink::Csv { mut out, path } => out
+                .flush()
+                .map_err(|source| SweepError::Io { path, source }),
+            #[cfg(feature = "parquet")]
+            Sink::Parquet { rows, path } => rows
+                .finish()
+                .map_err(|source| SweepError::Parquet { path, source }),
+        }
+    }
 }
 
 /// What the workers share.
@@ -518,5 +636,33 @@ fn clock(s: f64) -> String {
         format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
     } else {
         format!("{}:{:02}", s / 60, s % 60)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn the_format_follows_the_file_name() {
+        assert_eq!(Format::of(Path::new("out/sweep.csv")).unwrap(), Format::Csv);
+        assert_eq!(Format::of(Path::new("rows")).unwrap(), Format::Csv);
+        #[cfg(feature = "parquet")]
+        assert_eq!(
+            Format::of(Path::new("out/Sweep.PARQUET")).unwrap(),
+            Format::Parquet
+        );
+    }
+
+    /// Without the feature a `.parquet` name is refused before anything runs, saying how to
+    /// get it (scripts/test runs this crate's unit tests once without the feature for this).
+    #[cfg(not(feature = "parquet"))]
+    #[test]
+    fn parquet_without_the_feature_says_how_to_build_it() {
+        let e = Format::of(Path::new("out/sweep.parquet")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("out/sweep.parquet: Parquet output is not in this build"));
+        assert!(msg.contains("--features parquet"), "{msg}");
     }
 }
