@@ -15,26 +15,14 @@ use fmi2_export::Error;
 use fmi2_export::glue::Phase;
 use fmi2_export::table::VariableType;
 use fmi2_sys::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use robust::*;
 use std::cell::RefCell;
 use std::ffi::{CString, c_char};
 use std::time::{Duration, Instant};
 use vehicle_body::fmi2_exports as fmu;
 
-fn long() -> bool {
-    std::env::var("VB_LONG_TESTS").is_ok_and(|v| v == "1")
-}
-
 fn seed() -> u64 {
-    match std::env::var("VB_FUZZ_SEED").as_deref() {
-        Ok("random") => std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos() as u64,
-        Ok(s) => s.parse().expect("VB_FUZZ_SEED: a u64 or `random`"),
-        Err(_) => 0x5eed_f4d1_2024,
-    }
+    robust::seed(0x5eed_f4d1_2024)
 }
 
 /// The random sequences in two shards of their own seeds, two tests that the harness runs on two
@@ -56,17 +44,7 @@ fn random_call_sequences(shard: u64) {
     start_watchdog(Duration::from_secs(60));
     let (cases, max_len) = if long() { (10_000, 300) } else { (2_000, 120) };
     let seed = seed().wrapping_add(shard);
-    let mut bytes = [0u8; 32];
-    bytes[..8].copy_from_slice(&seed.to_le_bytes());
-    let mut runner = TestRunner::new_with_rng(
-        Config {
-            cases,
-            failure_persistence: None,
-            max_shrink_iters: 4096,
-            ..Config::default()
-        },
-        TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
-    );
+    let mut runner = seeded_runner(cases, seed);
     let total = RefCell::new(Stats::default());
     let t0 = Instant::now();
     let result = runner.run(&any_sequence(max_len), |(logging_on, ops)| {
@@ -99,15 +77,7 @@ fn random_call_sequences(shard: u64) {
         t0.elapsed(),
         s.max_call
     );
-    println!(
-        "  calls by state: {}",
-        names
-            .iter()
-            .zip(s.by_phase)
-            .map(|(n, c)| format!("{n} {c}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    println!("  calls by state: {}", counts_line(&names, &s.by_phase));
     println!(
         "  {} steps done, {} FMU states restored, {} deserializations accepted, {} refused \
          ({} forged), {} directional derivatives, {} steps refused for a non-finite result, \

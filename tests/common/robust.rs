@@ -70,7 +70,8 @@ pub struct Sink {
     pub recs: RefCell<Vec<Rec>>,
 }
 
-fn lossy(p: *const c_char) -> String {
+/// A string the FMU passed (`<NULL>` for NULL).
+pub fn lossy(p: *const c_char) -> String {
     if p.is_null() {
         "<NULL>".into()
     } else {
@@ -974,6 +975,31 @@ fn vr_list() -> impl Strategy<Value = Vec<u32>> {
     prop::collection::vec(any_vr(), 0..5)
 }
 
+/// A Boolean value reference: mostly clip_to_limits, the one settable, sometimes any.
+pub fn boolean_vr() -> impl Strategy<Value = u32> {
+    prop_oneof![
+        3 => Just(VR_CLIP),
+        1 => Just(VR_LIMIT_EXCEEDED),
+        1 => any_vr()
+    ]
+}
+
+/// The values a simulation's start sets in initialization mode: mostly plausible inputs and
+/// parameters, sometimes any value of any settable variable.
+pub fn boot_values() -> impl Strategy<Value = Vec<(u32, f64)>> {
+    prop::collection::vec(
+        prop_oneof![
+            (Just(VR_F_TRACTION), 0.0..5000.0f64),
+            (Just(VR_F_BRAKE), 0.0..8000.0f64),
+            (Just(VR_THETA), -0.3..0.3f64),
+            (Just(VR_V0), -5.0..40.0f64),
+            (Just(VR_M), 500.0..3000.0f64),
+            (settable_vr(), any_real()),
+        ],
+        0..4,
+    )
+}
+
 pub fn any_op() -> impl Strategy<Value = Op> {
     let lifecycle = prop_oneof![
         (
@@ -997,17 +1023,7 @@ pub fn any_op() -> impl Strategy<Value = Op> {
         (
             prop_oneof![3 => Just(0.0), 1 => -100.0..100.0f64],
             prop::option::of(10.0..1e4f64),
-            prop::collection::vec(
-                prop_oneof![
-                    (Just(VR_F_TRACTION), 0.0..5000.0f64),
-                    (Just(VR_F_BRAKE), 0.0..8000.0f64),
-                    (Just(VR_THETA), -0.3..0.3f64),
-                    (Just(VR_V0), -5.0..40.0f64),
-                    (Just(VR_M), 500.0..3000.0f64),
-                    (settable_vr(), any_real()),
-                ],
-                0..4
-            )
+            boot_values()
         )
             .prop_map(|(start, stop, values)| Op::Boot {
                 start,
@@ -1020,11 +1036,7 @@ pub fn any_op() -> impl Strategy<Value = Op> {
         4 => (vr_list(), any_ptrs()).prop_map(|(vrs, ptrs)| Op::GetReal { vrs, ptrs }),
         2 => (0usize..3)
             .prop_flat_map(|n| (
-                prop::collection::vec(prop_oneof![
-                    3 => Just(VR_CLIP),
-                    1 => Just(VR_LIMIT_EXCEEDED),
-                    1 => any_vr()
-                ], n),
+                prop::collection::vec(boolean_vr(), n),
                 prop::collection::vec(prop_oneof![Just(0), Just(1), any::<i32>()], n),
                 any_ptrs()
             ))
@@ -1113,6 +1125,100 @@ pub fn any_sequence(max_len: usize) -> impl Strategy<Value = (bool, Vec<Op>)> {
 }
 
 // ------------------------------------------------------------------------------------------
+// Runs: the long variant, the seed, the seeded runner
+// ------------------------------------------------------------------------------------------
+
+/// `VB_LONG_TESTS=1`: the long runs.
+pub fn long() -> bool {
+    std::env::var("VB_LONG_TESTS").is_ok_and(|v| v == "1")
+}
+
+/// The seed of the random sequences: `VB_FUZZ_SEED=<u64>|random`, else `default`.
+pub fn seed(default: u64) -> u64 {
+    match std::env::var("VB_FUZZ_SEED").as_deref() {
+        Ok("random") => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos() as u64,
+        Ok(s) => s.parse().expect("VB_FUZZ_SEED: a u64 or `random`"),
+        Err(_) => default,
+    }
+}
+
+/// A proptest runner of `cases` cases from `seed` (ChaCha: the same sequences on every machine),
+/// without failure persistence (the seed is the record).
+pub fn seeded_runner(cases: u32, seed: u64) -> proptest::test_runner::TestRunner {
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    TestRunner::new_with_rng(
+        Config {
+            cases,
+            failure_persistence: None,
+            max_shrink_iters: 4096,
+            ..Config::default()
+        },
+        TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
+    )
+}
+
+/// `name count, name count, ...` of the calls made in each state.
+pub fn counts_line(names: &[&str], counts: &[u64]) -> String {
+    names
+        .iter()
+        .zip(counts)
+        .map(|(n, c)| format!("{n} {c}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The FMU state pointer an importer passes for `slot`, from the states it holds (`held`),
+/// those it freed (`stale`), a local that is no state (`bogus`) and another instance's
+/// (`other`); `None` for a NULL pointer to the state.
+pub fn slot_pointer(
+    slot: Slot,
+    held: &[usize],
+    stale: &[usize],
+    bogus: &[u64; 4],
+    other: *mut c_void,
+) -> Option<*mut c_void> {
+    Some(match slot {
+        Slot::Held(i) if !held.is_empty() => held[i % held.len()] as *mut c_void,
+        Slot::Held(_) | Slot::New => std::ptr::null_mut(),
+        Slot::Bogus(i) => &bogus[i % 4] as *const u64 as *mut c_void,
+        Slot::Stale(i) if !stale.is_empty() => stale[i % stale.len()] as *mut c_void,
+        Slot::Stale(_) => 0x1000 as *mut c_void,
+        Slot::NullArg => return None,
+        Slot::Other => other,
+    })
+}
+
+/// `orig` damaged as `damage` says: the bytes, the size to announce, and whether to pass NULL.
+pub fn damaged(orig: &[u8], damage: &Damage) -> (Vec<u8>, usize, bool) {
+    let mut bytes = orig.to_vec();
+    let mut size = bytes.len();
+    let mut null_bytes = false;
+    match damage {
+        Damage::None => {}
+        Damage::Flip(i, x) => {
+            let i = i % bytes.len();
+            bytes[i] ^= x;
+        }
+        Damage::Truncate(k) => {
+            bytes.truncate(k % bytes.len());
+            size = bytes.len();
+        }
+        Damage::Append(extra) => {
+            bytes.extend_from_slice(extra);
+            size = bytes.len();
+        }
+        Damage::NullBytes => null_bytes = true,
+        Damage::HugeSize => size = usize::MAX,
+    }
+    (bytes, size, null_bytes)
+}
+
+// ------------------------------------------------------------------------------------------
 // The executor
 // ------------------------------------------------------------------------------------------
 
@@ -1140,6 +1246,12 @@ pub struct Stats {
     pub nonfinite_refused: u64,
     pub derivatives_ok: u64,
     pub max_call: Duration,
+    /// Refused calls checked to have changed nothing (robustness_interfaces.rs).
+    pub refusals_checked: u64,
+    /// Sequences whose accepted calls, replayed alone, gave the same instance.
+    pub replayed: u64,
+    /// Model Exchange event updates.
+    pub events: u64,
 }
 
 impl Stats {
@@ -1164,6 +1276,9 @@ impl Stats {
         self.nonfinite_refused += o.nonfinite_refused;
         self.derivatives_ok += o.derivatives_ok;
         self.max_call = self.max_call.max(o.max_call);
+        self.refusals_checked += o.refusals_checked;
+        self.replayed += o.replayed;
+        self.events += o.events;
     }
 }
 
@@ -1378,19 +1493,7 @@ impl Harness {
     }
 
     fn resolve(&self, slot: Slot) -> Option<fmi2FMUstate> {
-        Some(match slot {
-            Slot::Held(i) if !self.held.is_empty() => {
-                self.held[i % self.held.len()] as fmi2FMUstate
-            }
-            Slot::Held(_) | Slot::New => std::ptr::null_mut(),
-            Slot::Bogus(i) => &self.bogus[i % 4] as *const u64 as fmi2FMUstate,
-            Slot::Stale(i) if !self.stale.is_empty() => {
-                self.stale[i % self.stale.len()] as fmi2FMUstate
-            }
-            Slot::Stale(_) => 0x1000 as fmi2FMUstate,
-            Slot::NullArg => return None,
-            Slot::Other => self.other_state,
-        })
+        slot_pointer(slot, &self.held, &self.stale, &self.bogus, self.other_state)
     }
 
     fn is_ours(&self, p: fmi2FMUstate) -> bool {
@@ -1839,26 +1942,7 @@ impl Harness {
             Op::Deserialize { blob, damage, into } => {
                 self.at = format!("fmi2DeSerializeFMUstate {op:?}");
                 let (orig, core) = self.blobs[blob % self.blobs.len()].clone();
-                let mut bytes = orig.clone();
-                let mut size = bytes.len();
-                let mut null_bytes = false;
-                match damage {
-                    Damage::None => {}
-                    Damage::Flip(i, x) => {
-                        let i = i % bytes.len();
-                        bytes[i] ^= x;
-                    }
-                    Damage::Truncate(k) => {
-                        bytes.truncate(k % bytes.len());
-                        size = bytes.len();
-                    }
-                    Damage::Append(extra) => {
-                        bytes.extend_from_slice(extra);
-                        size = bytes.len();
-                    }
-                    Damage::NullBytes => null_bytes = true,
-                    Damage::HugeSize => size = usize::MAX,
-                }
+                let (bytes, size, null_bytes) = damaged(&orig, damage);
                 let intact = matches!(damage, Damage::None);
                 self.deserialize(bytes, size, null_bytes, intact.then_some(core), *into, t0);
             }
@@ -2186,12 +2270,12 @@ impl Harness {
     }
 }
 
-fn array_ok<A, B>(n: usize, a: *const A, b: *const B) -> bool {
+pub fn array_ok<A, B>(n: usize, a: *const A, b: *const B) -> bool {
     n == 0 || (!a.is_null() && !b.is_null() && n <= MAX_NVR)
 }
 
 /// The arrays of a get/set as passed for `ptrs`, and the `nvr`.
-fn arrays<T>(vrs: &[u32], vals: *const T, ptrs: Ptrs) -> (*const u32, *mut T, usize) {
+pub fn arrays<T>(vrs: &[u32], vals: *const T, ptrs: Ptrs) -> (*const u32, *mut T, usize) {
     let n = vrs.len();
     match ptrs {
         Ptrs::Normal => (vrs.as_ptr(), vals as *mut T, n),
