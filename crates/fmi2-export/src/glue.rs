@@ -1298,6 +1298,15 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
                 .restored(&core.values, initialized)
                 .map_err(Error::Model)?;
             inst.core = core;
+            // Outputs saved up to date are computed again: they depend on the model's
+            // per-instance data too (Model Exchange's mode), which `restored` just rebuilt from
+            // the values, and were computed with the data of that time. From the same values
+            // and data they come out the same, so the state reads back as it was saved. Should
+            // that fail, they stay pending, and the next get says why.
+            if !inst.core.dirty {
+                inst.core.dirty = true;
+                let _ = inst.refresh_outputs();
+            }
             Ok(fmi2Status::fmi2OK)
         })
     }
