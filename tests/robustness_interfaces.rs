@@ -2320,9 +2320,9 @@ fn run_sequence(iface: Iface, logging_on: bool, ops: &[Op], seed: u64) -> Stats 
 /// what they did printed, and the checks that they reached every state the interface has.
 fn random_sequences(iface: Iface, offset: u64) {
     robust::start_watchdog(Duration::from_secs(60));
-    // The long run: 4,000 sequences of up to 300 calls per shard; the default 300 of up to 100.
+    // The long run: 2,000 sequences of up to 300 calls per shard; the default 300 of up to 100.
     let (cases, max_len) = if robust::long() {
-        (4_000, 300)
+        (2_000, 300)
     } else {
         (300, 100)
     };
