@@ -2,9 +2,10 @@
 //! a NULL logger: these run under Miri (`scripts/miri`), which checks every pointer use, the
 //! FMU-state bookkeeping and that nothing leaks. The capturing logger (C-variadic) and the random
 //! sequences are in `tests/robustness*.rs`.
-use crate::MODEL_INFO;
 use crate::fmi2_exports::*;
+use crate::{MODEL_INFO, VehicleBody};
 use fmi2_export::glue;
+use fmi2_export::model::Model;
 use fmi2_export::state::{self, ComponentState, Phase};
 use fmi2_export::types::*;
 use std::ffi::c_char;
@@ -309,7 +310,7 @@ fn fmu_states_pointers_and_serialization() {
 #[test]
 fn forged_states_are_refused() {
     let c = new_instance(false);
-    let base = ComponentState::fresh(&MODEL_INFO);
+    let base = ComponentState::fresh(&MODEL_INFO, VehicleBody::DISCRETE_STATES);
     let forged = |f: &dyn Fn(&mut ComponentState)| {
         let mut core = base.clone();
         f(&mut core);

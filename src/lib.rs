@@ -12,7 +12,7 @@
 /// The variables this binding implements; `build.rs` checks the XML against them.
 pub mod interface;
 
-use fmi2_export::model::{Environment, EventUpdate, Model, ModelError, Values};
+use fmi2_export::model::{DiscreteState, Environment, EventUpdate, Model, ModelError, Values};
 use fmi2_export::table::{MeInfo, ModelInfo, Start, VarSpec, VariableType};
 use vehicle_physics::hybrid::{self, Mode};
 use vehicle_physics::{self as model, Energy, Forces, Inputs, Limits, Params, State};
@@ -29,17 +29,31 @@ pub use generated::{MODEL_EXCHANGE, MODEL_INFO, boolean, real};
 /// The model description this binary was built from, byte for byte (packaged into the FMU).
 pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelDescription.xml");
 
-/// The VehicleBody FMU. Its per-instance data is the discrete state of Model Exchange, the
-/// [`Mode`] of the hybrid model (Co-Simulation's closed-form steps decide the mode inside each
-/// step and do not use it).
-///
-/// The mode is not a variable of the model description, so an FMU state does not carry it:
-/// restoring one recomputes it from the speed and the inputs ([`Mode::at`]). That is the mode
-/// the FMU was in whenever its event iteration had settled; only a state saved between a zero
-/// crossing and its event (the speed a rounding past 0, before fmi2EnterEventMode) comes back
-/// in the mode of the speed's sign.
-pub struct VehicleBody {
-    mode: Mode,
+/// The VehicleBody FMU. It keeps no per-instance data: the discrete state of Model Exchange,
+/// the [`Mode`] of the hybrid model, is a discrete state of the glue's values
+/// ([`Model::DISCRETE_STATES`], [`mode`]), so every FMU state saves it and restoring one puts
+/// it back as it was, also between a zero crossing and its event (when the speed is a rounding
+/// past 0 and the mode is still that of the motion before). Co-Simulation's closed-form steps
+/// decide the mode inside each step and do not use it.
+pub struct VehicleBody;
+
+/// The index of the mode in [`Values::discrete`].
+const MODE: usize = 0;
+
+/// The mode's codes in [`Values::discrete`]: its index in this list.
+const MODES: [Mode; 3] = [Mode::Forward, Mode::Backward, Mode::Held];
+
+/// The hybrid model's mode, as [`Values::discrete`] holds it (the glue refuses a restored code
+/// outside `0..3`).
+fn mode(values: &Values) -> Mode {
+    MODES[values.discrete[MODE] as usize]
+}
+
+fn set_mode(values: &mut Values, mode: Mode) {
+    values.discrete[MODE] = MODES
+        .iter()
+        .position(|m| *m == mode)
+        .expect("every mode is in MODES") as i32;
 }
 
 /// The Real slots of [`Params::NAMES`], found by name in the generated table at compile time: the
@@ -99,7 +113,11 @@ fn params(r: &[f64]) -> Params {
 /// the compiler drop the bounds check of every constant slot index after it.
 #[inline(always)]
 fn sized(values: &Values) {
-    assert!(values.real.len() == MODEL_INFO.n_real && values.boolean.len() == MODEL_INFO.n_boolean);
+    assert!(
+        values.real.len() == MODEL_INFO.n_real
+            && values.boolean.len() == MODEL_INFO.n_boolean
+            && values.discrete.len() == 1
+    );
 }
 
 /// The mode of a car at the state and inputs of `values`.
@@ -206,8 +224,15 @@ fn write_outputs(values: &mut Values, out: &[f64; 7], exceeded: bool) {
 impl Model for VehicleBody {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
+    /// The hybrid model's mode; held until initialization sets it.
+    const DISCRETE_STATES: &'static [DiscreteState] = &[DiscreteState {
+        name: "mode (0 forward, 1 backward, 2 held)",
+        start: 2,
+        count: 3,
+    }];
+
     fn instantiate(_: &Environment<'_>) -> Result<Self, ModelError> {
-        Ok(VehicleBody { mode: Mode::Held })
+        Ok(VehicleBody)
     }
 
     fn check_real(var: &VarSpec, value: f64) -> Result<(), ModelError> {
@@ -225,7 +250,8 @@ impl Model for VehicleBody {
         values.real[real::V] = values.real[real::V0];
         values.real[real::X] = values.real[real::X0];
         // The discrete state of Model Exchange: the mode of a car at v0 with the inputs set.
-        self.mode = mode_at(values);
+        let m = mode_at(values);
+        set_mode(values, m);
         // "Since initialization": every (re-)initialization starts the energy account afresh.
         for slot in ENERGY_SLOTS {
             values.real[slot] = 0.0;
@@ -250,14 +276,14 @@ impl Model for VehicleBody {
         let p = params(&values.real);
         let v = values.real[real::V];
         let (u, exceeded) = applied_inputs(values, v);
-        let f = hybrid::forces_in_mode(&p, &u, self.mode, v);
+        let f = hybrid::forces_in_mode(&p, &u, mode(values), v);
         write_outputs(values, &outputs_of(&f, &u, v), exceeded);
     }
 
     fn me_event_indicators(&self, values: &Values, z: &mut [f64]) -> Result<(), ModelError> {
         let p = params(&values.real);
         let (u, _) = applied_inputs(values, values.real[real::V]);
-        z[0] = hybrid::event_indicator(&p, &u, self.mode, state(values));
+        z[0] = hybrid::event_indicator(&p, &u, mode(values), state(values));
         Ok(())
     }
 
@@ -265,8 +291,8 @@ impl Model for VehicleBody {
         let p = params(&values.real);
         let before = state(values);
         let (u, _) = applied_inputs(values, before.v);
-        let (m, after) = hybrid::event_update(&p, &u, self.mode, before);
-        self.mode = m;
+        let (m, after) = hybrid::event_update(&p, &u, mode(values), before);
+        set_mode(values, m);
         values.real[real::X] = after.x;
         values.real[real::V] = after.v;
         self.me_update_outputs(values);
@@ -277,13 +303,6 @@ impl Model for VehicleBody {
                 != (before.x.to_bits(), before.v.to_bits()),
             ..EventUpdate::default()
         })
-    }
-
-    fn restored(&mut self, values: &Values, initialized: bool) -> Result<(), ModelError> {
-        if initialized {
-            self.mode = mode_at(values);
-        }
-        Ok(())
     }
 
     fn do_step(

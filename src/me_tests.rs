@@ -5,9 +5,10 @@
 //!
 //! The expected masks are written here from the standard's table (FMI 2.0, section 3.2.3), not
 //! taken from the glue.
-use crate::MODEL_INFO;
 use crate::fmi2_exports::*;
 use crate::glue_tests::serialize;
+use crate::{MODEL_INFO, VehicleBody};
+use fmi2_export::model::Model;
 use fmi2_export::state::{self, Phase};
 use fmi2_export::types::*;
 use std::ptr::{null, null_mut};
@@ -42,7 +43,9 @@ fn phase(c: fmi2Component) -> Phase {
         assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
         let bytes = serialize(c, s);
         assert_eq!(fmi2FreeFMUstate(c, &mut s), OK);
-        state::deserialize(&MODEL_INFO, &bytes).unwrap().phase
+        state::deserialize(&MODEL_INFO, VehicleBody::DISCRETE_STATES, &bytes)
+            .unwrap()
+            .phase
     }
 }
 
@@ -445,6 +448,91 @@ fn fmu_states_restore_the_continuous_states_and_the_mode() {
             ERROR
         );
         fmi2FreeInstance(cs);
+        fmi2FreeInstance(other);
+        fmi2FreeInstance(c);
+    }
+}
+
+/// What an ME instance shows of itself: derivatives, event indicator and states, as bits.
+fn observe(c: fmi2Component) -> [u64; 5] {
+    let mut x = [f64::NAN; 2];
+    assert_eq!(unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), 2) }, OK);
+    let [dx, dv] = derivatives(c);
+    [dx, dv, indicator(c), x[0], x[1]].map(f64::to_bits)
+}
+
+/// Event mode, one event update, continuous-time mode: the update's flags and what it shows.
+fn event(c: fmi2Component) -> ([i32; 2], [u64; 5]) {
+    let mut info = fmi2EventInfo::default();
+    unsafe {
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
+    }
+    (
+        [
+            info.valuesOfContinuousStatesChanged,
+            info.newDiscreteStatesNeeded,
+        ],
+        observe(c),
+    )
+}
+
+/// The mode is part of the FMU state: saved after the solver crossed v = 0 (braking, the speed
+/// a rounding below 0, still in the forward mode) and before the event update, the state comes
+/// back in the forward mode, into this instance, into another one and through its bytes, and
+/// all continue identically: the same derivatives (the brake still acting backward), and at
+/// the event the same stop. A mode recomputed from the speed's sign would be the backward
+/// mode, with the brake pushing the car forward.
+#[test]
+fn the_mode_between_a_zero_crossing_and_its_event_is_saved_and_restored() {
+    let p = Params::default();
+    let u = Inputs::still_air(0.0, 3000.0, 0.0);
+    let c = me_in(Phase::ContinuousTimeMode);
+    unsafe {
+        assert_eq!(fmi2SetTime(c, 4.0), OK);
+        set_states(c, 50.0, -1e-9);
+        let crossed = observe(c);
+        let s = State { x: 50.0, v: -1e-9 };
+        let (_, dv) = hybrid::derivatives(&p, &u, Mode::Forward, s);
+        assert_eq!(crossed[1], dv.to_bits(), "still the forward mode");
+        assert!(dv < -1.0 && indicator(c) < 0.0);
+        let (_, dv_back) = hybrid::derivatives(&p, &u, Mode::Backward, s);
+        assert!(
+            dv_back > 1.0,
+            "the backward mode would push the car: {dv_back}"
+        );
+        let mut saved = null_mut();
+        assert_eq!(fmi2GetFMUstate(c, &mut saved), OK);
+        let bytes = serialize(c, saved);
+        // Into a fresh instance, by pointer copy through the bytes.
+        let other = instantiate(0);
+        let mut t = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(
+                other,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut t
+            ),
+            OK
+        );
+        assert_eq!(fmi2SetFMUstate(other, t), OK);
+        assert_eq!(phase(other), Phase::ContinuousTimeMode);
+        assert_eq!(observe(other), crossed);
+        // This instance goes on to the event (held at the stop), then back to the saved state.
+        let held = event(c);
+        assert_eq!(held, ([fmi2True, fmi2False], held.1));
+        assert_eq!(derivatives(c), [0.0, 0.0]);
+        assert_eq!(fmi2SetFMUstate(c, saved), OK);
+        assert_eq!(observe(c), crossed);
+        // Both continue identically: the event update holds both at the same place.
+        assert_eq!(event(c), held);
+        assert_eq!(event(other), held);
+        // And a continuous-time step after it: the same.
+        set_states(c, 50.0, 0.0);
+        set_states(other, 50.0, 0.0);
+        assert_eq!(observe(other), observe(c));
         fmi2FreeInstance(other);
         fmi2FreeInstance(c);
     }

@@ -23,6 +23,7 @@ use std::ffi::{CStr, CString, c_char, c_int};
 use std::ptr::{null, null_mut};
 
 use drive_cycles::Cycle;
+use fmi2_export::model::Model;
 use fmi2_export::state;
 use fmi2_export::state::{ComponentState, Phase};
 use fmi2_loader::{
@@ -30,7 +31,7 @@ use fmi2_loader::{
     Variability, VariableType,
 };
 use fmi2_sys::*;
-use vehicle_body::MODEL_INFO;
+use vehicle_body::{MODEL_INFO, VehicleBody};
 use vehicle_physics::{self as model, Inputs, Params, State};
 use vehicle_verify::demand;
 
@@ -113,7 +114,8 @@ fn snapshot(inst: &mut Instance) -> Vec<u8> {
 
 /// The FMU's own serialized state decoded (format of `src/fmi2/state.rs`), to observe the phase.
 fn decode(bytes: &[u8]) -> ComponentState {
-    state::deserialize(&MODEL_INFO, bytes).expect("a state the FMU wrote decodes")
+    state::deserialize(&MODEL_INFO, VehicleBody::DISCRETE_STATES, bytes)
+        .expect("a state the FMU wrote decodes")
 }
 
 fn phase(inst: &mut Instance) -> Phase {
@@ -660,6 +662,8 @@ fn refused_calls_may_fill_the_output_cache() {
                 c.values.real[i] = 0.0;
             }
             c.values.boolean.iter_mut().for_each(|b| *b = false);
+            // The Model Exchange mode, which initialization computes with the outputs.
+            c.values.discrete.iter_mut().for_each(|d| *d = 0);
             c
         };
         assert_eq!(

@@ -1280,3 +1280,83 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
     );
     unsafe { f2::fmi2FreeInstance(c2) };
 }
+
+/// The mode is part of the FMI 3 FMU state too: saved in Continuous-Time Mode after the solver
+/// crossed v = 0 while braking (still the forward mode, the brake acting backward) and before
+/// the event, restored into another instance through the serialized bytes, both continue
+/// identically: the same derivatives now, the same stop at the event update.
+#[test]
+fn the_mode_between_a_zero_crossing_and_its_event_is_part_of_the_fmu_state() {
+    let a = Fmu::me_in_state(ContinuousTimeMode);
+    let b = Fmu::me_in_state(ContinuousTimeMode);
+    let n_states = 2;
+    let observe = |f: &Fmu| unsafe {
+        let mut dx = vec![f64::NAN; n_states];
+        let mut x = vec![f64::NAN; n_states];
+        let mut z = [f64::NAN];
+        assert_eq!(
+            fmi3GetContinuousStateDerivatives(f.inst, dx.as_mut_ptr(), n_states),
+            OK
+        );
+        assert_eq!(
+            fmi3GetContinuousStates(f.inst, x.as_mut_ptr(), n_states),
+            OK
+        );
+        assert_eq!(fmi3GetEventIndicators(f.inst, z.as_mut_ptr(), 1), OK);
+        dx.iter()
+            .chain(&x)
+            .chain(&z)
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
+    let event = |f: &Fmu| unsafe {
+        let mut b = [true; 5];
+        let mut next = f64::NAN;
+        let p = b.as_mut_ptr();
+        assert_eq!(fmi3EnterEventMode(f.inst), OK);
+        assert_eq!(
+            fmi3UpdateDiscreteStates(f.inst, p, p.add(1), p.add(2), p.add(3), p.add(4), &mut next),
+            OK
+        );
+        assert_eq!(fmi3EnterContinuousTimeMode(f.inst), OK);
+        (b, observe(f))
+    };
+    unsafe {
+        assert_eq!(a.set(vr("F_brake"), 3000.0), OK);
+        assert_eq!(fmi3SetTime(a.inst, 2.0), OK);
+        let s = [25.0, -1e-9];
+        assert_eq!(fmi3SetContinuousStates(a.inst, s.as_ptr(), 2), OK);
+        let crossed = observe(&a);
+        let dv = f64::from_bits(crossed[1]);
+        assert!(
+            dv < -1.0,
+            "forward mode: the brake still acts backward ({dv})"
+        );
+        let mut saved = null_mut();
+        assert_eq!(fmi3GetFMUState(a.inst, &mut saved), OK);
+        let mut n = 0;
+        assert_eq!(fmi3SerializedFMUStateSize(a.inst, saved, &mut n), OK);
+        let mut bytes = vec![0u8; n];
+        assert_eq!(
+            fmi3SerializeFMUState(a.inst, saved, bytes.as_mut_ptr(), n),
+            OK
+        );
+        let mut t = null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(b.inst, bytes.as_ptr(), n, &mut t),
+            OK
+        );
+        assert_eq!(fmi3SetFMUState(b.inst, t), OK);
+        assert_eq!(b.state(), ContinuousTimeMode);
+        assert_eq!(observe(&b), crossed);
+        // a goes on to the event and is held; back to the saved state, it is where b is.
+        let held = event(&a);
+        assert_eq!(held.0, [false, false, false, true, false]);
+        assert_eq!(fmi3SetFMUState(a.inst, saved), OK);
+        assert_eq!(observe(&a), crossed);
+        assert_eq!(event(&a), held);
+        assert_eq!(event(&b), held);
+        assert_eq!(fmi3FreeFMUState(a.inst, &mut saved), OK);
+        assert_eq!(fmi3FreeFMUState(b.inst, &mut t), OK);
+    }
+}

@@ -645,8 +645,10 @@ pub fn forge(phase: u8, core: &RefState, limit_exceeded: bool) -> Vec<u8> {
     payload.extend_from_slice(&2u32.to_le_bytes());
     payload.extend_from_slice(&bools);
     payload.extend_from_slice(&0u32.to_le_bytes()); // no Strings
+    payload.extend_from_slice(&1u32.to_le_bytes()); // one discrete state: the ME mode,
+    payload.extend_from_slice(&2i32.to_le_bytes()); // held (Co-Simulation does not use it)
     let mut out = b"FMI2CORE".to_vec();
-    out.extend_from_slice(&2u32.to_le_bytes()); // format version
+    out.extend_from_slice(&3u32.to_le_bytes()); // format version
     out.extend_from_slice(&(GUID.len() as u32).to_le_bytes());
     out.extend_from_slice(GUID.as_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());

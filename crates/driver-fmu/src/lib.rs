@@ -186,7 +186,8 @@ mod tests {
     }
 
     fn values() -> Values {
-        let mut v = fmi2_export::state::ComponentState::fresh(&MODEL_INFO).values;
+        let mut v =
+            fmi2_export::state::ComponentState::fresh(&MODEL_INFO, Driver::DISCRETE_STATES).values;
         Driver.initialize(&mut v).unwrap();
         v
     }

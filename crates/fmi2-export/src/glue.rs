@@ -14,7 +14,7 @@
 
 pub use crate::error::Error;
 // The model's side, re-exported: a binding names them through the glue.
-pub use crate::model::{Environment, Model, ModelError, Values};
+pub use crate::model::{DiscreteState, Environment, Model, ModelError, Values};
 use crate::state;
 pub use crate::state::{ComponentState, Phase};
 use crate::table::{Causality, VarSpec, Variability, VariableType};
@@ -943,7 +943,7 @@ pub unsafe fn instantiate<M: Model>(
             // loggingOn = false would turn on every category, not just logEvents.
             categories: vec![logging_on != fmi2False; M::INFO.log_categories.len()],
             fatal: false,
-            core: ComponentState::fresh(M::INFO),
+            core: ComponentState::fresh(M::INFO, M::DISCRETE_STATES),
             model_exchange,
             states: HashSet::new(),
             model,
@@ -1137,7 +1137,7 @@ pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2Reset", allowed::RESET, |inst| {
-            inst.core = ComponentState::fresh(M::INFO);
+            inst.core = ComponentState::fresh(M::INFO, M::DISCRETE_STATES);
             // A new run: a clipped input is reported again.
             inst.warned.iter_mut().for_each(|w| *w = false);
             Ok(fmi2Status::fmi2OK)
@@ -1411,7 +1411,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                 return Err(Error::ImpossibleSize { size });
             }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
-            let core = state::deserialize(M::INFO, data)?;
+            let core = state::deserialize(M::INFO, M::DISCRETE_STATES, data)?;
             check_restored::<M>(&core, inst.model_exchange)?;
             inst.store_state(state, core)?;
             Ok(fmi2Status::fmi2OK)

@@ -14,6 +14,24 @@ pub struct Values {
     /// UTF-8, without NUL: fmi2SetString accepts only such strings, and fmi2GetString refuses a
     /// model's string with a NUL in it.
     pub string: Vec<String>,
+    /// The model's discrete states that no variable holds ([`Model::DISCRETE_STATES`], in its
+    /// order; a hybrid system's mode): part of every FMU state and of its serialized bytes, as
+    /// the variables are.
+    pub discrete: Vec<i32>,
+}
+
+/// A discrete state of a model that is no variable of its model description (the mode of a
+/// hybrid system under Model Exchange). The glue keeps it in [`Values::discrete`], starts it at
+/// `start` in a fresh instance, saves and serializes it with every FMU state, and refuses a
+/// deserialized state whose value is not one of its `count` codes `0..count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DiscreteState {
+    /// Its name, for messages.
+    pub name: &'static str,
+    /// Its value in a fresh instance.
+    pub start: i32,
+    /// Its values are the codes `0..count`.
+    pub count: i32,
 }
 
 /// Why a model refused something: its own error type, boxed (`?` converts any
@@ -55,10 +73,16 @@ pub struct EventUpdate {
 /// A value of the type is the model's per-instance data (what it needs beyond [`Values`]:
 /// tables read from its resources, a cursor into them); a model without any is a unit struct.
 /// That data is not part of an FMU state: what depends on the values (a table chosen by a
-/// parameter) is rebuilt in [`Model::initialize`] and [`Model::restored`].
+/// parameter) is rebuilt in [`Model::initialize`] and [`Model::restored`]. A discrete state
+/// that cannot be rebuilt from the values (a hybrid mode between a zero crossing and its event)
+/// belongs in [`Values::discrete`] instead ([`Model::DISCRETE_STATES`]).
 pub trait Model: Sized + 'static {
     /// The variable table generated from the model description.
     const INFO: &'static ModelInfo;
+
+    /// The discrete states the model keeps in [`Values::discrete`] (no variable holds them).
+    /// The default: none.
+    const DISCRETE_STATES: &'static [DiscreteState] = &[];
 
     /// The per-instance data of a new instance (fmi2Instantiate). On `Err` no instance is
     /// created and the importer is told why.

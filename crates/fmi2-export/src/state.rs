@@ -10,12 +10,13 @@
 //! 16+g    8     payload length p (u64 LE)
 //! 24+g    p     payload: phase u8 (Phase::to_u8), time f64, start time f64, stop defined u8, stop f64,
 //!               dirty u8, n_real u32, reals f64 x n_real, n_integer u32, integers i32 x n,
-//!               n_boolean u32, booleans u8 x n, n_string u32, strings (length u32, UTF-8) x n
+//!               n_boolean u32, booleans u8 x n, n_string u32, strings (length u32, UTF-8) x n,
+//!               n_discrete u32, the model's discrete states i32 x n (since format 3)
 //! 24+g+p  8     FNV-1a 64 checksum of all bytes before it (u64 LE)
 //! ```
 //! All numbers little-endian; reals bit-exact.
 
-use crate::model::Values;
+use crate::model::{DiscreteState, Values};
 use crate::table::ModelInfo;
 
 /// The states of the FMI 2.0 state machines: Co-Simulation (standard, section 4.2.4) and Model
@@ -96,8 +97,9 @@ pub struct ComponentState {
 }
 
 impl ComponentState {
-    /// The state of a freshly instantiated model: start values, phase Instantiated, time 0.
-    pub fn fresh(info: &ModelInfo) -> ComponentState {
+    /// The state of a freshly instantiated model: start values (of its variables `info` and of
+    /// its `discrete` states), phase Instantiated, time 0.
+    pub fn fresh(info: &ModelInfo, discrete: &[DiscreteState]) -> ComponentState {
         ComponentState {
             phase: Phase::Instantiated,
             time: 0.0,
@@ -109,16 +111,20 @@ impl ComponentState {
                 integer: info.integer_starts(),
                 boolean: info.boolean_starts(),
                 string: info.string_starts(),
+                discrete: discrete.iter().map(|d| d.start).collect(),
             },
         }
     }
 }
 
 const MAGIC: &[u8; 8] = b"FMI2CORE";
-/// Bump when the layout changes; older states are then refused with a clear message.
-pub const FORMAT_VERSION: u32 = 2;
+/// Bump when the layout changes; older states are then refused with a clear message. Format 3
+/// added the model's discrete states (format 2 had none, so a Model Exchange state of format 2
+/// would come back in a mode recomputed from its speed: refused rather than misread).
+pub const FORMAT_VERSION: u32 = 3;
 
-fn fnv1a(data: &[u8]) -> u64 {
+/// The checksum of the serialized format: FNV-1a 64 of `data`.
+pub fn fnv1a(data: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in data {
         h ^= *b as u64;
@@ -142,6 +148,8 @@ fn payload_len(core: &ComponentState) -> usize {
         + v.boolean.len()
         + 4
         + v.string.iter().map(|s| 4 + s.len()).sum::<usize>()
+        + 4
+        + 4 * v.discrete.len()
 }
 
 /// The number of bytes [`serialize`] writes for `core` of the model `info`.
@@ -177,6 +185,10 @@ pub fn serialize(info: &ModelInfo, core: &ComponentState) -> Vec<u8> {
     for s in &core.values.string {
         out.extend_from_slice(&(s.len() as u32).to_le_bytes());
         out.extend_from_slice(s.as_bytes());
+    }
+    out.extend_from_slice(&(core.values.discrete.len() as u32).to_le_bytes());
+    for d in &core.values.discrete {
+        out.extend_from_slice(&d.to_le_bytes());
     }
     let sum = fnv1a(&out);
     out.extend_from_slice(&sum.to_le_bytes());
@@ -219,6 +231,12 @@ pub enum StateError {
     },
     /// A String value that is not UTF-8 without NUL.
     BadString,
+    /// A discrete state's value that is not one of its codes.
+    BadDiscrete {
+        name: &'static str,
+        value: i32,
+        count: i32,
+    },
     /// The payload's fields do not fill its announced length.
     PayloadMismatch,
 }
@@ -272,6 +290,12 @@ impl std::fmt::Display for StateError {
             BadString => {
                 f.write_str("serialized state is corrupt: a String value is not UTF-8 without NUL")
             }
+            BadDiscrete { name, value, count } => write!(
+                f,
+                "serialized state is corrupt: the discrete state {name} is {value}, not one of \
+                 0 to {}",
+                count - 1
+            ),
             PayloadMismatch => f.write_str(
                 "serialized state is corrupt: payload length does not match its content",
             ),
@@ -333,8 +357,13 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Bytes back into a state of the model `info`, or why they are not one.
-pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<ComponentState, StateError> {
+/// Bytes back into a state of the model `info` with the discrete states `discrete`, or why they
+/// are not one.
+pub fn deserialize(
+    info: &ModelInfo,
+    discrete: &[DiscreteState],
+    data: &[u8],
+) -> Result<ComponentState, StateError> {
     let mut r = Reader { data, pos: 0 };
     if r.take(8, "the magic number")? != MAGIC {
         return Err(StateError::BadMagic);
@@ -399,6 +428,19 @@ pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<ComponentState, Stat
             .ok_or(StateError::BadString)?;
         string.push(text.to_string());
     }
+    r.count("discrete", discrete.len())?;
+    let mut codes = Vec::with_capacity(discrete.len());
+    for d in discrete {
+        let value = r.u32("a discrete state")? as i32;
+        if !(0..d.count).contains(&value) {
+            return Err(StateError::BadDiscrete {
+                name: d.name,
+                value,
+                count: d.count,
+            });
+        }
+        codes.push(value);
+    }
     if r.pos != body_end {
         return Err(StateError::PayloadMismatch);
     }
@@ -413,6 +455,7 @@ pub fn deserialize(info: &ModelInfo, data: &[u8]) -> Result<ComponentState, Stat
             integer,
             boolean,
             string,
+            discrete: codes,
         },
     })
 }

@@ -3,7 +3,7 @@
 //! `extern "C"` functions in-process. These run under Miri too (`scripts/miri`): the logger is
 //! then NULL (Miri refuses the transmuted C-variadic logger), and what the log would show is
 //! checked on the instance instead.
-use crate::glue::{self, Environment, Model, ModelError, Values};
+use crate::glue::{self, DiscreteState, Environment, Model, ModelError, Values};
 use crate::state;
 use crate::table::*;
 use crate::types::*;
@@ -220,6 +220,12 @@ impl Toy {
 
 impl Model for Toy {
     const INFO: &'static ModelInfo = &INFO;
+    /// The parity of the steps taken: a discrete state no variable shows.
+    const DISCRETE_STATES: &'static [DiscreteState] = &[DiscreteState {
+        name: "parity",
+        start: 0,
+        count: 2,
+    }];
 
     fn instantiate(env: &Environment<'_>) -> Result<Self, ModelError> {
         if env.instance_name == "refuse" {
@@ -262,6 +268,7 @@ impl Model for Toy {
             values.real[real::Y] += values.real[real::K] * values.real[real::U] * h;
         }
         values.integer[integer::COUNT] += 1;
+        values.discrete[0] = 1 - values.discrete[0];
         Self::outputs(values);
         Ok(())
     }
@@ -493,6 +500,26 @@ fn resource_location_reaches_the_model_as_a_path() {
     assert!(instantiate_at(c"refuse", null()).is_null());
 }
 
+/// The bytes of format 2 for the Toy's state `v3` of format 3: the same without the discrete
+/// states (its last payload field: their count and values), with format 2's version, length
+/// and checksum.
+fn format2(v3: &[u8]) -> Vec<u8> {
+    let d = Toy::DISCRETE_STATES.len();
+    let cut = 4 + 4 * d;
+    let end = v3.len() - 8;
+    let count = u32::from_le_bytes(v3[end - cut..end - cut + 4].try_into().unwrap());
+    assert_eq!(count as usize, d, "the discrete states end the payload");
+    let glen = u32::from_le_bytes(v3[12..16].try_into().unwrap()) as usize;
+    let plen_at = 16 + glen;
+    let mut old = v3[..end - cut].to_vec();
+    old[8..12].copy_from_slice(&2u32.to_le_bytes());
+    let plen = u64::from_le_bytes(old[plen_at..plen_at + 8].try_into().unwrap()) - cut as u64;
+    old[plen_at..plen_at + 8].copy_from_slice(&plen.to_le_bytes());
+    let sum = state::fnv1a(&old);
+    old.extend_from_slice(&sum.to_le_bytes());
+    old
+}
+
 #[test]
 fn fmu_states_keep_all_four_types() {
     let c = initialized();
@@ -513,8 +540,10 @@ fn fmu_states_keep_all_four_types() {
             fmi2SerializeFMUstate(c, s, bytes.as_mut_ptr() as *mut c_char, n),
             OK
         );
-        let decoded = state::deserialize(&INFO, &bytes).unwrap();
+        let decoded = state::deserialize(&INFO, Toy::DISCRETE_STATES, &bytes).unwrap();
         assert_eq!(decoded.values.integer, [1, 1, 1]);
+        // The discrete state no variable holds is saved too: one step, odd.
+        assert_eq!(decoded.values.discrete, [1]);
         assert_eq!(decoded.values.string, ["saved", "saved:1:1"]);
         // Change everything, then restore: through the pointer and through the bytes.
         assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [2].as_ptr()), OK);
@@ -523,8 +552,10 @@ fn fmu_states_keep_all_four_types() {
             OK
         );
         assert_eq!(fmi2DoStep(c, 1.0, 1.0, 1), OK);
+        assert_eq!(toy(c).core.values.discrete, [0]);
         assert_eq!(fmi2SetFMUstate(c, s), OK);
         assert_eq!(toy(c).model().restored, 1, "the model was told");
+        assert_eq!(toy(c).core.values.discrete, [1], "restored, not recomputed");
         assert_eq!(
             (get_i(c, 1), get_i(c, 2), get_s(c, 1)),
             (1, 1, "saved:1:1".into())
@@ -535,11 +566,38 @@ fn fmu_states_keep_all_four_types() {
             OK
         );
         assert_eq!(fmi2DoStep(c, 1.0, 1.0, 1), OK);
+        assert_eq!(toy(c).core.values.discrete, [0]);
         assert_eq!(fmi2SetFMUstate(c, t), OK);
         assert_eq!(
             (get_r(c, 2), get_i(c, 1), get_s(c, 0)),
             (2.0, 1, "saved".into())
         );
+        assert_eq!(toy(c).core.values.discrete, [1], "through the bytes too");
+        // A discrete state out of its codes, with a valid checksum, is refused.
+        let mut core = decoded.clone();
+        core.values.discrete[0] = 2;
+        let forged = state::serialize(&INFO, &core);
+        assert_eq!(
+            state::deserialize(&INFO, Toy::DISCRETE_STATES, &forged),
+            Err(state::StateError::BadDiscrete {
+                name: "parity",
+                value: 2,
+                count: 2
+            })
+        );
+        let mut u = null_mut();
+        let got =
+            fmi2DeSerializeFMUstate(c, forged.as_ptr() as *const c_char, forged.len(), &mut u);
+        assert_eq!((got, u), (ERROR, null_mut()));
+        // The bytes of format 2 (the same payload without the discrete states) are refused by
+        // their version, not misread.
+        let old = format2(&bytes);
+        assert_eq!(
+            state::deserialize(&INFO, Toy::DISCRETE_STATES, &old),
+            Err(state::StateError::Version { found: 2 })
+        );
+        let got = fmi2DeSerializeFMUstate(c, old.as_ptr() as *const c_char, old.len(), &mut u);
+        assert_eq!((got, u), (ERROR, null_mut()));
         // A string that is not UTF-8, with a valid checksum, is refused.
         let mut core = decoded.clone();
         core.values.string[0] = "x\0y".into();
