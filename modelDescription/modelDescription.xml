@@ -9,7 +9,7 @@
   fmiVersion="2.0"
   modelName="VehicleBody"
   guid="{8c4e810f-3df3-4a00-8276-176fa3c9f001}"
-  description="Longitudinal body dynamics of a Proton Perdana (Eq. 1 to 4 and Table 1 of 'Simple model verification of Proton Perdana longitudinal dynamic using standard drive cycles'). Forces in, motion out. Co-Simulation (exact): inputs held over a step and integrated in closed form at any step size, stops and roll-backs split inside the step; choose it for verification, test benches and reproducible runs. Model Exchange: the host's solver integrates the states x and v (derivatives v and a) with one event indicator for stops and breakaways (a discrete mode: forward, rolling back, held by static friction); choose it to couple the car tightly to continuous models in the host; as accurate as the host's solver, and the energy outputs E_* stay 0. Cr defaults to 0.013: the printed 0.31 gives a rolling resistance of 4.6 kN, more than the car's 2.5 kN peak traction, so the car could not move."
+  description="Longitudinal body dynamics of a Proton Perdana (Eq. 1 to 4 and Table 1 of 'Simple model verification of Proton Perdana longitudinal dynamic using standard drive cycles'). Forces in, motion out. Co-Simulation (exact): inputs held over a step and integrated in closed form at any step size, stops and roll-backs split inside the step; choose it for verification, test benches and reproducible runs. Model Exchange: the host's solver integrates the states x and v (derivatives v and a) and the six energies E_* (derivatives the powers P_*) with one event indicator for stops and breakaways (a discrete mode: forward, rolling back, held by static friction, part of every FMU state); choose it to couple the car tightly to continuous models in the host; as accurate as the host's solver. Cr defaults to 0.013: the printed 0.31 gives a rolling resistance of 4.6 kN, more than the car's 2.5 kN peak traction, so the car could not move."
   author="VehicleBody developers"
   version="0.1.0"
   license="MIT OR Apache-2.0"
@@ -111,19 +111,19 @@
       <Real unit="N"/></ScalarVariable>
     <!-- 23 --><ScalarVariable name="F_brake_applied" valueReference="21" causality="output" variability="continuous" initial="calculated" description="Brake force magnitude acting on the car (the input, clipped when clip_to_limits)">
       <Real unit="N"/></ScalarVariable>
-    <!-- 24 --><ScalarVariable name="P_traction" valueReference="22" causality="output" variability="continuous" initial="calculated" description="Traction power at the wheels, F_traction_applied * v">
-      <Real unit="W"/></ScalarVariable>
+    <!-- 24 --><ScalarVariable name="P_traction" valueReference="22" causality="output" variability="continuous" initial="calculated" description="Traction power at the wheels, F_traction_applied * v; under Model Exchange the derivative of E_traction">
+      <Real unit="W" derivative="26"/></ScalarVariable>
     <!-- 25 --><ScalarVariable name="limit_exceeded" valueReference="101" causality="output" variability="discrete" initial="calculated" description="True while an input exceeds F_traction_max, F_brake_max or P_traction_max">
       <Boolean/></ScalarVariable>
-    <!-- 26 --><ScalarVariable name="E_traction" valueReference="23" causality="output" variability="continuous" initial="calculated" description="Work of the applied traction force on the car since initialization, the integral of F_traction_applied * v (negative while rolling back against traction); exact over every step (Co-Simulation only: under Model Exchange the energies stay 0)">
+    <!-- 26 --><ScalarVariable name="E_traction" valueReference="23" causality="output" variability="continuous" initial="calculated" description="Work of the applied traction force on the car since initialization, the integral of F_traction_applied * v (negative while rolling back against traction); exact over every step under Co-Simulation; under Model Exchange a continuous state (derivative P_traction), as accurate as the host's solver">
       <Real unit="J"/></ScalarVariable>
-    <!-- 27 --><ScalarVariable name="E_brake" valueReference="24" causality="output" variability="continuous" initial="calculated" description="Energy the brake took from the car since initialization, the integral of F_brake_applied * |v| (>= 0; nothing while it holds the car at rest); exact over every step">
+    <!-- 27 --><ScalarVariable name="E_brake" valueReference="24" causality="output" variability="continuous" initial="calculated" description="Energy the brake took from the car since initialization, the integral of F_brake_applied * |v| (>= 0; nothing while it holds the car at rest); exact over every step under Co-Simulation; under Model Exchange a continuous state (derivative P_brake)">
       <Real unit="J"/></ScalarVariable>
-    <!-- 28 --><ScalarVariable name="E_aero" valueReference="25" causality="output" variability="continuous" initial="calculated" description="Energy aerodynamic drag took from the car since initialization, the integral of F_aero * v = 1/2 rho_a C_d A_f (v + v_wind)|v + v_wind| v (>= 0 without wind, where it is 1/2 rho_a C_d A_f |v|^3; negative while a tailwind faster than the car pushes it); exact over every step">
+    <!-- 28 --><ScalarVariable name="E_aero" valueReference="25" causality="output" variability="continuous" initial="calculated" description="Energy aerodynamic drag took from the car since initialization, the integral of F_aero * v = 1/2 rho_a C_d A_f (v + v_wind)|v + v_wind| v (>= 0 without wind, where it is 1/2 rho_a C_d A_f |v|^3; negative while a tailwind faster than the car pushes it); exact over every step under Co-Simulation; under Model Exchange a continuous state (derivative P_aero)">
       <Real unit="J"/></ScalarVariable>
-    <!-- 29 --><ScalarVariable name="E_roll" valueReference="26" causality="output" variability="continuous" initial="calculated" description="Energy rolling resistance took from the car since initialization, the integral of Cr m g cos(theta) |v| (>= 0); exact over every step">
+    <!-- 29 --><ScalarVariable name="E_roll" valueReference="26" causality="output" variability="continuous" initial="calculated" description="Energy rolling resistance took from the car since initialization, the integral of Cr m g cos(theta) |v| (>= 0); exact over every step under Co-Simulation; under Model Exchange a continuous state (derivative P_roll)">
       <Real unit="J"/></ScalarVariable>
-    <!-- 30 --><ScalarVariable name="E_slope" valueReference="27" causality="output" variability="continuous" initial="calculated" description="Potential energy gained since initialization, the integral of m g sin(theta) dx (positive when climbing). With the others: 1/2 (m + m_rot) (v^2 - v0^2) = E_traction - E_brake - E_aero - E_roll - E_slope - E_F1">
+    <!-- 30 --><ScalarVariable name="E_slope" valueReference="27" causality="output" variability="continuous" initial="calculated" description="Potential energy gained since initialization, the integral of m g sin(theta) dx (positive when climbing). With the others: 1/2 (m + m_rot) (v^2 - v0^2) = E_traction - E_brake - E_aero - E_roll - E_slope - E_F1. Exact over every step under Co-Simulation; under Model Exchange a continuous state (derivative P_slope)">
       <Real unit="J"/></ScalarVariable>
     <!-- 31 --><ScalarVariable name="v_wind" valueReference="28" causality="input" variability="continuous" description="Wind speed along the road, headwind positive (blowing against the direction of travel): aero drag acts on the air speed v + v_wind. At standstill the wind pushes the car only when, with the other forces, it overcomes static friction. Beyond [-100, 100] m/s (far past any surface wind) it is clipped with an fmi2Warning">
       <Real unit="m/s" start="0" min="-100" max="100"/></ScalarVariable>
@@ -131,32 +131,56 @@
       <Real unit="kg" start="0" min="0"/></ScalarVariable>
     <!-- 33 --><ScalarVariable name="F1" valueReference="30" causality="parameter" variability="fixed" initial="exact" description="Road-load term linear in speed, >= 0: a force F1 v against the motion (zero at standstill), the B of the road load A + B v + C v^2 (see vehicle-body roadload)">
       <Real unit="N.s/m" start="0" min="0"/></ScalarVariable>
-    <!-- 34 --><ScalarVariable name="E_F1" valueReference="31" causality="output" variability="continuous" initial="calculated" description="Energy the linear road-load term took from the car since initialization, the integral of F1 v^2 (>= 0; a separate term, not inside E_roll); exact over every step">
+    <!-- 34 --><ScalarVariable name="E_F1" valueReference="31" causality="output" variability="continuous" initial="calculated" description="Energy the linear road-load term took from the car since initialization, the integral of F1 v^2 (>= 0; a separate term, not inside E_roll); exact over every step under Co-Simulation; under Model Exchange a continuous state (derivative P_F1)">
       <Real unit="J"/></ScalarVariable>
+    <!-- 35 --><ScalarVariable name="P_brake" valueReference="32" causality="output" variability="continuous" initial="calculated" description="Power the brake takes from the car, F_brake_applied * |v| (>= 0; 0 while it holds the car at rest); under Model Exchange the derivative of E_brake, with |v| taken in the mode's direction">
+      <Real unit="W" derivative="27"/></ScalarVariable>
+    <!-- 36 --><ScalarVariable name="P_aero" valueReference="33" causality="output" variability="continuous" initial="calculated" description="Power aerodynamic drag takes from the car, F_aero * v (negative while a tailwind faster than the car pushes it); under Model Exchange the derivative of E_aero">
+      <Real unit="W" derivative="28"/></ScalarVariable>
+    <!-- 37 --><ScalarVariable name="P_roll" valueReference="34" causality="output" variability="continuous" initial="calculated" description="Power rolling resistance takes from the car, F_roll * |v| (>= 0; 0 at standstill); under Model Exchange the derivative of E_roll, with |v| taken in the mode's direction">
+      <Real unit="W" derivative="29"/></ScalarVariable>
+    <!-- 38 --><ScalarVariable name="P_slope" valueReference="35" causality="output" variability="continuous" initial="calculated" description="Rate of potential energy gain, F_slope * v (positive when climbing); under Model Exchange the derivative of E_slope">
+      <Real unit="W" derivative="30"/></ScalarVariable>
+    <!-- 39 --><ScalarVariable name="P_F1" valueReference="36" causality="output" variability="continuous" initial="calculated" description="Power the linear road-load term takes from the car, F1 v^2 (>= 0); under Model Exchange the derivative of E_F1">
+      <Real unit="W" derivative="34"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
+    <!-- Outputs and Derivatives: the knowns they depend on are the inputs (1 2 3 31) and,
+         under Model Exchange, the continuous states x (17), v (16) and the energies (26 to 30,
+         34); at Co-Simulation's communication points the inputs only. -->
     <Outputs>
-      <Unknown index="16" dependencies=""/>
-      <Unknown index="17" dependencies=""/>
-      <Unknown index="18" dependencies="1 2 3 31"/>
-      <Unknown index="19" dependencies="31"/>
+      <Unknown index="16" dependencies="16"/>
+      <Unknown index="17" dependencies="17"/>
+      <Unknown index="18" dependencies="1 2 3 16 31"/>
+      <Unknown index="19" dependencies="16 31"/>
       <Unknown index="20" dependencies="1 2 3 31"/>
       <Unknown index="21" dependencies="3"/>
-      <Unknown index="22" dependencies="1"/>
+      <Unknown index="22" dependencies="1 16"/>
       <Unknown index="23" dependencies="2"/>
-      <Unknown index="24" dependencies="1"/>
-      <Unknown index="25" dependencies="1 2"/>
-      <Unknown index="26" dependencies=""/>
-      <Unknown index="27" dependencies=""/>
-      <Unknown index="28" dependencies=""/>
-      <Unknown index="29" dependencies=""/>
-      <Unknown index="30" dependencies=""/>
-      <Unknown index="34" dependencies=""/>
+      <Unknown index="24" dependencies="1 16"/>
+      <Unknown index="25" dependencies="1 2 16"/>
+      <Unknown index="26" dependencies="26"/>
+      <Unknown index="27" dependencies="27"/>
+      <Unknown index="28" dependencies="28"/>
+      <Unknown index="29" dependencies="29"/>
+      <Unknown index="30" dependencies="30"/>
+      <Unknown index="34" dependencies="34"/>
+      <Unknown index="35" dependencies="2 16"/>
+      <Unknown index="36" dependencies="16 31"/>
+      <Unknown index="37" dependencies="3 16"/>
+      <Unknown index="38" dependencies="3 16"/>
+      <Unknown index="39" dependencies="16"/>
     </Outputs>
     <Derivatives>
       <Unknown index="16" dependencies="16"/>
       <Unknown index="18" dependencies="1 2 3 16 31"/>
+      <Unknown index="24" dependencies="1 16"/>
+      <Unknown index="35" dependencies="2 16"/>
+      <Unknown index="36" dependencies="16 31"/>
+      <Unknown index="37" dependencies="3 16"/>
+      <Unknown index="38" dependencies="3 16"/>
+      <Unknown index="39" dependencies="16"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="16" dependencies="10"/>
@@ -175,6 +199,11 @@
       <Unknown index="29" dependencies=""/>
       <Unknown index="30" dependencies=""/>
       <Unknown index="34" dependencies=""/>
+      <Unknown index="35" dependencies="2 10 13 15"/>
+      <Unknown index="36" dependencies="7 8 9 10 31"/>
+      <Unknown index="37" dependencies="3 4 5 6 10"/>
+      <Unknown index="38" dependencies="3 4 5 10"/>
+      <Unknown index="39" dependencies="10 33"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

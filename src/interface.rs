@@ -40,4 +40,9 @@ pub const EXPECTED_VARIABLES: &[(&str, &str, &str, &str)] = &[
     ("m_rot", "Real", "parameter", "fixed"),
     ("F1", "Real", "parameter", "fixed"),
     ("E_F1", "Real", "output", "continuous"),
+    ("P_brake", "Real", "output", "continuous"),
+    ("P_aero", "Real", "output", "continuous"),
+    ("P_roll", "Real", "output", "continuous"),
+    ("P_slope", "Real", "output", "continuous"),
+    ("P_F1", "Real", "output", "continuous"),
 ];

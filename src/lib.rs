@@ -164,14 +164,17 @@ fn applied_inputs(values: &Values, v: f64) -> (Inputs, bool) {
 /// The outputs other than the state, in the order of [`OUTPUT_SLOTS`], at speed `v` with the
 /// applied inputs `u`. The physics signs forces along +x; the outputs are the resistive forces
 /// of Eq. 2 to 4, positive when they oppose forward motion (F_slope positive uphill).
-fn outputs(p: &Params, u: &Inputs, v: f64) -> [f64; 7] {
-    outputs_of(&model::forces(p, u, v), u, v)
+fn outputs(p: &Params, u: &Inputs, v: f64) -> [f64; 12] {
+    let f = model::forces(p, u, v);
+    outputs_of(&f, &Energy::rates(&f, u.f_traction, v), u)
 }
 
 /// [`outputs`] from the forces `f` on the car (of [`model::forces`], or of the Model Exchange
-/// mode).
+/// mode) and the powers `rates` of the energy flows (the derivatives of the energies under
+/// Model Exchange).
 #[inline(always)]
-fn outputs_of(f: &Forces, u: &Inputs, v: f64) -> [f64; 7] {
+fn outputs_of(f: &Forces, rates: &Energy, u: &Inputs) -> [f64; 12] {
+    let [pt, pb, pa, pr, ps, pf] = energy_terms(rates);
     [
         f.a,
         0.0 - f.f_aero, // 0.0 - x: no -0.0 at standstill
@@ -179,12 +182,18 @@ fn outputs_of(f: &Forces, u: &Inputs, v: f64) -> [f64; 7] {
         0.0 - f.f_slope,
         u.f_traction,
         u.f_brake,
-        u.f_traction * v,
+        pt,
+        pb,
+        pa,
+        pr,
+        ps,
+        pf,
     ]
 }
 
-/// Where [`outputs`] go.
-const OUTPUT_SLOTS: [usize; 7] = [
+/// Where [`outputs`] go; the powers in the order of [`energy_terms`] (each the derivative of
+/// the energy of [`ENERGY_SLOTS`] at its place).
+const OUTPUT_SLOTS: [usize; 12] = [
     real::A,
     real::F_AERO,
     real::F_ROLL,
@@ -192,6 +201,11 @@ const OUTPUT_SLOTS: [usize; 7] = [
     real::F_TRACTION_APPLIED,
     real::F_BRAKE_APPLIED,
     real::P_TRACTION,
+    real::P_BRAKE,
+    real::P_AERO,
+    real::P_ROLL,
+    real::P_SLOPE,
+    real::P_F1,
 ];
 
 /// Where the energies go: the work of each force since initialization, in the order of
@@ -214,7 +228,7 @@ fn energy_terms(e: &Energy) -> [f64; 6] {
     [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear]
 }
 
-fn write_outputs(values: &mut Values, out: &[f64; 7], exceeded: bool) {
+fn write_outputs(values: &mut Values, out: &[f64; 12], exceeded: bool) {
     for (slot, y) in OUTPUT_SLOTS.iter().zip(out) {
         values.real[*slot] = *y;
     }
@@ -270,14 +284,17 @@ impl Model for VehicleBody {
 
     const ME: Option<&'static MeInfo> = MODEL_EXCHANGE;
 
-    /// The outputs in the mode: the derivative `a` is the hybrid model's right-hand side.
+    /// The outputs in the mode: the derivative `a` is the hybrid model's right-hand side, the
+    /// powers P_* the derivatives of the energies E_*.
     fn me_update_outputs(&mut self, values: &mut Values) {
         sized(values);
         let p = params(&values.real);
         let v = values.real[real::V];
         let (u, exceeded) = applied_inputs(values, v);
-        let f = hybrid::forces_in_mode(&p, &u, mode(values), v);
-        write_outputs(values, &outputs_of(&f, &u, v), exceeded);
+        let m = mode(values);
+        let f = hybrid::forces_in_mode(&p, &u, m, v);
+        let rates = hybrid::powers(&p, &u, m, v);
+        write_outputs(values, &outputs_of(&f, &rates, &u), exceeded);
     }
 
     fn me_event_indicators(&self, values: &Values, z: &mut [f64]) -> Result<(), ModelError> {
@@ -499,6 +516,11 @@ fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64),
         real::F_TRACTION_APPLIED => [dft, 0.0, 0.0, 0.0],
         real::F_BRAKE_APPLIED => [0.0, dfb, 0.0, 0.0],
         real::P_TRACTION => [dft * v, 0.0, 0.0, 0.0],
+        // The powers -f v of Energy::rates at the speed v, which no input moves.
+        real::P_BRAKE => chain(j.f_brake, -v),
+        real::P_AERO => chain(j.f_aero, -v),
+        real::P_ROLL => chain(j.f_roll, -v),
+        real::P_SLOPE => chain(j.f_slope, -v),
         // v and x are states, and the energies integrals of the past steps: they do not
         // depend on the inputs at the same instant.
         _ => [0.0; 4],
@@ -530,13 +552,33 @@ mod me_tests;
 mod tests {
     use super::*;
 
-    /// build.rs reads the Model Exchange interface from the XML: the states x, v in the order
-    /// of ModelStructure/Derivatives, their derivatives v, a, one event indicator.
+    /// build.rs reads the Model Exchange interface from the XML: the states x, v and the six
+    /// energies in the order of ModelStructure/Derivatives, their derivatives v, a and the
+    /// powers (in the order of the energies), one event indicator.
     #[test]
     fn model_exchange_table_is_the_xml() {
         let me = MODEL_EXCHANGE.expect("the XML declares <ModelExchange>");
-        assert_eq!(me.states, [real::X, real::V]);
-        assert_eq!(me.derivatives, [real::V, real::A]);
+        assert_eq!(
+            me.states,
+            [real::X, real::V]
+                .iter()
+                .chain(&ENERGY_SLOTS)
+                .copied()
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(
+            me.derivatives,
+            [
+                real::V,
+                real::A,
+                real::P_TRACTION,
+                real::P_BRAKE,
+                real::P_AERO,
+                real::P_ROLL,
+                real::P_SLOPE,
+                real::P_F1
+            ]
+        );
         assert_eq!(me.n_event_indicators, 1);
     }
 

@@ -28,6 +28,9 @@ const VR_V: u32 = 14;
 const VR_X: u32 = 15;
 const VR_A: u32 = 16;
 
+/// The continuous states: x, v and the six energies E_*.
+const NX: usize = 8;
+
 fn instantiate(fmu_type: i32) -> fmi2Component {
     let g = std::ffi::CString::new(MODEL_INFO.guid).unwrap();
     let cb = fmi2CallbackFunctions::default();
@@ -134,12 +137,16 @@ fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
         ),
         (
             "fmi2SetContinuousStates",
-            |c| unsafe { fmi2SetContinuousStates(c, [1.0, 19.0].as_ptr(), 2) },
+            |c| unsafe {
+                let mut x = [0.0; NX];
+                x[..2].copy_from_slice(&[1.0, 19.0]);
+                fmi2SetContinuousStates(c, x.as_ptr(), NX)
+            },
             &[ContinuousTimeMode],
         ),
         (
             "fmi2GetDerivatives",
-            |c| unsafe { fmi2GetDerivatives(c, [0.0; 2].as_mut_ptr(), 2) },
+            |c| unsafe { fmi2GetDerivatives(c, [0.0; NX].as_mut_ptr(), NX) },
             GETS,
         ),
         (
@@ -149,12 +156,12 @@ fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
         ),
         (
             "fmi2GetContinuousStates",
-            |c| unsafe { fmi2GetContinuousStates(c, [0.0; 2].as_mut_ptr(), 2) },
+            |c| unsafe { fmi2GetContinuousStates(c, [0.0; NX].as_mut_ptr(), NX) },
             GETS,
         ),
         (
             "fmi2GetNominalsOfContinuousStates",
-            |c| unsafe { fmi2GetNominalsOfContinuousStates(c, [0.0; 2].as_mut_ptr(), 2) },
+            |c| unsafe { fmi2GetNominalsOfContinuousStates(c, [0.0; NX].as_mut_ptr(), NX) },
             GETS,
         ),
         // The common functions where Model Exchange differs from Co-Simulation.
@@ -278,16 +285,11 @@ fn co_simulation_refuses_model_exchange_functions() {
 #[test]
 fn bad_arguments_are_refused_and_change_nothing() {
     let c = me_in(Phase::ContinuousTimeMode);
-    let states = |c| {
-        let mut x = [f64::NAN; 2];
-        assert_eq!(unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), 2) }, OK);
-        x
-    };
     let x0 = states(c);
-    assert_eq!(x0, [0.0, 20.0]);
+    assert_eq!(x0, [0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     unsafe {
-        let mut buf = [7.0; 3];
-        for n in [0, 1, 3] {
+        let mut buf = [7.0; NX + 1];
+        for n in [0, 1, 2, NX - 1, NX + 1] {
             assert_eq!(fmi2GetDerivatives(c, buf.as_mut_ptr(), n), ERROR);
             assert_eq!(fmi2GetContinuousStates(c, buf.as_mut_ptr(), n), ERROR);
             assert_eq!(fmi2SetContinuousStates(c, buf.as_ptr(), n), ERROR);
@@ -297,18 +299,15 @@ fn bad_arguments_are_refused_and_change_nothing() {
             );
         }
         assert_eq!(fmi2GetEventIndicators(c, buf.as_mut_ptr(), 2), ERROR);
-        assert_eq!(buf, [7.0; 3], "a refused get wrote");
-        assert_eq!(fmi2GetDerivatives(c, null_mut(), 2), ERROR);
+        assert_eq!(buf, [7.0; NX + 1], "a refused get wrote");
+        assert_eq!(fmi2GetDerivatives(c, null_mut(), NX), ERROR);
         assert_eq!(fmi2GetEventIndicators(c, null_mut(), 1), ERROR);
-        assert_eq!(fmi2SetContinuousStates(c, null(), 2), ERROR);
-        assert_eq!(
-            fmi2SetContinuousStates(c, [1.0, f64::NAN].as_ptr(), 2),
-            ERROR
-        );
-        assert_eq!(
-            fmi2SetContinuousStates(c, [f64::INFINITY, 1.0].as_ptr(), 2),
-            ERROR
-        );
+        assert_eq!(fmi2SetContinuousStates(c, null(), NX), ERROR);
+        for (k, bad) in [(1, f64::NAN), (0, f64::INFINITY), (7, f64::NEG_INFINITY)] {
+            let mut x = [1.0; NX];
+            x[k] = bad;
+            assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), NX), ERROR);
+        }
         assert_eq!(fmi2SetTime(c, f64::NAN), ERROR);
         let (mut e, mut t) = (0, 0);
         assert_eq!(fmi2CompletedIntegratorStep(c, 0, null_mut(), &mut t), ERROR);
@@ -318,15 +317,32 @@ fn bad_arguments_are_refused_and_change_nothing() {
         // Outputs, parameters and locals are not continuous states' business.
         assert_eq!(fmi2SetReal(c, [VR_V].as_ptr(), 1, [3.0].as_ptr()), ERROR);
         assert_eq!(phase(c), Phase::EventMode);
+        assert_eq!(states(c), x0);
         fmi2FreeInstance(c);
     }
-    assert_eq!(x0, [0.0, 20.0]);
 }
 
-fn derivatives(c: fmi2Component) -> [f64; 2] {
-    let mut dx = [f64::NAN; 2];
-    assert_eq!(unsafe { fmi2GetDerivatives(c, dx.as_mut_ptr(), 2) }, OK);
+/// All the continuous states.
+fn states(c: fmi2Component) -> [f64; NX] {
+    let mut x = [f64::NAN; NX];
+    assert_eq!(
+        unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), NX) },
+        OK
+    );
+    x
+}
+
+/// All the derivatives.
+fn all_derivatives(c: fmi2Component) -> [f64; NX] {
+    let mut dx = [f64::NAN; NX];
+    assert_eq!(unsafe { fmi2GetDerivatives(c, dx.as_mut_ptr(), NX) }, OK);
     dx
+}
+
+/// The derivatives of x and v.
+fn derivatives(c: fmi2Component) -> [f64; 2] {
+    let dx = all_derivatives(c);
+    [dx[0], dx[1]]
 }
 
 fn indicator(c: fmi2Component) -> f64 {
@@ -335,11 +351,11 @@ fn indicator(c: fmi2Component) -> f64 {
     z[0]
 }
 
+/// Sets x and v, the energies as they are.
 fn set_states(c: fmi2Component, x: f64, v: f64) {
-    assert_eq!(
-        unsafe { fmi2SetContinuousStates(c, [x, v].as_ptr(), 2) },
-        OK
-    );
+    let mut all = states(c);
+    all[..2].copy_from_slice(&[x, v]);
+    assert_eq!(unsafe { fmi2SetContinuousStates(c, all.as_ptr(), NX) }, OK);
 }
 
 /// The right-hand side is the physics' hybrid model, bit for bit; a stop is an event whose
@@ -384,9 +400,7 @@ fn rhs_indicator_and_event_update_are_the_physics() {
         assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
         assert_eq!(info.valuesOfContinuousStatesChanged, fmi2False);
         assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
-        let mut x = [f64::NAN; 2];
-        assert_eq!(fmi2GetContinuousStates(c, x.as_mut_ptr(), 2), OK);
-        assert_eq!(x, [50.0, 0.0]);
+        assert_eq!(states(c)[..2], [50.0, 0.0]);
         assert_eq!(derivatives(c), [0.0, 0.0]);
         assert!(
             indicator(c) > 0.0,
@@ -408,6 +422,63 @@ fn rhs_indicator_and_event_update_are_the_physics() {
         assert!(dv < 0.0);
         assert_eq!(derivatives(c), [0.0, dv]);
         fmi2FreeInstance(c);
+    }
+}
+
+/// The derivatives of the energy states are the physics' powers in the mode, bit for bit (the
+/// brake's power continued through v = 0 in the forward mode), and none while held; the P_*
+/// outputs are those derivatives; the states E_* are what the solver sets.
+#[test]
+fn energy_derivatives_are_the_powers_in_the_mode() {
+    let p = Params::default();
+    let u = Inputs::still_air(0.0, 3000.0, 0.0);
+    let c = me_in(Phase::ContinuousTimeMode);
+    let powers = |m: Mode, v: f64| {
+        let e = hybrid::powers(&p, &u, m, v);
+        [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear].map(f64::to_bits)
+    };
+    let p_vrs = [22, 32, 33, 34, 35, 36];
+    unsafe {
+        for v in [20.0, 0.5, -1e-9] {
+            set_states(c, 10.0, v);
+            let dx = all_derivatives(c);
+            assert_eq!(
+                dx[2..].iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                powers(Mode::Forward, v)
+            );
+            let mut y = [f64::NAN; 6];
+            assert_eq!(fmi2GetReal(c, p_vrs.as_ptr(), 6, y.as_mut_ptr()), OK);
+            assert_eq!(y.map(f64::to_bits), powers(Mode::Forward, v));
+        }
+        // The brake takes power while the car moves, traction none (no traction set).
+        set_states(c, 10.0, 20.0);
+        let dx = all_derivatives(c);
+        assert!(
+            dx[3] > 0.0 && dx[2] == 0.0 && dx[4] > 0.0 && dx[5] > 0.0,
+            "{dx:?}"
+        );
+        // The energies are states: set, read back, and they do not move the other derivatives.
+        let mut x = states(c);
+        let before = derivatives(c);
+        x[2..].copy_from_slice(&[1e5, 2e4, 3e3, 4e2, -50.0, 6.0]);
+        assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), NX), OK);
+        assert_eq!(states(c), x);
+        assert_eq!(derivatives(c), before);
+        // Stopped and held: no power at all.
+        set_states(c, 10.0, 0.0);
+        event_update(c);
+        assert_eq!(all_derivatives(c)[2..], [0.0; 6]);
+        fmi2FreeInstance(c);
+    }
+}
+
+/// Event mode, one event update, back to continuous-time mode.
+fn event_update(c: fmi2Component) {
+    let mut info = fmi2EventInfo::default();
+    unsafe {
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
     }
 }
 
@@ -454,15 +525,15 @@ fn fmu_states_restore_the_continuous_states_and_the_mode() {
 }
 
 /// What an ME instance shows of itself: derivatives, event indicator and states, as bits.
-fn observe(c: fmi2Component) -> [u64; 5] {
-    let mut x = [f64::NAN; 2];
-    assert_eq!(unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), 2) }, OK);
-    let [dx, dv] = derivatives(c);
-    [dx, dv, indicator(c), x[0], x[1]].map(f64::to_bits)
+fn observe(c: fmi2Component) -> Vec<u64> {
+    let mut all = all_derivatives(c).to_vec();
+    all.push(indicator(c));
+    all.extend(states(c));
+    all.into_iter().map(f64::to_bits).collect()
 }
 
 /// Event mode, one event update, continuous-time mode: the update's flags and what it shows.
-fn event(c: fmi2Component) -> ([i32; 2], [u64; 5]) {
+fn event(c: fmi2Component) -> ([i32; 2], Vec<u64>) {
     let mut info = fmi2EventInfo::default();
     unsafe {
         assert_eq!(fmi2EnterEventMode(c), OK);
@@ -522,7 +593,7 @@ fn the_mode_between_a_zero_crossing_and_its_event_is_saved_and_restored() {
         assert_eq!(observe(other), crossed);
         // This instance goes on to the event (held at the stop), then back to the saved state.
         let held = event(c);
-        assert_eq!(held, ([fmi2True, fmi2False], held.1));
+        assert_eq!(held.0, [fmi2True, fmi2False]);
         assert_eq!(derivatives(c), [0.0, 0.0]);
         assert_eq!(fmi2SetFMUstate(c, saved), OK);
         assert_eq!(observe(c), crossed);

@@ -1868,6 +1868,12 @@ fn random_sequences_match_the_physics_bit_exactly() {
                     e[3],
                     e[4],
                     e[5],
+                    // The powers -f v (P_brake, P_aero, P_roll, P_slope, P_F1).
+                    0.0 - f.f_brake * s.v,
+                    0.0 - f.f_aero * s.v,
+                    0.0 - f.f_roll * s.v,
+                    0.0 - f.f_slope * s.v,
+                    0.0 - f.f_linear * s.v,
                 ];
                 let got = inst.get_real(&outs).unwrap();
                 assert_eq!(

@@ -17,6 +17,9 @@ const OK: fmi3Status = fmi3Status::fmi3OK;
 const WARNING: fmi3Status = fmi3Status::fmi3Warning;
 const ERROR: fmi3Status = fmi3Status::fmi3Error;
 
+/// The continuous states under Model Exchange: x, v and the six energies.
+const NX: usize = 8;
+
 /// One log record: status, category, message.
 type Rec = (fmi3Status, String, String);
 
@@ -426,23 +429,25 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
         }),
         ("fmi3SetTime", NONE, |i| unsafe { fmi3SetTime(i, 1.0) }),
         ("fmi3SetContinuousStates", NONE, |i| unsafe {
-            fmi3SetContinuousStates(i, [0.0, 1.0].as_ptr(), 2)
+            let mut x = [0.0; NX];
+            x[1] = 1.0;
+            fmi3SetContinuousStates(i, x.as_ptr(), NX)
         }),
         ("fmi3GetContinuousStateDerivatives", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetContinuousStateDerivatives(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; NX];
+            fmi3GetContinuousStateDerivatives(i, x.as_mut_ptr(), NX)
         }),
         ("fmi3GetEventIndicators", NONE, |i| unsafe {
             let mut x = [0.0; 1];
             fmi3GetEventIndicators(i, x.as_mut_ptr(), 1)
         }),
         ("fmi3GetContinuousStates", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetContinuousStates(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; NX];
+            fmi3GetContinuousStates(i, x.as_mut_ptr(), NX)
         }),
         ("fmi3GetNominalsOfContinuousStates", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetNominalsOfContinuousStates(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; NX];
+            fmi3GetNominalsOfContinuousStates(i, x.as_mut_ptr(), NX)
         }),
         ("fmi3GetNumberOfEventIndicators", NONE, |i| unsafe {
             let mut n = 0;
@@ -1165,7 +1170,7 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
         assert_eq!(fmi3GetNumberOfContinuousStates(f3.inst, &mut nx), OK);
         assert_eq!(fmi3GetNumberOfEventIndicators(f3.inst, &mut nz), OK);
     }
-    assert_eq!((nx, nz), (2, 1));
+    assert_eq!((nx, nz), (NX, 1));
     let (mut updates, mut changed, mut differing) = (0, 0, 0);
     // An event update on both: the same flags, the same states after it.
     let update = |updates: &mut usize, changed: &mut usize| unsafe {
@@ -1204,39 +1209,38 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
         assert_eq!(f2::fmi2EnterContinuousTimeMode(c2), OK2);
         assert_eq!(fmi3EnterContinuousTimeMode(f3.inst), OK);
     }
-    let (mut x2, mut x3) = ([0.0; 2], [0.0; 2]);
-    let (mut dx2, mut dx3) = ([0.0; 2], [0.0; 2]);
+    let (mut x2, mut x3) = ([0.0; NX], [0.0; NX]);
+    let (mut dx2, mut dx3) = ([0.0; NX], [0.0; NX]);
     let (mut z2, mut z3, mut zv) = ([0.0; 1], [0.0; 1], [0.0; 1]);
     let (mut y2, mut y3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
     for k in 0..5_000 {
         let (u, h) = drive(k);
         let t = k as f64 * 0.01;
         // States through stops and roll-backs: v crosses 0, and is 0 exactly now and then.
-        let s = [
-            k as f64 * 0.3,
-            if k % 17 == 0 {
-                0.0
-            } else {
-                12.0 * (k as f64 * 0.05).sin()
-            },
-        ];
+        let mut s = [k as f64 * 1e3; NX];
+        s[0] = k as f64 * 0.3;
+        s[1] = if k % 17 == 0 {
+            0.0
+        } else {
+            12.0 * (k as f64 * 0.05).sin()
+        };
         unsafe {
             assert_eq!(f2::fmi2SetTime(c2, t), OK2);
             assert_eq!(fmi3SetTime(f3.inst, t), OK);
             assert_eq!(f2::fmi2SetReal(c2, ins.as_ptr(), 4, u.as_ptr()), OK2);
             assert_eq!(fmi3SetFloat64(f3.inst, ins.as_ptr(), 4, u.as_ptr(), 4), OK);
-            assert_eq!(f2::fmi2SetContinuousStates(c2, s.as_ptr(), 2), OK2);
-            assert_eq!(fmi3SetContinuousStates(f3.inst, s.as_ptr(), 2), OK);
-            assert_eq!(f2::fmi2GetDerivatives(c2, dx2.as_mut_ptr(), 2), OK2);
+            assert_eq!(f2::fmi2SetContinuousStates(c2, s.as_ptr(), NX), OK2);
+            assert_eq!(fmi3SetContinuousStates(f3.inst, s.as_ptr(), NX), OK);
+            assert_eq!(f2::fmi2GetDerivatives(c2, dx2.as_mut_ptr(), NX), OK2);
             assert_eq!(
-                fmi3GetContinuousStateDerivatives(f3.inst, dx3.as_mut_ptr(), 2),
+                fmi3GetContinuousStateDerivatives(f3.inst, dx3.as_mut_ptr(), NX),
                 OK
             );
             assert_eq!(f2::fmi2GetEventIndicators(c2, z2.as_mut_ptr(), 1), OK2);
             assert_eq!(fmi3GetEventIndicators(f3.inst, z3.as_mut_ptr(), 1), OK);
             assert_eq!(fmi3GetFloat64(f3.inst, &z_vr, 1, zv.as_mut_ptr(), 1), OK);
-            assert_eq!(f2::fmi2GetContinuousStates(c2, x2.as_mut_ptr(), 2), OK2);
-            assert_eq!(fmi3GetContinuousStates(f3.inst, x3.as_mut_ptr(), 2), OK);
+            assert_eq!(f2::fmi2GetContinuousStates(c2, x2.as_mut_ptr(), NX), OK2);
+            assert_eq!(fmi3GetContinuousStates(f3.inst, x3.as_mut_ptr(), NX), OK);
             f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
             fmi3GetFloat64(
                 f3.inst,
@@ -1289,7 +1293,7 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
 fn the_mode_between_a_zero_crossing_and_its_event_is_part_of_the_fmu_state() {
     let a = Fmu::me_in_state(ContinuousTimeMode);
     let b = Fmu::me_in_state(ContinuousTimeMode);
-    let n_states = 2;
+    let n_states = NX;
     let observe = |f: &Fmu| unsafe {
         let mut dx = vec![f64::NAN; n_states];
         let mut x = vec![f64::NAN; n_states];
@@ -1324,8 +1328,9 @@ fn the_mode_between_a_zero_crossing_and_its_event_is_part_of_the_fmu_state() {
     unsafe {
         assert_eq!(a.set(vr("F_brake"), 3000.0), OK);
         assert_eq!(fmi3SetTime(a.inst, 2.0), OK);
-        let s = [25.0, -1e-9];
-        assert_eq!(fmi3SetContinuousStates(a.inst, s.as_ptr(), 2), OK);
+        let mut s = [0.0; NX];
+        s[..2].copy_from_slice(&[25.0, -1e-9]);
+        assert_eq!(fmi3SetContinuousStates(a.inst, s.as_ptr(), NX), OK);
         let crossed = observe(&a);
         let dv = f64::from_bits(crossed[1]);
         assert!(

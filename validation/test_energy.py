@@ -106,7 +106,9 @@ def test_energies_equal_a_quadrature_of_the_exact_trajectory(fmu_dir, model_desc
 def test_energies_are_reset_and_have_no_direct_feedthrough(fmu_dir, model_description):
     deps = {u.variable.name: u.dependencies for u in model_description.outputs}
     for name in E_NAMES:
-        assert deps[name] == [], f"{name} is an integral of past steps, not of the inputs now"
+        # Under Model Exchange each energy is a state, so it depends on itself; on no input.
+        assert [d.name for d in deps[name]] == [name], \
+            f"{name} is an integral of past steps, not of the inputs now"
     with V.Slave(fmu_dir, model_description, start_values={"v0": 15.0}) as s:
         s.set(F_traction=1200.0, F_brake=100.0, theta=0.02)
         s.step(5.0)

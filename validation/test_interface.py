@@ -53,6 +53,11 @@ VARIABLES = {
     "m_rot": ("Real", "parameter", "fixed", "kg", "0", "0", None),
     "F1": ("Real", "parameter", "fixed", "N.s/m", "0", "0", None),
     "E_F1": ("Real", "output", "continuous", "J", None, None, None),
+    "P_brake": ("Real", "output", "continuous", "W", None, None, None),
+    "P_aero": ("Real", "output", "continuous", "W", None, None, None),
+    "P_roll": ("Real", "output", "continuous", "W", None, None, None),
+    "P_slope": ("Real", "output", "continuous", "W", None, None, None),
+    "P_F1": ("Real", "output", "continuous", "W", None, None, None),
 }
 
 # The SI base-unit exponents of every unit used (kg, m, s, rad).

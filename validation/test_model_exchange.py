@@ -23,11 +23,23 @@ RTOL = 1e-8
 #: How far CVode at RTOL may drift from the closed form over a whole cycle, relative to the peak
 #: speed (v) and the distance driven (x). The error is CVode's: it shrinks with the tolerance
 #: (WLTC class 2, max |dv|: 3.3e-5 m/s at 1e-8, 5.9e-6 at 1e-9, 4.8e-7 at 1e-10), and every 1 Hz
-#: input change restarts the solver at order 1, so it accumulates over the cycle. Observed at
-#: 1e-8: v 7.9e-7, 7.6e-7, 9.5e-7 and x 7.5e-7, 5.5e-7, 1.12e-6 (UDDS, HWFET, WLTC class 2).
-#: WLTC's distance is the one figure above 1e-6; 1.5e-6 bounds it.
-V_REL = 1e-6
-X_REL = 1.5e-6
+#: input change restarts the solver at order 1, so it accumulates over the cycle. With the two
+#: states x and v it was at 1e-8: v 7.9e-7, 7.6e-7, 9.5e-7 and x 7.5e-7, 5.5e-7, 1.12e-6 (UDDS,
+#: HWFET, WLTC class 2). With the six energies as states too (eight states), observed: v 9.9e-7,
+#: 1.02e-6, 1.16e-6 and x 4.3e-7, 4.7e-7, 7.9e-7. CVode's error test is a root mean square
+#: over all the states, so the energies (pure integrals, their own errors small against their
+#: magnitude) let it take longer steps in v: v is up to 1.35x further off, x closer. The
+#: states' nominals do not change this (tried: 1e-6 to 1e6 for the energies, 0.1 for v).
+V_REL = 1.25e-6
+X_REL = 1e-6
+
+#: The energies E_* (states under Model Exchange, their derivatives the powers P_*) against the
+#: Co-Simulation's exact integrals, relative to each energy's largest magnitude over the cycle.
+#: Observed at 1e-8: at most 8.8e-6 (UDDS's E_aero), 5.2e-6 (E_brake), 3.3e-6 (E_traction).
+E_NAMES = ["E_traction", "E_brake", "E_aero", "E_roll", "E_slope", "E_F1"]
+E_REL = 2e-5
+#: Their derivatives, in the same order.
+P_NAMES = ["P_traction", "P_brake", "P_aero", "P_roll", "P_slope", "P_F1"]
 
 #: A state event located by CVode's root finding: well inside 1e-6 s.
 STOP_TOL = 1e-6
@@ -37,15 +49,16 @@ def me(fmu_dir, md, **kw):
     kw.setdefault("solver", "CVode")
     kw.setdefault("relative_tolerance", RTOL)
     return simulate_fmu(fmu_dir, model_description=md, fmi_type="ModelExchange",
-                        output=["v", "x", "a"], **kw)
+                        output=["v", "x", "a"] + E_NAMES, **kw)
 
 
 def assert_follows_the_closed_form(got, fmu_dir, md, **kw):
     """A Model Exchange run `got` against the Co-Simulation's closed form of the same inputs
-    (`kw`: stop_time, output_interval, input), at the Co-Simulation's output times, within
-    V_REL and X_REL; and held at every stop (v never below 0)."""
+    (`kw`: stop_time, output_interval, input), at the Co-Simulation's output times: v and x
+    within V_REL and X_REL, the energies within E_REL (exactly 0 where the closed form's are);
+    and held at every stop (v never below 0). Returns the relative errors by name."""
     ref = simulate_fmu(fmu_dir, model_description=md, fmi_type="CoSimulation",
-                       output=["v", "x"], **kw)
+                       output=["v", "x"] + E_NAMES, **kw)
     # fmpy records an event twice (before and after it): take the row after, at each second.
     last = {round(t, 9): i for i, t in enumerate(got["time"])}
     rows = np.array([last[round(t, 9)] for t in ref["time"]])
@@ -53,9 +66,21 @@ def assert_follows_the_closed_form(got, fmu_dir, md, **kw):
     dx = np.abs(got["x"][rows] - ref["x"]).max()
     assert dv < V_REL * np.abs(ref["v"]).max(), f"max |dv| = {dv} m/s"
     assert dx < X_REL * ref["x"][-1], f"max |dx| = {dx} m"
+    errors = {"v": dv / np.abs(ref["v"]).max(), "x": dx / ref["x"][-1]}
+    for name in E_NAMES:
+        scale = np.abs(ref[name]).max()
+        de = np.abs(got[name][rows] - ref[name]).max()
+        if scale == 0.0:
+            assert de == 0.0, f"{name}: {de} J where the closed form has none"
+        else:
+            assert de < E_REL * scale, f"{name}: max |dE| = {de} J of {scale} J"
+        errors[name] = de / scale if scale else de
+    # A real drive: traction, brake, aero and rolling resistance all took their share.
+    assert all(ref[n][-1] > 1e5 for n in E_NAMES[:4]), [ref[n][-1] for n in E_NAMES]
     # Held at every cycle stop: no creeping back, no chattering through v = 0 (before a stop
     # event fmpy records the solver's overshoot, ~1e-11 m/s below 0; after it, v is 0).
     assert got["v"][rows].min() >= 0.0
+    return errors
 
 
 def test_model_description_declares_model_exchange(fmu_path, model_description):
@@ -65,7 +90,7 @@ def test_model_description_declares_model_exchange(fmu_path, model_description):
     # One binary for both interfaces.
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier
     assert [(d.variable.name, d.variable.derivative.name) for d in md.derivatives] == \
-        [("v", "x"), ("a", "v")]
+        [("v", "x"), ("a", "v")] + [(p, e) for p, e in zip(P_NAMES, E_NAMES)]
     assert md.numberOfEventIndicators == 1
 
 

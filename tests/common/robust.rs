@@ -341,13 +341,21 @@ pub const REALS: [RVar; N_REAL] = [
     rv(29, "m_rot", Kind::Fixed, 0.0, NO_MAX),
     rv(30, "F1", Kind::Fixed, 0.0, NO_MAX),
     rv(31, "E_F1", Kind::Output, NO_MIN, NO_MAX),
+    rv(32, "P_brake", Kind::Output, NO_MIN, NO_MAX),
+    rv(33, "P_aero", Kind::Output, NO_MIN, NO_MAX),
+    rv(34, "P_roll", Kind::Output, NO_MIN, NO_MAX),
+    rv(35, "P_slope", Kind::Output, NO_MIN, NO_MAX),
+    rv(36, "P_F1", Kind::Output, NO_MIN, NO_MAX),
 ];
 /// The energy outputs (E_traction, E_brake, E_aero, E_roll, E_slope, E_F1) by value reference:
 /// accumulated over the steps like the state, so they are kept in the reference's core, not
 /// derived.
 pub const ENERGY: [usize; 6] = [23, 24, 25, 26, 27, 31];
-/// The derived outputs (a, the forces, the applied forces, the power), by value reference.
+/// The derived outputs (a, the forces, the applied forces, the traction power), by value
+/// reference; the other powers are [`POWERS`].
 pub const DERIVED: std::ops::Range<usize> = 16..23;
+/// The powers of brake, aero, rolling resistance, slope and F1, by value reference.
+pub const POWERS: std::ops::Range<usize> = 32..37;
 pub const VR_V_WIND: u32 = 28;
 pub const VR_M_ROT: u32 = 29;
 pub const VR_F1: u32 = 30;
@@ -506,6 +514,9 @@ impl RefState {
         r[20] = u.f_traction;
         r[21] = u.f_brake;
         r[22] = u.f_traction * v;
+        // The powers -f v of the resistive forces (the rates of the energies).
+        let e = model::Energy::rates(&f, u.f_traction, v);
+        r[POWERS].copy_from_slice(&[e.brake, e.aero, e.roll, e.potential, e.linear]);
         (r, exceeded)
     }
 
@@ -1887,6 +1898,9 @@ impl Harness {
                 core.r[15] = *x;
                 // The derived outputs (the energies are kept: they are state).
                 for o in &mut core.r[DERIVED] {
+                    *o = f64::NAN;
+                }
+                for o in &mut core.r[POWERS] {
                     *o = f64::NAN;
                 }
                 core.clip = *clip;

@@ -189,7 +189,9 @@ fn check_against_binding(vars: &[ScalarVariable], expected: &[Expected]) -> Resu
     Ok(())
 }
 
-/// Outputs must list every output, in order; output dependencies must be inputs;
+/// Outputs must list every output, in order; output dependencies must be inputs or, with
+/// `<ModelExchange>`, continuous states (the knowns of continuous-time mode, FMI 2.0 section
+/// 2.2.8);
 /// InitialUnknowns dependencies must be inputs or exact-initial variables; every output whose
 /// initial is calculated or approx must be an InitialUnknown.
 fn check_model_structure(md: &ModelDescription) -> Result<(), String> {
@@ -208,11 +210,18 @@ fn check_model_structure(md: &ModelDescription) -> Result<(), String> {
         ));
     }
     let var = |i: usize| &vars[i - 1];
+    // 1-based indices of the continuous states.
+    let states: Vec<usize> = model_exchange_states(md)?
+        .unwrap_or_default()
+        .iter()
+        .map(|(state, _)| state + 1)
+        .collect();
     for u in &ms.outputs {
         for &d in u.dependencies.iter().flatten() {
-            if var(d).causality != Causality::Input {
+            if var(d).causality != Causality::Input && !states.contains(&d) {
                 return Err(format!(
-                    "ModelStructure/Outputs: `{}` depends on `{}`, which is not an input",
+                    "ModelStructure/Outputs: `{}` depends on `{}`, which is neither an input \
+                     nor a continuous state",
                     var(u.index).name,
                     var(d).name
                 ));

@@ -18,7 +18,9 @@
 //! rest points the other way); held, it breaks away in the direction of `D_s` once
 //! `|D_s| > R`. It settles in one update: applied to its own result it changes nothing.
 
-use crate::model::{Forces, Inputs, Params, State, forces, moving_forces, standstill_balance};
+use crate::model::{
+    Energy, Forces, Inputs, Params, State, forces, moving_forces, standstill_balance,
+};
 
 /// The discrete state of the hybrid body.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,6 +88,16 @@ pub fn derivatives(p: &Params, u: &Inputs, mode: Mode, s: State) -> (f64, f64) {
     match mode {
         Mode::Held => (0.0, 0.0),
         _ => (s.v, forces_in_mode(p, u, mode, s.v).a),
+    }
+}
+
+/// The rates of the energy flows in `mode` at speed `v` ([`Energy::rates`] of the mode's
+/// forces, the brake and rolling resistance in the mode's direction): the derivatives of the
+/// energy states under Model Exchange. Held: none (the car does not move).
+pub fn powers(p: &Params, u: &Inputs, mode: Mode, v: f64) -> Energy {
+    match mode {
+        Mode::Held => Energy::default(),
+        _ => Energy::rates(&forces_in_mode(p, u, mode, v), u.f_traction, v),
     }
 }
 
@@ -170,6 +182,63 @@ mod tests {
             assert!((dv - a).abs() <= 1e-15 * a.abs(), "{u:?}: {dv} vs {a}");
             assert_eq!(mode == Mode::Held, a == 0.0, "{u:?}");
         }
+    }
+
+    /// The powers in a mode are the rates of Co-Simulation's closed-form energy flows: along
+    /// the exact trajectory of a step without a stop, Simpson's rule over `powers` gives
+    /// [`crate::advance_with_energy`]'s flows, every one, to 1e-9 of the largest. Held: none.
+    #[test]
+    fn powers_are_the_rates_of_the_closed_form_energy_flows() {
+        let mut checked = 0;
+        for (p, u) in cases() {
+            for v0 in [-20.0, -3.0, 4.0, 25.0] {
+                let s0 = State { x: 1.0, v: v0 };
+                let h = 1.5;
+                let (end, flows) = crate::advance_with_energy(&p, &u, s0, h);
+                if end.v.signum() != v0.signum() || end.v == 0.0 {
+                    continue; // a stop inside: another mode after it
+                }
+                let mode = Mode::at(&p, &u, v0);
+                let n = 2000;
+                let dt = h / n as f64;
+                let rate = |k: usize| {
+                    let v = crate::advance(&p, &u, s0, k as f64 * dt).v;
+                    energy_terms(&powers(&p, &u, mode, v))
+                };
+                let mut sum = [0.0; 6];
+                for k in 0..=n {
+                    let w = if k == 0 || k == n {
+                        1.0
+                    } else if k % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    for (acc, r) in sum.iter_mut().zip(rate(k)) {
+                        *acc += w * r * dt / 3.0;
+                    }
+                }
+                let exact = energy_terms(&flows);
+                let scale = exact.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
+                for (q, e) in sum.iter().zip(exact) {
+                    assert!(
+                        (q - e).abs() <= 1e-9 * scale,
+                        "{u:?} v0 = {v0}: {sum:?} vs {exact:?}"
+                    );
+                }
+                checked += 1;
+            }
+            assert_eq!(
+                energy_terms(&powers(&p, &u, Mode::Held, 0.0)),
+                [0.0; 6],
+                "held: no power"
+            );
+        }
+        assert!(checked > 20, "{checked}");
+    }
+
+    fn energy_terms(e: &Energy) -> [f64; 6] {
+        [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear]
     }
 
     /// Continued past the stop (the solver's overshoot), the acceleration keeps the mode's

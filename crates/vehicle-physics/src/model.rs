@@ -383,6 +383,26 @@ pub struct Energy {
 }
 
 impl Energy {
+    /// The power of each flow, W, at speed `v` under the forces `f` (of [`forces`], or of a
+    /// Model Exchange mode) and the traction `f_traction`: the rates whose integrals over a step
+    /// are the flows [`advance_with_energy`] computes in closed form, with its signs. Traction
+    /// `F_t v`; every other flow is the power the force takes from the car, `-f v`: the brake
+    /// `F_b |v|` and rolling resistance `Cr m g cos(theta) |v|` (while the car moves in the
+    /// direction of `v`; in a Model Exchange mode continued through `v = 0`, the mode's
+    /// direction), aero `k (v + w)|v + w| v`, the linear term `F1 v²`, the potential energy
+    /// `m g sin(theta) v`. `0.0 - x`: no -0.0 at standstill.
+    #[inline(always)]
+    pub fn rates(f: &Forces, f_traction: f64, v: f64) -> Energy {
+        Energy {
+            traction: f_traction * v,
+            brake: 0.0 - f.f_brake * v,
+            roll: 0.0 - f.f_roll * v,
+            aero: 0.0 - f.f_aero * v,
+            potential: 0.0 - f.f_slope * v,
+            linear: 0.0 - f.f_linear * v,
+        }
+    }
+
     /// `traction - brake - roll - linear - aero - potential`: by the work-energy theorem this is
     /// the kinetic energy change over the step(s), which makes it the check that the terms add up.
     pub fn net(&self) -> f64 {
