@@ -392,49 +392,39 @@ impl Model for VehicleBody {
         Ok(())
     }
 
+    /// `dv_unknown = J dv_known`: every output with respect to the inputs, and under Model
+    /// Exchange (where the glue passes the continuous states as knowns too) with respect to the
+    /// states: the derivatives (a, the powers) and the outputs that depend on v, exact in the
+    /// interior of the mode ([`hybrid::jacobian`]); each state with respect to itself 1.
     fn directional_derivative(
         &self,
+        model_exchange: bool,
         values: &Values,
         unknown: &[usize],
         known: &[usize],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), ModelError> {
-        let (rows, da_dv) = output_jacobian(values)?;
-        // Model Exchange passes the states x and v as knowns too: the Jacobian of the
-        // derivatives (v, a) and of the states themselves.
-        let by_state = |u: usize, k: usize| -> Option<f64> {
-            match (u, k) {
-                (real::V, real::V) | (real::X, real::X) => Some(1.0),
-                (real::V | real::A, real::X) | (real::X, real::V) => Some(0.0),
-                (real::A, real::V) => Some(da_dv),
-                _ => None,
-            }
-        };
-        for &u in unknown {
-            for &k in known.iter().filter(|k| matches!(**k, real::X | real::V)) {
-                if by_state(u, k).is_none() {
-                    return Err(format!(
-                        "partial derivatives with respect to the states are provided for the \
-                         derivatives v and a and the states themselves, not for {}",
-                        MODEL_INFO
-                            .variables
-                            .iter()
-                            .find(|v| v.ty == VariableType::Real && v.slot == u)
-                            .map_or("?", |v| v.name)
-                    )
-                    .into());
-                }
-            }
-        }
+        let rows = output_jacobian(values, model_exchange)?;
         for (u, du) in unknown.iter().zip(dv_unknown.iter_mut()) {
             let row = rows(*u);
             *du = known
                 .iter()
                 .zip(dv_known)
-                .map(|(k, dk)| match *k {
-                    real::X | real::V => by_state(*u, *k).unwrap_or(0.0) * dk,
-                    k => row[input_column(k)] * dk,
+                .map(|(k, dk)| {
+                    let d = match (row, *k) {
+                        // A state (or the states' own outputs) with respect to a state.
+                        _ if k == u => 1.0,
+                        (Some(r), real::V) => r[V_COLUMN],
+                        (
+                            Some(r),
+                            real::F_TRACTION | real::F_BRAKE | real::THETA | real::V_WIND,
+                        ) => r[input_column(*k)],
+                        // x, v and the energies: of no input and no other state at this instant;
+                        // no output depends on x or the energies.
+                        _ => 0.0,
+                    };
+                    d * dk
                 })
                 .sum();
         }
@@ -449,18 +439,33 @@ fn input_column(slot: usize) -> usize {
         real::F_BRAKE => 1,
         real::THETA => 2,
         real::V_WIND => 3,
-        _ => unreachable!("the glue passes input slots only"),
+        _ => unreachable!("the glue passes input and state slots only"),
     }
 }
 
-/// `d(output)/d(F_traction, F_brake, theta, v_wind)` at the current state and inputs, exact, through the
-/// clipping to the limits, and `da/dv`; an error where the model is not differentiable.
-fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64), String> {
+/// The column of the speed v in the rows of [`output_jacobian`].
+const V_COLUMN: usize = 4;
+
+/// `d(output)/d(F_traction, F_brake, theta, v_wind, v)` of every output that is computed (not a
+/// state) at the current state and inputs, exact, through the clipping to the limits, in the
+/// Model Exchange mode (an instance of Co-Simulation: in the mode of the speed's sign, whose
+/// forces are [`model::forces`]'); `None` for the states v, x and the energies; an error where
+/// the model is not differentiable.
+fn output_jacobian(
+    values: &Values,
+    model_exchange: bool,
+) -> Result<impl Fn(usize) -> Option<[f64; 5]>, String> {
     let r = &values.real;
     let p = params(r);
-    let (u, _) = applied_inputs(values, r[real::V]);
     let v = r[real::V];
-    let j = model::forces_jacobian(&p, &u, v).ok_or_else(|| {
+    let (u, _) = applied_inputs(values, v);
+    // Co-Simulation keeps no mode: its outputs are those of the speed's sign.
+    let mode = if model_exchange {
+        mode(values)
+    } else {
+        Mode::at(&p, &u, v)
+    };
+    let j = hybrid::jacobian(&p, &u, mode, v).ok_or_else(|| {
         format!(
             "the model is not differentiable here: at standstill the inputs (F_traction = {} N, \
              F_brake = {} N, theta = {}, v_wind = {} m/s) are on the edge of static friction",
@@ -491,14 +496,6 @@ fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64),
         r[real::F_TRACTION_MAX].min(power_limit),
     )?;
     let dfb = pass("F_brake", r[real::F_BRAKE], r[real::F_BRAKE_MAX])?;
-    let chain = move |row: [f64; 4], sign: f64| {
-        [
-            sign * row[0] * dft,
-            sign * row[1] * dfb,
-            sign * row[2],
-            sign * row[3],
-        ]
-    };
     // While the power limit clips the traction, the applied traction P_max / |v| moves with v.
     let power_clipped =
         clip && r[real::F_TRACTION] > power_limit && power_limit < r[real::F_TRACTION_MAX];
@@ -507,25 +504,40 @@ fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64),
     } else {
         0.0
     };
-    let da_dv = j.da_dv + j.a[0] * dft_dv;
-    let rows = move |slot: usize| match slot {
-        real::A => chain(j.a, 1.0),
-        real::F_AERO => chain(j.f_aero, -1.0),
-        real::F_ROLL => chain(j.f_roll, -1.0),
-        real::F_SLOPE => chain(j.f_slope, -1.0),
-        real::F_TRACTION_APPLIED => [dft, 0.0, 0.0, 0.0],
-        real::F_BRAKE_APPLIED => [0.0, dfb, 0.0, 0.0],
-        real::P_TRACTION => [dft * v, 0.0, 0.0, 0.0],
-        // The powers -f v of Energy::rates at the speed v, which no input moves.
-        real::P_BRAKE => chain(j.f_brake, -v),
-        real::P_AERO => chain(j.f_aero, -v),
-        real::P_ROLL => chain(j.f_roll, -v),
-        real::P_SLOPE => chain(j.f_slope, -v),
+    // A row with respect to the applied inputs and v, `sign` times, through the clipping: the
+    // traction column times dft, the brake's times dfb, and v's total derivative (the applied
+    // traction moves with v while the power limit clips it).
+    let chain = move |row: [f64; 4], dv: f64, sign: f64| {
+        [
+            sign * row[0] * dft,
+            sign * row[1] * dfb,
+            sign * row[2],
+            sign * row[3],
+            sign * (dv + row[0] * dft_dv),
+        ]
+    };
+    let f = j.forces;
+    let rate = move |pick: fn(&Energy) -> f64| {
+        let c = j.rates.map(|e| pick(&e));
+        chain([c[0], c[1], c[2], c[3]], c[4], 1.0)
+    };
+    Ok(move |slot: usize| match slot {
+        real::A => Some(chain(f.a, f.da_dv, 1.0)),
+        real::F_AERO => Some(chain(f.f_aero, j.df_aero_dv, -1.0)),
+        real::F_ROLL => Some(chain(f.f_roll, 0.0, -1.0)),
+        real::F_SLOPE => Some(chain(f.f_slope, 0.0, -1.0)),
+        real::F_TRACTION_APPLIED => Some(chain([1.0, 0.0, 0.0, 0.0], 0.0, 1.0)),
+        real::F_BRAKE_APPLIED => Some(chain([0.0, 1.0, 0.0, 0.0], 0.0, 1.0)),
+        real::P_TRACTION => Some(rate(|e| e.traction)),
+        real::P_BRAKE => Some(rate(|e| e.brake)),
+        real::P_AERO => Some(rate(|e| e.aero)),
+        real::P_ROLL => Some(rate(|e| e.roll)),
+        real::P_SLOPE => Some(rate(|e| e.potential)),
+        real::P_F1 => Some(rate(|e| e.linear)),
         // v and x are states, and the energies integrals of the past steps: they do not
         // depend on the inputs at the same instant.
-        _ => [0.0; 4],
-    };
-    Ok((rows, da_dv))
+        _ => None,
+    })
 }
 
 // The 44 `extern "C"` functions (34 Co-Simulation and common, 10 Model Exchange), also callable in-process as `vehicle_body::fmi2_exports::*`.

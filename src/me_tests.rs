@@ -631,8 +631,9 @@ fn directional_derivatives_of_the_derivatives() {
     assert_eq!(dd(VR_V, VR_X), (OK, 0.0));
     assert_eq!(dd(VR_X, VR_X), (OK, 1.0));
     assert_eq!(dd(VR_A, VR_F_BRAKE), (OK, j.a[1]));
-    // Other outputs with respect to the states: not provided, refused.
-    assert_eq!(dd(17, VR_V).0, ERROR);
+    // The other outputs with respect to the states too: F_aero on the speed.
+    assert_eq!(dd(17, VR_V), (OK, -j.f_aero[3]));
+    assert_eq!(dd(17, VR_X), (OK, 0.0));
     // A Co-Simulation instance takes inputs only as knowns.
     let cs = instantiate(1);
     unsafe {
@@ -646,4 +647,137 @@ fn directional_derivatives_of_the_derivatives() {
         fmi2FreeInstance(cs);
         fmi2FreeInstance(c);
     }
+}
+
+/// An ME instance in continuous-time mode in `mode` (from v0 with the inputs `u`, F1 and a
+/// rotating mass on), its inputs set.
+fn me_moving(v0: f64, u: [f64; 4]) -> fmi2Component {
+    let c = instantiate(0);
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        let (m_rot, f1) = (29, 30);
+        assert_eq!(
+            fmi2SetReal(c, [VR_V0, m_rot, f1].as_ptr(), 3, [v0, 35.0, 4.0].as_ptr()),
+            OK
+        );
+        assert_eq!(fmi2SetReal(c, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr()), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+        let mut info = fmi2EventInfo::default();
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
+    }
+    c
+}
+
+/// Every unknown of ModelStructure's Outputs and Derivatives (the Real ones) with respect to
+/// every known (the inputs and the continuous states), through fmi2GetDirectionalDerivative
+/// under Model Exchange, against central finite differences through the same instance, in
+/// each mode (forward, backward, held), within 1e-6 relative; and 0 exactly wherever the model
+/// description declares no dependency (where it declares one, the finite difference decides).
+#[test]
+fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_mode() {
+    use fmi2_schema::model_description::{ModelDescription, VariableKind};
+    let md = ModelDescription::from_xml(crate::MODEL_DESCRIPTION_XML).unwrap();
+    let var = |i: usize| &md.model_variables[i - 1];
+    let me = crate::MODEL_EXCHANGE.unwrap();
+    let vr_of_slot = |slot: usize| MODEL_INFO.real_at(slot).unwrap().value_reference;
+    let state_vrs: Vec<u32> = me.states.iter().map(|s| vr_of_slot(*s)).collect();
+    let inputs = [0u32, 1, 2, 28];
+    // (unknown vr, declared dependencies as vrs), Real unknowns only.
+    let mut unknowns: Vec<(u32, Vec<u32>)> = Vec::new();
+    for u in md
+        .model_structure
+        .outputs
+        .iter()
+        .chain(&md.model_structure.derivatives)
+    {
+        if !matches!(var(u.index).kind, VariableKind::Real(_)) {
+            continue;
+        }
+        let deps = u.dependencies.as_ref().expect("declared");
+        let entry = (
+            var(u.index).value_reference,
+            deps.iter().map(|d| var(*d).value_reference).collect(),
+        );
+        if !unknowns.contains(&entry) {
+            unknowns.push(entry);
+        }
+    }
+    assert_eq!(
+        unknowns.len(),
+        20,
+        "every Real output (some are derivatives too)"
+    );
+    let get = |c: fmi2Component, vr: u32| {
+        let mut y = f64::NAN;
+        assert_eq!(unsafe { fmi2GetReal(c, &vr, 1, &mut y) }, OK);
+        y
+    };
+    let cases = [
+        (Mode::Forward, 14.0, [500.0, 900.0, 0.05, 3.0]),
+        (Mode::Backward, -6.0, [300.0, 400.0, 0.12, -2.0]),
+        (Mode::Held, 0.0, [200.0, 3000.0, 0.03, 1.0]),
+    ];
+    let mut compared = 0;
+    for (mode, v0, u) in cases {
+        let c = me_moving(v0, u);
+        // Away from x = 0 and with energies on the clock.
+        let mut x = states(c);
+        x[0] = 120.0;
+        x[2..].copy_from_slice(&[5e4, 1e4, 3e3, 2e3, -700.0, 60.0]);
+        unsafe { assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), NX), OK) };
+        if mode == Mode::Held {
+            assert_eq!(derivatives(c), [0.0, 0.0], "held");
+        } else {
+            assert!(derivatives(c)[1] != 0.0, "moving");
+        }
+        let knowns: Vec<u32> = inputs.iter().chain(&state_vrs).copied().collect();
+        for &k in &knowns {
+            let is_state = state_vrs.contains(&k);
+            let x0 = if is_state {
+                states(c)[state_vrs.iter().position(|s| *s == k).unwrap()]
+            } else {
+                get(c, k)
+            };
+            let h = if k == 2 {
+                1e-6
+            } else {
+                1e-5 * x0.abs().max(1.0)
+            };
+            let set = |value: f64| unsafe {
+                if is_state {
+                    let mut all = states(c);
+                    all[state_vrs.iter().position(|s| *s == k).unwrap()] = value;
+                    assert_eq!(fmi2SetContinuousStates(c, all.as_ptr(), NX), OK);
+                } else {
+                    assert_eq!(fmi2SetReal(c, &k, 1, &value), OK);
+                }
+            };
+            for (unknown, deps) in &unknowns {
+                let mut d = f64::NAN;
+                let s = unsafe {
+                    fmi2GetDirectionalDerivative(c, unknown, 1, &k, 1, [1.0].as_ptr(), &mut d)
+                };
+                assert_eq!(s, OK, "d{unknown}/d{k} in {mode:?}");
+                set(x0 + h);
+                let hi = get(c, *unknown);
+                set(x0 - h);
+                let lo = get(c, *unknown);
+                set(x0);
+                let fd = (hi - lo) / (2.0 * h);
+                let scale = hi.abs().max(lo.abs()).max(1.0);
+                assert!(
+                    (fd - d).abs() <= 1e-6 * d.abs().max(1.0) + 1e-13 * scale / h,
+                    "{mode:?}: d{unknown}/d{k} = {d}, finite difference {fd}"
+                );
+                if !deps.contains(&k) {
+                    assert_eq!(d, 0.0, "{mode:?}: d{unknown}/d{k} not declared");
+                }
+                compared += 1;
+            }
+        }
+        unsafe { fmi2FreeInstance(c) };
+    }
+    assert_eq!(compared, 3 * 12 * 20);
 }

@@ -921,29 +921,7 @@ fn directional_derivatives_equal_fmi2s() {
                 [0.0, 1.0, 0.0, 0.0],
                 [0.3, -2.0, 5.0, 1.0],
             ] {
-                let (mut d2, mut d3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
-                let s2 = f2::fmi2GetDirectionalDerivative(
-                    c2,
-                    outs.as_ptr(),
-                    outs.len(),
-                    ins.as_ptr(),
-                    4,
-                    seed.as_ptr(),
-                    d2.as_mut_ptr(),
-                );
-                assert_eq!(s2, fmi2_export::types::fmi2Status::fmi2OK);
-                let s3 = fmi3GetDirectionalDerivative(
-                    f3.inst,
-                    outs.as_ptr(),
-                    outs.len(),
-                    ins.as_ptr(),
-                    4,
-                    seed.as_ptr(),
-                    4,
-                    d3.as_mut_ptr(),
-                    outs.len(),
-                );
-                assert_eq!(s3, OK);
+                let (d2, d3) = both_directional_derivatives(c2, &f3, &outs, &ins, &seed);
                 assert_eq!(
                     d2.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
                     d3.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
@@ -1364,4 +1342,95 @@ fn the_mode_between_a_zero_crossing_and_its_event_is_part_of_the_fmu_state() {
         assert_eq!(fmi3FreeFMUState(a.inst, &mut saved), OK);
         assert_eq!(fmi3FreeFMUState(b.inst, &mut t), OK);
     }
+}
+
+/// Under Model Exchange the knowns are the inputs and the continuous states: FMI 3's
+/// directional derivatives of every Float64 output with respect to both are FMI 2's, bit for
+/// bit, in the forward and backward modes and held; the speed moves some of them.
+#[test]
+fn model_exchange_directional_derivatives_with_the_states_equal_fmi2s() {
+    use fmi2_export::types::fmi2Status;
+    let outs = outputs();
+    let me = vehicle_body::MODEL_EXCHANGE.unwrap();
+    let vr_of = |slot: usize| MODEL_INFO.real_at(slot).unwrap().value_reference;
+    let knowns: Vec<u32> = [0u32, 1, 2, vr("v_wind")]
+        .into_iter()
+        .chain(me.states.iter().map(|s| vr_of(*s)))
+        .collect();
+    let n = knowns.len();
+    for (v0, u) in [
+        (20.0, [1000.0, 200.0, 0.03, 2.0]),
+        (-1.5, [0.0, 300.0, 0.1, 0.0]),
+        (0.0, [100.0, 3000.0, 0.0, 1.0]),
+    ] {
+        let c2 = fmi2_instance_of(0, 1524.0, v0);
+        let f3 = fmi3_instance_of(Fmu::model_exchange(false), 1524.0, v0);
+        unsafe {
+            assert_eq!(
+                f2::fmi2SetReal(c2, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr()),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(
+                fmi3SetFloat64(f3.inst, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr(), 4),
+                OK
+            );
+            let mut moved_by_v = false;
+            for k in 0..n {
+                let mut seed = vec![0.0; n];
+                seed[k] = 1.0;
+                let (d2, d3) = both_directional_derivatives(c2, &f3, &outs, &knowns, &seed);
+                assert_eq!(
+                    d2.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    d3.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    "v0 = {v0}, known {}",
+                    knowns[k]
+                );
+                if knowns[k] == vr("v") {
+                    let a = outs.iter().position(|o| *o == vr("a")).unwrap();
+                    moved_by_v = d3[a] != 0.0;
+                }
+            }
+            // Moving, a depends on v (drag, F1); held, not at all.
+            assert_eq!(moved_by_v, v0 != 0.0, "v0 = {v0}");
+            f2::fmi2FreeInstance(c2);
+        }
+    }
+}
+
+/// `fmi2GetDirectionalDerivative` on `c2` and `fmi3GetDirectionalDerivative` on `f3` of the
+/// unknowns `outs` with respect to `knowns` for `seed`, both OK.
+fn both_directional_derivatives(
+    c2: fmi2_export::types::fmi2Component,
+    f3: &Fmu,
+    outs: &[u32],
+    knowns: &[u32],
+    seed: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut d2, mut d3) = (vec![f64::NAN; outs.len()], vec![f64::NAN; outs.len()]);
+    let n = knowns.len();
+    unsafe {
+        let s2 = f2::fmi2GetDirectionalDerivative(
+            c2,
+            outs.as_ptr(),
+            outs.len(),
+            knowns.as_ptr(),
+            n,
+            seed.as_ptr(),
+            d2.as_mut_ptr(),
+        );
+        assert_eq!(s2, fmi2_export::types::fmi2Status::fmi2OK);
+        let s3 = fmi3GetDirectionalDerivative(
+            f3.inst,
+            outs.as_ptr(),
+            outs.len(),
+            knowns.as_ptr(),
+            n,
+            seed.as_ptr(),
+            n,
+            d3.as_mut_ptr(),
+            outs.len(),
+        );
+        assert_eq!(s3, OK);
+    }
+    (d2, d3)
 }

@@ -1478,7 +1478,14 @@ pub unsafe fn get_directional_derivative<M: Model>(
                 };
                 inst.refresh_outputs()?;
                 inst.model
-                    .directional_derivative(&inst.core.values, &us, &ks, dk, du)
+                    .directional_derivative(
+                        inst.model_exchange,
+                        &inst.core.values,
+                        &us,
+                        &ks,
+                        dk,
+                        du,
+                    )
                     .map_err(Error::Model)?;
                 Ok(fmi2Status::fmi2OK)
             },

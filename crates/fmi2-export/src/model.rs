@@ -169,9 +169,12 @@ pub trait Model: Sized + 'static {
     }
 
     /// Directional derivatives of the unknowns `unknown` with respect to the knowns `known`,
-    /// `dv_unknown = J dv_known`, by Real slots. The default refuses.
+    /// `dv_unknown = J dv_known`, by Real slots. `model_exchange`: the instance is one of Model
+    /// Exchange (its knowns may be continuous states too, and its outputs are those of its
+    /// discrete states). The default refuses.
     fn directional_derivative(
         &self,
+        _model_exchange: bool,
         _values: &Values,
         _unknown: &[usize],
         _known: &[usize],

@@ -99,6 +99,13 @@ impl ModelInfo {
         self.variables.iter().find(|v| v.name == name)
     }
 
+    /// The Real variable stored in `slot` (a slot of [`MeInfo`], say).
+    pub fn real_at(&self, slot: usize) -> Option<&'static VarSpec> {
+        self.variables
+            .iter()
+            .find(|v| v.ty == VariableType::Real && v.slot == slot)
+    }
+
     /// Start values of every Real slot (NaN for variables without a start value).
     pub fn real_starts(&self) -> Vec<f64> {
         self.starts(VariableType::Real, f64::NAN, |s| match s {

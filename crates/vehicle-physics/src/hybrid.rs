@@ -19,7 +19,8 @@
 //! `|D_s| > R`. It settles in one update: applied to its own result it changes nothing.
 
 use crate::model::{
-    Energy, Forces, Inputs, Params, State, forces, moving_forces, standstill_balance,
+    Energy, Forces, ForcesJacobian, Inputs, Params, State, forces, forces_jacobian, moving_forces,
+    moving_forces_jacobian, standstill_balance,
 };
 
 /// The discrete state of the hybrid body.
@@ -98,6 +99,77 @@ pub fn powers(p: &Params, u: &Inputs, mode: Mode, v: f64) -> Energy {
     match mode {
         Mode::Held => Energy::default(),
         _ => Energy::rates(&forces_in_mode(p, u, mode, v), u.f_traction, v),
+    }
+}
+
+/// The partial derivatives of the right-hand side and of the outputs in a mode: of its forces
+/// ([`forces_in_mode`]) and of the rates of the energy flows ([`powers`]), with respect to the
+/// inputs `(F_traction, F_brake, theta, v_wind)` and the speed `v`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeJacobian {
+    /// The forces' rows with respect to the inputs, and `da/dv`.
+    pub forces: ForcesJacobian,
+    /// `d f_aero / dv` and `d f_linear / dv` (the other forces do not depend on the speed).
+    pub df_aero_dv: f64,
+    pub df_linear_dv: f64,
+    /// The rates' partial derivatives: `rates[k]` with respect to `F_traction`, `F_brake`,
+    /// `theta`, `v_wind` (k = 0 to 3) and `v` (k = 4), each as an [`Energy`] of rates.
+    pub rates: [Energy; 5],
+}
+
+/// The exact [`ModeJacobian`] in `mode` at speed `v`, in the interior of the mode: moving,
+/// wherever the expression of the mode's direction holds (it is smooth in `v` and the inputs,
+/// also through `v = 0`); held, `None` on the edge of static friction (where
+/// [`forces_jacobian`] is not differentiable at rest), and every rate and `da/dv` 0.
+pub fn jacobian(p: &Params, u: &Inputs, mode: Mode, v: f64) -> Option<ModeJacobian> {
+    match mode {
+        Mode::Held => {
+            let forces = forces_jacobian(p, u, 0.0)?;
+            Some(ModeJacobian {
+                // forces_in_mode: those of forces at rest with the acceleration 0.
+                forces: ForcesJacobian {
+                    a: [0.0; 4],
+                    da_dv: 0.0,
+                    ..forces
+                },
+                df_aero_dv: 0.0,
+                df_linear_dv: 0.0,
+                rates: [Energy::default(); 5],
+            })
+        }
+        Mode::Forward | Mode::Backward => {
+            let j = moving_forces_jacobian(p, u, v, mode.sign());
+            let f = forces_in_mode(p, u, mode, v);
+            // f_aero = -k (v + w)|v + w|: its v derivative is its wind derivative.
+            let df_aero_dv = j.f_aero[3];
+            let df_linear_dv = -p.f1;
+            // Energy::rates: traction F_t v, the others -f v.
+            let mut rates = [Energy::default(); 5];
+            for (k, r) in rates.iter_mut().enumerate().take(4) {
+                *r = Energy {
+                    traction: if k == 0 { v } else { 0.0 },
+                    brake: -v * j.f_brake[k],
+                    roll: -v * j.f_roll[k],
+                    aero: -v * j.f_aero[k],
+                    potential: -v * j.f_slope[k],
+                    linear: -v * j.f_linear[k],
+                };
+            }
+            rates[4] = Energy {
+                traction: u.f_traction,
+                brake: -f.f_brake,
+                roll: -f.f_roll,
+                aero: -f.f_aero - v * df_aero_dv,
+                potential: -f.f_slope,
+                linear: -f.f_linear - v * df_linear_dv,
+            };
+            Some(ModeJacobian {
+                forces: j,
+                df_aero_dv,
+                df_linear_dv,
+                rates,
+            })
+        }
     }
 }
 
@@ -235,6 +307,105 @@ mod tests {
             );
         }
         assert!(checked > 20, "{checked}");
+    }
+
+    /// Everything [`jacobian`] differentiates: the mode's acceleration, forces and rates.
+    fn in_mode(p: &Params, u: &Inputs, mode: Mode, v: f64) -> [f64; 12] {
+        let f = forces_in_mode(p, u, mode, v);
+        let r = energy_terms(&powers(p, u, mode, v));
+        [
+            f.a, f.f_aero, f.f_roll, f.f_slope, f.f_brake, f.f_linear, r[0], r[1], r[2], r[3],
+            r[4], r[5],
+        ]
+    }
+
+    /// [`jacobian`]'s columns in the order of [`in_mode`].
+    fn columns(j: &ModeJacobian) -> [[f64; 12]; 5] {
+        let f = &j.forces;
+        std::array::from_fn(|k| {
+            let r = energy_terms(&j.rates[k]);
+            let force = |row: [f64; 4], dv: f64| if k < 4 { row[k] } else { dv };
+            [
+                force(f.a, f.da_dv),
+                force(f.f_aero, j.df_aero_dv),
+                force(f.f_roll, 0.0),
+                force(f.f_slope, 0.0),
+                force(f.f_brake, 0.0),
+                force(f.f_linear, j.df_linear_dv),
+                r[0],
+                r[1],
+                r[2],
+                r[3],
+                r[4],
+                r[5],
+            ]
+        })
+    }
+
+    /// The Jacobian in each mode against central finite differences of the mode's forces and
+    /// rates, with respect to every input and the speed: forward and backward at speeds of
+    /// their direction and just past a stop (v = -1e-3 forward: the mode continues through 0),
+    /// and held where static friction holds the car.
+    #[test]
+    fn the_jacobian_in_each_mode_is_the_finite_differences() {
+        let mut checked = [0; 3];
+        for (p, u) in cases() {
+            let mut at = vec![
+                (Mode::Forward, 12.0),
+                (Mode::Forward, -1e-3),
+                (Mode::Backward, -7.0),
+                (Mode::Backward, 2e-3),
+            ];
+            if Mode::at(&p, &u, 0.0) == Mode::Held {
+                at.push((Mode::Held, 0.0));
+            }
+            for (mode, v) in at {
+                let j = jacobian(&p, &u, mode, v).expect("interior of the mode");
+                let cols = columns(&j);
+                for (k, col) in cols.iter().enumerate() {
+                    let x0 = [u.f_traction, u.f_brake, u.theta, u.v_wind, v][k];
+                    // The aero force -k q|q| is C1, not C2, at air speed q = v + w = 0 (a case
+                    // below): a central difference in w or v is off by k h there, so small steps.
+                    let kink = (v + u.v_wind).abs() < 1e-3;
+                    let h = match k {
+                        3 | 4 if kink => 1e-8,
+                        2 | 3 => 1e-6,
+                        _ => 1e-4 * x0.abs().max(1.0),
+                    };
+                    let at_x = |x: f64| {
+                        let mut w = u;
+                        let mut s = v;
+                        match k {
+                            0 => w.f_traction = x,
+                            1 => w.f_brake = x,
+                            2 => w.theta = x,
+                            3 => w.v_wind = x,
+                            _ => s = x,
+                        }
+                        in_mode(&p, &w, mode, s)
+                    };
+                    // The brake is a magnitude (clipped at 0): one-sided at 0, where the
+                    // forces are linear in it.
+                    let (lo_x, span) = if k == 1 && x0 < h {
+                        (x0, h)
+                    } else {
+                        (x0 - h, 2.0 * h)
+                    };
+                    let (hi, lo) = (at_x(lo_x + span), at_x(lo_x));
+                    for i in 0..12 {
+                        let fd = (hi[i] - lo[i]) / span;
+                        let scale = hi[i].abs().max(lo[i].abs()).max(1.0);
+                        assert!(
+                            (fd - col[i]).abs() <= 1e-6 * col[i].abs().max(1.0) + 1e-14 * scale / h,
+                            "{mode:?} v = {v} {u:?} column {k} row {i}: {} vs {fd}",
+                            col[i]
+                        );
+                    }
+                }
+                checked[mode as usize] += 1;
+            }
+        }
+        assert!(checked.iter().all(|n| *n >= 4), "{checked:?}");
     }
 
     fn energy_terms(e: &Energy) -> [f64; 6] {

@@ -623,82 +623,115 @@ pub struct ForcesJacobian {
 /// `q = v + w = 0`); `da/dv` at `v = 0` while moving off is taken as its limit in the direction of
 /// motion, `-(F1 + 2 k |w|) / (m + m_rot)`.
 pub fn forces_jacobian(p: &Params, u: &Inputs, v: f64) -> Option<ForcesJacobian> {
-    let c = Setup::new(p, u);
-    let (sin, cos) = (libm::sin(u.theta), libm::cos(u.theta));
-    let mg = p.m * p.g;
-    let me = p.inertial_mass();
+    let d = InputDerivatives::new(p, u);
+    let c = &d.setup;
     let w = u.v_wind;
-    // d/d(F_t, F_b, theta, w) of the driving force D, the slope force, rolling resistance, R.
-    let d_slope = [0.0, 0.0, mg * cos, 0.0];
-    let d_roll = if cos > 0.0 {
-        [0.0, 0.0, -p.cr * mg * sin, 0.0]
-    } else {
-        [0.0; 4]
-    };
-    let d_d = [1.0, 0.0, -d_slope[2], 0.0];
-    let d_brake = [0.0, 1.0, 0.0, 0.0];
-    let d_resist = [0.0, 1.0, d_roll[2], 0.0];
-    let lin = |a: f64, x: [f64; 4], b: f64, y: [f64; 4]| {
-        [
-            a * x[0] + b * y[0],
-            a * x[1] + b * y[1],
-            a * x[2] + b * y[2],
-            a * x[3] + b * y[3],
-        ]
-    };
-    let f_slope = lin(-1.0, d_slope, 0.0, d_slope);
-    // Moving in direction sg with air speed `air`: the aero force depends on the wind only.
-    let moving = |sg: f64, air: f64, da_dv: f64| {
-        let d_aero = -2.0 * c.k * air.abs();
-        let mut a = lin(1.0 / me, d_d, -sg / me, d_resist);
-        a[3] = d_aero / me;
-        ForcesJacobian {
-            a,
-            f_aero: [0.0, 0.0, 0.0, d_aero],
-            f_roll: lin(-sg, d_roll, 0.0, d_roll),
-            f_slope,
-            f_brake: lin(-sg, d_brake, 0.0, d_brake),
-            f_linear: [0.0; 4],
-            da_dv,
-        }
-    };
     if v != 0.0 {
         let air = v + w;
-        return Some(moving(
-            v.signum(),
-            air,
-            -(p.f1 + 2.0 * c.k * air.abs()) / me,
-        ));
+        return Some(d.moving(v.signum(), air, -(p.f1 + 2.0 * c.k * air.abs()) / d.me));
     }
     let ds = c.d - c.k * w * w.abs();
     if ds.abs() > c.resist {
-        let da_dv = -(p.f1 + 2.0 * c.k * w.abs()) / me;
+        let da_dv = -(p.f1 + 2.0 * c.k * w.abs()) / d.me;
         // The limit is 0 without F1 and wind; return +0 as the paper's model always did.
-        return Some(moving(
-            ds.signum(),
-            w,
-            if da_dv == 0.0 { 0.0 } else { da_dv },
-        ));
+        return Some(d.moving(ds.signum(), w, if da_dv == 0.0 { 0.0 } else { da_dv }));
     }
     if ds.abs() == c.resist || ds.abs() == c.roll {
         return None;
     }
     // Held: rolling resistance supplies the hold up to its kinetic value, the brake the rest.
-    let d_ds = [d_d[0], d_d[1], d_d[2], -2.0 * c.k * w.abs()];
+    let d_ds = [d.d_d[0], d.d_d[1], d.d_d[2], -2.0 * c.k * w.abs()];
     let d_by_roll = if ds.abs() < c.roll {
         d_ds
     } else {
-        lin(ds.signum(), d_roll, 0.0, d_roll)
+        lin(ds.signum(), d.d_roll, 0.0, d.d_roll)
     };
     Some(ForcesJacobian {
         a: [0.0; 4],
         f_aero: [0.0, 0.0, 0.0, d_ds[3]],
         f_roll: lin(-1.0, d_by_roll, 0.0, d_by_roll),
-        f_slope,
+        f_slope: d.f_slope,
         f_brake: lin(-1.0, d_ds, 1.0, d_by_roll),
         f_linear: [0.0; 4],
         da_dv: 0.0,
     })
+}
+
+/// The Jacobian of [`moving_forces`]: the forces on the car moving in direction `sg` at speed
+/// `v`, whatever the sign of `v` (Model Exchange's modes continue through `v = 0`); equal to
+/// [`forces_jacobian`] wherever `v` has the direction `sg`.
+pub(crate) fn moving_forces_jacobian(p: &Params, u: &Inputs, v: f64, sg: f64) -> ForcesJacobian {
+    let d = InputDerivatives::new(p, u);
+    let air = v + u.v_wind;
+    d.moving(sg, air, -(p.f1 + 2.0 * d.setup.k * air.abs()) / d.me)
+}
+
+/// `a x + b y`, element by element.
+fn lin(a: f64, x: [f64; 4], b: f64, y: [f64; 4]) -> [f64; 4] {
+    [
+        a * x[0] + b * y[0],
+        a * x[1] + b * y[1],
+        a * x[2] + b * y[2],
+        a * x[3] + b * y[3],
+    ]
+}
+
+/// d/d(F_t, F_b, theta, w) of the force constants of a step ([`Setup`]), shared by the
+/// Jacobians.
+struct InputDerivatives {
+    setup: Setup,
+    /// The inertia `m + m_rot`.
+    me: f64,
+    /// Of the driving force D.
+    d_d: [f64; 4],
+    /// Of the rolling resistance magnitude.
+    d_roll: [f64; 4],
+    /// Of the brake magnitude.
+    d_brake: [f64; 4],
+    /// Of `R = brake + roll`.
+    d_resist: [f64; 4],
+    /// Of the slope force `-m g sin(theta)`.
+    f_slope: [f64; 4],
+}
+
+impl InputDerivatives {
+    fn new(p: &Params, u: &Inputs) -> InputDerivatives {
+        let (sin, cos) = (libm::sin(u.theta), libm::cos(u.theta));
+        let mg = p.m * p.g;
+        // d/d(F_t, F_b, theta, w) of the driving force D, the slope force, rolling resistance, R.
+        let d_slope = [0.0, 0.0, mg * cos, 0.0];
+        let d_roll = if cos > 0.0 {
+            [0.0, 0.0, -p.cr * mg * sin, 0.0]
+        } else {
+            [0.0; 4]
+        };
+        InputDerivatives {
+            setup: Setup::new(p, u),
+            me: p.inertial_mass(),
+            d_d: [1.0, 0.0, -d_slope[2], 0.0],
+            d_roll,
+            d_brake: [0.0, 1.0, 0.0, 0.0],
+            d_resist: [0.0, 1.0, d_roll[2], 0.0],
+            f_slope: lin(-1.0, d_slope, 0.0, d_slope),
+        }
+    }
+
+    /// Moving in direction `sg` with air speed `air`: the aero force depends on the wind only.
+    fn moving(&self, sg: f64, air: f64, da_dv: f64) -> ForcesJacobian {
+        let me = self.me;
+        let d_aero = -2.0 * self.setup.k * air.abs();
+        let mut a = lin(1.0 / me, self.d_d, -sg / me, self.d_resist);
+        a[3] = d_aero / me;
+        ForcesJacobian {
+            a,
+            f_aero: [0.0, 0.0, 0.0, d_aero],
+            f_roll: lin(-sg, self.d_roll, 0.0, self.d_roll),
+            f_slope: self.f_slope,
+            f_brake: lin(-sg, self.d_brake, 0.0, self.d_brake),
+            f_linear: [0.0; 4],
+            da_dv,
+        }
+    }
 }
 
 /// Exact state after holding `u` for `h >= 0` seconds, from `s`.
