@@ -1,7 +1,8 @@
 //! The VehicleBody FMU: the longitudinal vehicle body of the paper "Simple model verification of
 //! Proton Perdana longitudinal dynamic using standard drive cycles" (Eq. 1 to 4, Table 1) as an
 //! exact FMI 2.0 Co-Simulation FMU, and as a Model Exchange FMU from the same binary (the
-//! hybrid model of [`vehicle_physics::hybrid`]: states x and v, one event indicator).
+//! hybrid model of [`vehicle_physics::hybrid`]: states x, v and the six energies, one event
+//! indicator).
 //!
 //! This crate is the binding of the variable table to the physics: the one place that knows both
 //! the FMU's variables and the vehicle model. The generic glue ([`fmi2_export`]) calls it through

@@ -1,6 +1,7 @@
-"""The FMU's Model Exchange interface through fmpy: the host integrates the hybrid model (states x
-and v, one event indicator for stops and breakaways) and must follow the Co-Simulation's closed
-form to its own tolerance, and locate the stops where the closed form puts them.
+"""The FMU's Model Exchange interface through fmpy: the host integrates the hybrid model (states x,
+v and the six energies E_*, one event indicator for stops and breakaways) and must follow the
+Co-Simulation's closed form to its own tolerance, energies included, and locate the stops where
+the closed form puts them.
 
 The references: the FMU's Co-Simulation (equal to the Python closed form to round-off, see
 test_cycles.py and test_fmi.py) for the drive cycles, and the Python closed form (closed_form.py,
