@@ -535,14 +535,15 @@ fn fmi_schema_parses_our_model_description() {
         ms.outputs.unknowns.len(),
         by_causality(loader::Causality::Output)
     );
-    // The derivatives of the states x and v: v (index 16) and a (18), as our parser reads them.
+    // The derivatives of the states x and v, v (index 16) and a (18), and of the six energies,
+    // the powers P_traction (24) and P_brake to P_F1 (35 to 39), as our parser reads them.
     assert_eq!(
         ms.derivatives
             .unknowns
             .iter()
             .map(|u| u.index as usize)
             .collect::<Vec<_>>(),
-        [16, 18]
+        [16, 18, 24, 35, 36, 37, 38, 39]
     );
     assert_eq!(
         theirs_deps(&ms.derivatives.unknowns),
