@@ -719,8 +719,10 @@ fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_m
         (Mode::Backward, -6.0, [300.0, 400.0, 0.12, -2.0]),
         (Mode::Held, 0.0, [200.0, 3000.0, 0.03, 1.0]),
     ];
+    // Under Miri (which checks the calls, not the numbers, and is slow) the forward mode only.
+    let cases = if cfg!(miri) { &cases[..1] } else { &cases[..] };
     let mut compared = 0;
-    for (mode, v0, u) in cases {
+    for &(mode, v0, u) in cases {
         let c = me_moving(v0, u);
         // Away from x = 0 and with energies on the clock.
         let mut x = states(c);
@@ -779,5 +781,5 @@ fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_m
         }
         unsafe { fmi2FreeInstance(c) };
     }
-    assert_eq!(compared, 3 * 12 * 20);
+    assert_eq!(compared, cases.len() * 12 * 20);
 }
