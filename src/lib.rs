@@ -1,7 +1,8 @@
 //! The VehicleBody FMU: the longitudinal vehicle body of the paper "Simple model verification of
 //! Proton Perdana longitudinal dynamic using standard drive cycles" (Eq. 1 to 4, Table 1) as an
 //! exact FMI 2.0 Co-Simulation FMU, and as a Model Exchange FMU from the same binary (the
-//! hybrid model of [`vehicle_physics::hybrid`]: states x and v, one event indicator).
+//! hybrid model of [`vehicle_physics::hybrid`]: states x, v and the six energies, one event
+//! indicator).
 //!
 //! This crate is the binding of the variable table to the physics: the one place that knows both
 //! the FMU's variables and the vehicle model. The generic glue ([`fmi2_export`]) calls it through
@@ -12,7 +13,7 @@
 /// The variables this binding implements; `build.rs` checks the XML against them.
 pub mod interface;
 
-use fmi2_export::model::{Environment, EventUpdate, Model, ModelError, Values};
+use fmi2_export::model::{DiscreteState, Environment, EventUpdate, Model, ModelError, Values};
 use fmi2_export::table::{MeInfo, ModelInfo, Start, VarSpec, VariableType};
 use vehicle_physics::hybrid::{self, Mode};
 use vehicle_physics::{self as model, Energy, Forces, Inputs, Limits, Params, State};
@@ -29,17 +30,31 @@ pub use generated::{MODEL_EXCHANGE, MODEL_INFO, boolean, real};
 /// The model description this binary was built from, byte for byte (packaged into the FMU).
 pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelDescription.xml");
 
-/// The VehicleBody FMU. Its per-instance data is the discrete state of Model Exchange, the
-/// [`Mode`] of the hybrid model (Co-Simulation's closed-form steps decide the mode inside each
-/// step and do not use it).
-///
-/// The mode is not a variable of the model description, so an FMU state does not carry it:
-/// restoring one recomputes it from the speed and the inputs ([`Mode::at`]). That is the mode
-/// the FMU was in whenever its event iteration had settled; only a state saved between a zero
-/// crossing and its event (the speed a rounding past 0, before fmi2EnterEventMode) comes back
-/// in the mode of the speed's sign.
-pub struct VehicleBody {
-    mode: Mode,
+/// The VehicleBody FMU. It keeps no per-instance data: the discrete state of Model Exchange,
+/// the [`Mode`] of the hybrid model, is a discrete state of the glue's values
+/// ([`Model::DISCRETE_STATES`], [`mode`]), so every FMU state saves it and restoring one puts
+/// it back as it was, also between a zero crossing and its event (when the speed is a rounding
+/// past 0 and the mode is still that of the motion before). Co-Simulation's closed-form steps
+/// decide the mode inside each step and do not use it.
+pub struct VehicleBody;
+
+/// The index of the mode in [`Values::discrete`].
+const MODE: usize = 0;
+
+/// The mode's codes in [`Values::discrete`]: its index in this list.
+const MODES: [Mode; 3] = [Mode::Forward, Mode::Backward, Mode::Held];
+
+/// The hybrid model's mode, as [`Values::discrete`] holds it (the glue refuses a restored code
+/// outside `0..3`).
+fn mode(values: &Values) -> Mode {
+    MODES[values.discrete[MODE] as usize]
+}
+
+fn set_mode(values: &mut Values, mode: Mode) {
+    values.discrete[MODE] = MODES
+        .iter()
+        .position(|m| *m == mode)
+        .expect("every mode is in MODES") as i32;
 }
 
 /// The Real slots of [`Params::NAMES`], found by name in the generated table at compile time: the
@@ -99,7 +114,11 @@ fn params(r: &[f64]) -> Params {
 /// the compiler drop the bounds check of every constant slot index after it.
 #[inline(always)]
 fn sized(values: &Values) {
-    assert!(values.real.len() == MODEL_INFO.n_real && values.boolean.len() == MODEL_INFO.n_boolean);
+    assert!(
+        values.real.len() == MODEL_INFO.n_real
+            && values.boolean.len() == MODEL_INFO.n_boolean
+            && values.discrete.len() == 1
+    );
 }
 
 /// The mode of a car at the state and inputs of `values`.
@@ -148,14 +167,17 @@ fn applied_inputs(values: &Values, v: f64) -> (Inputs, bool) {
 /// The outputs other than the state, in the order of [`OUTPUT_SLOTS`], at speed `v` with the
 /// applied inputs `u`. The physics signs forces along +x; the outputs are the resistive forces
 /// of Eq. 2 to 4, positive when they oppose forward motion (F_slope positive uphill).
-fn outputs(p: &Params, u: &Inputs, v: f64) -> [f64; 7] {
-    outputs_of(&model::forces(p, u, v), u, v)
+fn outputs(p: &Params, u: &Inputs, v: f64) -> [f64; 12] {
+    let f = model::forces(p, u, v);
+    outputs_of(&f, &Energy::rates(&f, u.f_traction, v), u)
 }
 
 /// [`outputs`] from the forces `f` on the car (of [`model::forces`], or of the Model Exchange
-/// mode).
+/// mode) and the powers `rates` of the energy flows (the derivatives of the energies under
+/// Model Exchange).
 #[inline(always)]
-fn outputs_of(f: &Forces, u: &Inputs, v: f64) -> [f64; 7] {
+fn outputs_of(f: &Forces, rates: &Energy, u: &Inputs) -> [f64; 12] {
+    let [pt, pb, pa, pr, ps, pf] = energy_terms(rates);
     [
         f.a,
         0.0 - f.f_aero, // 0.0 - x: no -0.0 at standstill
@@ -163,12 +185,18 @@ fn outputs_of(f: &Forces, u: &Inputs, v: f64) -> [f64; 7] {
         0.0 - f.f_slope,
         u.f_traction,
         u.f_brake,
-        u.f_traction * v,
+        pt,
+        pb,
+        pa,
+        pr,
+        ps,
+        pf,
     ]
 }
 
-/// Where [`outputs`] go.
-const OUTPUT_SLOTS: [usize; 7] = [
+/// Where [`outputs`] go; the powers in the order of [`energy_terms`] (each the derivative of
+/// the energy of [`ENERGY_SLOTS`] at its place).
+const OUTPUT_SLOTS: [usize; 12] = [
     real::A,
     real::F_AERO,
     real::F_ROLL,
@@ -176,6 +204,11 @@ const OUTPUT_SLOTS: [usize; 7] = [
     real::F_TRACTION_APPLIED,
     real::F_BRAKE_APPLIED,
     real::P_TRACTION,
+    real::P_BRAKE,
+    real::P_AERO,
+    real::P_ROLL,
+    real::P_SLOPE,
+    real::P_F1,
 ];
 
 /// Where the energies go: the work of each force since initialization, in the order of
@@ -198,7 +231,7 @@ fn energy_terms(e: &Energy) -> [f64; 6] {
     [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear]
 }
 
-fn write_outputs(values: &mut Values, out: &[f64; 7], exceeded: bool) {
+fn write_outputs(values: &mut Values, out: &[f64; 12], exceeded: bool) {
     for (slot, y) in OUTPUT_SLOTS.iter().zip(out) {
         values.real[*slot] = *y;
     }
@@ -208,8 +241,15 @@ fn write_outputs(values: &mut Values, out: &[f64; 7], exceeded: bool) {
 impl Model for VehicleBody {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
+    /// The hybrid model's mode; held until initialization sets it.
+    const DISCRETE_STATES: &'static [DiscreteState] = &[DiscreteState {
+        name: "mode (0 forward, 1 backward, 2 held)",
+        start: 2,
+        count: 3,
+    }];
+
     fn instantiate(_: &Environment<'_>) -> Result<Self, ModelError> {
-        Ok(VehicleBody { mode: Mode::Held })
+        Ok(VehicleBody)
     }
 
     fn check_real(var: &VarSpec, value: f64) -> Result<(), ModelError> {
@@ -228,7 +268,8 @@ impl Model for VehicleBody {
         values.real[real::V] = values.real[real::V0];
         values.real[real::X] = values.real[real::X0];
         // The discrete state of Model Exchange: the mode of a car at v0 with the inputs set.
-        self.mode = mode_at(values);
+        let m = mode_at(values);
+        set_mode(values, m);
         // "Since initialization": every (re-)initialization starts the energy account afresh.
         for slot in ENERGY_SLOTS {
             values.real[slot] = 0.0;
@@ -247,20 +288,23 @@ impl Model for VehicleBody {
 
     const ME: Option<&'static MeInfo> = MODEL_EXCHANGE;
 
-    /// The outputs in the mode: the derivative `a` is the hybrid model's right-hand side.
+    /// The outputs in the mode: the derivative `a` is the hybrid model's right-hand side, the
+    /// powers P_* the derivatives of the energies E_*.
     fn me_update_outputs(&mut self, values: &mut Values) {
         sized(values);
         let p = params(&values.real);
         let v = values.real[real::V];
         let (u, exceeded) = applied_inputs(values, v);
-        let f = hybrid::forces_in_mode(&p, &u, self.mode, v);
-        write_outputs(values, &outputs_of(&f, &u, v), exceeded);
+        let m = mode(values);
+        let f = hybrid::forces_in_mode(&p, &u, m, v);
+        let rates = hybrid::powers(&p, &u, m, v);
+        write_outputs(values, &outputs_of(&f, &rates, &u), exceeded);
     }
 
     fn me_event_indicators(&self, values: &Values, z: &mut [f64]) -> Result<(), ModelError> {
         let p = params(&values.real);
         let (u, _) = applied_inputs(values, values.real[real::V]);
-        z[0] = hybrid::event_indicator(&p, &u, self.mode, state(values));
+        z[0] = hybrid::event_indicator(&p, &u, mode(values), state(values));
         Ok(())
     }
 
@@ -268,8 +312,8 @@ impl Model for VehicleBody {
         let p = params(&values.real);
         let before = state(values);
         let (u, _) = applied_inputs(values, before.v);
-        let (m, after) = hybrid::event_update(&p, &u, self.mode, before);
-        self.mode = m;
+        let (m, after) = hybrid::event_update(&p, &u, mode(values), before);
+        set_mode(values, m);
         values.real[real::X] = after.x;
         values.real[real::V] = after.v;
         self.me_update_outputs(values);
@@ -280,13 +324,6 @@ impl Model for VehicleBody {
                 != (before.x.to_bits(), before.v.to_bits()),
             ..EventUpdate::default()
         })
-    }
-
-    fn restored(&mut self, values: &Values, initialized: bool) -> Result<(), ModelError> {
-        if initialized {
-            self.mode = mode_at(values);
-        }
-        Ok(())
     }
 
     fn do_step(
@@ -359,49 +396,39 @@ impl Model for VehicleBody {
         Ok(())
     }
 
+    /// `dv_unknown = J dv_known`: every output with respect to the inputs, and under Model
+    /// Exchange (where the glue passes the continuous states as knowns too) with respect to the
+    /// states: the derivatives (a, the powers) and the outputs that depend on v, exact in the
+    /// interior of the mode ([`hybrid::jacobian`]); each state with respect to itself 1.
     fn directional_derivative(
         &self,
+        model_exchange: bool,
         values: &Values,
         unknown: &[usize],
         known: &[usize],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), ModelError> {
-        let (rows, da_dv) = output_jacobian(values)?;
-        // Model Exchange passes the states x and v as knowns too: the Jacobian of the
-        // derivatives (v, a) and of the states themselves.
-        let by_state = |u: usize, k: usize| -> Option<f64> {
-            match (u, k) {
-                (real::V, real::V) | (real::X, real::X) => Some(1.0),
-                (real::V | real::A, real::X) | (real::X, real::V) => Some(0.0),
-                (real::A, real::V) => Some(da_dv),
-                _ => None,
-            }
-        };
-        for &u in unknown {
-            for &k in known.iter().filter(|k| matches!(**k, real::X | real::V)) {
-                if by_state(u, k).is_none() {
-                    return Err(format!(
-                        "partial derivatives with respect to the states are provided for the \
-                         derivatives v and a and the states themselves, not for {}",
-                        MODEL_INFO
-                            .variables
-                            .iter()
-                            .find(|v| v.ty == VariableType::Real && v.slot == u)
-                            .map_or("?", |v| v.name)
-                    )
-                    .into());
-                }
-            }
-        }
+        let rows = output_jacobian(values, model_exchange)?;
         for (u, du) in unknown.iter().zip(dv_unknown.iter_mut()) {
             let row = rows(*u);
             *du = known
                 .iter()
                 .zip(dv_known)
-                .map(|(k, dk)| match *k {
-                    real::X | real::V => by_state(*u, *k).unwrap_or(0.0) * dk,
-                    k => row[input_column(k)] * dk,
+                .map(|(k, dk)| {
+                    let d = match (row, *k) {
+                        // A state (or the states' own outputs) with respect to a state.
+                        _ if k == u => 1.0,
+                        (Some(r), real::V) => r[V_COLUMN],
+                        (
+                            Some(r),
+                            real::F_TRACTION | real::F_BRAKE | real::THETA | real::V_WIND,
+                        ) => r[input_column(*k)],
+                        // x, v and the energies: of no input and no other state at this instant;
+                        // no output depends on x or the energies.
+                        _ => 0.0,
+                    };
+                    d * dk
                 })
                 .sum();
         }
@@ -416,18 +443,33 @@ fn input_column(slot: usize) -> usize {
         real::F_BRAKE => 1,
         real::THETA => 2,
         real::V_WIND => 3,
-        _ => unreachable!("the glue passes input slots only"),
+        _ => unreachable!("the glue passes input and state slots only"),
     }
 }
 
-/// `d(output)/d(F_traction, F_brake, theta, v_wind)` at the current state and inputs, exact, through the
-/// clipping to the limits, and `da/dv`; an error where the model is not differentiable.
-fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64), String> {
+/// The column of the speed v in the rows of [`output_jacobian`].
+const V_COLUMN: usize = 4;
+
+/// `d(output)/d(F_traction, F_brake, theta, v_wind, v)` of every output that is computed (not a
+/// state) at the current state and inputs, exact, through the clipping to the limits, in the
+/// Model Exchange mode (an instance of Co-Simulation: in the mode of the speed's sign, whose
+/// forces are [`model::forces`]'); `None` for the states v, x and the energies; an error where
+/// the model is not differentiable.
+fn output_jacobian(
+    values: &Values,
+    model_exchange: bool,
+) -> Result<impl Fn(usize) -> Option<[f64; 5]>, String> {
     let r = &values.real;
     let p = params(r);
-    let (u, _) = applied_inputs(values, r[real::V]);
     let v = r[real::V];
-    let j = model::forces_jacobian(&p, &u, v).ok_or_else(|| {
+    let (u, _) = applied_inputs(values, v);
+    // Co-Simulation keeps no mode: its outputs are those of the speed's sign.
+    let mode = if model_exchange {
+        mode(values)
+    } else {
+        Mode::at(&p, &u, v)
+    };
+    let j = hybrid::jacobian(&p, &u, mode, v).ok_or_else(|| {
         format!(
             "the model is not differentiable here: at standstill the inputs (F_traction = {} N, \
              F_brake = {} N, theta = {}, v_wind = {} m/s) are on the edge of static friction",
@@ -458,14 +500,6 @@ fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64),
         r[real::F_TRACTION_MAX].min(power_limit),
     )?;
     let dfb = pass("F_brake", r[real::F_BRAKE], r[real::F_BRAKE_MAX])?;
-    let chain = move |row: [f64; 4], sign: f64| {
-        [
-            sign * row[0] * dft,
-            sign * row[1] * dfb,
-            sign * row[2],
-            sign * row[3],
-        ]
-    };
     // While the power limit clips the traction, the applied traction P_max / |v| moves with v.
     let power_clipped =
         clip && r[real::F_TRACTION] > power_limit && power_limit < r[real::F_TRACTION_MAX];
@@ -474,20 +508,40 @@ fn output_jacobian(values: &Values) -> Result<(impl Fn(usize) -> [f64; 4], f64),
     } else {
         0.0
     };
-    let da_dv = j.da_dv + j.a[0] * dft_dv;
-    let rows = move |slot: usize| match slot {
-        real::A => chain(j.a, 1.0),
-        real::F_AERO => chain(j.f_aero, -1.0),
-        real::F_ROLL => chain(j.f_roll, -1.0),
-        real::F_SLOPE => chain(j.f_slope, -1.0),
-        real::F_TRACTION_APPLIED => [dft, 0.0, 0.0, 0.0],
-        real::F_BRAKE_APPLIED => [0.0, dfb, 0.0, 0.0],
-        real::P_TRACTION => [dft * v, 0.0, 0.0, 0.0],
+    // A row with respect to the applied inputs and v, `sign` times, through the clipping: the
+    // traction column times dft, the brake's times dfb, and v's total derivative (the applied
+    // traction moves with v while the power limit clips it).
+    let chain = move |row: [f64; 4], dv: f64, sign: f64| {
+        [
+            sign * row[0] * dft,
+            sign * row[1] * dfb,
+            sign * row[2],
+            sign * row[3],
+            sign * (dv + row[0] * dft_dv),
+        ]
+    };
+    let f = j.forces;
+    let rate = move |pick: fn(&Energy) -> f64| {
+        let c = j.rates.map(|e| pick(&e));
+        chain([c[0], c[1], c[2], c[3]], c[4], 1.0)
+    };
+    Ok(move |slot: usize| match slot {
+        real::A => Some(chain(f.a, f.da_dv, 1.0)),
+        real::F_AERO => Some(chain(f.f_aero, j.df_aero_dv, -1.0)),
+        real::F_ROLL => Some(chain(f.f_roll, 0.0, -1.0)),
+        real::F_SLOPE => Some(chain(f.f_slope, 0.0, -1.0)),
+        real::F_TRACTION_APPLIED => Some(chain([1.0, 0.0, 0.0, 0.0], 0.0, 1.0)),
+        real::F_BRAKE_APPLIED => Some(chain([0.0, 1.0, 0.0, 0.0], 0.0, 1.0)),
+        real::P_TRACTION => Some(rate(|e| e.traction)),
+        real::P_BRAKE => Some(rate(|e| e.brake)),
+        real::P_AERO => Some(rate(|e| e.aero)),
+        real::P_ROLL => Some(rate(|e| e.roll)),
+        real::P_SLOPE => Some(rate(|e| e.potential)),
+        real::P_F1 => Some(rate(|e| e.linear)),
         // v and x are states, and the energies integrals of the past steps: they do not
         // depend on the inputs at the same instant.
-        _ => [0.0; 4],
-    };
-    Ok((rows, da_dv))
+        _ => None,
+    })
 }
 
 // The 44 `extern "C"` functions (34 Co-Simulation and common, 10 Model Exchange), also callable in-process as `vehicle_body::fmi2_exports::*`.
@@ -514,13 +568,33 @@ mod me_tests;
 mod tests {
     use super::*;
 
-    /// build.rs reads the Model Exchange interface from the XML: the states x, v in the order
-    /// of ModelStructure/Derivatives, their derivatives v, a, one event indicator.
+    /// build.rs reads the Model Exchange interface from the XML: the states x, v and the six
+    /// energies in the order of ModelStructure/Derivatives, their derivatives v, a and the
+    /// powers (in the order of the energies), one event indicator.
     #[test]
     fn model_exchange_table_is_the_xml() {
         let me = MODEL_EXCHANGE.expect("the XML declares <ModelExchange>");
-        assert_eq!(me.states, [real::X, real::V]);
-        assert_eq!(me.derivatives, [real::V, real::A]);
+        assert_eq!(
+            me.states,
+            [real::X, real::V]
+                .iter()
+                .chain(&ENERGY_SLOTS)
+                .copied()
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(
+            me.derivatives,
+            [
+                real::V,
+                real::A,
+                real::P_TRACTION,
+                real::P_BRAKE,
+                real::P_AERO,
+                real::P_ROLL,
+                real::P_SLOPE,
+                real::P_F1
+            ]
+        );
         assert_eq!(me.n_event_indicators, 1);
     }
 

@@ -5,9 +5,10 @@
 //!
 //! The expected masks are written here from the standard's table (FMI 2.0, section 3.2.3), not
 //! taken from the glue.
-use crate::MODEL_INFO;
 use crate::fmi2_exports::*;
 use crate::glue_tests::serialize;
+use crate::{MODEL_INFO, VehicleBody};
+use fmi2_export::model::Model;
 use fmi2_export::state::{self, Phase};
 use fmi2_export::types::*;
 use std::ptr::{null, null_mut};
@@ -27,6 +28,9 @@ const VR_V: u32 = 14;
 const VR_X: u32 = 15;
 const VR_A: u32 = 16;
 
+/// The continuous states: x, v and the six energies E_*.
+const NX: usize = 8;
+
 fn instantiate(fmu_type: i32) -> fmi2Component {
     let g = std::ffi::CString::new(MODEL_INFO.guid).unwrap();
     let cb = fmi2CallbackFunctions::default();
@@ -42,7 +46,9 @@ fn phase(c: fmi2Component) -> Phase {
         assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
         let bytes = serialize(c, s);
         assert_eq!(fmi2FreeFMUstate(c, &mut s), OK);
-        state::deserialize(&MODEL_INFO, &bytes).unwrap().phase
+        state::deserialize(&MODEL_INFO, VehicleBody::DISCRETE_STATES, &bytes)
+            .unwrap()
+            .phase
     }
 }
 
@@ -131,12 +137,16 @@ fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
         ),
         (
             "fmi2SetContinuousStates",
-            |c| unsafe { fmi2SetContinuousStates(c, [1.0, 19.0].as_ptr(), 2) },
+            |c| unsafe {
+                let mut x = [0.0; NX];
+                x[..2].copy_from_slice(&[1.0, 19.0]);
+                fmi2SetContinuousStates(c, x.as_ptr(), NX)
+            },
             &[ContinuousTimeMode],
         ),
         (
             "fmi2GetDerivatives",
-            |c| unsafe { fmi2GetDerivatives(c, [0.0; 2].as_mut_ptr(), 2) },
+            |c| unsafe { fmi2GetDerivatives(c, [0.0; NX].as_mut_ptr(), NX) },
             GETS,
         ),
         (
@@ -146,12 +156,12 @@ fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
         ),
         (
             "fmi2GetContinuousStates",
-            |c| unsafe { fmi2GetContinuousStates(c, [0.0; 2].as_mut_ptr(), 2) },
+            |c| unsafe { fmi2GetContinuousStates(c, [0.0; NX].as_mut_ptr(), NX) },
             GETS,
         ),
         (
             "fmi2GetNominalsOfContinuousStates",
-            |c| unsafe { fmi2GetNominalsOfContinuousStates(c, [0.0; 2].as_mut_ptr(), 2) },
+            |c| unsafe { fmi2GetNominalsOfContinuousStates(c, [0.0; NX].as_mut_ptr(), NX) },
             GETS,
         ),
         // The common functions where Model Exchange differs from Co-Simulation.
@@ -275,16 +285,11 @@ fn co_simulation_refuses_model_exchange_functions() {
 #[test]
 fn bad_arguments_are_refused_and_change_nothing() {
     let c = me_in(Phase::ContinuousTimeMode);
-    let states = |c| {
-        let mut x = [f64::NAN; 2];
-        assert_eq!(unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), 2) }, OK);
-        x
-    };
     let x0 = states(c);
-    assert_eq!(x0, [0.0, 20.0]);
+    assert_eq!(x0, [0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     unsafe {
-        let mut buf = [7.0; 3];
-        for n in [0, 1, 3] {
+        let mut buf = [7.0; NX + 1];
+        for n in [0, 1, 2, NX - 1, NX + 1] {
             assert_eq!(fmi2GetDerivatives(c, buf.as_mut_ptr(), n), ERROR);
             assert_eq!(fmi2GetContinuousStates(c, buf.as_mut_ptr(), n), ERROR);
             assert_eq!(fmi2SetContinuousStates(c, buf.as_ptr(), n), ERROR);
@@ -294,18 +299,15 @@ fn bad_arguments_are_refused_and_change_nothing() {
             );
         }
         assert_eq!(fmi2GetEventIndicators(c, buf.as_mut_ptr(), 2), ERROR);
-        assert_eq!(buf, [7.0; 3], "a refused get wrote");
-        assert_eq!(fmi2GetDerivatives(c, null_mut(), 2), ERROR);
+        assert_eq!(buf, [7.0; NX + 1], "a refused get wrote");
+        assert_eq!(fmi2GetDerivatives(c, null_mut(), NX), ERROR);
         assert_eq!(fmi2GetEventIndicators(c, null_mut(), 1), ERROR);
-        assert_eq!(fmi2SetContinuousStates(c, null(), 2), ERROR);
-        assert_eq!(
-            fmi2SetContinuousStates(c, [1.0, f64::NAN].as_ptr(), 2),
-            ERROR
-        );
-        assert_eq!(
-            fmi2SetContinuousStates(c, [f64::INFINITY, 1.0].as_ptr(), 2),
-            ERROR
-        );
+        assert_eq!(fmi2SetContinuousStates(c, null(), NX), ERROR);
+        for (k, bad) in [(1, f64::NAN), (0, f64::INFINITY), (7, f64::NEG_INFINITY)] {
+            let mut x = [1.0; NX];
+            x[k] = bad;
+            assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), NX), ERROR);
+        }
         assert_eq!(fmi2SetTime(c, f64::NAN), ERROR);
         let (mut e, mut t) = (0, 0);
         assert_eq!(fmi2CompletedIntegratorStep(c, 0, null_mut(), &mut t), ERROR);
@@ -315,15 +317,32 @@ fn bad_arguments_are_refused_and_change_nothing() {
         // Outputs, parameters and locals are not continuous states' business.
         assert_eq!(fmi2SetReal(c, [VR_V].as_ptr(), 1, [3.0].as_ptr()), ERROR);
         assert_eq!(phase(c), Phase::EventMode);
+        assert_eq!(states(c), x0);
         fmi2FreeInstance(c);
     }
-    assert_eq!(x0, [0.0, 20.0]);
 }
 
-fn derivatives(c: fmi2Component) -> [f64; 2] {
-    let mut dx = [f64::NAN; 2];
-    assert_eq!(unsafe { fmi2GetDerivatives(c, dx.as_mut_ptr(), 2) }, OK);
+/// All the continuous states.
+fn states(c: fmi2Component) -> [f64; NX] {
+    let mut x = [f64::NAN; NX];
+    assert_eq!(
+        unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), NX) },
+        OK
+    );
+    x
+}
+
+/// All the derivatives.
+fn all_derivatives(c: fmi2Component) -> [f64; NX] {
+    let mut dx = [f64::NAN; NX];
+    assert_eq!(unsafe { fmi2GetDerivatives(c, dx.as_mut_ptr(), NX) }, OK);
     dx
+}
+
+/// The derivatives of x and v.
+fn derivatives(c: fmi2Component) -> [f64; 2] {
+    let dx = all_derivatives(c);
+    [dx[0], dx[1]]
 }
 
 fn indicator(c: fmi2Component) -> f64 {
@@ -332,11 +351,11 @@ fn indicator(c: fmi2Component) -> f64 {
     z[0]
 }
 
+/// Sets x and v, the energies as they are.
 fn set_states(c: fmi2Component, x: f64, v: f64) {
-    assert_eq!(
-        unsafe { fmi2SetContinuousStates(c, [x, v].as_ptr(), 2) },
-        OK
-    );
+    let mut all = states(c);
+    all[..2].copy_from_slice(&[x, v]);
+    assert_eq!(unsafe { fmi2SetContinuousStates(c, all.as_ptr(), NX) }, OK);
 }
 
 /// The right-hand side is the physics' hybrid model, bit for bit; a stop is an event whose
@@ -381,9 +400,7 @@ fn rhs_indicator_and_event_update_are_the_physics() {
         assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
         assert_eq!(info.valuesOfContinuousStatesChanged, fmi2False);
         assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
-        let mut x = [f64::NAN; 2];
-        assert_eq!(fmi2GetContinuousStates(c, x.as_mut_ptr(), 2), OK);
-        assert_eq!(x, [50.0, 0.0]);
+        assert_eq!(states(c)[..2], [50.0, 0.0]);
         assert_eq!(derivatives(c), [0.0, 0.0]);
         assert!(
             indicator(c) > 0.0,
@@ -405,6 +422,63 @@ fn rhs_indicator_and_event_update_are_the_physics() {
         assert!(dv < 0.0);
         assert_eq!(derivatives(c), [0.0, dv]);
         fmi2FreeInstance(c);
+    }
+}
+
+/// The derivatives of the energy states are the physics' powers in the mode, bit for bit (the
+/// brake's power continued through v = 0 in the forward mode), and none while held; the P_*
+/// outputs are those derivatives; the states E_* are what the solver sets.
+#[test]
+fn energy_derivatives_are_the_powers_in_the_mode() {
+    let p = Params::default();
+    let u = Inputs::still_air(0.0, 3000.0, 0.0);
+    let c = me_in(Phase::ContinuousTimeMode);
+    let powers = |m: Mode, v: f64| {
+        let e = hybrid::powers(&p, &u, m, v);
+        [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear].map(f64::to_bits)
+    };
+    let p_vrs = [22, 32, 33, 34, 35, 36];
+    unsafe {
+        for v in [20.0, 0.5, -1e-9] {
+            set_states(c, 10.0, v);
+            let dx = all_derivatives(c);
+            assert_eq!(
+                dx[2..].iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                powers(Mode::Forward, v)
+            );
+            let mut y = [f64::NAN; 6];
+            assert_eq!(fmi2GetReal(c, p_vrs.as_ptr(), 6, y.as_mut_ptr()), OK);
+            assert_eq!(y.map(f64::to_bits), powers(Mode::Forward, v));
+        }
+        // The brake takes power while the car moves, traction none (no traction set).
+        set_states(c, 10.0, 20.0);
+        let dx = all_derivatives(c);
+        assert!(
+            dx[3] > 0.0 && dx[2] == 0.0 && dx[4] > 0.0 && dx[5] > 0.0,
+            "{dx:?}"
+        );
+        // The energies are states: set, read back, and they do not move the other derivatives.
+        let mut x = states(c);
+        let before = derivatives(c);
+        x[2..].copy_from_slice(&[1e5, 2e4, 3e3, 4e2, -50.0, 6.0]);
+        assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), NX), OK);
+        assert_eq!(states(c), x);
+        assert_eq!(derivatives(c), before);
+        // Stopped and held: no power at all.
+        set_states(c, 10.0, 0.0);
+        event_update(c);
+        assert_eq!(all_derivatives(c)[2..], [0.0; 6]);
+        fmi2FreeInstance(c);
+    }
+}
+
+/// Event mode, one event update, back to continuous-time mode.
+fn event_update(c: fmi2Component) {
+    let mut info = fmi2EventInfo::default();
+    unsafe {
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
     }
 }
 
@@ -450,6 +524,91 @@ fn fmu_states_restore_the_continuous_states_and_the_mode() {
     }
 }
 
+/// What an ME instance shows of itself: derivatives, event indicator and states, as bits.
+fn observe(c: fmi2Component) -> Vec<u64> {
+    let mut all = all_derivatives(c).to_vec();
+    all.push(indicator(c));
+    all.extend(states(c));
+    all.into_iter().map(f64::to_bits).collect()
+}
+
+/// Event mode, one event update, continuous-time mode: the update's flags and what it shows.
+fn event(c: fmi2Component) -> ([i32; 2], Vec<u64>) {
+    let mut info = fmi2EventInfo::default();
+    unsafe {
+        assert_eq!(fmi2EnterEventMode(c), OK);
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
+    }
+    (
+        [
+            info.valuesOfContinuousStatesChanged,
+            info.newDiscreteStatesNeeded,
+        ],
+        observe(c),
+    )
+}
+
+/// The mode is part of the FMU state: saved after the solver crossed v = 0 (braking, the speed
+/// a rounding below 0, still in the forward mode) and before the event update, the state comes
+/// back in the forward mode, into this instance, into another one and through its bytes, and
+/// all continue identically: the same derivatives (the brake still acting backward), and at
+/// the event the same stop. A mode recomputed from the speed's sign would be the backward
+/// mode, with the brake pushing the car forward.
+#[test]
+fn the_mode_between_a_zero_crossing_and_its_event_is_saved_and_restored() {
+    let p = Params::default();
+    let u = Inputs::still_air(0.0, 3000.0, 0.0);
+    let c = me_in(Phase::ContinuousTimeMode);
+    unsafe {
+        assert_eq!(fmi2SetTime(c, 4.0), OK);
+        set_states(c, 50.0, -1e-9);
+        let crossed = observe(c);
+        let s = State { x: 50.0, v: -1e-9 };
+        let (_, dv) = hybrid::derivatives(&p, &u, Mode::Forward, s);
+        assert_eq!(crossed[1], dv.to_bits(), "still the forward mode");
+        assert!(dv < -1.0 && indicator(c) < 0.0);
+        let (_, dv_back) = hybrid::derivatives(&p, &u, Mode::Backward, s);
+        assert!(
+            dv_back > 1.0,
+            "the backward mode would push the car: {dv_back}"
+        );
+        let mut saved = null_mut();
+        assert_eq!(fmi2GetFMUstate(c, &mut saved), OK);
+        let bytes = serialize(c, saved);
+        // Into a fresh instance, by pointer copy through the bytes.
+        let other = instantiate(0);
+        let mut t = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(
+                other,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut t
+            ),
+            OK
+        );
+        assert_eq!(fmi2SetFMUstate(other, t), OK);
+        assert_eq!(phase(other), Phase::ContinuousTimeMode);
+        assert_eq!(observe(other), crossed);
+        // This instance goes on to the event (held at the stop), then back to the saved state.
+        let held = event(c);
+        assert_eq!(held.0, [fmi2True, fmi2False]);
+        assert_eq!(derivatives(c), [0.0, 0.0]);
+        assert_eq!(fmi2SetFMUstate(c, saved), OK);
+        assert_eq!(observe(c), crossed);
+        // Both continue identically: the event update holds both at the same place.
+        assert_eq!(event(c), held);
+        assert_eq!(event(other), held);
+        // And a continuous-time step after it: the same.
+        set_states(c, 50.0, 0.0);
+        set_states(other, 50.0, 0.0);
+        assert_eq!(observe(other), observe(c));
+        fmi2FreeInstance(other);
+        fmi2FreeInstance(c);
+    }
+}
+
 /// The Jacobian of the derivatives: d(v, a)/d(x, v) and d a / d inputs from the physics'
 /// forces_jacobian, through fmi2GetDirectionalDerivative with the states as knowns.
 #[test]
@@ -472,8 +631,9 @@ fn directional_derivatives_of_the_derivatives() {
     assert_eq!(dd(VR_V, VR_X), (OK, 0.0));
     assert_eq!(dd(VR_X, VR_X), (OK, 1.0));
     assert_eq!(dd(VR_A, VR_F_BRAKE), (OK, j.a[1]));
-    // Other outputs with respect to the states: not provided, refused.
-    assert_eq!(dd(17, VR_V).0, ERROR);
+    // The other outputs with respect to the states too: F_aero on the speed.
+    assert_eq!(dd(17, VR_V), (OK, -j.f_aero[3]));
+    assert_eq!(dd(17, VR_X), (OK, 0.0));
     // A Co-Simulation instance takes inputs only as knowns.
     let cs = instantiate(1);
     unsafe {
@@ -487,4 +647,139 @@ fn directional_derivatives_of_the_derivatives() {
         fmi2FreeInstance(cs);
         fmi2FreeInstance(c);
     }
+}
+
+/// An ME instance in continuous-time mode in `mode` (from v0 with the inputs `u`, F1 and a
+/// rotating mass on), its inputs set.
+fn me_moving(v0: f64, u: [f64; 4]) -> fmi2Component {
+    let c = instantiate(0);
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        let (m_rot, f1) = (29, 30);
+        assert_eq!(
+            fmi2SetReal(c, [VR_V0, m_rot, f1].as_ptr(), 3, [v0, 35.0, 4.0].as_ptr()),
+            OK
+        );
+        assert_eq!(fmi2SetReal(c, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr()), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+        let mut info = fmi2EventInfo::default();
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), OK);
+    }
+    c
+}
+
+/// Every unknown of ModelStructure's Outputs and Derivatives (the Real ones) with respect to
+/// every known (the inputs and the continuous states), through fmi2GetDirectionalDerivative
+/// under Model Exchange, against central finite differences through the same instance, in
+/// each mode (forward, backward, held), within 1e-6 relative; and 0 exactly wherever the model
+/// description declares no dependency (where it declares one, the finite difference decides).
+#[test]
+fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_mode() {
+    use fmi2_schema::model_description::{ModelDescription, VariableKind};
+    let md = ModelDescription::from_xml(crate::MODEL_DESCRIPTION_XML).unwrap();
+    let var = |i: usize| &md.model_variables[i - 1];
+    let me = crate::MODEL_EXCHANGE.unwrap();
+    let vr_of_slot = |slot: usize| MODEL_INFO.real_at(slot).unwrap().value_reference;
+    let state_vrs: Vec<u32> = me.states.iter().map(|s| vr_of_slot(*s)).collect();
+    let inputs = [0u32, 1, 2, 28];
+    // (unknown vr, declared dependencies as vrs), Real unknowns only.
+    let mut unknowns: Vec<(u32, Vec<u32>)> = Vec::new();
+    for u in md
+        .model_structure
+        .outputs
+        .iter()
+        .chain(&md.model_structure.derivatives)
+    {
+        if !matches!(var(u.index).kind, VariableKind::Real(_)) {
+            continue;
+        }
+        let deps = u.dependencies.as_ref().expect("declared");
+        let entry = (
+            var(u.index).value_reference,
+            deps.iter().map(|d| var(*d).value_reference).collect(),
+        );
+        if !unknowns.contains(&entry) {
+            unknowns.push(entry);
+        }
+    }
+    assert_eq!(
+        unknowns.len(),
+        20,
+        "every Real output (some are derivatives too)"
+    );
+    let get = |c: fmi2Component, vr: u32| {
+        let mut y = f64::NAN;
+        assert_eq!(unsafe { fmi2GetReal(c, &vr, 1, &mut y) }, OK);
+        y
+    };
+    let cases = [
+        (Mode::Forward, 14.0, [500.0, 900.0, 0.05, 3.0]),
+        (Mode::Backward, -6.0, [300.0, 400.0, 0.12, -2.0]),
+        (Mode::Held, 0.0, [200.0, 3000.0, 0.03, 1.0]),
+    ];
+    // Under Miri (which checks the calls, not the numbers, and is slow) the forward mode only.
+    let cases = if cfg!(miri) { &cases[..1] } else { &cases[..] };
+    let mut compared = 0;
+    for &(mode, v0, u) in cases {
+        let c = me_moving(v0, u);
+        // Away from x = 0 and with energies on the clock.
+        let mut x = states(c);
+        x[0] = 120.0;
+        x[2..].copy_from_slice(&[5e4, 1e4, 3e3, 2e3, -700.0, 60.0]);
+        unsafe { assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), NX), OK) };
+        if mode == Mode::Held {
+            assert_eq!(derivatives(c), [0.0, 0.0], "held");
+        } else {
+            assert!(derivatives(c)[1] != 0.0, "moving");
+        }
+        let knowns: Vec<u32> = inputs.iter().chain(&state_vrs).copied().collect();
+        for &k in &knowns {
+            let is_state = state_vrs.contains(&k);
+            let x0 = if is_state {
+                states(c)[state_vrs.iter().position(|s| *s == k).unwrap()]
+            } else {
+                get(c, k)
+            };
+            let h = if k == 2 {
+                1e-6
+            } else {
+                1e-5 * x0.abs().max(1.0)
+            };
+            let set = |value: f64| unsafe {
+                if is_state {
+                    let mut all = states(c);
+                    all[state_vrs.iter().position(|s| *s == k).unwrap()] = value;
+                    assert_eq!(fmi2SetContinuousStates(c, all.as_ptr(), NX), OK);
+                } else {
+                    assert_eq!(fmi2SetReal(c, &k, 1, &value), OK);
+                }
+            };
+            for (unknown, deps) in &unknowns {
+                let mut d = f64::NAN;
+                let s = unsafe {
+                    fmi2GetDirectionalDerivative(c, unknown, 1, &k, 1, [1.0].as_ptr(), &mut d)
+                };
+                assert_eq!(s, OK, "d{unknown}/d{k} in {mode:?}");
+                set(x0 + h);
+                let hi = get(c, *unknown);
+                set(x0 - h);
+                let lo = get(c, *unknown);
+                set(x0);
+                let fd = (hi - lo) / (2.0 * h);
+                let scale = hi.abs().max(lo.abs()).max(1.0);
+                assert!(
+                    (fd - d).abs() <= 1e-6 * d.abs().max(1.0) + 1e-13 * scale / h,
+                    "{mode:?}: d{unknown}/d{k} = {d}, finite difference {fd}"
+                );
+                if !deps.contains(&k) {
+                    assert_eq!(d, 0.0, "{mode:?}: d{unknown}/d{k} not declared");
+                }
+                compared += 1;
+            }
+        }
+        unsafe { fmi2FreeInstance(c) };
+    }
+    assert_eq!(compared, cases.len() * 12 * 20);
 }

@@ -17,6 +17,9 @@ const OK: fmi3Status = fmi3Status::fmi3OK;
 const WARNING: fmi3Status = fmi3Status::fmi3Warning;
 const ERROR: fmi3Status = fmi3Status::fmi3Error;
 
+/// The continuous states under Model Exchange: x, v and the six energies.
+const NX: usize = 8;
+
 /// One log record: status, category, message.
 type Rec = (fmi3Status, String, String);
 
@@ -426,23 +429,25 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
         }),
         ("fmi3SetTime", NONE, |i| unsafe { fmi3SetTime(i, 1.0) }),
         ("fmi3SetContinuousStates", NONE, |i| unsafe {
-            fmi3SetContinuousStates(i, [0.0, 1.0].as_ptr(), 2)
+            let mut x = [0.0; NX];
+            x[1] = 1.0;
+            fmi3SetContinuousStates(i, x.as_ptr(), NX)
         }),
         ("fmi3GetContinuousStateDerivatives", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetContinuousStateDerivatives(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; NX];
+            fmi3GetContinuousStateDerivatives(i, x.as_mut_ptr(), NX)
         }),
         ("fmi3GetEventIndicators", NONE, |i| unsafe {
             let mut x = [0.0; 1];
             fmi3GetEventIndicators(i, x.as_mut_ptr(), 1)
         }),
         ("fmi3GetContinuousStates", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetContinuousStates(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; NX];
+            fmi3GetContinuousStates(i, x.as_mut_ptr(), NX)
         }),
         ("fmi3GetNominalsOfContinuousStates", NONE, |i| unsafe {
-            let mut x = [0.0; 2];
-            fmi3GetNominalsOfContinuousStates(i, x.as_mut_ptr(), 2)
+            let mut x = [0.0; NX];
+            fmi3GetNominalsOfContinuousStates(i, x.as_mut_ptr(), NX)
         }),
         ("fmi3GetNumberOfEventIndicators", NONE, |i| unsafe {
             let mut n = 0;
@@ -916,29 +921,7 @@ fn directional_derivatives_equal_fmi2s() {
                 [0.0, 1.0, 0.0, 0.0],
                 [0.3, -2.0, 5.0, 1.0],
             ] {
-                let (mut d2, mut d3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
-                let s2 = f2::fmi2GetDirectionalDerivative(
-                    c2,
-                    outs.as_ptr(),
-                    outs.len(),
-                    ins.as_ptr(),
-                    4,
-                    seed.as_ptr(),
-                    d2.as_mut_ptr(),
-                );
-                assert_eq!(s2, fmi2_export::types::fmi2Status::fmi2OK);
-                let s3 = fmi3GetDirectionalDerivative(
-                    f3.inst,
-                    outs.as_ptr(),
-                    outs.len(),
-                    ins.as_ptr(),
-                    4,
-                    seed.as_ptr(),
-                    4,
-                    d3.as_mut_ptr(),
-                    outs.len(),
-                );
-                assert_eq!(s3, OK);
+                let (d2, d3) = both_directional_derivatives(c2, &f3, &outs, &ins, &seed);
                 assert_eq!(
                     d2.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
                     d3.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
@@ -1165,7 +1148,7 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
         assert_eq!(fmi3GetNumberOfContinuousStates(f3.inst, &mut nx), OK);
         assert_eq!(fmi3GetNumberOfEventIndicators(f3.inst, &mut nz), OK);
     }
-    assert_eq!((nx, nz), (2, 1));
+    assert_eq!((nx, nz), (NX, 1));
     let (mut updates, mut changed, mut differing) = (0, 0, 0);
     // An event update on both: the same flags, the same states after it.
     let update = |updates: &mut usize, changed: &mut usize| unsafe {
@@ -1204,39 +1187,38 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
         assert_eq!(f2::fmi2EnterContinuousTimeMode(c2), OK2);
         assert_eq!(fmi3EnterContinuousTimeMode(f3.inst), OK);
     }
-    let (mut x2, mut x3) = ([0.0; 2], [0.0; 2]);
-    let (mut dx2, mut dx3) = ([0.0; 2], [0.0; 2]);
+    let (mut x2, mut x3) = ([0.0; NX], [0.0; NX]);
+    let (mut dx2, mut dx3) = ([0.0; NX], [0.0; NX]);
     let (mut z2, mut z3, mut zv) = ([0.0; 1], [0.0; 1], [0.0; 1]);
     let (mut y2, mut y3) = (vec![0.0; outs.len()], vec![0.0; outs.len()]);
     for k in 0..5_000 {
         let (u, h) = drive(k);
         let t = k as f64 * 0.01;
         // States through stops and roll-backs: v crosses 0, and is 0 exactly now and then.
-        let s = [
-            k as f64 * 0.3,
-            if k % 17 == 0 {
-                0.0
-            } else {
-                12.0 * (k as f64 * 0.05).sin()
-            },
-        ];
+        let mut s = [k as f64 * 1e3; NX];
+        s[0] = k as f64 * 0.3;
+        s[1] = if k % 17 == 0 {
+            0.0
+        } else {
+            12.0 * (k as f64 * 0.05).sin()
+        };
         unsafe {
             assert_eq!(f2::fmi2SetTime(c2, t), OK2);
             assert_eq!(fmi3SetTime(f3.inst, t), OK);
             assert_eq!(f2::fmi2SetReal(c2, ins.as_ptr(), 4, u.as_ptr()), OK2);
             assert_eq!(fmi3SetFloat64(f3.inst, ins.as_ptr(), 4, u.as_ptr(), 4), OK);
-            assert_eq!(f2::fmi2SetContinuousStates(c2, s.as_ptr(), 2), OK2);
-            assert_eq!(fmi3SetContinuousStates(f3.inst, s.as_ptr(), 2), OK);
-            assert_eq!(f2::fmi2GetDerivatives(c2, dx2.as_mut_ptr(), 2), OK2);
+            assert_eq!(f2::fmi2SetContinuousStates(c2, s.as_ptr(), NX), OK2);
+            assert_eq!(fmi3SetContinuousStates(f3.inst, s.as_ptr(), NX), OK);
+            assert_eq!(f2::fmi2GetDerivatives(c2, dx2.as_mut_ptr(), NX), OK2);
             assert_eq!(
-                fmi3GetContinuousStateDerivatives(f3.inst, dx3.as_mut_ptr(), 2),
+                fmi3GetContinuousStateDerivatives(f3.inst, dx3.as_mut_ptr(), NX),
                 OK
             );
             assert_eq!(f2::fmi2GetEventIndicators(c2, z2.as_mut_ptr(), 1), OK2);
             assert_eq!(fmi3GetEventIndicators(f3.inst, z3.as_mut_ptr(), 1), OK);
             assert_eq!(fmi3GetFloat64(f3.inst, &z_vr, 1, zv.as_mut_ptr(), 1), OK);
-            assert_eq!(f2::fmi2GetContinuousStates(c2, x2.as_mut_ptr(), 2), OK2);
-            assert_eq!(fmi3GetContinuousStates(f3.inst, x3.as_mut_ptr(), 2), OK);
+            assert_eq!(f2::fmi2GetContinuousStates(c2, x2.as_mut_ptr(), NX), OK2);
+            assert_eq!(fmi3GetContinuousStates(f3.inst, x3.as_mut_ptr(), NX), OK);
             f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
             fmi3GetFloat64(
                 f3.inst,
@@ -1279,4 +1261,176 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
         "{updates} {changed} {differing}"
     );
     unsafe { f2::fmi2FreeInstance(c2) };
+}
+
+/// The mode is part of the FMI 3 FMU state too: saved in Continuous-Time Mode after the solver
+/// crossed v = 0 while braking (still the forward mode, the brake acting backward) and before
+/// the event, restored into another instance through the serialized bytes, both continue
+/// identically: the same derivatives now, the same stop at the event update.
+#[test]
+fn the_mode_between_a_zero_crossing_and_its_event_is_part_of_the_fmu_state() {
+    let a = Fmu::me_in_state(ContinuousTimeMode);
+    let b = Fmu::me_in_state(ContinuousTimeMode);
+    let n_states = NX;
+    let observe = |f: &Fmu| unsafe {
+        let mut dx = vec![f64::NAN; n_states];
+        let mut x = vec![f64::NAN; n_states];
+        let mut z = [f64::NAN];
+        assert_eq!(
+            fmi3GetContinuousStateDerivatives(f.inst, dx.as_mut_ptr(), n_states),
+            OK
+        );
+        assert_eq!(
+            fmi3GetContinuousStates(f.inst, x.as_mut_ptr(), n_states),
+            OK
+        );
+        assert_eq!(fmi3GetEventIndicators(f.inst, z.as_mut_ptr(), 1), OK);
+        dx.iter()
+            .chain(&x)
+            .chain(&z)
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
+    let event = |f: &Fmu| unsafe {
+        let mut b = [true; 5];
+        let mut next = f64::NAN;
+        let p = b.as_mut_ptr();
+        assert_eq!(fmi3EnterEventMode(f.inst), OK);
+        assert_eq!(
+            fmi3UpdateDiscreteStates(f.inst, p, p.add(1), p.add(2), p.add(3), p.add(4), &mut next),
+            OK
+        );
+        assert_eq!(fmi3EnterContinuousTimeMode(f.inst), OK);
+        (b, observe(f))
+    };
+    unsafe {
+        assert_eq!(a.set(vr("F_brake"), 3000.0), OK);
+        assert_eq!(fmi3SetTime(a.inst, 2.0), OK);
+        let mut s = [0.0; NX];
+        s[..2].copy_from_slice(&[25.0, -1e-9]);
+        assert_eq!(fmi3SetContinuousStates(a.inst, s.as_ptr(), NX), OK);
+        let crossed = observe(&a);
+        let dv = f64::from_bits(crossed[1]);
+        assert!(
+            dv < -1.0,
+            "forward mode: the brake still acts backward ({dv})"
+        );
+        let mut saved = null_mut();
+        assert_eq!(fmi3GetFMUState(a.inst, &mut saved), OK);
+        let mut n = 0;
+        assert_eq!(fmi3SerializedFMUStateSize(a.inst, saved, &mut n), OK);
+        let mut bytes = vec![0u8; n];
+        assert_eq!(
+            fmi3SerializeFMUState(a.inst, saved, bytes.as_mut_ptr(), n),
+            OK
+        );
+        let mut t = null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(b.inst, bytes.as_ptr(), n, &mut t),
+            OK
+        );
+        assert_eq!(fmi3SetFMUState(b.inst, t), OK);
+        assert_eq!(b.state(), ContinuousTimeMode);
+        assert_eq!(observe(&b), crossed);
+        // a goes on to the event and is held; back to the saved state, it is where b is.
+        let held = event(&a);
+        assert_eq!(held.0, [false, false, false, true, false]);
+        assert_eq!(fmi3SetFMUState(a.inst, saved), OK);
+        assert_eq!(observe(&a), crossed);
+        assert_eq!(event(&a), held);
+        assert_eq!(event(&b), held);
+        assert_eq!(fmi3FreeFMUState(a.inst, &mut saved), OK);
+        assert_eq!(fmi3FreeFMUState(b.inst, &mut t), OK);
+    }
+}
+
+/// Under Model Exchange the knowns are the inputs and the continuous states: FMI 3's
+/// directional derivatives of every Float64 output with respect to both are FMI 2's, bit for
+/// bit, in the forward and backward modes and held; the speed moves some of them.
+#[test]
+fn model_exchange_directional_derivatives_with_the_states_equal_fmi2s() {
+    use fmi2_export::types::fmi2Status;
+    let outs = outputs();
+    let me = vehicle_body::MODEL_EXCHANGE.unwrap();
+    let vr_of = |slot: usize| MODEL_INFO.real_at(slot).unwrap().value_reference;
+    let knowns: Vec<u32> = [0u32, 1, 2, vr("v_wind")]
+        .into_iter()
+        .chain(me.states.iter().map(|s| vr_of(*s)))
+        .collect();
+    let n = knowns.len();
+    for (v0, u) in [
+        (20.0, [1000.0, 200.0, 0.03, 2.0]),
+        (-1.5, [0.0, 300.0, 0.1, 0.0]),
+        (0.0, [100.0, 3000.0, 0.0, 1.0]),
+    ] {
+        let c2 = fmi2_instance_of(0, 1524.0, v0);
+        let f3 = fmi3_instance_of(Fmu::model_exchange(false), 1524.0, v0);
+        unsafe {
+            assert_eq!(
+                f2::fmi2SetReal(c2, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr()),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(
+                fmi3SetFloat64(f3.inst, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr(), 4),
+                OK
+            );
+            let mut moved_by_v = false;
+            for k in 0..n {
+                let mut seed = vec![0.0; n];
+                seed[k] = 1.0;
+                let (d2, d3) = both_directional_derivatives(c2, &f3, &outs, &knowns, &seed);
+                assert_eq!(
+                    d2.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    d3.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    "v0 = {v0}, known {}",
+                    knowns[k]
+                );
+                if knowns[k] == vr("v") {
+                    let a = outs.iter().position(|o| *o == vr("a")).unwrap();
+                    moved_by_v = d3[a] != 0.0;
+                }
+            }
+            // Moving, a depends on v (drag, F1); held, not at all.
+            assert_eq!(moved_by_v, v0 != 0.0, "v0 = {v0}");
+            f2::fmi2FreeInstance(c2);
+        }
+    }
+}
+
+/// `fmi2GetDirectionalDerivative` on `c2` and `fmi3GetDirectionalDerivative` on `f3` of the
+/// unknowns `outs` with respect to `knowns` for `seed`, both OK.
+fn both_directional_derivatives(
+    c2: fmi2_export::types::fmi2Component,
+    f3: &Fmu,
+    outs: &[u32],
+    knowns: &[u32],
+    seed: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut d2, mut d3) = (vec![f64::NAN; outs.len()], vec![f64::NAN; outs.len()]);
+    let n = knowns.len();
+    unsafe {
+        let s2 = f2::fmi2GetDirectionalDerivative(
+            c2,
+            outs.as_ptr(),
+            outs.len(),
+            knowns.as_ptr(),
+            n,
+            seed.as_ptr(),
+            d2.as_mut_ptr(),
+        );
+        assert_eq!(s2, fmi2_export::types::fmi2Status::fmi2OK);
+        let s3 = fmi3GetDirectionalDerivative(
+            f3.inst,
+            outs.as_ptr(),
+            outs.len(),
+            knowns.as_ptr(),
+            n,
+            seed.as_ptr(),
+            n,
+            d3.as_mut_ptr(),
+            outs.len(),
+        );
+        assert_eq!(s3, OK);
+    }
+    (d2, d3)
 }
