@@ -33,6 +33,7 @@ mod common;
 #[path = "common/robust.rs"]
 mod robust;
 
+use fmi2_export::model::Model;
 use fmi2_export::state::{self as st2, ComponentState, Phase};
 use fmi2_sys::*;
 use fmi3_export::types::*;
@@ -49,9 +50,9 @@ use std::ffi::{c_char, c_void};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use vehicle_body::MODEL_INFO;
 use vehicle_body::fmi2_exports as f2;
 use vehicle_body::fmi3_exports as f3;
+use vehicle_body::{MODEL_INFO, VehicleBody};
 
 fn seed() -> u64 {
     robust::seed(0x5eed_4e1f_2026)
@@ -766,7 +767,10 @@ impl Inst {
             let mut buf = vec![0u8; n];
             assert_eq!(self.serialize(s, buf.as_mut_ptr(), n), 0);
             assert_eq!(self.free_state(&mut s), 0);
-            Some(st2::deserialize(&MODEL_INFO, &buf).expect("the FMU's own state parses"))
+            Some(
+                st2::deserialize(&MODEL_INFO, VehicleBody::DISCRETE_STATES, &buf)
+                    .expect("the FMU's own state parses"),
+            )
         }
     }
 }
@@ -2513,11 +2517,12 @@ fn a_state_restored_in_initialization_mode_has_its_own_event_indicators() {
     }
 }
 
-/// Found by the random sequences: an FMU state saved with up-to-date outputs in a mode that
-/// restoring rebuilds otherwise (held at rest, then the host moved the speed off 0 without an
-/// event) came back with the derivatives of the old mode, until an input changed. Restoring
-/// now computes the outputs again: the derivatives right after fmi2SetFMUstate are those after
-/// any change that recomputes them.
+/// Found by the random sequences: an FMU state saved with up-to-date outputs (held at rest,
+/// then the host moved the speed off 0 without an event) came back with derivatives that did
+/// not belong to the mode the instance was restored in, until an input changed. Restoring now
+/// computes the outputs again, and the mode is part of the FMU state: the derivatives right
+/// after fmi2SetFMUstate are those after any change that recomputes them, and those of the held
+/// mode that was saved (the event that would let the car go has not happened).
 #[test]
 fn a_restored_state_computes_its_derivatives_in_the_mode_restored() {
     let d = desc2();
@@ -2549,7 +2554,7 @@ fn a_restored_state_computes_its_derivatives_in_the_mode_restored() {
             restored,
             "derivatives after restoring, then after a refresh"
         );
-        assert_ne!(restored, held, "restored moving, not held");
+        assert_eq!(restored, held, "restored held, the mode saved");
         f2::fmi2FreeInstance(c);
     }
 }
