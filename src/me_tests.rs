@@ -675,7 +675,11 @@ fn me_moving(v0: f64, u: [f64; 4]) -> fmi2Component {
 /// under Model Exchange, against central finite differences through the same instance, in
 /// each mode (forward, backward, held), within 1e-6 relative; and 0 exactly wherever the model
 /// description declares no dependency (where it declares one, the finite difference decides).
+/// Not under Miri: it parses the model description (about 45 s there, even with one known);
+/// under Miri, `directional_derivatives_of_the_derivatives` above makes the same calls under
+/// Model Exchange.
 #[test]
+#[cfg_attr(miri, ignore = "parses the XML, 45 s under Miri; see the doc comment")]
 fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_mode() {
     use fmi2_schema::model_description::{ModelDescription, VariableKind};
     let md = ModelDescription::from_xml(crate::MODEL_DESCRIPTION_XML).unwrap();
@@ -719,10 +723,8 @@ fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_m
         (Mode::Backward, -6.0, [300.0, 400.0, 0.12, -2.0]),
         (Mode::Held, 0.0, [200.0, 3000.0, 0.03, 1.0]),
     ];
-    // Under Miri (which checks the calls, not the numbers, and is slow) the forward mode only.
-    let cases = if cfg!(miri) { &cases[..1] } else { &cases[..] };
     let mut compared = 0;
-    for &(mode, v0, u) in cases {
+    for &(mode, v0, u) in &cases {
         let c = me_moving(v0, u);
         // Away from x = 0 and with energies on the clock.
         let mut x = states(c);
