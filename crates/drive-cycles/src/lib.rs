@@ -498,7 +498,22 @@ impl Cycle {
     /// the search starts at `*hint` (the interval of the previous lookup) and walks, so each
     /// lookup costs O(1) instead of a binary search; a lookup before the hint falls back to the
     /// binary search. The value is the same, bit for bit.
+    #[inline]
     pub fn speed_at_near(&self, t: f64, hint: &mut usize) -> f64 {
+        let (ts, vs) = (&self.time_s, &self.speed_mps);
+        // The common case, inlined: `t` inside the hint's interval, after the first sample
+        // (where the speed is held) and before the last; the same formula as below.
+        let j = *hint;
+        if j >= 1 && j < ts.len() && ts[j - 1] <= t && t < ts[j] && (j > 1 || ts[0] < t) {
+            let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
+            return v0 + (v1 - v0) * ((t - t0) / (t1 - t0));
+        }
+        self.speed_at_walk(t, hint)
+    }
+
+    /// [`Cycle::speed_at_near`] when `t` left the hint's interval: walk or search.
+    #[inline(never)]
+    fn speed_at_walk(&self, t: f64, hint: &mut usize) -> f64 {
         let (ts, vs) = (&self.time_s, &self.speed_mps);
         if t.is_nan() {
             return f64::NAN;
@@ -885,6 +900,30 @@ mod tests {
                 c.speed_at(t).to_bits(),
                 "t = {t}"
             );
+        }
+    }
+
+    /// Any hint, stale or out of range, at sample times, between them and at the ends: the
+    /// value is speed_at's and the hint a valid one afterwards.
+    #[test]
+    fn speed_at_near_from_any_hint() {
+        for c in Cycle::builtins() {
+            let ts = c.time_s().to_vec();
+            let mut times = vec![ts[0] - 1.0, f64::NAN, *ts.last().unwrap() + 1.0];
+            for w in ts.windows(2) {
+                times.extend([w[0], 0.5 * (w[0] + w[1]), w[1]]);
+            }
+            for start in [0, 1, 2, ts.len() / 2, ts.len() - 1, ts.len(), ts.len() + 7] {
+                for &t in &times {
+                    let mut hint = start;
+                    assert_eq!(
+                        c.speed_at_near(t, &mut hint).to_bits(),
+                        c.speed_at(t).to_bits(),
+                        "{} t = {t} from hint {start}",
+                        c.name()
+                    );
+                }
+            }
         }
     }
 

@@ -76,35 +76,59 @@ pub struct EpaResult {
 
 /// The schedule's band `(low, high)` at `t`, m/s.
 pub fn band(cycle: &Cycle, t: f64, tol: Tolerance) -> (f64, f64) {
-    Window::default().band(cycle, t, tol)
+    Window::new(cycle).band(t, tol)
 }
 
 /// Min and max of the schedule's interpolant over `[a, b]` clipped to the cycle.
 pub fn window_extremes(cycle: &Cycle, a: f64, b: f64) -> (f64, f64) {
-    Window::default().extremes(cycle, a, b)
+    Window::new(cycle).extremes(a, b)
 }
 
 /// Where in the cycle the last window was: for windows that move forward in time (a trace's
-/// samples), each lookup walks on from there instead of searching the whole schedule. The
-/// results are those of a fresh search, bit for bit, wherever the window is.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Window {
+/// samples), each lookup walks on from there instead of searching the whole schedule, and the
+/// extremes of the samples inside the window are kept until a sample enters or leaves it. The
+/// results are those of a fresh search, bit for bit, wherever the window is: min and max do not
+/// depend on the order they are taken in, as no value is NaN (the window is clipped to the
+/// cycle, whose speeds are finite) or `-0.0` (the cycle's zeros are `+0.0`, and so are the
+/// interpolant's).
+#[derive(Clone, Copy, Debug)]
+pub struct Window<'c> {
+    cycle: &'c Cycle,
     /// [`Cycle::speed_at_near`]'s hints for the window's two ends.
     a: usize,
     b: usize,
-    /// The first sample after the window's start.
+    /// The samples inside the window are `first..end`: the first after its start, the first
+    /// at or after its end.
     first: usize,
+    end: usize,
+    /// Their min and max (`+inf`, `-inf` when there are none).
+    lo: f64,
+    hi: f64,
 }
 
-impl Window {
+impl<'c> Window<'c> {
+    /// A window on `cycle`, with no lookup yet.
+    pub fn new(cycle: &'c Cycle) -> Self {
+        Window {
+            cycle,
+            a: 0,
+            b: 0,
+            first: 0,
+            end: 0,
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+        }
+    }
+
     /// [`band`], from this cursor.
-    pub fn band(&mut self, cycle: &Cycle, t: f64, tol: Tolerance) -> (f64, f64) {
-        let (lo, hi) = self.extremes(cycle, t - tol.time_s, t + tol.time_s);
+    pub fn band(&mut self, t: f64, tol: Tolerance) -> (f64, f64) {
+        let (lo, hi) = self.extremes(t - tol.time_s, t + tol.time_s);
         (lo - tol.speed_mps, hi + tol.speed_mps)
     }
 
     /// [`window_extremes`], from this cursor.
-    pub fn extremes(&mut self, cycle: &Cycle, a: f64, b: f64) -> (f64, f64) {
+    pub fn extremes(&mut self, a: f64, b: f64) -> (f64, f64) {
+        let cycle = self.cycle;
         let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
         let a = a.max(cycle.start_s());
         let b = b.min(cycle.end_s()).max(a);
@@ -112,10 +136,10 @@ impl Window {
             cycle.speed_at_near(a, &mut self.a),
             cycle.speed_at_near(b, &mut self.b),
         );
-        let (mut lo, mut hi) = (va.min(vb), va.max(vb));
-        // The first sample after `a` (`partition_point(x <= a)`): walk on from the last one
-        // while the window moves forward, search when it went back.
-        let mut i = self.first.min(ts.len());
+        // The first sample after `a` (`partition_point(x <= a)`) and the first at or after `b`
+        // (`partition_point(x < b)`, not before the first): walk on from the last ones while
+        // the window moves forward, search when it went back.
+        let mut i = self.first;
         if i == 0 || ts[i - 1] <= a {
             while i < ts.len() && ts[i] <= a {
                 i += 1;
@@ -123,13 +147,23 @@ impl Window {
         } else {
             i = ts.partition_point(|&x| x <= a);
         }
-        self.first = i;
-        while i < ts.len() && ts[i] < b {
-            lo = lo.min(vs[i]);
-            hi = hi.max(vs[i]);
-            i += 1;
+        let mut e = self.end.max(i);
+        if e == i || ts[e - 1] < b {
+            while e < ts.len() && ts[e] < b {
+                e += 1;
+            }
+        } else {
+            e = i + ts[i..].partition_point(|&x| x < b);
         }
-        (lo, hi)
+        if (i, e) != (self.first, self.end) {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &v in &vs[i..e] {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            (self.first, self.end, self.lo, self.hi) = (i, e, lo, hi);
+        }
+        (va.min(vb).min(self.lo), va.max(vb).max(self.hi))
     }
 }
 
@@ -149,9 +183,9 @@ pub fn check(cycle: &Cycle, t: &[f64], v: &[f64], tol: Tolerance) -> EpaResult {
         0.5 * (next - prev)
     };
     let mut open: Option<Violation> = None;
-    let mut window = Window::default();
+    let mut window = Window::new(cycle);
     for i in 0..n {
-        let (lo, hi) = window.band(cycle, t[i], tol);
+        let (lo, hi) = window.band(t[i], tol);
         let margin = (v[i] - lo).min(hi - v[i]);
         if margin < r.min_margin_mps || margin.is_nan() {
             r.min_margin_mps = margin;
@@ -210,6 +244,22 @@ impl Violation {
 mod tests {
     use super::*;
 
+    /// The band by its definition: the interpolant at the clipped window's ends and every
+    /// sample strictly inside, found by a full scan.
+    fn naive_band(cycle: &Cycle, t: f64, tol: Tolerance) -> (f64, f64) {
+        let a = (t - tol.time_s).max(cycle.start_s());
+        let b = (t + tol.time_s).min(cycle.end_s()).max(a);
+        let (va, vb) = (cycle.speed_at(a), cycle.speed_at(b));
+        let (mut lo, mut hi) = (va.min(vb), va.max(vb));
+        for (&x, &v) in cycle.time_s().iter().zip(cycle.speed_mps()) {
+            if a < x && x < b {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        (lo - tol.speed_mps, hi + tol.speed_mps)
+    }
+
     /// The cursor gives a fresh search's band bit for bit, on a trace's forward walk and when
     /// the window jumps back or far ahead.
     #[test]
@@ -217,7 +267,7 @@ mod tests {
         for cycle in Cycle::builtins() {
             let tol = Tolerance::default();
             let (start, end) = (cycle.start_s(), cycle.end_s());
-            let mut w = Window::default();
+            let mut w = Window::new(&cycle);
             let mut t = start - 2.0;
             let mut k = 0u64;
             while t < end + 2.0 {
@@ -227,8 +277,8 @@ mod tests {
                 if k % 97 == 0 {
                     t -= 5.0;
                 }
-                let (lo, hi) = w.band(&cycle, t, tol);
-                let (flo, fhi) = Window::default().band(&cycle, t, tol);
+                let (lo, hi) = w.band(t, tol);
+                let (flo, fhi) = naive_band(&cycle, t, tol);
                 assert_eq!(
                     (lo.to_bits(), hi.to_bits()),
                     (flo.to_bits(), fhi.to_bits()),
