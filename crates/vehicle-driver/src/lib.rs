@@ -167,6 +167,7 @@ impl Driver {
 
     /// The command for the step `[t, t + h]`: the schedule's speeds `v0` at `t` and `v1` at
     /// `t + h`, and the measured speed `v` at `t`.
+    #[inline]
     pub fn command(&mut self, v0: f64, v1: f64, h: f64, v: f64) -> Command {
         let lim = self.limits;
         if v0 == 0.0 && v1 == 0.0 && v.abs() < 1e-6 {

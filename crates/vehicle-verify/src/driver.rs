@@ -221,6 +221,7 @@ impl Trace {
         self.t.is_empty()
     }
 
+    #[inline]
     fn push(&mut self, t: f64, v_cycle: f64, out: PlantOutputs, cmd: Command) {
         self.t.push(t);
         self.v_cycle.push(v_cycle);
@@ -288,9 +289,12 @@ pub fn run<P: Plant>(
     // The last lookup, at the previous step's end: the cycle's speed at `t` when that end is `t`
     // bit for bit (it is unless `t + dt` rounds away from the next grid point).
     let mut carried = (f64::NAN, 0.0);
+    // Each step's end is the next step's start, computed once.
+    let mut next = grid_time(start, end, h, n, 0);
     for k in 0..n {
-        let t = grid_time(start, end, h, n, k);
-        let dt = grid_time(start, end, h, n, k + 1) - t;
+        let t = next;
+        next = grid_time(start, end, h, n, k + 1);
+        let dt = next - t;
         let v = plant.speed()?;
         if let Some(road) = cycle.road() {
             // The road where the car is, not where the schedule is: a car that falls behind

@@ -622,8 +622,10 @@ pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: 
         }
     }
     let epa = epa::check(cycle, &tr.t, &v, epa::Tolerance::default());
+    // Forward in time: speed_at_near walks (its value is speed_at's, bit for bit).
+    let mut hint = 0;
     let target = j2951::sample(cycle.start_s(), cycle.end_s(), j2951::DT_S, |t| {
-        cycle.speed_at(t)
+        cycle.speed_at_near(t, &mut hint)
     });
     let driven = j2951::resample(&tr.t, &v, j2951::DT_S);
     let j = j2951::rate(&target, &driven, road_load(params, theta), params.m);
@@ -653,9 +655,11 @@ pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: 
 pub fn binding_summary(tr: &Trace) -> BindingSummary {
     let mut s = BindingSummary::default();
     let mut open: Option<BindingEpisode> = None;
-    for k in 0..tr.len().saturating_sub(1) {
-        let c = &tr.cmd[k];
-        let (t0, t1) = (tr.t[k], tr.t[k + 1]);
+    for (c, t) in tr.cmd.iter().zip(tr.t.windows(2)) {
+        if c.binding == Binding::None && open.is_none() {
+            continue; // Nothing binds and no episode ends: the common row adds nothing.
+        }
+        let (t0, t1) = (t[0], t[1]);
         let dt = t1 - t0;
         let excess = match c.binding {
             Binding::None => 0.0,
