@@ -121,12 +121,14 @@ impl<'c> Window<'c> {
     }
 
     /// [`band`], from this cursor.
+    #[inline]
     pub fn band(&mut self, t: f64, tol: Tolerance) -> (f64, f64) {
         let (lo, hi) = self.extremes(t - tol.time_s, t + tol.time_s);
         (lo - tol.speed_mps, hi + tol.speed_mps)
     }
 
     /// [`window_extremes`], from this cursor.
+    #[inline(always)]
     pub fn extremes(&mut self, a: f64, b: f64) -> (f64, f64) {
         let cycle = self.cycle;
         let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
@@ -163,8 +165,22 @@ impl<'c> Window<'c> {
             }
             (self.first, self.end, self.lo, self.hi) = (i, e, lo, hi);
         }
-        (va.min(vb).min(self.lo), va.max(vb).max(self.hi))
+        let (lo, hi) = if va < vb { (va, vb) } else { (vb, va) };
+        (lesser(lo, self.lo), greater(hi, self.hi))
     }
+}
+
+/// `x.min(y)` for values that are neither NaN nor `-0.0` (the window's, see [`Window`]): one
+/// compare, without `f64::min`'s NaN handling.
+#[inline(always)]
+fn lesser(x: f64, y: f64) -> f64 {
+    if y < x { y } else { x }
+}
+
+/// `x.max(y)`, as [`lesser`].
+#[inline(always)]
+fn greater(x: f64, y: f64) -> f64 {
+    if y > x { y } else { x }
 }
 
 /// Checks the driven trace `(t, v)` (strictly increasing times) against `cycle`.
