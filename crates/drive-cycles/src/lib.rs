@@ -490,8 +490,7 @@ impl Cycle {
         }
         // First index with ts[j] > t: 1 ..= last.
         let j = ts.partition_point(|&x| x <= t);
-        let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
-        v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+        lerp(ts, vs, j, t)
     }
 
     /// [`Cycle::speed_at`] for lookups that mostly move forward in time, as a closed loop's do:
@@ -502,11 +501,10 @@ impl Cycle {
     pub fn speed_at_near(&self, t: f64, hint: &mut usize) -> f64 {
         let (ts, vs) = (&self.time_s, &self.speed_mps);
         // The common case, inlined: `t` inside the hint's interval, after the first sample
-        // (where the speed is held) and before the last; the same formula as below.
+        // (where the speed is held) and before the last.
         let j = *hint;
         if j >= 1 && j < ts.len() && ts[j - 1] <= t && t < ts[j] && (j > 1 || ts[0] < t) {
-            let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
-            return v0 + (v1 - v0) * ((t - t0) / (t1 - t0));
+            return lerp(ts, vs, j, t);
         }
         self.speed_at_walk(t, hint)
     }
@@ -526,8 +524,7 @@ impl Cycle {
             return vs[last];
         }
         let j = self.interval_near(t, hint);
-        let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
-        v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+        lerp(ts, vs, j, t)
     }
 
     /// The slope of the interpolant's interval that starts at or before `t` and ends after it,
@@ -568,6 +565,14 @@ impl Cycle {
     pub fn stats(&self) -> CycleStats {
         CycleStats::of(self)
     }
+}
+
+/// The linear interpolant on the interval `ts[j - 1] <= t < ts[j]`: the one formula of
+/// [`Cycle::speed_at`] and [`Cycle::speed_at_near`].
+#[inline(always)]
+fn lerp(ts: &[f64], vs: &[f64], j: usize, t: f64) -> f64 {
+    let (t0, t1, v0, v1) = (ts[j - 1], ts[j], vs[j - 1], vs[j]);
+    v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
 }
 
 /// `-0.0` is a valid speed (`-0.0 >= 0.0`) but would print as `-0`.
@@ -904,7 +909,7 @@ mod tests {
     }
 
     /// Any hint, stale or out of range, at sample times, between them and at the ends: the
-    /// value is speed_at's and the hint a valid one afterwards.
+    /// value is speed_at's.
     #[test]
     fn speed_at_near_from_any_hint() {
         for c in Cycle::builtins() {
