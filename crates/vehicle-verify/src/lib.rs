@@ -321,6 +321,9 @@ pub struct Energy {
     pub roll_kJ: f64,
     /// Work against the slope, kJ.
     pub slope_kJ: f64,
+    /// Taken by the road-load term linear in speed (`F1 v`, the B of A + B v + C v²), kJ; 0
+    /// for an FMU without an `E_F1` output.
+    pub linear_kJ: f64,
     /// Traction energy per km driven, Wh/km.
     pub traction_Wh_per_km: f64,
     /// Braking energy per km driven, Wh/km.
@@ -333,16 +336,29 @@ pub struct Energy {
     pub roll_share: f64,
     /// The slope's share of the traction work (negative downhill).
     pub slope_share: f64,
+    /// The linear road-load term's share of the traction work.
+    pub linear_share: f64,
     /// What is left as kinetic energy at the cycle's end, `traction − brake − aero − roll −
-    /// slope`, kJ (0 to rounding on a cycle that ends at rest).
+    /// slope − linear`, kJ (0 to rounding on a cycle that ends at rest).
     pub kinetic_kJ: f64,
 }
 
 impl Energy {
-    /// The figures from the FMU's `E_traction`, `E_brake`, `E_aero`, `E_roll`, `E_slope` (J)
-    /// over `distance_m` driven. A ratio is NaN (`null` in JSON) when the car did not move.
-    pub fn from_outputs(e: [f64; 5], distance_m: f64) -> Energy {
-        let [traction, brake, aero, roll, slope] = e;
+    /// The names of the FMU's energy outputs [`Energy::from_outputs`] takes, in its order;
+    /// the last, `E_F1`, may be absent (an FMU without the linear road-load term: 0).
+    pub const OUTPUTS: [&'static str; 6] = [
+        "E_traction",
+        "E_brake",
+        "E_aero",
+        "E_roll",
+        "E_slope",
+        "E_F1",
+    ];
+
+    /// The figures from the FMU's [`Energy::OUTPUTS`] (J) over `distance_m` driven. A ratio is
+    /// NaN (`null` in JSON) when the car did not move.
+    pub fn from_outputs(e: [f64; 6], distance_m: f64) -> Energy {
+        let [traction, brake, aero, roll, slope, linear] = e;
         let km = distance_m / 1e3;
         let share = |x: f64| {
             if traction > 0.0 {
@@ -358,13 +374,15 @@ impl Energy {
             aero_kJ: aero / 1e3,
             roll_kJ: roll / 1e3,
             slope_kJ: slope / 1e3,
+            linear_kJ: linear / 1e3,
             traction_Wh_per_km: per_km(traction),
             brake_Wh_per_km: per_km(brake),
             regen_share: share(brake),
             aero_share: share(aero),
             roll_share: share(roll),
             slope_share: share(slope),
-            kinetic_kJ: (traction - brake - aero - roll - slope) / 1e3,
+            linear_share: share(linear),
+            kinetic_kJ: (traction - brake - aero - roll - slope - linear) / 1e3,
         }
     }
 }
@@ -577,14 +595,13 @@ pub fn closed_loop(
     );
     let mut trace = Trace::default();
     driver::run(&mut plant, &mut driver, cycle, step, &mut trace)?;
-    let mut e = [0.0; 5];
+    let mut e = [0.0; 6];
     let mut have = true;
-    for (slot, n) in e
-        .iter_mut()
-        .zip(["E_traction", "E_brake", "E_aero", "E_roll", "E_slope"])
-    {
+    for (i, (slot, n)) in e.iter_mut().zip(Energy::OUTPUTS).enumerate() {
         match plant.instance().get_real_by_name(n) {
             Ok(x) => *slot = x,
+            // E_F1 (the last) is optional: without the term, nothing is taken by it.
+            Err(_) if i == Energy::OUTPUTS.len() - 1 => *slot = 0.0,
             Err(_) => have = false,
         }
     }

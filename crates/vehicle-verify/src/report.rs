@@ -122,7 +122,7 @@ fn stats_cells(c: &CycleStats) -> [String; 10] {
 }
 
 /// The energy columns' headers, and one row's cells (`None`: an FMU without the `E_*` outputs).
-const ENERGY_HEADERS: [&str; 12] = [
+const ENERGY_HEADERS: [&str; 14] = [
     "traction kJ",
     "Wh/km",
     "brake kJ",
@@ -134,10 +134,12 @@ const ENERGY_HEADERS: [&str; 12] = [
     "roll %",
     "slope kJ",
     "slope %",
+    "F1 kJ",
+    "F1 %",
     "kinetic kJ",
 ];
 
-fn energy_cells(e: &Energy) -> [String; 12] {
+fn energy_cells(e: &Energy) -> [String; 14] {
     [
         format!("{:.1}", e.traction_kJ),
         num(e.traction_Wh_per_km, 1),
@@ -150,14 +152,16 @@ fn energy_cells(e: &Energy) -> [String; 12] {
         pct(e.roll_share),
         format!("{:.1}", e.slope_kJ),
         pct(e.slope_share),
+        format!("{:.1}", e.linear_kJ),
+        pct(e.linear_share),
         fixed(e.kinetic_kJ, 3),
     ]
 }
 
 /// What the energy table means, in a sentence (terminal and report.md).
 const ENERGY_NOTE: &str = "the work of each force on the car over the cycle, from the FMU's \
-E_traction, E_brake, E_aero, E_roll and E_slope at its end; Wh/km per km driven; the % columns \
-are shares of the traction work: where it went. The braking energy (regen %) is what a \
+E_traction, E_brake, E_aero, E_roll, E_slope and E_F1 (the road-load term F1 v) at its end; \
+Wh/km per km driven; the % columns are shares of the traction work: where it went. The braking energy (regen %) is what a \
 regenerative brake could recover at the wheels; what is left is kinetic energy at the end";
 
 /// `cells` right-aligned under `headers`' widths (`first` is the left column, `w0` wide).

@@ -149,18 +149,21 @@ fn energy_and_statistics_are_printed_from_the_outcome() {
 
 #[test]
 fn energy_shares_follow_the_fmu_outputs() {
-    // traction, brake, aero, roll, slope in J over 2 km.
-    let e = Energy::from_outputs([7200e3, 1800e3, 2000e3, 3000e3, 400e3], 2000.0);
+    // traction, brake, aero, roll, slope, linear (F1) in J over 2 km.
+    let e = Energy::from_outputs([7200e3, 1800e3, 1500e3, 3000e3, 400e3, 500e3], 2000.0);
     assert_eq!(e.traction_kJ, 7200.0);
     assert_eq!(e.traction_Wh_per_km, 1000.0);
     assert_eq!(e.brake_Wh_per_km, 250.0);
     assert_eq!(e.regen_share, 0.25);
-    assert_eq!(e.aero_share, 2000.0 / 7200.0);
+    assert_eq!(e.aero_share, 1500.0 / 7200.0);
     assert_eq!(e.roll_share, 3000.0 / 7200.0);
     assert_eq!(e.slope_share, 400.0 / 7200.0);
+    assert_eq!(e.linear_kJ, 500.0);
+    assert_eq!(e.linear_share, 500.0 / 7200.0);
+    // The linear term is a loss of its own: without it the kinetic energy left would be 500 kJ.
     assert_eq!(e.kinetic_kJ, 0.0);
     // A car that never moved: the ratios are undefined, not infinite or zero.
-    let still = Energy::from_outputs([0.0; 5], 0.0);
+    let still = Energy::from_outputs([0.0; 6], 0.0);
     for x in [
         still.traction_Wh_per_km,
         still.brake_Wh_per_km,
@@ -168,6 +171,7 @@ fn energy_shares_follow_the_fmu_outputs() {
         still.aero_share,
         still.roll_share,
         still.slope_share,
+        still.linear_share,
     ] {
         assert!(x.is_nan());
     }
@@ -231,4 +235,21 @@ fn report_md_shows_a_graded_roads_extremes() {
         1,
         "only the graded cycle"
     );
+}
+
+/// With the linear road-load term (F1 > 0) its energy is a loss of its own: on UDDS, which ends
+/// at rest, the balance leaves no kinetic energy (before E_F1 was read, F1's 4.9 MJ at F1 = 30
+/// showed up as "kinetic"), and the terminal table has its column.
+#[test]
+fn the_linear_road_load_term_closes_the_energy_balance() {
+    let o = outcome(&["udds"], &[("F1", "30")]);
+    let e = o.cycles[0].energy.expect("E_* outputs");
+    assert!(e.linear_kJ > 1000.0, "F1 = 30 N s/m over UDDS: {e:?}");
+    assert!(
+        e.kinetic_kJ.abs() < 1e-9 * e.traction_kJ,
+        "the car ends at rest: {e:?}"
+    );
+    let flat = outcome(&["udds"], &[]).cycles[0].energy.unwrap();
+    assert_eq!(flat.linear_kJ, 0.0);
+    assert!(terminal(&o).contains("F1 kJ"));
 }
