@@ -218,13 +218,15 @@ fn energy_outputs(fmu: &Fmu) -> Option<[fmi2ValueReference; 2]> {
             .filter(|v| v.causality == Causality::Output && v.variable_type() == VariableType::Real)
             .map(|v| v.value_reference)
     };
-    Some([vr("E_traction")?, vr("E_brake")?])
+    // verify's names of the energy outputs: the first two are traction and brake.
+    let [traction, brake, ..] = vehicle_verify::Energy::OUTPUTS;
+    Some([vr(traction)?, vr(brake)?])
 }
 
 /// Runs the sweep of `opts`; the progress bar and notes go to stderr.
 pub fn run(opts: &Options) -> Result<Summary, SweepError> {
     let started = Instant::now();
-    Format::of(&opts.out)?;
+    let format = Format::of(&opts.out)?;
     let spec = Spec::from_path(&opts.spec)?;
     let cycles = vehicle_verify::resolve_cycles(&spec.cycles)?;
     let fmu_path = match &opts.fmu {
@@ -280,7 +282,7 @@ pub fn run(opts: &Options) -> Result<Summary, SweepError> {
         step: spec.step_s,
         energy,
     };
-    let mut sink = Sink::create(&opts.out, &names)?;
+    let mut sink = Sink::create(&opts.out, format, &names)?;
     let mut bar = Progress::new(jobs.len(), opts.progress && std::io::stderr().is_terminal());
     let runs_started = Instant::now();
     let ran = ctx.run_all(threads, |r| {
@@ -345,8 +347,13 @@ enum Sink {
 }
 
 impl Sink {
-    /// Creates `path` (and its folder) with the header or schema of a sweep over `names`.
-    fn create(path: &std::path::Path, names: &[String]) -> Result<Sink, SweepError> {
+    /// Creates `path` (and its folder) in `format` ([`Format::of`] the path, decided before the
+    /// sweep starts) with the header or schema of a sweep over `names`.
+    fn create(
+        path: &std::path::Path,
+        format: Format,
+        names: &[String],
+    ) -> Result<Sink, SweepError> {
         let io = |source| SweepError::Io {
             path: path.to_path_buf(),
             source,
@@ -354,7 +361,6 @@ impl Sink {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io)?;
         }
-        let format = Format::of(path)?;
         let file = std::fs::File::create(path).map_err(io)?;
         let path = path.to_path_buf();
         match format {
