@@ -127,17 +127,43 @@ impl<'c> Window<'c> {
         (lo - tol.speed_mps, hi + tol.speed_mps)
     }
 
+    /// A band inside [`Window::band`]'s, from the samples strictly inside the window alone
+    /// (their min and max, without the interpolant at the window's ends): `(+inf, -inf)`, empty,
+    /// when no sample is inside. It walks the window as `band` does, without its two
+    /// interpolations and their divisions; a speed inside it by some margin is inside the band
+    /// by at least that margin, so [`check`] needs the exact band only for the other samples.
+    #[inline(always)]
+    fn inner_band(&mut self, t: f64, tol: Tolerance) -> (f64, f64) {
+        let (a, b) = self.clip(t - tol.time_s, t + tol.time_s);
+        let (lo, hi) = self.samples_within(a, b);
+        (lo - tol.speed_mps, hi + tol.speed_mps)
+    }
+
     /// [`window_extremes`], from this cursor.
     #[inline(always)]
     pub fn extremes(&mut self, a: f64, b: f64) -> (f64, f64) {
-        let cycle = self.cycle;
-        let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
-        let a = a.max(cycle.start_s());
-        let b = b.min(cycle.end_s()).max(a);
+        let (a, b) = self.clip(a, b);
+        let (slo, shi) = self.samples_within(a, b);
         let (va, vb) = (
-            cycle.speed_at_near(a, &mut self.a),
-            cycle.speed_at_near(b, &mut self.b),
+            self.cycle.speed_at_near(a, &mut self.a),
+            self.cycle.speed_at_near(b, &mut self.b),
         );
+        let (lo, hi) = if va < vb { (va, vb) } else { (vb, va) };
+        (lesser(lo, slo), greater(hi, shi))
+    }
+
+    /// `[a, b]` clipped to the cycle.
+    #[inline(always)]
+    fn clip(&self, a: f64, b: f64) -> (f64, f64) {
+        let a = a.max(self.cycle.start_s());
+        (a, b.min(self.cycle.end_s()).max(a))
+    }
+
+    /// Min and max of the samples strictly inside `(a, b)` (`+inf`, `-inf` when there are
+    /// none), kept until a sample enters or leaves the window.
+    #[inline(always)]
+    fn samples_within(&mut self, a: f64, b: f64) -> (f64, f64) {
+        let (ts, vs) = (self.cycle.time_s(), self.cycle.speed_mps());
         // The first sample after `a` (`partition_point(x <= a)`) and the first at or after `b`
         // (`partition_point(x < b)`, not before the first): walk on from the last ones while
         // the window moves forward, search when it went back.
@@ -165,8 +191,7 @@ impl<'c> Window<'c> {
             }
             (self.first, self.end, self.lo, self.hi) = (i, e, lo, hi);
         }
-        let (lo, hi) = if va < vb { (va, vb) } else { (vb, va) };
-        (lesser(lo, self.lo), greater(hi, self.hi))
+        (self.lo, self.hi)
     }
 }
 
@@ -201,6 +226,18 @@ pub fn check(cycle: &Cycle, t: &[f64], v: &[f64], tol: Tolerance) -> EpaResult {
     let mut open: Option<Violation> = None;
     let mut window = Window::new(cycle);
     for i in 0..n {
+        // Most samples are well inside: the samples' band, inside the exact one, settles them.
+        // Rounding is monotone, so this margin is at most the exact one: a sample it puts
+        // inside, and not nearer than the smallest margin so far, changes nothing below but
+        // closing an excursion. (A NaN speed fails both compares.)
+        let (lo, hi) = window.inner_band(t[i], tol);
+        let at_least = (v[i] - lo).min(hi - v[i]);
+        if at_least >= 0.0 && at_least >= r.min_margin_mps {
+            if let Some(done) = open.take() {
+                r.violations.push(done);
+            }
+            continue;
+        }
         let (lo, hi) = window.band(t[i], tol);
         let margin = (v[i] - lo).min(hi - v[i]);
         if margin < r.min_margin_mps || margin.is_nan() {
@@ -274,6 +311,81 @@ mod tests {
             }
         }
         (lo - tol.speed_mps, hi + tol.speed_mps)
+    }
+
+    /// [`check`] by its definition: the exact band at every sample, from a full scan.
+    fn naive_check(cycle: &Cycle, t: &[f64], v: &[f64], tol: Tolerance) -> EpaResult {
+        let n = t.len();
+        let mut r = EpaResult {
+            samples: n,
+            min_margin_mps: f64::INFINITY,
+            min_margin_t_s: t.first().copied().unwrap_or(0.0),
+            ..EpaResult::default()
+        };
+        let mut open: Option<Violation> = None;
+        for i in 0..n {
+            let (lo, hi) = naive_band(cycle, t[i], tol);
+            let margin = (v[i] - lo).min(hi - v[i]);
+            if margin < r.min_margin_mps || margin.is_nan() {
+                (r.min_margin_mps, r.min_margin_t_s) = (margin, t[i]);
+            }
+            if margin >= 0.0 {
+                r.violations.extend(open.take());
+                continue;
+            }
+            r.samples_outside += 1;
+            let w = 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]);
+            r.total_time_s += w;
+            let viol = open.get_or_insert(Violation {
+                start_s: t[i],
+                end_s: t[i],
+                duration_s: 0.0,
+                worst_mps: -margin,
+                worst_t_s: t[i],
+                above: v[i] > hi,
+            });
+            viol.end_s = t[i];
+            viol.duration_s += w;
+            if -margin > viol.worst_mps || margin.is_nan() {
+                (viol.worst_mps, viol.worst_t_s, viol.above) = (-margin, t[i], v[i] > hi);
+            }
+        }
+        r.violations.extend(open);
+        r
+    }
+
+    /// The check, which settles most samples without the exact band, gives the definition's
+    /// result bit for bit: on traces inside the band, with excursions above and below it, and
+    /// with a NaN speed, at steps that do and do not divide the schedule.
+    #[test]
+    fn the_check_is_the_definition() {
+        let tol = Tolerance::default();
+        for cycle in Cycle::builtins() {
+            let (start, end) = (cycle.start_s(), cycle.end_s());
+            for (h, wobble, nan) in [(0.01, 0.5, false), (0.07, 1.3, false), (0.3, 2.5, true)] {
+                let n = ((end - start) / h) as usize;
+                let t: Vec<f64> = (0..=n).map(|k| start + k as f64 * h).collect();
+                let mut v: Vec<f64> = t
+                    .iter()
+                    .map(|&x| cycle.speed_at(x - 0.4) + wobble * (x / 23.0).sin())
+                    .collect();
+                if nan {
+                    v[n / 2] = f64::NAN;
+                }
+                let (got, want) = (check(&cycle, &t, &v, tol), naive_check(&cycle, &t, &v, tol));
+                assert!(
+                    !want.violations.is_empty() || wobble < 1.0,
+                    "{}: the trace leaves the band",
+                    cycle.name()
+                );
+                assert_eq!(
+                    format!("{got:?}"),
+                    format!("{want:?}"),
+                    "{} at h = {h}",
+                    cycle.name()
+                );
+            }
+        }
     }
 
     /// The cursor gives a fresh search's band bit for bit, on a trace's forward walk and when
