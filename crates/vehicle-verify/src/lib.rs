@@ -614,28 +614,31 @@ pub fn closed_loop(
 /// Rates a closed-loop trace (tracking, EPA, J2951, peaks, binding).
 pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: f64) -> ClosedLoop {
     let n = tr.len();
+    // One pass over the outputs (the trace is tens of MB at small steps, read from memory):
+    // the speeds, the tracking error, and the peaks of traction, brake and power, each the
+    // first row of its largest value.
+    let mut v = vec![0.0; n];
     let mut sq = 0.0;
     let (mut max_e, mut max_e_t) = (0.0_f64, tr.t[0]);
-    let peak = |get: &dyn Fn(usize) -> f64| {
-        let (mut best, mut at) = (0.0_f64, tr.t[0]);
-        for i in 0..n {
-            if get(i) > best {
-                best = get(i);
-                at = tr.t[i];
-            }
-        }
-        (best, at)
-    };
-    let (peak_traction_n, peak_traction_t_s) = peak(&|i| tr.out[i].f_traction_applied);
-    let (peak_brake_n, peak_brake_t_s) = peak(&|i| tr.out[i].f_brake_applied);
-    let (peak_power_w, peak_power_t_s) = peak(&|i| tr.out[i].p_traction);
-    let v: Vec<f64> = tr.out.iter().map(|o| o.v).collect();
-    for ((&vi, &vc), &t) in v.iter().zip(&tr.v_cycle).zip(&tr.t) {
-        let e = vi - vc;
+    let (mut peak_traction_n, mut peak_traction_t_s) = (0.0_f64, tr.t[0]);
+    let (mut peak_brake_n, mut peak_brake_t_s) = (0.0_f64, tr.t[0]);
+    let (mut peak_power_w, mut peak_power_t_s) = (0.0_f64, tr.t[0]);
+    for (((o, &vc), &t), vo) in tr.out.iter().zip(&tr.v_cycle).zip(&tr.t).zip(&mut v) {
+        *vo = o.v;
+        let e = o.v - vc;
         sq += e * e;
         if e.abs() > max_e || e.is_nan() {
             max_e = e.abs();
             max_e_t = t;
+        }
+        if o.f_traction_applied > peak_traction_n {
+            (peak_traction_n, peak_traction_t_s) = (o.f_traction_applied, t);
+        }
+        if o.f_brake_applied > peak_brake_n {
+            (peak_brake_n, peak_brake_t_s) = (o.f_brake_applied, t);
+        }
+        if o.p_traction > peak_power_w {
+            (peak_power_w, peak_power_t_s) = (o.p_traction, t);
         }
     }
     let epa = epa::check(cycle, &tr.t, &v, epa::Tolerance::default());
