@@ -10,17 +10,12 @@
 #                                            step computes; cosim_raw, the step through the raw
 #                                            C ABI without our loader; and verify_10ms)
 #
-# Needs valgrind. Builds the bench with `cargo bench -p vehicle-body --no-run` (release profile).
+# Needs valgrind. Builds the bench with benches/bench-bin (release profile).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 workloads=("$@")
 [ ${#workloads[@]} -gt 0 ] || workloads=(advance cosim closed_loop_10ms demand)
-bin=$(cargo bench -p vehicle-body --bench vehicle --no-run --message-format=json 2>/dev/null |
-    python3 -c 'import json,sys
-for l in sys.stdin:
-    m = json.loads(l)
-    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "vehicle" and m.get("executable"):
-        print(m["executable"])')
+bin=$(benches/bench-bin)
 out=${CALLGRIND_OUT:-target/callgrind}
 mkdir -p "$out"
 for w in "${workloads[@]}"; do

@@ -7,8 +7,14 @@
 #      benchmark `closed_loop/udds/verify/10ms` (thread CPU time) and `verify`'s own figure,
 #      `closed_loop.runtime_s / closed_loop.steps` of summary.json (wall clock, VERIFY_RUNS runs);
 #   3. sweep throughput on 1 and N threads (scripts/bench-sweep, SWEEP_ROUNDS rounds).
+# Then PAIRED_ROUNDS paired rounds for goals 1 and 2: in each, back to back, the bare step, the
+# raw C ABI step and the loader step (the bench's workloads, wall clock, a million or more
+# iterations each) and one `verify --step 0.01 --cycle udds` (summary.json), and each round's
+# ratios. On a virtual machine whose speed drifts by tens of percent within a minute, the
+# median of ratios taken seconds apart is the figure to trust; the criterion run above spans
+# a minute.
 #
-#   benches/goals.sh          (VERIFY_RUNS=5 SWEEP_ROUNDS=3 by default; SWEEP_ROUNDS=0 skips it)
+#   benches/goals.sh          (VERIFY_RUNS=5 PAIRED_ROUNDS=7 SWEEP_ROUNDS=3 by default; 0 skips)
 #
 # Needs `target/release/vehicle-body` and `fmus/VehicleBody.fmu` of the same source
 # (`cargo build --release && target/release/vehicle-body package`).
@@ -16,6 +22,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${VERIFY_RUNS:-5}
 rounds=${SWEEP_ROUNDS:-3}
+paired=${PAIRED_ROUNDS:-7}
 bin=target/release/vehicle-body
 fmu=fmus/VehicleBody.fmu
 [ -x "$bin" ] && [ -f "$fmu" ] || { echo "run: cargo build --release && $bin package" >&2; exit 2; }
@@ -72,6 +79,28 @@ print(f"goal 2 (summary.json, wall clock, {len(v)} runs of verify --step 0.01 --
       f"median {statistics.median(per) / loader:.2f}x the loader step, best {per[0] / loader:.2f}x; "
       f"load average {min(l for _, _, l in v):.1f} to {max(l for _, _, l in v):.1f})")
 PY
+if [ "$paired" -gt 0 ]; then
+    bench=$(benches/bench-bin)
+    for r in $(seq "$paired"); do
+        for w in advance:3000000 cosim_raw:1000000 cosim:1000000; do
+            VB_CALLGRIND=${w%:*} VB_ITERS=${w#*:} "$bench" | sed -n 's/.*; \(.*\) ns per iteration/\1/p'
+        done | tr '\n' ' ' >>"$out/paired.txt"
+        "$bin" verify --step 0.01 --cycle udds --out "$out/verify" --fmu "$fmu" >/dev/null 2>&1 ||
+            [ $? -eq 1 ]
+        python3 -c 'import json, sys; c = json.load(open(sys.argv[1]))["cycles"]["udds"]["closed_loop"]
+print(c["runtime_s"] / c["steps"] * 1e9)' "$out/verify/summary.json" >>"$out/paired.txt"
+    done
+    python3 - "$out/paired.txt" <<'PY'
+import statistics, sys
+rows = [tuple(map(float, l.split())) for l in open(sys.argv[1])]
+print(f"paired rounds ({len(rows)}, each seconds long), ns: bare step | raw C ABI step | loader step | verify's runtime_s / steps")
+for floor, raw, loader, verify in rows:
+    print(f"  {floor:6.1f} | {raw:6.1f} | {loader:6.1f} | {verify:6.1f}   goal 1: {raw / floor:.2f}   goal 2: {verify / loader:.2f}")
+g1 = statistics.median(raw / floor for floor, raw, _, _ in rows)
+g2 = statistics.median(verify / loader for _, _, loader, verify in rows)
+print(f"median of the rounds' ratios: goal 1 {g1:.2f} (goal <= 1.3), goal 2 {g2:.2f} (goal <= 1.5)")
+PY
+fi
 if [ "$rounds" -gt 0 ]; then
     scripts/bench-sweep examples/sweep-200.json "$(nproc)" "$rounds"
 fi

@@ -18,7 +18,7 @@
 mod support;
 
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::measurement::Measurement;
 use criterion::{BatchSize, Criterion, Throughput};
@@ -293,7 +293,9 @@ fn package_group<M: Measurement>(c: &mut Criterion<M>) {
     g.finish();
 }
 
-/// Runs one workload `VB_ITERS` times, for callgrind (see `benches/callgrind.sh`).
+/// Runs one workload `VB_ITERS` times: for callgrind (see `benches/callgrind.sh`), and for the
+/// paired rounds of `benches/goals.sh`, which read the wall-clock time per iteration it prints
+/// (the loop alone, after the set-up: packaging, loading, parsing).
 fn callgrind(workload: &str) {
     let n: usize = std::env::var("VB_ITERS")
         .ok()
@@ -301,12 +303,15 @@ fn callgrind(workload: &str) {
         .unwrap_or(1000);
     let p = Params::default();
     let mut sink = 0.0;
+    // Restarted by each workload when its set-up is done.
+    let mut started = Instant::now();
     match workload {
         "advance" => {
             let mut s = State {
                 x: 0.0,
                 v: STEADY_V0,
             };
+            started = Instant::now();
             for _ in 0..n {
                 s = model::advance(black_box(&p), black_box(&STEADY), s, black_box(H));
             }
@@ -317,6 +322,7 @@ fn callgrind(workload: &str) {
                 x: 0.0,
                 v: STEADY_V0,
             };
+            started = Instant::now();
             for _ in 0..n {
                 let (s1, e) =
                     model::advance_with_energy(black_box(&p), black_box(&STEADY), s, black_box(H));
@@ -329,6 +335,7 @@ fn callgrind(workload: &str) {
             let mut plant = LoaderPlant::new();
             plant.restart_at(STEADY_V0);
             let mut t = 0.0;
+            started = Instant::now();
             for _ in 0..n {
                 sink += plant.step(t, H, black_box([STEADY_F, 0.0, 0.0]))[0];
                 t += H;
@@ -340,6 +347,7 @@ fn callgrind(workload: &str) {
             let (vr_in, vr_out) = (plant.vr_in, plant.vr_out);
             plant.inst.with_raw(|f, c| {
                 let mut t = 0.0;
+                started = Instant::now();
                 for _ in 0..n {
                     sink += raw_step(f, c, &vr_in, &vr_out, t, black_box([STEADY_F, 0.0, 0.0]))[0];
                     t += H;
@@ -350,6 +358,7 @@ fn callgrind(workload: &str) {
             let cycle = udds();
             let fmu = fmi2_loader::Fmu::open(support::fmu()).expect("open the FMU");
             let mut trace = Trace::default();
+            started = Instant::now();
             for _ in 0..n {
                 sink += support::closed_loop_fmu(&fmu, &cycle, H, &mut trace);
             }
@@ -358,6 +367,7 @@ fn callgrind(workload: &str) {
             let cycle = udds();
             let fmu = fmi2_loader::Fmu::open(support::fmu()).expect("open the FMU");
             let resolved = fmu_plant::resolve(&fmu, &[]).expect("resolve");
+            started = Instant::now();
             for _ in 0..n {
                 let (cl, _) =
                     vehicle_verify::closed_loop(&fmu, &resolved, &cycle, H).expect("verify");
@@ -367,6 +377,7 @@ fn callgrind(workload: &str) {
         "demand" => {
             let cycles = Cycle::builtins();
             let limits = Limits::default();
+            started = Instant::now();
             for _ in 0..n {
                 sink += verify_cycles(black_box(&cycles), &p, &limits) as f64;
             }
@@ -375,7 +386,8 @@ fn callgrind(workload: &str) {
             "unknown workload {other:?}: advance, advance_with_energy, cosim, cosim_raw, closed_loop_10ms, verify_10ms, demand"
         ),
     }
-    println!("{workload} x {n}: {sink}");
+    let ns = started.elapsed().as_secs_f64() * 1e9 / n as f64;
+    println!("{workload} x {n}: {sink}; {ns:.1} ns per iteration");
 }
 
 fn main() {
