@@ -26,7 +26,8 @@ use drive_cycles::Cycle;
 use fmi2_sys::{fmi2Status, fmi2True};
 use vehicle_physics::Limits;
 use vehicle_physics::{self as model, Inputs, Params, State};
-use vehicle_verify::{demand, fmu_plant};
+use vehicle_verify::rating::Keep;
+use vehicle_verify::{CsvStep, demand, fmu_plant};
 
 use support::LoaderPlant;
 use support::integrators::{self, METHODS, STEPS};
@@ -210,15 +211,37 @@ fn closed_loop<M: Measurement>(c: &mut Criterion<M>) {
             g.bench_function(format!("udds/in_process_physics/{label}"), |b| {
                 b.iter(|| support::closed_loop_model(&cycle, h, &mut trace))
             });
-            // What `verify` times as `closed_loop.runtime_s`: instantiation, the loop into a
-            // fresh trace, the energies, and the metrics (EPA, J2951, peaks, binding).
+            // What `verify` times as `closed_loop.runtime_s`: instantiation, the loop rated as
+            // it runs (EPA, J2951, peaks, binding, the plot's envelopes) keeping the rows its
+            // renderings read, and the energies.
             let resolved = fmu_plant::resolve(&fmu, &[]).expect("resolve");
+            let keep = verify_keep(&cycle, &resolved, h);
             g.bench_function(format!("udds/verify/{label}"), |b| {
-                b.iter(|| vehicle_verify::closed_loop(&fmu, &resolved, &cycle, h).expect("verify"))
+                b.iter(|| verify_closed_loop(&fmu, &resolved, &cycle, h, &keep))
             });
         }
     }
     g.finish();
+}
+
+/// The rows `verify` keeps of a closed loop at its default CSV step (computed before it times
+/// the loop).
+fn verify_keep(cycle: &Cycle, resolved: &fmu_plant::Resolved, h: f64) -> Keep {
+    let d = demand::summarize(cycle, &resolved.params, resolved.theta);
+    Keep::for_renderings(cycle, h, CsvStep::Samples, d.peak_traction_t_s)
+}
+
+/// The closed loop as `verify` runs and times it, keeping `keep`.
+fn verify_closed_loop(
+    fmu: &fmi2_loader::Fmu,
+    resolved: &fmu_plant::Resolved,
+    cycle: &Cycle,
+    h: f64,
+    keep: &Keep,
+) -> vehicle_verify::ClosedLoop {
+    vehicle_verify::closed_loop_keeping(fmu, resolved, cycle, h, keep.clone(), true)
+        .expect("verify")
+        .0
 }
 
 fn integrators<M: Measurement>(c: &mut Criterion<M>) {
@@ -367,11 +390,10 @@ fn callgrind(workload: &str) {
             let cycle = udds();
             let fmu = fmi2_loader::Fmu::open(support::fmu()).expect("open the FMU");
             let resolved = fmu_plant::resolve(&fmu, &[]).expect("resolve");
+            let keep = verify_keep(&cycle, &resolved, H);
             started = Instant::now();
             for _ in 0..n {
-                let (cl, _) =
-                    vehicle_verify::closed_loop(&fmu, &resolved, &cycle, H).expect("verify");
-                sink += cl.distance_m;
+                sink += verify_closed_loop(&fmu, &resolved, &cycle, H, &keep).distance_m;
             }
         }
         "demand" => {

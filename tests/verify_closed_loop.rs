@@ -6,7 +6,7 @@ use fmi2_loader::Fmu;
 use vehicle_physics::Limits;
 use vehicle_physics::Params;
 use vehicle_verify::driver::{self, Binding, Driver, DriverConfig, ModelPlant, Trace};
-use vehicle_verify::{self as verify, epa, fmu_plant};
+use vehicle_verify::{self as verify, CsvStep, epa, fmu_plant, plot, report};
 
 fn fmu() -> Fmu {
     Fmu::open(common::fmu()).expect("open the packaged FMU")
@@ -19,8 +19,15 @@ fn all_three_cycles_track_within_the_epa_tolerance_with_the_default_parameters()
     assert_eq!(resolved.params, Params::default());
     assert_eq!(resolved.limits, Limits::default());
     for cycle in Cycle::builtins() {
-        let r =
-            verify::verify_cycle(&fmu, &resolved, &cycle, verify::DEFAULT_STEP_S, false).unwrap();
+        let r = verify::verify_cycle(
+            &fmu,
+            &resolved,
+            &cycle,
+            verify::DEFAULT_STEP_S,
+            false,
+            CsvStep::Samples,
+        )
+        .unwrap();
         let cl = &r.closed_loop;
         assert!(
             cl.epa.violations.is_empty(),
@@ -37,7 +44,9 @@ fn all_three_cycles_track_within_the_epa_tolerance_with_the_default_parameters()
             "{}",
             r.key
         );
-        assert_eq!(cl.steps, r.trace.len() - 1);
+        let steps = driver::grid_len(cycle.start_s(), cycle.end_s(), verify::DEFAULT_STEP_S);
+        assert_eq!(cl.steps, steps);
+        assert!(r.trace.len() * 10 < steps, "{}: keeps a few rows", r.key);
         if r.key == "udds" {
             // Demand 2501.3 N at 455 s is a finding, not a failure: the closed loop rides the
             // limit for a fraction of a second and stays on track, so the car drives the cycle.
@@ -50,7 +59,8 @@ fn all_three_cycles_track_within_the_epa_tolerance_with_the_default_parameters()
             assert_eq!(f.binding_s, cl.binding.traction_s);
             assert!(cl.binding.traction_s > 0.0 && cl.binding.traction_s < 1.0);
             // Under --strict the same finding fails the cycle.
-            let strict = verify::verify_cycle(&fmu, &resolved, &cycle, 0.1, true).unwrap();
+            let strict =
+                verify::verify_cycle(&fmu, &resolved, &cycle, 0.1, true, CsvStep::Samples).unwrap();
             assert!(!strict.pass());
             assert!(strict.reasons()[0].starts_with("--strict: demand peak traction 2501.3 N"));
             assert_eq!(cl.peak_traction_n, 2500.0);
@@ -78,7 +88,7 @@ fn the_printed_cr_fails_and_says_why() {
         "the demand model uses the FMU's value"
     );
     let cycle = Cycle::builtin("hwfet").unwrap();
-    let r = verify::verify_cycle(&fmu, &resolved, &cycle, 0.1, false).unwrap();
+    let r = verify::verify_cycle(&fmu, &resolved, &cycle, 0.1, false, CsvStep::All).unwrap();
     assert!(!r.pass());
     let all = r.reasons().join("\n");
     assert!(all.contains("cannot drive"), "{all}");
@@ -90,6 +100,124 @@ fn the_printed_cr_fails_and_says_why() {
     // The car cannot move off: traction binds all the time, the FMU stays at standstill.
     assert!(r.trace.out.iter().all(|o| o.v == 0.0));
     assert!(r.closed_loop.binding.traction_s > 700.0);
+}
+
+/// verify rates its closed loop as it runs and keeps a few rows. That must change nothing: the
+/// rating is the whole trace's bit for bit, every kept row is the whole trace's row, the CSV
+/// picks the same rows, and the plot's series are the whole trace's envelopes. Over cycles with
+/// and without a binding limit, EPA excursions and a graded road.
+#[test]
+fn rating_as_it_runs_is_rating_the_whole_trace() {
+    let fmu = fmu();
+    let hill = Cycle::from_csv_path(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/cycles/hwfet_hill.csv"
+    ))
+    .unwrap();
+    let heavy = [
+        ("m".to_string(), "2600".to_string()),
+        ("Cr".to_string(), "0.03".to_string()),
+    ];
+    let cases = [
+        (
+            Cycle::builtin("udds").unwrap(),
+            0.01,
+            CsvStep::Samples,
+            &[][..],
+        ),
+        (
+            Cycle::builtin("wltc_class2").unwrap(),
+            0.07,
+            CsvStep::Every(2.5),
+            &[][..],
+        ),
+        (
+            Cycle::builtin("udds").unwrap(),
+            0.05,
+            CsvStep::Every(30.0),
+            &heavy[..],
+        ),
+        (hill, 0.1, CsvStep::Samples, &heavy[..]),
+    ];
+    for (cycle, step, csv, sets) in cases {
+        let what = format!("{} at {step} s", cycle.name());
+        let resolved = fmu_plant::resolve(&fmu, sets).unwrap();
+        let r = verify::verify_cycle(&fmu, &resolved, &cycle, step, false, csv).unwrap();
+        let (mut whole, tr) = verify::closed_loop(&fmu, &resolved, &cycle, step).unwrap();
+        let mut rated = r.closed_loop.clone();
+        (rated.runtime_s, whole.runtime_s) = (0.0, 0.0);
+        assert_eq!(format!("{rated:?}"), format!("{whole:?}"), "{what}");
+        assert_eq!(
+            verify::rate_trace(&cycle, &tr, step, &resolved.params, resolved.theta).epa,
+            whole.epa,
+            "{what}: rate_trace"
+        );
+        // Every kept row is the whole trace's row at its time.
+        let row = |t: &Trace, i: usize| format!("{:?}", (t.t[i], t.v_cycle[i], t.out[i], t.cmd[i]));
+        let mut j = 0;
+        for i in 0..r.trace.len() {
+            while tr.t[j] < r.trace.t[i] {
+                j += 1;
+            }
+            assert_eq!(row(&r.trace, i), row(&tr, j), "{what}: kept row {i}");
+        }
+        assert!(
+            r.trace.len() * 3 < tr.len(),
+            "{what}: {} rows kept",
+            r.trace.len()
+        );
+        // Among them, what the plot and the peak context read: each binding stretch's first
+        // row, and every row within 5 s of the demand peak.
+        for e in &rated.binding.episodes {
+            assert!(r.trace.t.contains(&e.start_s), "{what}: {e:?}");
+        }
+        let near = |t: &[f64]| {
+            let peak = r.demand.peak_traction_t_s;
+            t.iter().filter(|&&x| (x - peak).abs() <= 5.0).count()
+        };
+        assert_eq!(
+            near(&r.trace.t),
+            near(&tr.t),
+            "{what}: around the demand peak"
+        );
+        // The CSV's rows, from the kept rows and from the whole trace.
+        let mut full = r.clone();
+        full.trace = tr.clone();
+        let (a, b) = (report::csv_rows(&r, csv), report::csv_rows(&full, csv));
+        assert_eq!(a.len(), b.len(), "{what}: CSV rows");
+        for (&i, &k) in a.iter().zip(&b) {
+            assert_eq!(row(&r.trace, i), row(&tr, k), "{what}: CSV row");
+        }
+        // The plot's series, against the whole trace's envelopes.
+        let (t0, t1) = (cycle.start_s(), cycle.end_s());
+        let env = |y: Vec<f64>| plot::envelope(&tr.t, &y, t0, t1, plot::COLUMNS);
+        let v: Vec<f64> = tr.out.iter().map(|o| o.v * 3.6).collect();
+        let e: Vec<f64> = tr
+            .out
+            .iter()
+            .zip(&tr.v_cycle)
+            .map(|(o, c)| (o.v - c) * 3.6)
+            .collect();
+        let f: Vec<f64> = tr
+            .out
+            .iter()
+            .map(|o| o.f_traction_applied - o.f_brake_applied)
+            .collect();
+        // (Compared as booleans: the series have thousands of points.)
+        assert!(r.plot.v_fmu_kmh == env(v), "{what}: plot speed");
+        assert!(r.plot.error_kmh == env(e), "{what}: plot error");
+        assert!(r.plot.applied_n == env(f.clone()), "{what}: plot force");
+        let fold = |init: f64, g: fn(f64, f64) -> f64| {
+            f.iter()
+                .filter(|x| x.is_finite())
+                .fold(init, |a, &b| g(a, b))
+        };
+        assert_eq!(
+            r.plot.applied_range_n,
+            (fold(0.0, f64::min), fold(0.0, f64::max)),
+            "{what}"
+        );
+    }
 }
 
 #[test]

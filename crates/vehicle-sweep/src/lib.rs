@@ -41,8 +41,9 @@ use thiserror::Error;
 use drive_cycles::Cycle;
 use fmi2_loader::{Causality, Fmu, VariableType};
 use fmi2_sys::fmi2ValueReference;
-use vehicle_verify::driver::{self, Driver, DriverConfig, Trace};
+use vehicle_verify::driver::{self, Driver, DriverConfig};
 use vehicle_verify::fmu_plant::{self, FmuPlant, Resolved};
+use vehicle_verify::rating::{Keep, Rater};
 use vehicle_verify::{VerifyError, demand, verdict};
 
 pub use row::{Row, Verdict};
@@ -480,7 +481,6 @@ impl Context<'_> {
         tx: &mpsc::Sender<Result<Row, SweepError>>,
     ) -> Result<(), SweepError> {
         let mut plant: Option<FmuPlant> = None;
-        let mut trace = Trace::default();
         loop {
             let i = next.fetch_add(1, Ordering::Relaxed);
             if i >= self.jobs.len() || stop.load(Ordering::Relaxed) {
@@ -510,7 +510,7 @@ impl Context<'_> {
                     plant.insert(FmuPlant::new(inst).map_err(fail)?)
                 }
             };
-            let row = self.run_one(i, plant, &mut trace).map_err(fail)?;
+            let row = self.run_one(i, plant).map_err(fail)?;
             if tx.send(Ok(row)).is_err() {
                 return Ok(());
             }
@@ -518,12 +518,7 @@ impl Context<'_> {
     }
 
     /// Run `i` on a fresh or just reset instance: initialize, drive the cycle, rate, terminate.
-    fn run_one(
-        &self,
-        i: usize,
-        plant: &mut FmuPlant,
-        trace: &mut Trace,
-    ) -> Result<Row, fmi2_loader::Error> {
+    fn run_one(&self, i: usize, plant: &mut FmuPlant) -> Result<Row, fmi2_loader::Error> {
         let job = &self.jobs[i];
         let (v, cycle) = (&self.vehicles[job.vehicle], job.cycle);
         let r = &v.resolved;
@@ -534,7 +529,9 @@ impl Context<'_> {
             r.theta,
             r.limits,
         );
-        driver::run(plant, &mut drv, cycle, self.step, trace)?;
+        // Rated as it runs, keeping no row: verify's rating without its trace.
+        let mut rater = Rater::new(cycle, self.step, &r.params, r.theta, Keep::default(), false);
+        driver::run(plant, &mut drv, cycle, self.step, &mut rater)?;
         let energy = match self.energy {
             Some(vrs) => {
                 let mut e = [0.0; 2];
@@ -544,7 +541,7 @@ impl Context<'_> {
             None => None,
         };
         plant.instance().terminate()?;
-        let cl = vehicle_verify::rate_trace(cycle, trace, self.step, &r.params, r.theta);
+        let (cl, _, _) = rater.finish();
         let d = demand::summarize(cycle, &r.params, r.theta);
         // verify's verdict, not a copy of its rule: the sweep is many `verify` runs.
         let judged = verdict::judge(&d, &cl, &r.limits, false);

@@ -8,7 +8,8 @@
 //!
 //! The loop is generic over a [`Plant`]: the FMU through the loader
 //! ([`super::fmu_plant::FmuPlant`]) or the physics directly ([`ModelPlant`]), so it can be tested
-//! without an FMU. It records into a pre-allocated [`Trace`] and does not allocate per step.
+//! without an FMU. It hands each row to a [`Recorder`]: a pre-allocated [`Trace`] keeps them all,
+//! `verify`'s [`crate::rating::Rater`] rates them as they come; the loop does not allocate.
 //!
 //! On a cycle with a grade column the loop sets, before each step, the slope of the road at the
 //! car's own position (`x`, the distance it has driven) into the plant and the driver's
@@ -221,8 +222,9 @@ impl Trace {
         self.t.is_empty()
     }
 
+    /// Appends a row.
     #[inline]
-    fn push(&mut self, t: f64, v_cycle: f64, out: PlantOutputs, cmd: Command) {
+    pub fn push(&mut self, t: f64, v_cycle: f64, out: PlantOutputs, cmd: Command) {
         self.t.push(t);
         self.v_cycle.push(v_cycle);
         self.out.push(out);
@@ -271,19 +273,42 @@ pub fn grid_time(start: f64, end: f64, h: f64, n: usize, k: usize) -> f64 {
     if k >= n { end } else { start + k as f64 * h }
 }
 
-/// Drives `plant` over `cycle` with `driver` at communication step `h`, recording into `trace`
-/// (cleared first). The plant must start at the cycle's start time. No allocation once `trace`
-/// has room for [`grid_len`]` + 1` rows, which this function reserves up front.
-pub fn run<P: Plant>(
+/// Where the closed loop's rows go, one per communication point in time order: a [`Trace`]
+/// keeps them all; [`crate::rating::Rater`] rates them as they come and keeps a few.
+pub trait Recorder {
+    /// Before the first row: `rows` rows will follow.
+    fn start(&mut self, rows: usize);
+    /// One row, as [`Trace`] describes its rows.
+    fn record(&mut self, t: f64, v_cycle: f64, out: PlantOutputs, cmd: Command);
+}
+
+impl Recorder for Trace {
+    /// Clears the trace and makes room for every row.
+    fn start(&mut self, rows: usize) {
+        self.reset(rows);
+    }
+
+    #[inline]
+    fn record(&mut self, t: f64, v_cycle: f64, out: PlantOutputs, cmd: Command) {
+        self.push(t, v_cycle, out, cmd);
+    }
+}
+
+/// Drives `plant` over `cycle` with `driver` at communication step `h`, giving each row to
+/// `rec` (a [`Trace`] is cleared first). The plant must start at the cycle's start time. No
+/// allocation of its own; a trace gets room for [`grid_len`]` + 1` rows up front.
+pub fn run<P: Plant, R: Recorder>(
     plant: &mut P,
     driver: &mut Driver,
     cycle: &Cycle,
     h: f64,
-    trace: &mut Trace,
+    rec: &mut R,
 ) -> Result<(), P::Error> {
     let (start, end) = (cycle.start_s(), cycle.end_s());
     let n = grid_len(start, end, h);
-    trace.reset(n + 1);
+    rec.start(n + 1);
+    // The command of the last step, which the last row keeps.
+    let mut last = Command::default();
     // Where in the cycle the lookups are (Cycle::speed_at_near).
     let mut hint = 0;
     // The last lookup, at the previous step's end: the cycle's speed at `t` when that end is `t`
@@ -314,12 +339,12 @@ pub fn run<P: Plant>(
         plant.set_inputs(cmd.f_traction, cmd.f_brake)?;
         let out = plant.outputs()?;
         // The cycle's speed at `t` is the driver's `v0` (speed_at_near's value is speed_at's).
-        trace.push(t, v0, out, cmd);
+        rec.record(t, v0, out, cmd);
+        last = cmd;
         plant.step(t, dt)?;
     }
     let out = plant.outputs()?;
-    let last = trace.cmd.last().copied().unwrap_or_default();
-    trace.push(end, cycle.speed_at(end), out, last);
+    rec.record(end, cycle.speed_at(end), out, last);
     Ok(())
 }
 

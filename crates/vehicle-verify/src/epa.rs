@@ -208,74 +208,121 @@ fn greater(x: f64, y: f64) -> f64 {
     if y > x { y } else { x }
 }
 
-/// Checks the driven trace `(t, v)` (strictly increasing times) against `cycle`.
+/// Checks the driven trace `(t, v)` (strictly increasing times) against `cycle`: [`Checker`]
+/// over its samples.
 pub fn check(cycle: &Cycle, t: &[f64], v: &[f64], tol: Tolerance) -> EpaResult {
     assert_eq!(t.len(), v.len(), "one speed per time");
-    let n = t.len();
-    let mut r = EpaResult {
-        samples: n,
-        min_margin_mps: f64::INFINITY,
-        min_margin_t_s: t.first().copied().unwrap_or(0.0),
-        ..EpaResult::default()
-    };
-    let cell = |i: usize| {
-        let prev = t[i.saturating_sub(1)];
-        let next = t[(i + 1).min(n - 1)];
-        0.5 * (next - prev)
-    };
-    let mut open: Option<Violation> = None;
-    let mut window = Window::new(cycle);
-    for i in 0..n {
+    let mut c = Checker::new(cycle, tol);
+    for (&t, &v) in t.iter().zip(v) {
+        c.push(t, v);
+    }
+    c.finish()
+}
+
+/// [`check`] of a trace that comes one sample at a time (strictly increasing times), so the
+/// closed loop can be checked as it runs, without keeping its speeds. A sample is settled when
+/// the next one arrives: its time cell reaches half-way to it.
+#[derive(Clone, Debug)]
+pub struct Checker<'c> {
+    tol: Tolerance,
+    window: Window<'c>,
+    r: EpaResult,
+    open: Option<Violation>,
+    /// The sample before the pending one (the pending one itself at the start).
+    prev_t: f64,
+    /// The last sample pushed, settled by the next.
+    pending: Option<(f64, f64)>,
+}
+
+impl<'c> Checker<'c> {
+    /// A check of a trace against `cycle`, with no sample yet.
+    pub fn new(cycle: &'c Cycle, tol: Tolerance) -> Self {
+        Checker {
+            tol,
+            window: Window::new(cycle),
+            r: EpaResult {
+                min_margin_mps: f64::INFINITY,
+                ..EpaResult::default()
+            },
+            open: None,
+            prev_t: f64::NAN,
+            pending: None,
+        }
+    }
+
+    /// The next sample: time `t` (after the last one's), speed `v`.
+    #[inline]
+    pub fn push(&mut self, t: f64, v: f64) {
+        match self.pending.replace((t, v)) {
+            Some((ti, vi)) => self.settle(ti, vi, t),
+            None => {
+                self.prev_t = t;
+                self.r.min_margin_t_s = t;
+            }
+        }
+    }
+
+    /// The result, once every sample is in.
+    pub fn finish(mut self) -> EpaResult {
+        if let Some((t, v)) = self.pending.take() {
+            self.settle(t, v, t);
+        }
+        self.r.violations.extend(self.open.take());
+        self.r
+    }
+
+    /// Rates sample `(t, v)`, whose neighbours are at `prev_t` and `next` (itself at the ends).
+    #[inline]
+    fn settle(&mut self, t: f64, v: f64, next: f64) {
+        let (tol, r) = (self.tol, &mut self.r);
+        let prev = std::mem::replace(&mut self.prev_t, t);
+        r.samples += 1;
         // Most samples are well inside: the samples' band, inside the exact one, settles them.
         // Rounding is monotone, so this margin is at most the exact one: a sample it puts
         // inside, and not nearer than the smallest margin so far, changes nothing below but
         // closing an excursion. (A NaN speed fails both compares.)
-        let (lo, hi) = window.inner_band(t[i], tol);
-        let at_least = (v[i] - lo).min(hi - v[i]);
+        let (lo, hi) = self.window.inner_band(t, tol);
+        let at_least = (v - lo).min(hi - v);
         if at_least >= 0.0 && at_least >= r.min_margin_mps {
-            if let Some(done) = open.take() {
+            if let Some(done) = self.open.take() {
                 r.violations.push(done);
             }
-            continue;
+            return;
         }
-        let (lo, hi) = window.band(t[i], tol);
-        let margin = (v[i] - lo).min(hi - v[i]);
+        let (lo, hi) = self.window.band(t, tol);
+        let margin = (v - lo).min(hi - v);
         if margin < r.min_margin_mps || margin.is_nan() {
             r.min_margin_mps = margin;
-            r.min_margin_t_s = t[i];
+            r.min_margin_t_s = t;
         }
         // NaN speeds are outside (`!(margin >= 0)`).
         if margin >= 0.0 {
-            if let Some(done) = open.take() {
+            if let Some(done) = self.open.take() {
                 r.violations.push(done);
             }
-            continue;
+            return;
         }
         r.samples_outside += 1;
-        let w = cell(i);
+        let w = 0.5 * (next - prev);
         r.total_time_s += w;
         let out = -margin;
-        let above = v[i] > hi;
-        let viol = open.get_or_insert(Violation {
-            start_s: t[i],
-            end_s: t[i],
+        let above = v > hi;
+        let viol = self.open.get_or_insert(Violation {
+            start_s: t,
+            end_s: t,
             duration_s: 0.0,
             worst_mps: out,
-            worst_t_s: t[i],
+            worst_t_s: t,
             above,
         });
-        viol.end_s = t[i];
+        viol.end_s = t;
         viol.duration_s += w;
         if out > viol.worst_mps || out.is_nan() {
             viol.worst_mps = out;
-            viol.worst_t_s = t[i];
+            viol.worst_t_s = t;
             viol.above = above;
         }
     }
-    if let Some(done) = open {
-        r.violations.push(done);
-    }
-    r
 }
 
 impl Violation {

@@ -98,21 +98,71 @@ pub fn sample(t0: f64, t1: f64, dt: f64, mut f: impl FnMut(f64) -> f64) -> Vec<f
 }
 
 /// The piecewise-linear interpolant of `(t, v)` sampled every `dt` from `t[0]` to the end
-/// (held beyond the ends). `t` strictly increasing.
+/// (held beyond the ends). `t` strictly increasing. [`Resampler`] over its points.
 pub fn resample(t: &[f64], v: &[f64], dt: f64) -> Vec<f64> {
     assert!(!t.is_empty() && t.len() == v.len());
-    let (t0, t1) = (t[0], t[t.len() - 1]);
-    let mut j = 0;
-    sample(t0, t1, dt, |x| {
-        while j + 1 < t.len() && t[j + 1] <= x {
-            j += 1;
+    let mut r = Resampler::new(t[0], t[t.len() - 1], dt);
+    for (&t, &v) in t.iter().zip(v) {
+        r.push(t, v);
+    }
+    r.finish()
+}
+
+/// [`resample`] of a trace that comes one point at a time, from `t0` to `t1` (its first and
+/// last times, known in advance as a closed loop's are): each sample time is interpolated as
+/// soon as a point after it has arrived.
+#[derive(Clone, Debug)]
+pub struct Resampler {
+    t0: f64,
+    dt: f64,
+    /// Sample times: `t0 + i dt` for `i < n`, as [`sample`] takes them.
+    n: usize,
+    out: Vec<f64>,
+    /// The last point pushed.
+    last: Option<(f64, f64)>,
+}
+
+impl Resampler {
+    /// Room for every sample of `[t0, t1]` at `dt`.
+    pub fn new(t0: f64, t1: f64, dt: f64) -> Self {
+        let n = ((t1 - t0) / dt + 1e-9).floor() as usize + 1;
+        Resampler {
+            t0,
+            dt,
+            n,
+            out: Vec::with_capacity(n),
+            last: None,
         }
-        if j + 1 >= t.len() || x <= t[j] {
-            return v[j];
+    }
+
+    /// The next point (times strictly increasing, the first at `t0`).
+    #[inline]
+    pub fn push(&mut self, t: f64, v: f64) {
+        if let Some((ta, va)) = self.last {
+            // The sample times before `t` lie on `[ta, t)`: after `ta` interpolated, at or
+            // before it (only the first, at `t0`) held.
+            while self.out.len() < self.n {
+                let x = self.t0 + self.out.len() as f64 * self.dt;
+                if x >= t {
+                    break;
+                }
+                self.out.push(if x <= ta {
+                    va
+                } else {
+                    va + (v - va) * ((x - ta) / (t - ta))
+                });
+            }
         }
-        let w = (x - t[j]) / (t[j + 1] - t[j]);
-        v[j] + (v[j + 1] - v[j]) * w
-    })
+        self.last = Some((t, v));
+    }
+
+    /// The samples, once every point is in: the last point held to the end.
+    pub fn finish(mut self) -> Vec<f64> {
+        if let Some((_, v)) = self.last {
+            self.out.resize(self.n, v);
+        }
+        self.out
+    }
 }
 
 /// One pass of J2951's centred 5-point moving average (ends set to 0).
@@ -188,5 +238,45 @@ pub fn rate(target: &[f64], driven: &[f64], road: RoadLoad, mass: f64) -> Rating
         asc_target_mps: asc_t,
         asc_driven_mps: asc_d,
         samples: n,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`resample`] by its definition: for each sample time, a search for the segment.
+    fn naive_resample(t: &[f64], v: &[f64], dt: f64) -> Vec<f64> {
+        sample(t[0], t[t.len() - 1], dt, |x| {
+            let j = t.partition_point(|&s| s <= x).max(1) - 1;
+            if j + 1 >= t.len() || x <= t[j] {
+                v[j]
+            } else {
+                v[j] + (v[j + 1] - v[j]) * ((x - t[j]) / (t[j + 1] - t[j]))
+            }
+        })
+    }
+
+    /// The streaming resampler gives the definition's samples bit for bit: at communication
+    /// steps finer and coarser than the sample step, on it and off it, and for one point.
+    #[test]
+    fn resampling_as_the_points_come_is_the_definition() {
+        for (h, n) in [
+            (0.01, 5000),
+            (0.1, 700),
+            (0.07, 900),
+            (0.3, 200),
+            (2.5, 30),
+            (1.0, 1),
+        ] {
+            let t: Vec<f64> = (0..n).map(|k| 3.0 + k as f64 * h).collect();
+            let v: Vec<f64> = t.iter().map(|x| (x * 0.37).sin() * 20.0 + 20.0).collect();
+            let got = resample(&t, &v, DT_S);
+            let want = naive_resample(&t, &v, DT_S);
+            assert_eq!(got.len(), want.len(), "h = {h}");
+            for (i, (a, b)) in got.iter().zip(&want).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "h = {h}, sample {i}");
+            }
+        }
     }
 }

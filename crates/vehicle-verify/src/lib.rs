@@ -6,7 +6,8 @@
 //!    needs, exact over the cycle's interpolant, beside the paper's Table 2, checked against the
 //!    measured limits.
 //! 2. **Closed loop** ([`driver`]): a feedforward + PI driver drives `VehicleBody.fmu` through our
-//!    loader ([`fmu_plant`]) at the communication step; the trace is rated for speed tracking
+//!    loader ([`fmu_plant`]) at the communication step; the loop is rated as it runs
+//!    ([`rating`], keeping only the rows the renderings read) for speed tracking
 //!    (RMS and max error, the EPA ±2 mph / ±1 s tolerance, [`epa`]) and drive quality (SAE J2951,
 //!    [`j2951`]), with the peak applied forces and how long each limit was binding.
 //! 3. **Verdict** ([`verdict`]): a cycle fails when the closed loop leaves the EPA tolerance or
@@ -26,6 +27,7 @@ pub mod fmu_plant;
 pub mod j2951;
 pub mod paper;
 pub mod plot;
+pub mod rating;
 pub mod report;
 pub mod verdict;
 
@@ -46,6 +48,8 @@ use driver::{Binding, Driver, DriverConfig, Trace};
 use epa::EpaResult;
 use fmu_plant::{FmuPlant, Resolved};
 use j2951::{Ratings, RoadLoad};
+use rating::{Keep, PlotSeries, Rater};
+pub use rating::{binding_summary, rate_trace};
 use verdict::{Finding, Judgement, Verdict};
 
 /// The default communication step, s.
@@ -454,9 +458,13 @@ pub struct CycleResult {
     pub energy: Option<Energy>,
     /// The closed loop around the demand's traction peak.
     pub at_demand_peak: PeakContext,
-    /// The closed loop's record.
+    /// The closed loop's rows that its renderings read (every row with `--csv-step all`; see
+    /// [`verify_cycle`]).
     #[serde(skip)]
     pub trace: Trace,
+    /// The plot's series of the closed loop, from every row.
+    #[serde(skip)]
+    pub plot: PlotSeries,
     /// The files written for it.
     pub files: CycleFiles,
 }
@@ -572,13 +580,27 @@ pub fn road_load(p: &Params, theta: f64) -> RoadLoad {
     vehicle_physics::RoadLoad::new(p, theta).coefficients()
 }
 
-/// The closed loop of one cycle through the FMU.
+/// The closed loop of one cycle through the FMU, with its whole trace.
 pub fn closed_loop(
     fmu: &Fmu,
     resolved: &Resolved,
     cycle: &Cycle,
     step: f64,
 ) -> Result<(ClosedLoop, Trace), VerifyError> {
+    let (cl, trace, _) = closed_loop_keeping(fmu, resolved, cycle, step, Keep::all(), false)?;
+    Ok((cl, trace))
+}
+
+/// The closed loop of one cycle through the FMU, rated as it runs ([`Rater`]): the rows `keep`
+/// names, and the plot's series if `plot`.
+pub fn closed_loop_keeping(
+    fmu: &Fmu,
+    resolved: &Resolved,
+    cycle: &Cycle,
+    step: f64,
+    keep: Keep,
+    plot: bool,
+) -> Result<(ClosedLoop, Trace, Option<PlotSeries>), VerifyError> {
     let inst = fmu_plant::instantiate(
         fmu,
         cycle.name(),
@@ -593,8 +615,8 @@ pub fn closed_loop(
         resolved.theta,
         resolved.limits,
     );
-    let mut trace = Trace::default();
-    driver::run(&mut plant, &mut driver, cycle, step, &mut trace)?;
+    let mut rater = Rater::new(cycle, step, &resolved.params, resolved.theta, keep, plot);
+    driver::run(&mut plant, &mut driver, cycle, step, &mut rater)?;
     let mut e = [0.0; 6];
     let mut have = true;
     for (i, (slot, n)) in e.iter_mut().zip(Energy::OUTPUTS).enumerate() {
@@ -606,116 +628,9 @@ pub fn closed_loop(
         }
     }
     plant.instance().terminate()?;
-    let mut cl = rate_trace(cycle, &trace, step, &resolved.params, resolved.theta);
+    let (mut cl, trace, plot) = rater.finish();
     cl.energy = have.then(|| Energy::from_outputs(e, cl.distance_m));
-    Ok((cl, trace))
-}
-
-/// Rates a closed-loop trace (tracking, EPA, J2951, peaks, binding).
-pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: f64) -> ClosedLoop {
-    let n = tr.len();
-    // One pass over the outputs (the trace is tens of MB at small steps, read from memory):
-    // the speeds, the tracking error, and the peaks of traction, brake and power, each the
-    // first row of its largest value.
-    let mut v = vec![0.0; n];
-    let mut sq = 0.0;
-    let (mut max_e, mut max_e_t) = (0.0_f64, tr.t[0]);
-    let (mut peak_traction_n, mut peak_traction_t_s) = (0.0_f64, tr.t[0]);
-    let (mut peak_brake_n, mut peak_brake_t_s) = (0.0_f64, tr.t[0]);
-    let (mut peak_power_w, mut peak_power_t_s) = (0.0_f64, tr.t[0]);
-    for (((o, &vc), &t), vo) in tr.out.iter().zip(&tr.v_cycle).zip(&tr.t).zip(&mut v) {
-        *vo = o.v;
-        let e = o.v - vc;
-        sq += e * e;
-        if e.abs() > max_e || e.is_nan() {
-            max_e = e.abs();
-            max_e_t = t;
-        }
-        if o.f_traction_applied > peak_traction_n {
-            (peak_traction_n, peak_traction_t_s) = (o.f_traction_applied, t);
-        }
-        if o.f_brake_applied > peak_brake_n {
-            (peak_brake_n, peak_brake_t_s) = (o.f_brake_applied, t);
-        }
-        if o.p_traction > peak_power_w {
-            (peak_power_w, peak_power_t_s) = (o.p_traction, t);
-        }
-    }
-    let epa = epa::check(cycle, &tr.t, &v, epa::Tolerance::default());
-    // Forward in time: speed_at_near walks (its value is speed_at's, bit for bit).
-    let mut hint = 0;
-    let target = j2951::sample(cycle.start_s(), cycle.end_s(), j2951::DT_S, |t| {
-        cycle.speed_at_near(t, &mut hint)
-    });
-    let driven = j2951::resample(&tr.t, &v, j2951::DT_S);
-    let j = j2951::rate(&target, &driven, road_load(params, theta), params.m);
-    ClosedLoop {
-        step_s: step,
-        steps: n.saturating_sub(1),
-        rms_error_kmh: (sq / n as f64).sqrt() * 3.6,
-        max_error_kmh: max_e * 3.6,
-        max_error_t_s: max_e_t,
-        epa,
-        j2951: j,
-        peak_traction_n,
-        peak_traction_t_s,
-        peak_brake_n,
-        peak_brake_t_s,
-        peak_power_w,
-        peak_power_t_s,
-        binding: binding_summary(tr),
-        distance_m: tr.out[n - 1].x - tr.out[0].x,
-        cycle_distance_m: cycle.stats().distance_m,
-        runtime_s: 0.0,
-        energy: None,
-    }
-}
-
-/// Binding times and episodes from the trace's commands (the last row applies to no step).
-pub fn binding_summary(tr: &Trace) -> BindingSummary {
-    let mut s = BindingSummary::default();
-    let mut open: Option<BindingEpisode> = None;
-    for (c, t) in tr.cmd.iter().zip(tr.t.windows(2)) {
-        if c.binding == Binding::None && open.is_none() {
-            continue; // Nothing binds and no episode ends: the common row adds nothing.
-        }
-        let (t0, t1) = (t[0], t[1]);
-        let dt = t1 - t0;
-        let excess = match c.binding {
-            Binding::None => 0.0,
-            Binding::Traction | Binding::Power => c.f_request - c.f_traction,
-            Binding::Brake => -c.f_request - c.f_brake,
-        };
-        match c.binding {
-            Binding::None => {}
-            Binding::Traction => s.traction_s += dt,
-            Binding::Power => s.power_s += dt,
-            Binding::Brake => s.brake_s += dt,
-        }
-        match (&mut open, c.binding) {
-            (Some(e), b) if e.limit == b => {
-                e.end_s = t1;
-                e.max_excess_n = e.max_excess_n.max(excess);
-            }
-            (_, b) => {
-                if let Some(e) = open.take() {
-                    s.episodes.push(e);
-                }
-                if b != Binding::None {
-                    open = Some(BindingEpisode {
-                        limit: b,
-                        start_s: t0,
-                        end_s: t1,
-                        max_excess_n: excess,
-                    });
-                }
-            }
-        }
-    }
-    if let Some(e) = open {
-        s.episodes.push(e);
-    }
-    s
+    Ok((cl, trace, plot))
 }
 
 fn peak_context(cycle: &Cycle, tr: &Trace, cl: &ClosedLoop, t: f64) -> PeakContext {
@@ -731,7 +646,7 @@ fn peak_context(cycle: &Cycle, tr: &Trace, cl: &ClosedLoop, t: f64) -> PeakConte
         if (tr.t[i] - t).abs() <= 2.0 {
             applied = applied.max(tr.out[i].f_traction_applied);
         }
-        if (tr.t[i] - t).abs() <= 5.0 {
+        if (tr.t[i] - t).abs() <= rating::PEAK_WINDOW_S {
             let v = tr.out[i].v;
             max_e = max_e.max((v - tr.v_cycle[i]).abs());
             let (lo, hi) = epa::band(cycle, tr.t[i], epa::Tolerance::default());
@@ -748,16 +663,20 @@ fn peak_context(cycle: &Cycle, tr: &Trace, cl: &ClosedLoop, t: f64) -> PeakConte
 }
 
 /// Verifies one cycle: demand, closed loop, verdict (`strict`: a demand peak over a limit fails).
+/// The closed loop is rated as it runs and keeps the rows its renderings read: the CSV's at
+/// `csv_step`, those around the demand peak, the first of each binding stretch.
 pub fn verify_cycle(
     fmu: &Fmu,
     resolved: &Resolved,
     cycle: &Cycle,
     step: f64,
     strict: bool,
+    csv_step: CsvStep,
 ) -> Result<CycleResult, VerifyError> {
     let demand = demand::summarize(cycle, &resolved.params, resolved.theta);
+    let keep = Keep::for_renderings(cycle, step, csv_step, demand.peak_traction_t_s);
     let started = Instant::now();
-    let (mut cl, trace) = closed_loop(fmu, resolved, cycle, step)?;
+    let (mut cl, trace, plot) = closed_loop_keeping(fmu, resolved, cycle, step, keep, true)?;
     cl.runtime_s = started.elapsed().as_secs_f64();
     let at_demand_peak = peak_context(cycle, &trace, &cl, demand.peak_traction_t_s);
     let judgement = verdict::judge(&demand, &cl, &resolved.limits, strict);
@@ -782,6 +701,7 @@ pub fn verify_cycle(
         closed_loop: cl,
         at_demand_peak,
         trace,
+        plot: plot.unwrap_or_default(),
         cycle: cycle.clone(),
     })
 }
@@ -896,7 +816,14 @@ pub fn compute(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyErr
     let resolved = fmu_plant::resolve(&fmu, &opts.sets)?;
     let mut results = Vec::with_capacity(cycles.len());
     for c in &cycles {
-        results.push(verify_cycle(&fmu, &resolved, c, opts.step, opts.strict)?);
+        results.push(verify_cycle(
+            &fmu,
+            &resolved,
+            c,
+            opts.step,
+            opts.strict,
+            opts.csv_step,
+        )?);
     }
     let p = resolved.params;
     Ok(Outcome {

@@ -10,7 +10,7 @@
 //!    note instead of squashing the curves.
 //!
 //! Phases (WLTC's four, UDDS's two bags) are shaded alternately in every panel. Everything is
-//! computed first ([`Figure`]), then drawn.
+//! computed first (`Figure`), then drawn.
 //!
 //! Drawn with `plotters` into an RGB buffer and encoded with `png`, both pure Rust; the text is
 //! DejaVu Sans (`font/DejaVuSans.ttf`, Debian's `fonts-dejavu-core`, licence in `font/LICENSE`),
@@ -45,38 +45,94 @@ fn register_font() {
 
 /// The min/max envelope of `(x, y)` (x increasing) in `buckets` equal columns over `[x0, x1]`:
 /// per column its first point, its minimum and maximum (in time order) and its last point.
+/// [`Envelope`] over the points.
 pub fn envelope(xs: &[f64], ys: &[f64], x0: f64, x1: f64, buckets: usize) -> Vec<(f64, f64)> {
-    if xs.len() <= 4 * buckets || x1 <= x0 {
-        return xs.iter().copied().zip(ys.iter().copied()).collect();
+    let mut e = Envelope::new(xs.len(), x0, x1, buckets);
+    for (&x, &y) in xs.iter().zip(ys) {
+        e.push(x, y);
     }
-    let width = (x1 - x0) / buckets as f64;
-    let mut out = Vec::with_capacity(4 * buckets + 4);
-    let mut i = 0;
-    while i < xs.len() {
-        let b = (((xs[i] - x0) / width) as usize).min(buckets - 1);
-        let start = i;
-        let (mut lo, mut hi) = (i, i);
-        while i < xs.len() && (((xs[i] - x0) / width) as usize).min(buckets - 1) == b {
-            if ys[i] < ys[lo] {
-                lo = i;
-            }
-            if ys[i] > ys[hi] {
-                hi = i;
-            }
-            i += 1;
+    e.finish()
+}
+
+/// A point `(x, y)` with its index in the series.
+type Indexed = (usize, f64, f64);
+
+/// [`envelope`] of a series that comes one point at a time, `len` points in all (known in
+/// advance, as a closed loop's are): a series of at most `4 buckets` points is kept whole.
+#[derive(Clone, Debug)]
+pub struct Envelope {
+    x0: f64,
+    width: f64,
+    buckets: usize,
+    whole: bool,
+    out: Vec<(f64, f64)>,
+    /// The points pushed so far.
+    i: usize,
+    /// The open column: its number and its first, lowest, highest and last points.
+    column: Option<(usize, [Indexed; 4])>,
+}
+
+impl Envelope {
+    /// An envelope of `len` points over `[x0, x1]` in `buckets` columns.
+    pub fn new(len: usize, x0: f64, x1: f64, buckets: usize) -> Self {
+        let whole = len <= 4 * buckets || x1 <= x0;
+        Envelope {
+            x0,
+            width: (x1 - x0) / buckets as f64,
+            buckets,
+            whole,
+            out: Vec::with_capacity(if whole { len } else { 4 * buckets + 4 }),
+            i: 0,
+            column: None,
         }
-        let last = i - 1;
-        let mut idx = [start, lo, hi, last];
-        idx.sort_unstable();
-        let mut prev = usize::MAX;
-        for j in idx {
-            if j != prev {
-                out.push((xs[j], ys[j]));
-                prev = j;
+    }
+
+    /// The next point (x increasing).
+    #[inline]
+    pub fn push(&mut self, x: f64, y: f64) {
+        let i = self.i;
+        self.i += 1;
+        if self.whole {
+            self.out.push((x, y));
+            return;
+        }
+        let b = (((x - self.x0) / self.width) as usize).min(self.buckets - 1);
+        match &mut self.column {
+            Some((open, [_, lo, hi, last])) if *open == b => {
+                if y < lo.2 {
+                    *lo = (i, x, y);
+                }
+                if y > hi.2 {
+                    *hi = (i, x, y);
+                }
+                *last = (i, x, y);
+            }
+            _ => {
+                self.close();
+                self.column = Some((b, [(i, x, y); 4]));
             }
         }
     }
-    out
+
+    /// The points of the envelope, once every point is in.
+    pub fn finish(mut self) -> Vec<(f64, f64)> {
+        self.close();
+        self.out
+    }
+
+    /// Writes the open column's points in time order, each once.
+    fn close(&mut self) {
+        if let Some((_, mut points)) = self.column.take() {
+            points.sort_unstable_by_key(|p| p.0);
+            let mut prev = usize::MAX;
+            for (j, x, y) in points {
+                if j != prev {
+                    self.out.push((x, y));
+                    prev = j;
+                }
+            }
+        }
+    }
 }
 
 /// One legend entry: label, colour, line width, dashed.
@@ -316,11 +372,10 @@ struct Figure {
 }
 
 /// Plot columns the long traces are reduced to.
-const COLUMNS: usize = 1400;
+pub const COLUMNS: usize = 1400;
 
 impl Figure {
     fn of(r: &CycleResult, f_traction_max: f64, f_brake_max: f64) -> Figure {
-        let tr = &r.trace;
         let (t0, t1) = (r.cycle.start_s(), r.cycle.end_s());
         let kmh = |(t, v): (f64, f64)| (t, v * 3.6);
         let v_cycle = r
@@ -330,13 +385,6 @@ impl Figure {
             .copied()
             .zip(r.cycle.speed_mps().iter().copied())
             .map(kmh)
-            .collect();
-        let v_fmu_kmh: Vec<f64> = tr.out.iter().map(|o| o.v * 3.6).collect();
-        let err_kmh: Vec<f64> = tr
-            .out
-            .iter()
-            .zip(&tr.v_cycle)
-            .map(|(o, vc)| (o.v - vc) * 3.6)
             .collect();
         let exact: Vec<(f64, f64, f64)> = band_points(&r.cycle, epa::Tolerance::default())
             .into_iter()
@@ -352,22 +400,10 @@ impl Figure {
             .collect();
         let ts: Vec<f64> = r.demand_series.iter().map(|d| d.t_s).collect();
         let fs: Vec<f64> = r.demand_series.iter().map(|d| d.f_total_n).collect();
-        let applied_n: Vec<f64> = tr
-            .out
-            .iter()
-            .map(|o| o.f_traction_applied - o.f_brake_applied)
-            .collect();
         let finite = |v: &&f64| v.is_finite();
-        let dmax = fs
-            .iter()
-            .chain(&applied_n)
-            .filter(finite)
-            .fold(0.0, |a: f64, b| a.max(*b));
-        let dmin = fs
-            .iter()
-            .chain(&applied_n)
-            .filter(finite)
-            .fold(0.0, |a: f64, b| a.min(*b));
+        let (lo, hi) = r.plot.applied_range_n;
+        let dmax = fs.iter().filter(finite).fold(hi, |a: f64, b| a.max(*b));
+        let dmin = fs.iter().filter(finite).fold(lo, |a: f64, b| a.min(*b));
         let markers = r
             .closed_loop
             .binding
@@ -383,12 +419,12 @@ impl Figure {
             .collect();
         Figure {
             v_cycle,
-            v_fmu: envelope(&tr.t, &v_fmu_kmh, t0, t1, COLUMNS),
+            v_fmu: r.plot.v_fmu_kmh.clone(),
             band,
-            error: envelope(&tr.t, &err_kmh, t0, t1, COLUMNS),
+            error: r.plot.error_kmh.clone(),
             band_rel,
             demand: demand_steps(&ts, &fs),
-            applied: envelope(&tr.t, &applied_n, t0, t1, COLUMNS),
+            applied: r.plot.applied_n.clone(),
             axis: ForceAxis::new(dmin, dmax, f_traction_max, f_brake_max),
             markers,
             phases,

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use drive_cycles::CycleStats;
+use drive_cycles::{Cycle, CycleStats};
 
 use super::{CsvStep, CycleResult, Energy, Outcome, VerifyError, fmt_t, plot};
 
@@ -192,16 +192,21 @@ fn md_header(first: &str, headers: &[&str]) -> String {
 pub const CSV_HEADER: &str = "time_s,v_cycle_mps,v_mps,a_mps2,F_traction_applied_N,\
 F_brake_applied_N,F_aero_N,F_roll_N,F_slope_N,P_traction_W,F_request_N,F_feedforward_N,binding";
 
-/// The first index of `t` (increasing) at or after each target (increasing), without repeats.
-fn first_at_or_after(t: &[f64], targets: impl IntoIterator<Item = f64>) -> Vec<usize> {
+/// The first index of the times `t(i)`, `i < len` (increasing), at or after each target
+/// (increasing), without repeats.
+fn first_at_or_after(
+    len: usize,
+    t: impl Fn(usize) -> f64,
+    targets: impl IntoIterator<Item = f64>,
+) -> Vec<usize> {
     let mut out: Vec<usize> = Vec::new();
     let mut i = 0;
     for target in targets {
         // A communication point within 1e-9 s of a target is on it (grid times are k·h sums).
-        while i < t.len() && t[i] < target - 1e-9 {
+        while i < len && t(i) < target - 1e-9 {
             i += 1;
         }
-        if i == t.len() {
+        if i == len {
             break;
         }
         if out.last() != Some(&i) {
@@ -213,14 +218,21 @@ fn first_at_or_after(t: &[f64], targets: impl IntoIterator<Item = f64>) -> Vec<u
 
 /// The trace rows the CSV holds for `step` (see [`CsvStep`]).
 pub fn csv_rows(r: &CycleResult, step: CsvStep) -> Vec<usize> {
-    let t = &r.trace.t;
-    let (start, end) = (r.cycle.start_s(), r.cycle.end_s());
+    rows_for(&r.cycle, step, r.trace.len(), |i| r.trace.t[i])
+}
+
+/// The rows of a trace over `cycle` of `len` rows at times `t(i)` that the CSV holds for
+/// `step`: [`csv_rows`], also for a closed loop's grid before it runs. On a trace that keeps
+/// some of the rows, among them these, it picks the same rows.
+pub fn rows_for(cycle: &Cycle, step: CsvStep, len: usize, t: impl Fn(usize) -> f64) -> Vec<usize> {
+    let (start, end) = (cycle.start_s(), cycle.end_s());
     match step {
-        CsvStep::All => (0..t.len()).collect(),
-        CsvStep::Samples => first_at_or_after(t, r.cycle.time_s().iter().copied()),
+        CsvStep::All => (0..len).collect(),
+        CsvStep::Samples => first_at_or_after(len, t, cycle.time_s().iter().copied()),
         CsvStep::Every(h) => {
             let n = ((end - start) / h + 1e-9).floor() as usize;
             first_at_or_after(
+                len,
                 t,
                 (0..=n)
                     .map(|k| start + k as f64 * h)
