@@ -90,13 +90,30 @@ impl Envelope {
     /// The next point (x increasing).
     #[inline]
     pub fn push(&mut self, x: f64, y: f64) {
+        let b = self.column_of(x);
+        self.push_in(b, x, y);
+    }
+
+    /// The column `x` falls in (0 when the series is kept whole). Envelopes over the same
+    /// `[x0, x1]` and columns share it.
+    #[inline]
+    pub fn column_of(&self, x: f64) -> usize {
+        if self.whole {
+            0
+        } else {
+            (((x - self.x0) / self.width) as usize).min(self.buckets - 1)
+        }
+    }
+
+    /// [`Envelope::push`] with the point's column, from [`Envelope::column_of`].
+    #[inline]
+    pub fn push_in(&mut self, b: usize, x: f64, y: f64) {
         let i = self.i;
         self.i += 1;
         if self.whole {
             self.out.push((x, y));
             return;
         }
-        let b = (((x - self.x0) / self.width) as usize).min(self.buckets - 1);
         match &mut self.column {
             Some((open, [_, lo, hi, last])) if *open == b => {
                 if y < lo.2 {

@@ -96,10 +96,12 @@ impl PlotBuilder {
 
     #[inline]
     fn push(&mut self, t: f64, v_cycle: f64, o: &PlantOutputs) {
-        self.v.push(t, o.v * 3.6);
-        self.error.push(t, (o.v - v_cycle) * 3.6);
+        // The three envelopes share their columns.
+        let b = self.v.column_of(t);
+        self.v.push_in(b, t, o.v * 3.6);
+        self.error.push_in(b, t, (o.v - v_cycle) * 3.6);
         let f = o.f_traction_applied - o.f_brake_applied;
-        self.applied.push(t, f);
+        self.applied.push_in(b, t, f);
         if f.is_finite() {
             self.range = (self.range.0.min(f), self.range.1.max(f));
         }
@@ -305,9 +307,13 @@ impl Recorder for Rater<'_> {
         let kept = if self.keep.all {
             rows
         } else {
-            self.keep.rows.len()
+            // The CSV's rows, the window around the peak, and room for some binding stretches.
+            let window = self.keep.around_s.map_or(0, |_| {
+                (2.0 * PEAK_WINDOW_S / self.step).min(rows as f64) as usize + 2
+            });
+            self.keep.rows.len() + window + 64
         };
-        self.kept.reset(kept);
+        self.kept.reset(kept.min(rows));
     }
 
     #[inline]
