@@ -5,9 +5,10 @@
 //! A [`Rater`] is a [`Recorder`]: `verify` hands it to [`driver::run`](crate::driver::run)
 //! instead of a whole [`Trace`], and it keeps only the rows something will read later (the
 //! CSV's, those around the demand peak, the first of each binding stretch; [`Keep`]). A
-//! cycle's memory is then a few thousand rows at any communication step instead of one per
-//! step (17.5 MB for UDDS at 10 ms, 175 MB at 1 ms). [`rate_trace`] rates a whole trace the same
-//! way, so both give the same [`ClosedLoop`] bit for bit.
+//! cycle then keeps its CSV's rows and 10 s of rows around the peak instead of one row per
+//! step: about 2,400 rows (300 kB) for UDDS at 10 ms instead of 17.5 MB, 11,400 at 1 ms instead
+//! of 175 MB. [`rate_trace`] rates a whole trace the same way, so both give the same
+//! [`ClosedLoop`] bit for bit.
 
 use drive_cycles::Cycle;
 use vehicle_physics::Params;
