@@ -6,7 +6,9 @@ use fmi2_loader::Fmu;
 use vehicle_physics::Limits;
 use vehicle_physics::Params;
 use vehicle_verify::driver::{self, Binding, Driver, DriverConfig, ModelPlant, Trace};
-use vehicle_verify::{self as verify, CsvStep, epa, fmu_plant, plot, report};
+use vehicle_verify::{
+    self as verify, BindingEpisode, BindingSummary, CsvStep, epa, fmu_plant, plot, report,
+};
 
 fn fmu() -> Fmu {
     Fmu::open(common::fmu()).expect("open the packaged FMU")
@@ -102,6 +104,87 @@ fn the_printed_cr_fails_and_says_why() {
     assert!(r.closed_loop.binding.traction_s > 700.0);
 }
 
+/// The binding summary as it was written for a whole trace: a scan of its commands.
+fn binding_by_scan(tr: &Trace) -> BindingSummary {
+    let mut s = BindingSummary::default();
+    let mut open: Option<BindingEpisode> = None;
+    for (c, t) in tr.cmd.iter().zip(tr.t.windows(2)) {
+        if c.binding == Binding::None && open.is_none() {
+            continue; // Nothing binds and no episode ends: the common row adds nothing.
+        }
+        let (t0, t1) = (t[0], t[1]);
+        let dt = t1 - t0;
+        let excess = match c.binding {
+            Binding::None => 0.0,
+            Binding::Traction | Binding::Power => c.f_request - c.f_traction,
+            Binding::Brake => -c.f_request - c.f_brake,
+        };
+        match c.binding {
+            Binding::None => {}
+            Binding::Traction => s.traction_s += dt,
+            Binding::Power => s.power_s += dt,
+            Binding::Brake => s.brake_s += dt,
+        }
+        match (&mut open, c.binding) {
+            (Some(e), b) if e.limit == b => {
+                e.end_s = t1;
+                e.max_excess_n = e.max_excess_n.max(excess);
+            }
+            (_, b) => {
+                if let Some(e) = open.take() {
+                    s.episodes.push(e);
+                }
+                if b != Binding::None {
+                    open = Some(BindingEpisode {
+                        limit: b,
+                        start_s: t0,
+                        end_s: t1,
+                        max_excess_n: excess,
+                    });
+                }
+            }
+        }
+    }
+    if let Some(e) = open {
+        s.episodes.push(e);
+    }
+    s
+}
+
+/// The tracking error and the peaks as they were written for a whole trace: a scan per figure.
+fn tracking_by_scan(tr: &Trace) -> String {
+    let n = tr.len();
+    let peak = |get: &dyn Fn(usize) -> f64| {
+        let (mut best, mut at) = (0.0_f64, tr.t[0]);
+        for i in 0..n {
+            if get(i) > best {
+                (best, at) = (get(i), tr.t[i]);
+            }
+        }
+        (best, at)
+    };
+    let (mut sq, mut max_e, mut max_e_t) = (0.0, 0.0_f64, tr.t[0]);
+    for i in 0..n {
+        let e = tr.out[i].v - tr.v_cycle[i];
+        sq += e * e;
+        if e.abs() > max_e || e.is_nan() {
+            (max_e, max_e_t) = (e.abs(), tr.t[i]);
+        }
+    }
+    format!(
+        "{:?}",
+        (
+            (sq / n as f64).sqrt() * 3.6,
+            max_e * 3.6,
+            max_e_t,
+            peak(&|i| tr.out[i].f_traction_applied),
+            peak(&|i| tr.out[i].f_brake_applied),
+            peak(&|i| tr.out[i].p_traction),
+            tr.out[n - 1].x - tr.out[0].x,
+        )
+    )
+}
+
 /// verify rates its closed loop as it runs and keeps a few rows. That must change nothing: the
 /// rating is the whole trace's bit for bit, every kept row is the whole trace's row, the CSV
 /// picks the same rows, and the plot's series are the whole trace's envelopes. Over cycles with
@@ -147,6 +230,28 @@ fn rating_as_it_runs_is_rating_the_whole_trace() {
         let mut rated = r.closed_loop.clone();
         (rated.runtime_s, whole.runtime_s) = (0.0, 0.0);
         assert_eq!(format!("{rated:?}"), format!("{whole:?}"), "{what}");
+        // Against the scans the rating was written as before it streamed (the EPA check and
+        // J2951's resampling have their own tests against their definitions).
+        assert_eq!(rated.binding, binding_by_scan(&tr), "{what}: binding");
+        let c = &rated;
+        let tracking = (
+            c.rms_error_kmh,
+            c.max_error_kmh,
+            c.max_error_t_s,
+            (c.peak_traction_n, c.peak_traction_t_s),
+            (c.peak_brake_n, c.peak_brake_t_s),
+            (c.peak_power_w, c.peak_power_t_s),
+            c.distance_m,
+        );
+        assert_eq!(
+            format!("{tracking:?}"),
+            tracking_by_scan(&tr),
+            "{what}: tracking"
+        );
+        if !sets.is_empty() {
+            assert!(!c.binding.episodes.is_empty(), "{what}: a limit binds");
+            assert!(!c.epa.violations.is_empty(), "{what}: leaves the band");
+        }
         assert_eq!(
             verify::rate_trace(&cycle, &tr, step, &resolved.params, resolved.theta).epa,
             whole.epa,

@@ -530,7 +530,7 @@ impl Context<'_> {
             r.limits,
         );
         // Rated as it runs, keeping no row: verify's rating without its trace.
-        let mut rater = Rater::new(cycle, self.step, &r.params, r.theta, Keep::default(), false);
+        let mut rater = Rater::new(cycle, self.step, &r.params, r.theta, Keep::none(), false);
         driver::run(plant, &mut drv, cycle, self.step, &mut rater)?;
         let energy = match self.energy {
             Some(vrs) => {

@@ -284,9 +284,7 @@ impl<'c> Checker<'c> {
         let (lo, hi) = self.window.inner_band(t, tol);
         let at_least = (v - lo).min(hi - v);
         if at_least >= 0.0 && at_least >= r.min_margin_mps {
-            if let Some(done) = self.open.take() {
-                r.violations.push(done);
-            }
+            r.violations.extend(self.open.take());
             return;
         }
         let (lo, hi) = self.window.band(t, tol);
@@ -297,9 +295,7 @@ impl<'c> Checker<'c> {
         }
         // NaN speeds are outside (`!(margin >= 0)`).
         if margin >= 0.0 {
-            if let Some(done) = self.open.take() {
-                r.violations.push(done);
-            }
+            r.violations.extend(self.open.take());
             return;
         }
         r.samples_outside += 1;

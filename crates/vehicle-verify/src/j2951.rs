@@ -93,8 +93,20 @@ impl Ratings {
 
 /// `f` sampled every `dt` from `t0` to `t1` (the last sample at or before `t1`).
 pub fn sample(t0: f64, t1: f64, dt: f64, mut f: impl FnMut(f64) -> f64) -> Vec<f64> {
-    let n = ((t1 - t0) / dt + 1e-9).floor() as usize + 1;
-    (0..n).map(|i| f(t0 + i as f64 * dt)).collect()
+    (0..samples(t0, t1, dt))
+        .map(|i| f(sample_time(t0, dt, i)))
+        .collect()
+}
+
+/// How many samples [`sample`] takes from `t0` to `t1` at `dt`.
+fn samples(t0: f64, t1: f64, dt: f64) -> usize {
+    ((t1 - t0) / dt + 1e-9).floor() as usize + 1
+}
+
+/// The time of [`sample`]'s `i`-th sample.
+#[inline]
+fn sample_time(t0: f64, dt: f64, i: usize) -> f64 {
+    t0 + i as f64 * dt
 }
 
 /// The piecewise-linear interpolant of `(t, v)` sampled every `dt` from `t[0]` to the end
@@ -125,7 +137,7 @@ pub struct Resampler {
 impl Resampler {
     /// Room for every sample of `[t0, t1]` at `dt`.
     pub fn new(t0: f64, t1: f64, dt: f64) -> Self {
-        let n = ((t1 - t0) / dt + 1e-9).floor() as usize + 1;
+        let n = samples(t0, t1, dt);
         Resampler {
             t0,
             dt,
@@ -142,7 +154,7 @@ impl Resampler {
             // The sample times before `t` lie on `[ta, t)`: after `ta` interpolated, at or
             // before it (only the first, at `t0`) held.
             while self.out.len() < self.n {
-                let x = self.t0 + self.out.len() as f64 * self.dt;
+                let x = sample_time(self.t0, self.dt, self.out.len());
                 if x >= t {
                     break;
                 }

@@ -748,6 +748,61 @@ mod tests {
         assert!(plotters::style::register_font("test-font", FontStyle::Normal, FONT).is_ok());
     }
 
+    /// [`envelope`] as it was written for a whole series: per column a scan for its first,
+    /// lowest, highest and last point.
+    fn naive_envelope(xs: &[f64], ys: &[f64], x0: f64, x1: f64, buckets: usize) -> Vec<(f64, f64)> {
+        if xs.len() <= 4 * buckets || x1 <= x0 {
+            return xs.iter().copied().zip(ys.iter().copied()).collect();
+        }
+        let width = (x1 - x0) / buckets as f64;
+        let mut out = Vec::with_capacity(4 * buckets + 4);
+        let mut i = 0;
+        while i < xs.len() {
+            let b = (((xs[i] - x0) / width) as usize).min(buckets - 1);
+            let start = i;
+            let (mut lo, mut hi) = (i, i);
+            while i < xs.len() && (((xs[i] - x0) / width) as usize).min(buckets - 1) == b {
+                if ys[i] < ys[lo] {
+                    lo = i;
+                }
+                if ys[i] > ys[hi] {
+                    hi = i;
+                }
+                i += 1;
+            }
+            let last = i - 1;
+            let mut idx = [start, lo, hi, last];
+            idx.sort_unstable();
+            let mut prev = usize::MAX;
+            for j in idx {
+                if j != prev {
+                    out.push((xs[j], ys[j]));
+                    prev = j;
+                }
+            }
+        }
+        out
+    }
+
+    /// The streaming envelope gives the whole-series scan's points, with repeated extremes, a
+    /// NaN, points before and after the span, and a series short enough to keep whole.
+    #[test]
+    fn the_envelope_as_the_points_come_is_the_scan() {
+        for (n, buckets) in [(10_000, 100), (1_000, 300), (57, 10), (3_001, 700)] {
+            let xs: Vec<f64> = (0..n).map(|i| -1.0 + i as f64 * 0.013).collect();
+            let mut ys: Vec<f64> = xs.iter().map(|x| (x * 3.1).sin().round()).collect();
+            ys[n / 3] = f64::NAN;
+            let (x0, x1) = (0.0, xs[n - 1] - 1.0);
+            let got = envelope(&xs, &ys, x0, x1, buckets);
+            let want = naive_envelope(&xs, &ys, x0, x1, buckets);
+            assert_eq!(
+                format!("{got:?}"),
+                format!("{want:?}"),
+                "{n} points, {buckets} columns"
+            );
+        }
+    }
+
     #[test]
     fn envelope_keeps_the_extremes() {
         let xs: Vec<f64> = (0..10_000).map(|i| i as f64 * 0.01).collect();

@@ -7,8 +7,8 @@
 //! CSV's, those around the demand peak, the first of each binding stretch; [`Keep`]). A
 //! cycle then keeps its CSV's rows and 10 s of rows around the peak instead of one row per
 //! step: about 2,400 rows (300 kB) for UDDS at 10 ms instead of 17.5 MB, 11,400 at 1 ms instead
-//! of 175 MB. [`rate_trace`] rates a whole trace the same way, so both give the same
-//! [`ClosedLoop`] bit for bit.
+//! of 175 MB. [`rate_trace`] rates a whole trace the same way, so both give the same rating
+//! bit for bit.
 
 use drive_cycles::Cycle;
 use vehicle_physics::Params;
@@ -20,11 +20,11 @@ use crate::{BindingEpisode, BindingSummary, ClosedLoop, CsvStep, epa, j2951, rep
 /// The half-width of the window around the demand peak that [`crate::PeakContext`] describes, s.
 pub const PEAK_WINDOW_S: f64 = 5.0;
 
-/// Which rows a [`Rater`] keeps, beside rating them all.
+/// Which rows a [`Rater`] keeps, beside rating them all ([`Keep::none`] by default).
 #[derive(Clone, Debug, Default)]
 pub struct Keep {
     /// Every row (for `--csv-step all`, or a caller that wants the whole trace).
-    pub all: bool,
+    pub every_row: bool,
     /// Rows by index, increasing (the CSV's).
     pub rows: Vec<usize>,
     /// Rows within [`PEAK_WINDOW_S`] of this time.
@@ -44,7 +44,7 @@ impl Keep {
         let (start, end) = (cycle.start_s(), cycle.end_s());
         let n = grid_len(start, end, step);
         Keep {
-            all: false,
+            every_row: false,
             rows: report::rows_for(cycle, csv_step, n + 1, |k| {
                 grid_time(start, end, step, n, k)
             }),
@@ -56,8 +56,18 @@ impl Keep {
     /// Every row.
     pub fn all() -> Keep {
         Keep {
-            all: true,
-            ..Keep::default()
+            every_row: true,
+            ..Keep::none()
+        }
+    }
+
+    /// No row: the rating alone.
+    pub fn none() -> Keep {
+        Keep {
+            every_row: false,
+            rows: Vec::new(),
+            around_s: None,
+            binding_starts: false,
         }
     }
 }
@@ -199,6 +209,8 @@ pub struct Rater<'c> {
     /// The next of `keep.rows` to come.
     next_kept: usize,
     kept: Trace,
+    /// Whether to build the plot's series; they are built from [`Recorder::start`] on.
+    want_plot: bool,
     plot: Option<PlotBuilder>,
     rows: usize,
     sq: f64,
@@ -231,7 +243,8 @@ impl<'c> Rater<'c> {
             keep,
             next_kept: 0,
             kept: Trace::default(),
-            plot: plot.then(|| PlotBuilder::new(0, t0, t1)),
+            want_plot: plot,
+            plot: None,
             rows: 0,
             sq: 0.0,
             max_e: (0.0, f64::NAN),
@@ -287,7 +300,7 @@ impl<'c> Rater<'c> {
     #[inline]
     fn keeps(&mut self, k: usize, t: f64, binding: Binding) -> bool {
         let keep = &self.keep;
-        let mut yes = keep.all
+        let mut yes = keep.every_row
             || keep
                 .around_s
                 .is_some_and(|c| (t - c).abs() <= PEAK_WINDOW_S)
@@ -302,10 +315,11 @@ impl<'c> Rater<'c> {
 
 impl Recorder for Rater<'_> {
     fn start(&mut self, rows: usize) {
-        if let Some(p) = &mut self.plot {
-            *p = PlotBuilder::new(rows, self.cycle.start_s(), self.cycle.end_s());
+        if self.want_plot {
+            let (t0, t1) = (self.cycle.start_s(), self.cycle.end_s());
+            self.plot = Some(PlotBuilder::new(rows, t0, t1));
         }
-        let kept = if self.keep.all {
+        let kept = if self.keep.every_row {
             rows
         } else {
             // The CSV's rows, the window around the peak, and room for some binding stretches.
@@ -355,9 +369,12 @@ impl Recorder for Rater<'_> {
 }
 
 /// Rates a whole closed-loop trace (tracking, EPA, J2951, peaks, binding): a [`Rater`] over its
-/// rows, keeping none.
+/// rows, keeping none. The trace runs from the cycle's start to its end, as [`driver::run`]'s
+/// do (J2951 compares the two over the cycle's span).
+///
+/// [`driver::run`]: crate::driver::run
 pub fn rate_trace(cycle: &Cycle, tr: &Trace, step: f64, params: &Params, theta: f64) -> ClosedLoop {
-    let mut r = Rater::new(cycle, step, params, theta, Keep::default(), false);
+    let mut r = Rater::new(cycle, step, params, theta, Keep::none(), false);
     r.start(tr.len());
     for (((&t, &vc), &o), &c) in tr.t.iter().zip(&tr.v_cycle).zip(&tr.out).zip(&tr.cmd) {
         r.record(t, vc, o, c);

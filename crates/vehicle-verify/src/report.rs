@@ -216,7 +216,8 @@ fn first_at_or_after(
     out
 }
 
-/// The trace rows the CSV holds for `step` (see [`CsvStep`]).
+/// The trace rows the CSV holds for `step` (see [`CsvStep`]). `r`'s trace keeps the rows of the
+/// CSV step [`crate::verify_cycle`] was given; another step finds only the kept rows near its own.
 pub fn csv_rows(r: &CycleResult, step: CsvStep) -> Vec<usize> {
     rows_for(&r.cycle, step, r.trace.len(), |i| r.trace.t[i])
 }
