@@ -33,14 +33,19 @@ cargo bench -p vehicle-body --bench vehicle -- \
     'physics/advance(_with_energy|\+forces)?/steady_10ms|cosim/|closed_loop/udds/(fmu|verify)/10ms' \
     2>/dev/null | tee "$out/bench.txt" | grep -E 'time:' >/dev/null || true
 echo "after the benchmarks: load average $(cut -d' ' -f1-3 /proc/loadavg)"
-for i in $(seq "$runs"); do
+# One fresh `verify --step 0.01 --cycle udds`: prints its summary.json's closed-loop runtime_s and
+# steps, and the load average.
+verify_once() {
     "$bin" verify --step 0.01 --cycle udds --out "$out/verify" --fmu "$fmu" >/dev/null 2>&1 ||
         [ $? -eq 1 ] # a failing verdict is a result, not an error
-    python3 - "$out/verify/summary.json" >>"$out/verify.txt" <<'PY'
+    python3 - "$out/verify/summary.json" <<'PY'
 import json, os, sys
 c = json.load(open(sys.argv[1]))["cycles"]["udds"]["closed_loop"]
 print(c["runtime_s"], c["steps"], os.getloadavg()[0])
 PY
+}
+for i in $(seq "$runs"); do
+    verify_once >>"$out/verify.txt"
 done
 python3 - "$out/bench.txt" "$out/verify.txt" <<'PY'
 import re, statistics, sys
@@ -85,10 +90,7 @@ if [ "$paired" -gt 0 ]; then
         for w in advance:3000000 cosim_raw:1000000 cosim:1000000; do
             VB_CALLGRIND=${w%:*} VB_ITERS=${w#*:} "$bench" | sed -n 's/.*; \(.*\) ns per iteration/\1/p'
         done | tr '\n' ' ' >>"$out/paired.txt"
-        "$bin" verify --step 0.01 --cycle udds --out "$out/verify" --fmu "$fmu" >/dev/null 2>&1 ||
-            [ $? -eq 1 ]
-        python3 -c 'import json, sys; c = json.load(open(sys.argv[1]))["cycles"]["udds"]["closed_loop"]
-print(c["runtime_s"] / c["steps"] * 1e9)' "$out/verify/summary.json" >>"$out/paired.txt"
+        verify_once | awk '{ print $1 / $2 * 1e9 }' >>"$out/paired.txt"
     done
     python3 - "$out/paired.txt" <<'PY'
 import statistics, sys
