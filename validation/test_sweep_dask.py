@@ -100,7 +100,7 @@ def test_a_spec_the_rust_sweep_refuses_is_refused_with_its_message(tmp_path, fmu
                                                                   vehicle_body_bin):
     p = tmp_path / "bad.json"
     p.write_text(json.dumps({"cycles": ["udds"], "parameters": {"Cd": 0.3}}))
-    with pytest.raises(sweep_dask.SweepError, match=r"parameter Cd: .*did you mean C_d\?"):
+    with pytest.raises(sweep_dask.SweepError, match=r"parameter Cd: .*did you mean \"C_d\"\?"):
         sweep_dask.sweep(p, fmu_path, tmp_path / "x.csv", workers=1, binary=vehicle_body_bin)
     p.write_text(json.dumps({"cycles": ["uds"]}))
     with pytest.raises(sweep_dask.SweepError, match=r"cycles: \"uds\" is no built-in cycle .*did you mean \"udds\"\?"):

@@ -911,7 +911,7 @@ fn from_table(table: &Table, name: String, reading: Reading) -> Result<Cycle, Cy
     let header_line = table.header_line();
     let found = table.header();
     let mut cols: Vec<Col> = Vec::with_capacity(found.len());
-    let mut unknown: Vec<(String, Option<String>)> = Vec::new();
+    let mut unknown: Vec<(String, timeseries_csv::Suggestions)> = Vec::new();
     let mut unit_problem: Option<Problem> = None;
     for c in found {
         match classify(c, reading) {
@@ -922,7 +922,7 @@ fn from_table(table: &Table, name: String, reading: Reading) -> Result<Cycle, Cy
                 cols.push(Col::Ignored);
             }
             Err(NotAColumn::Unknown) => {
-                let hint = timeseries_csv::closest(c, ACCEPTED_COLUMNS).map(str::to_owned);
+                let hint = timeseries_csv::Suggestions::for_name(c, ACCEPTED_COLUMNS);
                 unknown.push((c.clone(), hint));
                 cols.push(Col::Ignored);
             }

@@ -9,6 +9,7 @@
 use std::str::FromStr;
 
 use fmi2_schema::{ModelDescription, ScalarVariable, Value, VariableType};
+use timeseries_csv::Suggestions;
 
 /// `NAME=VALUE` as given on the command line, before it is checked against an FMU.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -27,16 +28,13 @@ pub struct AssignmentSyntaxError(pub String);
 /// An [`Assignment`] the FMU cannot take.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SetError {
-    /// No variable of that name; `suggestion` is the closest name the FMU has, if any is close.
-    #[error(
-        "--set {name}: the FMU has no variable named \"{name}\"{}",
-        .suggestion.as_ref().map_or(String::new(), |s| format!("; did you mean \"{s}\"?"))
-    )]
+    /// No variable of that name; `suggestions` are the names the FMU has that are close to it.
+    #[error("--set {name}: the FMU has no variable named \"{name}\"{suggestions}")]
     UnknownVariable {
         /// The name given.
         name: String,
-        /// The closest variable name, by case or edit distance.
-        suggestion: Option<String>,
+        /// The variable names close to it, by case or edit distance.
+        suggestions: Suggestions,
     },
     /// The value does not parse as the variable's type.
     #[error("--set {name}={value}: \"{value}\" is not a valid {expected} value for {name}")]
@@ -68,7 +66,7 @@ impl Assignment {
             .variable(&self.name)
             .ok_or_else(|| SetError::UnknownVariable {
                 name: self.name.clone(),
-                suggestion: suggest(md, &self.name),
+                suggestions: suggest(md, &self.name),
             })?;
         let value = var
             .parse_value(&self.value, md)
@@ -81,10 +79,9 @@ impl Assignment {
     }
 }
 
-/// The variable of `md` whose name is closest to `name`, for "did you mean".
-pub fn suggest(md: &ModelDescription, name: &str) -> Option<String> {
-    timeseries_csv::closest(name, md.model_variables.iter().map(|v| v.name.as_str()))
-        .map(str::to_owned)
+/// The variables of `md` whose names are close to `name`, for "did you mean".
+pub fn suggest(md: &ModelDescription, name: &str) -> Suggestions {
+    Suggestions::for_name(name, md.model_variables.iter().map(|v| v.name.as_str()))
 }
 
 impl FromStr for Assignment {
@@ -165,7 +162,7 @@ mod tests {
                 resolve(&format!("{typed}=1")),
                 Err(SetError::UnknownVariable {
                     name: typed.into(),
-                    suggestion: Some(meant.into())
+                    suggestions: Suggestions(vec![meant.into()])
                 })
             );
         }

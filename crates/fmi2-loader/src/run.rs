@@ -80,7 +80,7 @@ impl Record {
                 .map(|n| {
                     md.variable(n).ok_or_else(|| RunError::UnknownRecord {
                         name: n.clone(),
-                        suggestion: crate::assignment::suggest(md, n),
+                        suggestions: crate::assignment::suggest(md, n),
                     })
                 })
                 .collect::<Result<_, _>>()?,
@@ -141,13 +141,10 @@ pub enum RunError {
     #[error(transparent)]
     Set(#[from] SetError),
     /// `--record` of a variable the FMU does not have.
-    #[error(
-        "--record {name}: the FMU has no variable named \"{name}\"{}",
-        .suggestion.as_ref().map_or(String::new(), |s| format!("; did you mean \"{s}\"?"))
-    )]
+    #[error("--record {name}: the FMU has no variable named \"{name}\"{suggestions}")]
     UnknownRecord {
         name: String,
-        suggestion: Option<String>,
+        suggestions: timeseries_csv::Suggestions,
     },
     #[error(
         "{file}: column \"{column}\" is not an input of the FMU (its causality is {causality:?})"

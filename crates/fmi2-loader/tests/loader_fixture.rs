@@ -1215,7 +1215,7 @@ fn run_reports_bad_options_clearly() {
     };
     let e = run(vec![("gravity", "2")], None);
     assert!(
-        matches!(&e, RunError::Set(SetError::UnknownVariable { name, suggestion: None }) if name == "gravity"),
+        matches!(&e, RunError::Set(SetError::UnknownVariable { name, suggestions }) if name == "gravity" && suggestions.is_empty()),
         "{e}"
     );
     let e = run(vec![("G", "2")], None);
@@ -1272,7 +1272,13 @@ fn run_reports_bad_options_clearly() {
     else {
         panic!("{e}")
     };
-    assert_eq!(unknown, &[("U".to_string(), Some("u".to_string()))]);
+    assert_eq!(
+        unknown,
+        &[(
+            "U".to_string(),
+            timeseries_csv::Suggestions(vec!["u".into()])
+        )]
+    );
     assert_eq!(accepted, &["time", "time_s", "u", "inc", "frozen"]);
     assert!(
         e.to_string()

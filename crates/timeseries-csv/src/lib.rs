@@ -6,7 +6,7 @@
 //! (quoting, a UTF-8 byte-order mark, CRLF line ends and whitespace around fields are the `csv`
 //! crate's business) and keeps what the users need to give good errors: the file's name and the
 //! 1-based line of every row. What a column *means* is the caller's: it checks the header against
-//! the names it accepts ([`Table::check_columns`], which names them and suggests the closest) and
+//! the names it accepts ([`Table::check_columns`], which names them and suggests the close ones) and
 //! parses the fields ([`Row::real`] for numbers).
 //!
 //! # The column convention
@@ -29,6 +29,7 @@
 //! `2.0`), which reads back bit-exactly with `str::parse::<f64>`, and quotes a field only where
 //! CSV needs it.
 
+use std::fmt;
 use std::io;
 use std::path::Path;
 
@@ -119,8 +120,8 @@ pub enum Problem {
         .accepted.join(", ")
     )]
     UnknownColumns {
-        /// The offending names, in header order, each with the closest accepted name.
-        unknown: Vec<(String, Option<String>)>,
+        /// The offending names, in header order, each with the accepted names close to it.
+        unknown: Vec<(String, Suggestions)>,
         /// The whole header.
         found: Vec<String>,
         /// Every name the reader accepts.
@@ -166,11 +167,11 @@ pub enum Problem {
     Syntax(String),
 }
 
-fn with_hints(unknown: &[(String, Option<String>)]) -> String {
+fn with_hints(unknown: &[(String, Suggestions)]) -> String {
     unknown
         .iter()
-        .map(|(name, hint)| match hint {
-            Some(h) => format!("\"{name}\" (did you mean \"{h}\"?)"),
+        .map(|(name, hint)| match hint.question() {
+            Some(q) => format!("\"{name}\" ({q})"),
             None => format!("\"{name}\""),
         })
         .collect::<Vec<_>>()
@@ -441,17 +442,17 @@ impl Table {
         }
     }
 
-    /// Refuses a header with a name that is not in `accepted` (naming them all, and the closest
+    /// Refuses a header with a name that is not in `accepted` (naming them all, and the ones close
     /// to each unknown one) or with a name twice.
     pub fn check_columns(&self, accepted: &[&str]) -> Result<(), ParseError> {
-        let unknown: Vec<(String, Option<String>)> = self
+        let unknown: Vec<(String, Suggestions)> = self
             .header
             .iter()
             .filter(|c| !accepted.contains(&c.as_str()))
             .map(|c| {
                 (
                     c.clone(),
-                    closest(c, accepted.iter().copied()).map(str::to_owned),
+                    Suggestions::for_name(c, accepted.iter().copied()),
                 )
             })
             .collect();
@@ -529,22 +530,64 @@ fn start_of(text: &str, record: &csv::StringRecord) -> (usize, Option<usize>) {
     (line, skipped)
 }
 
-/// The name of `candidates` closest to `name`, for "did you mean": one that differs only in case
-/// and underscores (`Cd` → `C_d`, before `Cr`, one letter off), else the nearest by edit distance
-/// (ignoring case and underscores) if it is near enough to be a typo: at most a third of the
-/// longer name's length, rounded up. The workspace's one did-you-mean.
-pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let norm = |s: &str| s.to_lowercase().replace('_', "");
-    let lower = norm(name);
-    let mut best: Option<(usize, &'a str)> = None;
-    for c in candidates {
-        let d = strsim::levenshtein(&lower, &norm(c));
-        let limit = lower.chars().count().max(c.chars().count()).div_ceil(3);
-        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, c));
+/// The names a user may have meant by an unknown `name`, for "did you mean": the workspace's one
+/// did-you-mean. The nearest candidates, every one of them when several are as near (`vv` →
+/// `v0` and `v`), in the candidates' order. Nearness is the edit distance with case and
+/// underscores ignored, so one that differs only in those (`Cd` → `C_d`) is nearer than any
+/// typo (`Cr`); a candidate is a typo only within a third of the longer name's length, rounded
+/// up. Empty when nothing is close.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Suggestions(pub Vec<String>);
+
+impl Suggestions {
+    /// The candidates close to `name`.
+    pub fn for_name<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Suggestions {
+        let norm = |s: &str| s.to_lowercase().replace('_', "");
+        let lower = norm(name);
+        let mut close: Vec<(usize, &str)> = candidates
+            .into_iter()
+            .filter_map(|c| {
+                let d = strsim::levenshtein(&lower, &norm(c));
+                let limit = lower.chars().count().max(c.chars().count()).div_ceil(3);
+                (d <= limit).then_some((d, c))
+            })
+            .collect();
+        let nearest = close.iter().map(|(d, _)| *d).min();
+        close.retain(|(d, _)| Some(*d) == nearest);
+        let mut names: Vec<String> = Vec::new();
+        for (_, c) in close {
+            if !names.iter().any(|n| n == c) {
+                names.push(c.to_owned());
+            }
+        }
+        Suggestions(names)
+    }
+
+    /// Nothing close.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// `did you mean "a", "b" or "c"?`, or `None` when nothing is close.
+    pub fn question(&self) -> Option<String> {
+        let quoted: Vec<String> = self.0.iter().map(|n| format!("\"{n}\"")).collect();
+        let (last, rest) = quoted.split_last()?;
+        Some(if rest.is_empty() {
+            format!("did you mean {last}?")
+        } else {
+            format!("did you mean {} or {last}?", rest.join(", "))
+        })
+    }
+}
+
+/// `; did you mean "a" or "b"?` after a message, or nothing when nothing is close.
+impl fmt::Display for Suggestions {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.question() {
+            Some(q) => write!(f, "; {q}"),
+            None => Ok(()),
         }
     }
-    best.map(|(_, c)| c)
 }
 
 /// One field to write.
@@ -682,16 +725,43 @@ mod tests {
     }
 
     #[test]
-    fn closest_names() {
-        let names = ["m", "g", "Cr", "rho_a", "A_f", "C_d", "F_traction"];
-        assert_eq!(closest("cr", names), Some("Cr"));
-        assert_eq!(closest("Cd", names), Some("C_d"), "not Cr, one letter off");
-        assert_eq!(closest("rhoa", names), Some("rho_a"));
-        assert_eq!(closest("Crr", names), Some("Cr"));
-        assert_eq!(closest("rho", names), Some("rho_a"));
-        assert_eq!(closest("F_tracton", names), Some("F_traction"));
-        assert_eq!(closest("gravity", names), None);
-        assert_eq!(closest("x", ["y"]), Some("y"), "one edit is always a typo");
+    fn close_names() {
+        let names = ["m", "Cr", "rho_a", "C_d", "F_traction", "v0", "v"];
+        let close = |n: &str| Suggestions::for_name(n, names).0;
+        assert_eq!(close("cr"), ["Cr"]);
+        assert_eq!(close("Cd"), ["C_d"], "not Cr, one letter off");
+        assert_eq!(close("V"), ["v"], "not v0, x or m, one edit off");
+        assert_eq!(close("rhoa"), ["rho_a"]);
+        assert_eq!(close("Crr"), ["Cr"]);
+        assert_eq!(close("rho"), ["rho_a"]);
+        assert_eq!(close("F_tracton"), ["F_traction"]);
+        assert_eq!(
+            close("vv"),
+            ["v0", "v"],
+            "every nearest match, not the first"
+        );
+        assert!(close("gravity").is_empty());
+        assert_eq!(
+            Suggestions::for_name("x", ["y"]).0,
+            ["y"],
+            "one edit is a typo"
+        );
+        assert_eq!(Suggestions::for_name("a", ["b", "b"]).0, ["b"], "once each");
+    }
+
+    #[test]
+    fn suggestions_read_as_a_question() {
+        let s = |v: &[&str]| Suggestions(v.iter().map(|n| n.to_string()).collect());
+        assert_eq!(s(&[]).to_string(), "");
+        assert_eq!(s(&["v"]).to_string(), "; did you mean \"v\"?");
+        assert_eq!(
+            s(&["v0", "v"]).to_string(),
+            "; did you mean \"v0\" or \"v\"?"
+        );
+        assert_eq!(
+            s(&["a", "b", "c"]).question().unwrap(),
+            "did you mean \"a\", \"b\" or \"c\"?"
+        );
     }
 
     #[test]

@@ -93,7 +93,7 @@ fn an_unknown_parameter_gets_a_did_you_mean() {
     assert!(!o.status.success());
     let err = text(&o.stderr);
     assert!(
-        err.contains("parameter Cd: the FMU has no such parameter (did you mean C_d?)"),
+        err.contains("parameter Cd: the FMU has no such parameter; did you mean \"C_d\"?"),
         "{err}"
     );
 }

@@ -41,6 +41,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use serde_json::Value;
 use thiserror::Error;
+use timeseries_csv::Suggestions;
 
 /// The closed loop's default step in a sweep, s: 10× `verify`'s, so that a sweep of hundreds of
 /// runs stays quick; the EPA tolerance check does not need a finer grid.
@@ -84,28 +85,26 @@ pub enum SpecError {
     /// A `cycles` entry that is neither a built-in name nor a file.
     #[error(
         "cycles: \"{entry}\" is no built-in cycle (udds, hwfet, wltc_class2, all) and no file \
-         ({path} does not exist){}",
-        .suggestion.as_ref().map(|s| format!("; did you mean \"{s}\"?")).unwrap_or_default()
+         ({path} does not exist){suggestions}"
     )]
     NoSuchCycle {
         /// The entry as written.
         entry: String,
         /// The file it would be, with the spec's directory.
         path: String,
-        /// The closest built-in name, if close.
-        suggestion: Option<String>,
+        /// The built-in names close to it.
+        suggestions: Suggestions,
     },
     /// `cycles` empty.
     #[error("cycles: name at least one cycle (udds, hwfet, wltc_class2, all, or a CSV file)")]
     NoCycles,
     /// A parameter the FMU does not have (or may not be set by the sweep).
-    #[error("parameter {name}: the FMU has no such parameter{}; it has: {known}",
-        .suggestion.as_ref().map(|s| format!(" (did you mean {s}?)")).unwrap_or_default())]
+    #[error("parameter {name}: the FMU has no such parameter{suggestions}; it has: {known}")]
     UnknownParameter {
         /// The name in the spec.
         name: String,
-        /// The closest known name, if close.
-        suggestion: Option<String>,
+        /// The known names close to it.
+        suggestions: Suggestions,
         /// The settable names.
         known: String,
     },
@@ -197,14 +196,10 @@ impl Spec {
             let lower = entry.to_ascii_lowercase();
             let builtin = lower == "all" || drive_cycles::BUILTIN_NAMES.contains(&lower.as_str());
             if !builtin && !Path::new(path).exists() {
-                let names: Vec<String> = drive_cycles::BUILTIN_NAMES
-                    .iter()
-                    .map(|s| s.to_string())
-                    .collect();
                 return Err(SpecError::NoSuchCycle {
                     entry: entry.clone(),
                     path: path.clone(),
-                    suggestion: closest(entry, &names),
+                    suggestions: Suggestions::for_name(entry, drive_cycles::BUILTIN_NAMES),
                 });
             }
         }
@@ -329,7 +324,7 @@ impl Spec {
             if !settable.contains(name) {
                 return Err(SpecError::UnknownParameter {
                     name: name.clone(),
-                    suggestion: closest(name, settable),
+                    suggestions: Suggestions::for_name(name, settable.iter().map(String::as_str)),
                     known: settable.join(", "),
                 });
             }
@@ -478,12 +473,6 @@ fn parse_seeds(v: &Value) -> Result<Vec<u64>, SpecError> {
     }
 }
 
-/// The known name closest to `name` for a did-you-mean: the workspace's one
-/// ([`timeseries_csv::closest`]: case and underscores ignored, so `Cd` finds `C_d`).
-fn closest(name: &str, known: &[String]) -> Option<String> {
-    timeseries_csv::closest(name, known.iter().map(String::as_str)).map(str::to_owned)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -564,11 +553,9 @@ mod tests {
         let known: Vec<String> = ["C_d", "Cr", "m"].map(String::from).into();
         let e = s.check_names(&known).unwrap_err().to_string();
         assert!(
-            e.contains("parameter Cd") && e.contains("did you mean C_d?"),
+            e.contains("parameter Cd: the FMU has no such parameter; did you mean \"C_d\"?"),
             "{e}"
         );
-        assert_eq!(closest("cr", &known).as_deref(), Some("Cr"));
-        assert_eq!(closest("mass", &known), None);
     }
 
     #[test]

@@ -185,9 +185,7 @@ pub enum VerifyError {
 /// `; did you mean "udds"?` for a near miss of a built-in name.
 fn cycle_hint(name: &str) -> String {
     let names = BUILTIN_NAMES.iter().copied().chain(["all"]);
-    timeseries_csv::closest(name, names)
-        .map(|n| format!("; did you mean \"{n}\"?"))
-        .unwrap_or_default()
+    timeseries_csv::Suggestions::for_name(name, names).to_string()
 }
 
 /// What to verify and where to write.
