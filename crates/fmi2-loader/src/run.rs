@@ -175,6 +175,10 @@ pub enum RunError {
     Pending,
 }
 
+/// The most communication steps a run makes: its report holds every communication point (ten
+/// million rows of the default outputs are about 2 GB).
+pub const MAX_STEPS: u64 = 10_000_000;
+
 /// Runs the FMU as described by `opts`; writes `opts.output_csv` if given.
 pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
     let fmu = Fmu::open(&opts.fmu)?;
@@ -194,6 +198,13 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
     if !(step.is_finite() && step > 0.0) {
         return Err(RunError::InvalidExperiment(format!(
             "step size {step} must be positive"
+        )));
+    }
+    let points = ((stop - start) / step).ceil();
+    if points > MAX_STEPS as f64 {
+        return Err(RunError::InvalidExperiment(format!(
+            "step size {step} from {start} to {stop} makes more steps than the {MAX_STEPS} a run \
+             takes (it keeps every communication point in memory); give a larger --step"
         )));
     }
     let can_vary_step = md
@@ -257,6 +268,11 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
         let mut next = (start + (k + 1) as f64 * step).min(stop);
         if (stop - next).abs() < eps {
             next = stop;
+        }
+        if next <= t {
+            return Err(RunError::InvalidExperiment(format!(
+                "step size {step} is below the resolution of the time {t} (give a larger --step)"
+            )));
         }
         let dt = next - t;
         if dt < step * (1.0 - 1e-9) && !can_vary_step {

@@ -220,6 +220,12 @@ fn records_the_outputs_by_default_any_variables_on_request() {
         text(&o.stderr).trim(),
         "error: --record V: the FMU has no variable named \"V\"; did you mean \"v\"?"
     );
+    // Two as near: both, in the model description's order (v0 is a parameter before v).
+    let o = run_fmu(&[fmu, "--record", "vv"]);
+    assert_eq!(
+        text(&o.stderr).trim(),
+        "error: --record vv: the FMU has no variable named \"vv\"; did you mean \"v0\" or \"v\"?"
+    );
     let help = text(&run_fmu(&["--help"]).stdout);
     assert!(help.contains("Default: the outputs"), "{help}");
 }
@@ -231,5 +237,39 @@ fn an_unknown_set_name_gets_did_you_mean() {
     assert_eq!(
         text(&o.stderr).trim(),
         "error: --set cr: the FMU has no variable named \"cr\"; did you mean \"Cr\"?"
+    );
+}
+
+#[test]
+fn a_step_too_small_to_run_is_refused_at_once() {
+    let fmu = common::fmu();
+    let fmu = fmu.to_str().unwrap();
+    // 1.2e325 steps: refused before instantiation, not run until the memory is gone.
+    let o = run_fmu(&[fmu, "--step", "5e-324"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("step size 4.94066e-324 from 0 to 60 makes more steps than the 10000000")
+            && e.contains("give a larger --step"),
+        "{e}"
+    );
+    // One step more than the bound, also refused; the bound itself runs (not tried: 10^7 rows).
+    let o = run_fmu(&[fmu, "--stop", "1", "--step", "9.9999999e-8"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // Few steps, but each below the resolution of the time: t + step == t.
+    let o = run_fmu(&[
+        fmu,
+        "--start",
+        "1e10",
+        "--stop",
+        "10000000000.0001",
+        "--step",
+        "1e-7",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("step size 0.0000001 is below the resolution of the time 10000000000"),
+        "{e}"
     );
 }
