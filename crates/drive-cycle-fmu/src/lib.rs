@@ -2,7 +2,7 @@
 //! test bench `fmus/VehicleTestBench.ssp`.
 //!
 //! The FMU carries the workspace's `cycles/` (the one copy of the data, packed by
-//! `test_bench::drive_cycle_source`) in its `resources/` and reads the chosen cycle from there
+//! `fmu_package::registry::DRIVE_CYCLE`) in its `resources/` and reads the chosen cycle from there
 //! with the [`drive_cycles`] reader at initialization, so the cycle it plays is the file a user
 //! can open, and the same reading `verify` makes of it.
 //!

@@ -6,6 +6,7 @@
 //!
 //! - [`FmuSource`]: one FMU of a workspace; [`FmuSource::build_library`], [`FmuSource::write_fmu`],
 //!   [`FmuSource::package`].
+//! - [`registry`]: the FMUs of this workspace, one row each, and [`registry::package_all`].
 //! - [`ensure_fresh`]: repackage an FMU when it is missing or older than its library or XML,
 //!   rebuilding every platform it carried.
 //! - [`Platform`]s, and what building each one needs ([`missing_tools`], [`buildable_platforms`]).
@@ -15,6 +16,8 @@
 //!   file of both, joined with `llvm-lipo`.
 //!
 //! The archive is reproducible: entries in a fixed order, a fixed timestamp, deflate.
+
+pub mod registry;
 
 use fmi2_schema::{Causality, ModelDescription, Value};
 use std::io::Write;
@@ -184,11 +187,16 @@ impl Platform {
 
     /// The path of the binary inside the FMU of FMI version `version` for `model_identifier`.
     pub fn entry(self, version: FmiVersion, model_identifier: &str) -> String {
-        let folder = match version {
+        let folder = self.folder_in(version);
+        format!("binaries/{folder}/{model_identifier}.{}", self.extension)
+    }
+
+    /// Its folder under `binaries/` in an archive of FMI version `version`.
+    pub fn folder_in(self, version: FmiVersion) -> &'static str {
+        match version {
             FmiVersion::Fmi2 => self.folder,
             FmiVersion::Fmi3 => self.fmi3_folder,
-        };
-        format!("binaries/{folder}/{model_identifier}.{}", self.extension)
+        }
     }
 }
 
@@ -1396,19 +1404,14 @@ mod tests {
         assert_eq!(names[FMI2_COMMON - 1], "fmi2GetDirectionalDerivative");
         assert_eq!(names[FMI2_COMMON], "fmi2SetRealInputDerivatives");
         let root = workspace_root().unwrap();
-        let md = |dir: &str, pkg: &str| {
-            FmuSource::new(&root, dir, pkg)
-                .model_description()
-                .unwrap()
-                .1
-        };
+        let md = |fmu: registry::Registered| fmu.source(&root).model_description().unwrap().1;
         let count =
             |list: &[&str], prefix: &str| list.iter().filter(|n| n.starts_with(prefix)).count();
         // VehicleBody declares Co-Simulation and Model Exchange.
-        let body = exported_functions(&md(".", "vehicle-body"));
+        let body = exported_functions(&md(registry::VEHICLE_BODY));
         assert_eq!((count(&body, "fmi2"), count(&body, "fmi3")), (44, 75));
         // The Driver only Co-Simulation: no Model Exchange function, though its glue has them.
-        let driver = exported_functions(&md("crates/driver-fmu", "driver-fmu"));
+        let driver = exported_functions(&md(registry::DRIVER));
         assert_eq!((count(&driver, "fmi2"), count(&driver, "fmi3")), (34, 75));
         assert!(driver.contains(&"fmi2DoStep") && !driver.contains(&"fmi2SetTime"));
         let mut unique = body.clone();

@@ -26,7 +26,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use fmi2_schema::{Causality, ModelDescription, Value};
-use fmu_package::{FmuSource, PackageError, Platform};
+use fmu_package::registry::{self, Archive};
+use fmu_package::{FmiVersion, FmuSource, PackageError, Platform};
 use thiserror::Error;
 
 use ssd::{Component, Connection, Connector, Kind, System};
@@ -97,19 +98,19 @@ pub fn members(workspace: &Path) -> [Member; 3] {
     [
         Member {
             instance: "cycle",
-            source: drive_cycle_source(workspace),
+            source: registry::DRIVE_CYCLE.source(workspace),
             connectors: &["v_ref", "a_ref", "theta_ref", "done"],
             bound: &["cycle"],
         },
         Member {
             instance: "driver",
-            source: driver_source(workspace),
+            source: registry::DRIVER.source(workspace),
             connectors: &["v_ref", "a_ref", "v", "F_traction", "F_brake"],
             bound: &DRIVER_BOUND,
         },
         Member {
             instance: "body",
-            source: FmuSource::new(workspace, ".", "vehicle-body"),
+            source: registry::VEHICLE_BODY.source(workspace),
             connectors: &["F_traction", "F_brake", "theta", "v", "x"],
             bound: &BODY_BOUND,
         },
@@ -126,17 +127,6 @@ pub const CONNECTIONS: [(&str, &str, &str, &str); 6] = [
     ("body", "v", "driver", "v"),
     ("cycle", "theta_ref", "body", "theta"),
 ];
-
-/// `DriveCycle.fmu`: the crate `crates/drive-cycle-fmu`, shipping the workspace's `cycles/`
-/// (the one copy of the cycle data) as its resources.
-pub fn drive_cycle_source(workspace: &Path) -> FmuSource {
-    FmuSource::new(workspace, "crates/drive-cycle-fmu", "drive-cycle-fmu").with_resources("cycles")
-}
-
-/// `Driver.fmu`: the crate `crates/driver-fmu`.
-pub fn driver_source(workspace: &Path) -> FmuSource {
-    FmuSource::new(workspace, "crates/driver-fmu", "driver-fmu")
-}
 
 /// The SSC type element of a variable that may be connected or bound.
 fn ssc_type(md: &ModelDescription, fmu: &str, name: &str) -> Result<&'static str, BenchError> {
@@ -302,38 +292,39 @@ pub fn write_ssp(
 /// What [`package`] wrote.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Written {
-    /// The three FMUs, in the order of [`members`].
-    pub fmus: Vec<PathBuf>,
+    /// Every archive of the workspace's FMUs ([`registry::package_all`]): the FMI 2.0 ones the
+    /// bench is made of, and VehicleBody's FMI 3.0 one.
+    pub archives: Vec<Archive>,
     /// The SSP archive.
     pub ssp: PathBuf,
 }
 
-/// Builds and writes the three FMUs (for `platforms`) into `dir` and the SSP archive
-/// [`SSP_FILE`] beside them. The archive's default cycle is the DriveCycle FMU's start value of
-/// `cycle`, and its stop time that cycle's end.
+/// Builds and writes every FMU of the [`registry`] (for `platforms`) into `dir` and the SSP
+/// archive [`SSP_FILE`] of the bench's three beside them. The archive's default cycle is the
+/// DriveCycle FMU's start value of `cycle`, and its stop time that cycle's end.
 pub fn package(
     workspace: &Path,
     dir: &Path,
     platforms: &[Platform],
 ) -> Result<Written, BenchError> {
+    let archives = registry::package_all(workspace, dir, platforms)?;
     let mut described = Vec::new();
     let mut fmus = Vec::new();
     for m in members(workspace) {
         let (_, md) = m.source.model_description()?;
-        let file = fmu_file(&md);
-        let path = dir.join(&file);
-        m.source.package(&path, platforms)?;
-        fmus.push((file, path));
+        let path = archives
+            .iter()
+            .find(|a| a.version == FmiVersion::Fmi2 && a.fmu.source(workspace) == m.source)
+            .map(|a| a.path.clone())
+            .expect("every member of the bench is an FMU of the registry");
+        fmus.push((fmu_file(&md), path));
         described.push((m, md));
     }
     let stop = default_cycle_end(&described);
     let (sys, ssv) = system(&described, stop)?;
     let ssp = dir.join(SSP_FILE);
     write_ssp(&ssp, &sys, &ssv, &fmus)?;
-    Ok(Written {
-        fmus: fmus.into_iter().map(|(_, p)| p).collect(),
-        ssp,
-    })
+    Ok(Written { archives, ssp })
 }
 
 /// The end time of the cycle the DriveCycle FMU selects by default (`cycle` = k selects

@@ -565,34 +565,26 @@ fn run(cli: Cli) -> Result<bool, Failure> {
             }
             // The archive's order is the table's, whatever the order asked for.
             platforms.sort_by_key(|p| package::PLATFORMS.iter().position(|q| q == p));
-            let mut folders: Vec<_> = platforms.iter().map(|p| p.folder).collect();
-            folders.dedup();
-            let folders = folders.join(", ");
+            // The platform folders of an archive of `version`, as the archive lists them.
+            let folders = |version| {
+                let mut f: Vec<_> = platforms.iter().map(|p| p.folder_in(version)).collect();
+                f.dedup();
+                f.join(", ")
+            };
             if let Some(out) = out {
                 verify::vehicle_body_source()?.package(&out, &platforms)?;
-                println!("wrote {} ({folders})", out.display());
+                println!(
+                    "wrote {} ({})",
+                    out.display(),
+                    folders(package::FmiVersion::Fmi2)
+                );
                 return Ok(true);
             }
             let root = package::workspace_root()?;
             let written = test_bench::package(&root, &root.join("fmus"), &platforms)?;
-            for fmu in &written.fmus {
-                println!("wrote {} ({folders})", fmu.display());
+            for a in &written.archives {
+                println!("wrote {} ({})", a.path.display(), folders(a.version));
             }
-            // The FMI 3.0 archive of VehicleBody: the binaries just built (they export fmi3*
-            // too), in the FMI 3 platform folders.
-            let body = verify::vehicle_body_source()?;
-            let binaries: Vec<_> = platforms
-                .iter()
-                .map(|&p| (p, body.library_path(p)))
-                .collect();
-            let fmi2 = body.default_fmu_path()?;
-            let fmi3 = root
-                .join("fmus")
-                .join("fmi3")
-                .join(fmi2.file_name().unwrap_or_default());
-            body.write_fmu3(&fmi3, &binaries)?;
-            let tuples: Vec<_> = platforms.iter().map(|p| p.fmi3_folder).collect();
-            println!("wrote {} ({})", fmi3.display(), tuples.join(", "));
             println!("wrote {}", written.ssp.display());
             Ok(true)
         }

@@ -846,13 +846,9 @@ fn sha256_hex(path: &Path) -> Result<String, VerifyError> {
         .collect())
 }
 
-/// The VehicleBody FMU of this workspace: the root package `vehicle-body`.
+/// The VehicleBody FMU of this workspace ([`fmu_package::registry::VEHICLE_BODY`]).
 pub fn vehicle_body_source() -> Result<fmu_package::FmuSource, fmu_package::PackageError> {
-    Ok(fmu_package::FmuSource::new(
-        fmu_package::workspace_root()?,
-        ".",
-        "vehicle-body",
-    ))
+    Ok(fmu_package::registry::VEHICLE_BODY.source(fmu_package::workspace_root()?))
 }
 
 /// Runs the whole verification: FMU, parameters, cycles; computes the [`Outcome`], then writes

@@ -11,7 +11,7 @@ pub fn fmu() -> &'static Path {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
     FMU.get_or_init(|| {
         let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let src = fmu_package::FmuSource::new(workspace, ".", "vehicle-body");
+        let src = fmu_package::registry::VEHICLE_BODY.source(workspace);
         let host = fmu_package::Platform::host().expect("a platform FMUs can carry");
         let lib = src.build_library(host).expect("build the FMU's library");
         let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-tests/VehicleBody.fmu");
