@@ -21,8 +21,9 @@
 //! - **Energy** in Wh/km when the FMU has outputs `E_traction` and `E_brake` (detected by name,
 //!   over the cycle's distance); empty fields otherwise.
 //!
-//! `validation/sweep_dask.py` runs the same spec on Dask distributed through fmpy and gives the
-//! same rows.
+//! `validation/sweep_dask.py` runs the same spec on Dask distributed: each task runs this engine
+//! (`vehicle-body sweep --runs FROM..TO`) on its share, and the shares make this file byte for
+//! byte.
 
 #[cfg(feature = "parquet")]
 pub mod parquet_file;
