@@ -24,8 +24,8 @@ pub fn render(root: &Path) -> Result<String> {
     header(&mut out, "The FMUs' variables", &sources.join(", "));
     writeln!(
         out,
-        "One table per FMU, in the order of its `ModelVariables`. `vr` is the value reference; \
-         min/max are the XML's (a finite input outside them is clipped, a parameter outside them \
+        "One table per FMU, in the order of its `ModelVariables`. `vr` is the value reference \
+         (FMI 2.0 numbers them per type: a Real and an Integer may share one); min/max are the XML's (a finite input outside them is clipped, a parameter outside them \
          refused: see [c-api.md](c-api.md))."
     )?;
     for (name, rel) in FMUS {
