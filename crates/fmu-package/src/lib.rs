@@ -827,9 +827,19 @@ impl FmuSource {
             .join(DARWIN_AARCH64.cargo_file_name(&self.lib_name))
     }
 
-    /// Where cargo puts the release cdylib for `platform`.
+    /// The target directory the FMU's libraries are built in: `fmu/` inside cargo's, a tree of
+    /// its own. Built in cargo's own tree, the library shares its output file
+    /// (`release/deps/lib<name>.so`: a cdylib's file name carries no hash) with the tests'
+    /// build of the same package under other features, and each build made the other stale:
+    /// after a `package`, the next `cargo test` rebuilt the library and relinked every test
+    /// program that links it (165 s of `scripts/test`, measured on 2026-12-24).
+    pub fn build_dir(&self) -> PathBuf {
+        self.target_dir().join("fmu")
+    }
+
+    /// Where cargo puts the release cdylib for `platform` ([`FmuSource::build_dir`]).
     pub fn library_path(&self, platform: Platform) -> PathBuf {
-        let target_dir = self.target_dir();
+        let target_dir = self.build_dir();
         let dir = if platform.is_host() {
             target_dir.join("release")
         } else {
@@ -864,6 +874,7 @@ impl FmuSource {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.current_dir(&self.workspace);
+        cmd.env("CARGO_TARGET_DIR", self.build_dir());
         if platform == WIN64 || platform.macos_min().is_some() {
             cmd.args(["rustc", "--release", "--lib", "--crate-type", "cdylib"]);
         } else {
