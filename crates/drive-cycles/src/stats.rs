@@ -222,8 +222,11 @@ fn regulatory_labels(c: &Cycle) -> Option<Vec<String>> {
     if first != 0.0 || last != UDDS_BAGS[1].1 {
         return None;
     }
-    let udds = Cycle::builtin("udds").expect("the embedded cycles are valid (tested)");
-    if !c.same_schedule(&udds) {
+    // Parsed once per process: stats are taken for every closed loop of a sweep.
+    static UDDS: std::sync::OnceLock<Cycle> = std::sync::OnceLock::new();
+    let udds = UDDS
+        .get_or_init(|| Cycle::builtin("udds").expect("the embedded cycles are valid (tested)"));
+    if !c.same_schedule(udds) {
         return None;
     }
     Some(

@@ -339,6 +339,7 @@ impl Table {
         // A blank line seen after the header and not yet followed by a row.
         let mut blank: Option<usize> = None;
         let mut record = csv::StringRecord::new();
+        let mut lines = Lines::default();
         loop {
             match reader.read_record(&mut record) {
                 Ok(true) => {}
@@ -353,7 +354,7 @@ impl Table {
                     break;
                 }
             }
-            let (line, skipped_blank) = start_of(text, &record);
+            let (line, skipped_blank) = start_of(text, &record, &mut lines);
             let is_blank = record.len() == 1 && record[0].is_empty();
             if header.is_none() {
                 if !is_blank {
@@ -495,10 +496,35 @@ impl Table {
 
 /// The 1-based line of byte `at` of `text`.
 fn line_at(text: &str, at: usize) -> usize {
-    1 + text.as_bytes()[..at.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
+    Lines::default().at(text, at)
+}
+
+/// [`line_at`] for positions that mostly move forward, as the reader's records do: it counts the
+/// line ends from the last position asked, not from the start, so reading a file is linear in
+/// its length (counting from the start for every row made a 10^5-row file take seconds).
+#[derive(Clone, Copy, Debug, Default)]
+struct Lines {
+    /// The last position asked, and the number of line ends before it.
+    at: usize,
+    ends: usize,
+}
+
+impl Lines {
+    fn at(&mut self, text: &str, at: usize) -> usize {
+        let at = at.min(text.len());
+        if at < self.at {
+            *self = Lines::default();
+        }
+        let count = |from: usize| {
+            text.as_bytes()[from..at]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+        };
+        self.ends += count(self.at);
+        self.at = at;
+        1 + self.ends
+    }
 }
 
 /// The line a record starts on, and the first blank line the csv reader skipped before it.
@@ -506,7 +532,7 @@ fn line_at(text: &str, at: usize) -> usize {
 /// The reader's position of a record is where it started looking for it: just after the previous
 /// record's terminator (for CRLF, at its `\n`), so the line ends between there and the record's
 /// first character are the skipped blank lines.
-fn start_of(text: &str, record: &csv::StringRecord) -> (usize, Option<usize>) {
+fn start_of(text: &str, record: &csv::StringRecord, lines: &mut Lines) -> (usize, Option<usize>) {
     let bytes = text.as_bytes();
     let raw = record.position().map_or(0, |p| p.byte() as usize);
     let mut at = raw;
@@ -524,7 +550,7 @@ fn start_of(text: &str, record: &csv::StringRecord) -> (usize, Option<usize>) {
         }
         start += 1;
     }
-    let line = line_at(text, start);
+    let line = lines.at(text, start);
     // Text before `raw` ended with a line end only if a record precedes this one.
     let skipped = (line_ends > 0 && raw > 0).then(|| line - line_ends);
     (line, skipped)
@@ -721,6 +747,41 @@ mod tests {
         assert_eq!(
             none.time_column().unwrap_err().to_string(),
             "x:1: no time column: expected time or time_s (columns found: t, u)"
+        );
+    }
+
+    #[test]
+    fn line_numbers_are_counted_forward_and_after_a_step_back() {
+        let text = "a\nb\r\n\nc\n";
+        let mut lines = Lines::default();
+        let want = [(0, 1), (2, 2), (5, 3), (6, 4), (8, 5), (100, 5)];
+        for (at, line) in want {
+            assert_eq!(lines.at(text, at), line, "at {at}");
+            assert_eq!(line_at(text, at), line, "at {at}, from the start");
+        }
+        assert_eq!(
+            lines.at(text, 2),
+            2,
+            "a step back counts again from the start"
+        );
+    }
+
+    #[test]
+    fn a_long_file_names_the_line_of_its_last_row() {
+        let mut text = String::from("time,u\n");
+        for k in 0..200_000 {
+            text.push_str(&format!("{k},1\n"));
+        }
+        text.push_str("200000,1\n");
+        text.push_str("\n200001,1\n");
+        let t = Table::parse("long.csv", &text).unwrap();
+        let rows: Vec<_> = t.rows().collect();
+        let last = rows[200_000].as_ref().unwrap();
+        assert_eq!((last.line(), last.field(0)), (200_002, "200000"));
+        assert_eq!(
+            rows[200_001].as_ref().unwrap_err().line,
+            200_003,
+            "the blank line"
         );
     }
 
