@@ -1,9 +1,8 @@
-//! Generates the FMU's variable table from `modelDescription/modelDescription.xml` (the single
-//! source of truth for the variables), after checking it against the variables the binding
-//! implements (`src/interface.rs`). Any disagreement fails the build, naming the variable.
-
-include!("src/interface.rs");
+//! Generates the FMU's Rust interface from `modelDescription/modelDescription.xml`, its one
+//! declaration: the variable table, the slot and value-reference constants, and the typed views
+//! (`vars::Inputs`, `vars::Parameters`, `vars::States`, `vars::Outputs`) the binding reads and
+//! writes (fmi2_export::build).
 
 fn main() {
-    fmi2_export::build::generate(EXPECTED_VARIABLES);
+    fmi2_export::build::generate();
 }

@@ -1,8 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   The single source of truth for the FMU's variables. build.rs reads this file and generates the
-  Rust variable table (value references, names, types, causality, variability, start values);
-  the build fails, naming the variable, when this file and the model binding disagree.
+  Rust side of the interface: the variable table, the slot and value-reference constants, and
+  the typed views (Inputs, Parameters, States, Outputs) the binding reads and writes, so that a
+  variable the binding is not written for fails its build, naming the field.
   ScalarVariable positions (1-based) are used by ModelStructure below: keep them in step.
 -->
 <fmiModelDescription

@@ -1,8 +1,6 @@
-//! Generates the FMU's variable table from `modelDescription/modelDescription.xml`, after checking
-//! it against the variables the binding implements (`src/interface.rs`).
-
-include!("src/interface.rs");
+//! Generates the FMU's Rust interface from `modelDescription/modelDescription.xml`, its one
+//! declaration: the variable table, the constants and the typed views (fmi2_export::build).
 
 fn main() {
-    fmi2_export::build::generate(EXPECTED_VARIABLES);
+    fmi2_export::build::generate();
 }

@@ -1,9 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   The single source of truth for DriveCycle.fmu's variables. build.rs reads this file and
-  generates the Rust variable table; the build fails, naming the variable, when this file and the
-  binding (src/interface.rs) disagree. ScalarVariable positions (1-based) are used by
-  ModelStructure.
+  generates the Rust side of the interface (variable table, constants, the typed views the binding
+  reads and writes): a variable the binding is not written for fails its build, naming the field.
+  ScalarVariable positions (1-based) are used by ModelStructure.
 
   `cycle` is an Integer with the declared type CycleCode, not an FMI Enumeration: libcosim 0.0.6
   ignores Enumeration variables ("FMI 2.0 Enumeration variable type not supported"), drops any

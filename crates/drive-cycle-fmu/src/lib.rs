@@ -15,9 +15,6 @@
 //! `a_ref` would otherwise still be the slope of the interval that is ending.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-/// The variables this binding implements; `build.rs` checks the XML against them.
-pub mod interface;
-
 use std::path::PathBuf;
 
 use drive_cycles::{BUILTIN_NAMES, Cycle};
@@ -31,7 +28,7 @@ pub mod generated {
     include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
 }
 
-pub use generated::{MODEL_INFO, boolean, integer, real};
+pub use generated::{MODEL_INFO, boolean, integer, real, vars, vr};
 
 /// The model description this binary was built from, byte for byte (packaged into the FMU).
 pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelDescription.xml");
@@ -77,11 +74,14 @@ impl DriveCycle {
             return;
         };
         let t = snap(c, t);
-        values.real[real::V_REF] = c.speed_at_near(t, &mut self.speed_hint);
-        values.real[real::A_REF] = c.slope_at_near(t, &mut self.slope_hint);
-        values.real[real::THETA_REF] = 0.0;
-        values.real[real::T_END] = c.end_s();
-        values.boolean[boolean::DONE] = t >= c.end_s();
+        vars::Outputs {
+            v_ref: c.speed_at_near(t, &mut self.speed_hint),
+            a_ref: c.slope_at_near(t, &mut self.slope_hint),
+            theta_ref: 0.0,
+            done: t >= c.end_s(),
+        }
+        .store(values);
+        vars::CalculatedParameters { t_end: c.end_s() }.store(values);
     }
 }
 
@@ -125,7 +125,8 @@ impl Model for DriveCycle {
     }
 
     fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError> {
-        self.load(values.integer[integer::CYCLE])?;
+        let vars::Parameters { cycle } = vars::Parameters::load(values);
+        self.load(cycle)?;
         self.write_outputs(values, INITIAL_T);
         Ok(())
     }
@@ -156,7 +157,7 @@ impl Model for DriveCycle {
 
     fn restored(&mut self, values: &Values, initialized: bool) -> Result<(), ModelError> {
         if initialized {
-            self.load(values.integer[integer::CYCLE])?;
+            self.load(vars::Parameters::load(values).cycle)?;
         }
         Ok(())
     }

@@ -1,8 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   The single source of truth for Driver.fmu's variables. build.rs reads this file and generates
-  the Rust variable table; the build fails, naming the variable, when this file and the binding
-  (src/interface.rs) disagree. ScalarVariable positions (1-based) are used by ModelStructure.
+  the Rust side of the interface (variable table, constants, the typed views the binding reads
+  and writes): a variable the binding is not written for fails its build, naming the field.
+  ScalarVariable positions (1-based) are used by ModelStructure.
   The default gains are those of vehicle_driver::DriverConfig::for_mass(m) at the default mass
   (Kp = m / 1 s, Ki = Kp / 4 s); the vehicle defaults are the physics' (Table 1, Cr = 0.013);
   unit tests check both.

@@ -15,11 +15,8 @@
 //! rest; the driver is rebuilt from the variables each step.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-/// The variables this binding implements; `build.rs` checks the XML against them.
-pub mod interface;
-
 use fmi2_export::glue::{Environment, Model, ModelError, Values};
-use fmi2_export::table::{ModelInfo, Start, VarSpec, VariableType, real_slots};
+use fmi2_export::table::{ModelInfo, Start, VarSpec, VariableType};
 use vehicle_driver::{Binding, Driver as DriverLaw, DriverConfig};
 use vehicle_physics::{Limits, Params};
 
@@ -30,7 +27,7 @@ pub mod generated {
     include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
 }
 
-pub use generated::{MODEL_INFO, real};
+pub use generated::{MODEL_INFO, real, vars, vr};
 
 /// The model description this binary was built from, byte for byte (packaged into the FMU).
 pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelDescription.xml");
@@ -38,26 +35,42 @@ pub const MODEL_DESCRIPTION_XML: &str = include_str!("../modelDescription/modelD
 /// The Driver FMU.
 pub struct Driver;
 
-/// The Real slots of the vehicle's parameters, [`Params::NAMES`] (the same names as the body's),
-/// found in the generated table at compile time.
-const PARAM_SLOTS: [usize; Params::NAMES.len()] = real_slots(&MODEL_INFO, Params::NAMES);
-
-/// The driver the parameters describe, with the integrator of the variables.
-fn driver(r: &[f64]) -> DriverLaw {
-    let params = Params::from_array(PARAM_SLOTS.map(|s| r[s]));
+/// The driver the parameters describe, with the integrator of the variables. The parameters are
+/// destructured in full: one the XML gains is a compile error here until the driver takes it.
+fn driver(values: &Values) -> DriverLaw {
+    let vars::Parameters {
+        kp,
+        ki,
+        m,
+        g,
+        cr,
+        rho_a,
+        a_f,
+        c_d,
+        theta,
+        f_traction_max,
+        f_brake_max,
+        p_traction_max,
+        m_rot,
+        f1,
+    } = vars::Parameters::load(values);
+    let params = Params::from_array([m, g, cr, rho_a, a_f, c_d, m_rot, f1]);
     let limits = Limits {
-        f_traction_max: r[real::F_TRACTION_MAX],
-        f_brake_max: r[real::F_BRAKE_MAX],
-        p_traction_max: r[real::P_TRACTION_MAX],
+        f_traction_max,
+        f_brake_max,
+        p_traction_max,
     };
-    let config = DriverConfig {
-        kp: r[real::KP],
-        ki: r[real::KI],
-    };
-    let mut d = DriverLaw::new(config, params, r[real::THETA], limits);
-    d.set_integral(r[real::INTEGRAL]);
+    let mut d = DriverLaw::new(DriverConfig { kp, ki }, params, theta, limits);
+    d.set_integral(vars::Locals::load(values).integral);
     d
 }
+
+/// The command before the first step: none.
+const NO_COMMAND: vars::Outputs = vars::Outputs {
+    f_traction: 0.0,
+    f_brake: 0.0,
+    f_request: 0.0,
+};
 
 impl Model for Driver {
     const INFO: &'static ModelInfo = &MODEL_INFO;
@@ -74,19 +87,12 @@ impl Model for Driver {
     }
 
     fn check_parameters(values: &Values) -> Result<(), ModelError> {
-        Ok(driver(&values.real).params.check()?)
+        Ok(driver(values).params.check()?)
     }
 
     fn initialize(&mut self, values: &mut Values) -> Result<(), ModelError> {
-        let r = &mut values.real;
-        for slot in [
-            real::F_TRACTION,
-            real::F_BRAKE,
-            real::F_REQUEST,
-            real::INTEGRAL,
-        ] {
-            r[slot] = 0.0;
-        }
+        NO_COMMAND.store(values);
+        vars::Locals { integral: 0.0 }.store(values);
         Ok(())
     }
 
@@ -100,20 +106,35 @@ impl Model for Driver {
         h: f64,
         events: Option<&mut dyn FnMut(String)>,
     ) -> Result<(), ModelError> {
-        let r = &values.real;
-        let mut d = driver(r);
-        let (v0, a, v) = (r[real::V_REF], r[real::A_REF], r[real::V]);
+        let mut d = driver(values);
+        let vars::Inputs {
+            v_ref: v0,
+            a_ref: a,
+            v,
+        } = vars::Inputs::load(values);
         // The schedule is a speed >= 0: a rounding below 0 at the end of a stop is 0.
         let v1 = (v0 + a * h).max(0.0);
         let cmd = d.command(v0, v1, h, v);
-        let out = [cmd.f_traction, cmd.f_brake, cmd.f_request, d.integral()];
-        if !out.iter().all(|y| y.is_finite()) {
+        let out = vars::Outputs {
+            f_traction: cmd.f_traction,
+            f_brake: cmd.f_brake,
+            f_request: cmd.f_request,
+        };
+        let local = vars::Locals {
+            integral: d.integral(),
+        };
+        if !out
+            .reals()
+            .iter()
+            .chain(&local.reals())
+            .all(|y| y.is_finite())
+        {
             return Err(format!(
                 // `{:?}`: 1e300, not its 301 digits.
                 "a step from {t:?} by {h:?} with v_ref = {v0:?}, a_ref = {a:?}, v = {v:?} would \
                  give F_traction = {:?}, F_brake = {:?}, F_request = {:?}, integral = {:?}: the \
                  inputs exceed the range of the arithmetic; nothing was changed",
-                out[0], out[1], out[2], out[3]
+                out.f_traction, out.f_brake, out.f_request, local.integral
             )
             .into());
         }
@@ -126,18 +147,8 @@ impl Model for Driver {
                 ));
             }
         }
-        let r = &mut values.real;
-        for (slot, y) in [
-            real::F_TRACTION,
-            real::F_BRAKE,
-            real::F_REQUEST,
-            real::INTEGRAL,
-        ]
-        .into_iter()
-        .zip(out)
-        {
-            r[slot] = y;
-        }
+        out.store(values);
+        local.store(values);
         Ok(())
     }
 }
@@ -229,20 +240,14 @@ mod tests {
         for (name, x) in Params::NAMES.iter().zip(p.to_array()) {
             vals.real[MODEL_INFO.by_name(name).expect("a variable").slot] = x;
         }
-        assert_eq!(driver(&vals.real).params, p);
+        assert_eq!(driver(&vals).params, p);
     }
 
     #[test]
     fn before_the_first_step_the_command_is_zero() {
         let vals = values();
-        for slot in [
-            real::F_TRACTION,
-            real::F_BRAKE,
-            real::F_REQUEST,
-            real::INTEGRAL,
-        ] {
-            assert_eq!(vals.real[slot], 0.0);
-        }
+        assert_eq!(vars::Outputs::load(&vals), NO_COMMAND);
+        assert_eq!(vars::Locals::load(&vals).integral, 0.0);
     }
 
     #[test]

@@ -10,7 +10,8 @@
 //! - [`me`]: the Model Exchange functions and their state machine, over the same instance.
 //! - [`resource`]: `fmuResourceLocation` (a `file:` URI) as a path.
 //! - [`state`]: a component's state ([`state::Phase`], time, values) and its serialized bytes.
-//! - `build` (feature `build`): for a model's `build.rs`, the table generator.
+//! - `build` (feature `build`): for a model's `build.rs`, the generator of its Rust interface
+//!   from the XML: the table, the slot and value-reference constants, the typed views (`vars`).
 //! - [`error`]: why a call was refused ([`Error`]), by kind.
 //! - [`export`]: the [`export_fmi2!`] macro that emits the 34 Co-Simulation and 10 Model Exchange `extern "C"` functions.
 #[cfg(feature = "build")]

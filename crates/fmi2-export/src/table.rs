@@ -74,49 +74,6 @@ pub struct ModelInfo {
     pub n_string: usize,
 }
 
-/// The slots of the Real variables `names` of `info`, in their order; evaluated at compile time
-/// in a `const`, where a name the model description lacks is a compile error. A binding maps a
-/// model's named parameters onto its variables with it, and still reads constant slots.
-pub const fn real_slots<const N: usize>(info: &ModelInfo, names: [&str; N]) -> [usize; N] {
-    let mut slots = [0; N];
-    let mut k = 0;
-    while k < N {
-        slots[k] = real_slot(info, names[k]);
-        k += 1;
-    }
-    slots
-}
-
-/// The slot of the Real variable `name` of `info`; panics (a compile error in a `const`) if the
-/// model description has none.
-pub const fn real_slot(info: &ModelInfo, name: &str) -> usize {
-    let vars = info.variables;
-    let mut i = 0;
-    while i < vars.len() {
-        if matches!(vars[i].ty, VariableType::Real) && same(vars[i].name, name) {
-            return vars[i].slot;
-        }
-        i += 1;
-    }
-    panic!("a name given to real_slot is not a Real variable of the model description");
-}
-
-/// `a == b` in a const context.
-const fn same(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    if a.len() != b.len() {
-        return false;
-    }
-    let mut i = 0;
-    while i < a.len() {
-        if a[i] != b[i] {
-            return false;
-        }
-        i += 1;
-    }
-    true
-}
-
 impl ModelInfo {
     /// The variable of type `ty` with value reference `vr`.
     #[inline]
