@@ -157,7 +157,9 @@ def test_fmi_call_log_is_the_documented_sequence_and_all_ok(fmu_dir, model_descr
     for (t0, h0), (t1, _) in zip(points, points[1:]):
         assert t1 == pytest.approx(t0 + h0, abs=1e-12)
     assert points[-1][0] + points[-1][1] == pytest.approx(60.0, abs=1e-12)
-    assert any("vr=[100]" in c and c.startswith("fmi2SetBoolean") for c in calls), \
+    clip = next(v.valueReference for v in model_description.modelVariables
+                if v.name == "clip_to_limits")
+    assert any(f"vr=[{clip}]" in c and c.startswith("fmi2SetBoolean") for c in calls), \
         "clip_to_limits was set through fmi2SetBoolean"
 
 

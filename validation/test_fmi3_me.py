@@ -13,8 +13,8 @@ import pytest
 
 import closed_form as cf
 import vehicle as V
-from test_model_exchange import (E_NAMES, P_NAMES, STOP_TOL, assert_follows_the_closed_form, me,
-                                 state_events)
+from test_model_exchange import (STOP_TOL, assert_follows_the_closed_form, derivative_pairs,
+                                 energy_names, me, state_events)
 
 
 def _model_exchange(fmu: str) -> dict:
@@ -23,7 +23,7 @@ def _model_exchange(fmu: str) -> dict:
     return root.find("ModelExchange").attrib
 
 
-def test_model_exchange_is_declared_as_in_fmi2(fmu_path, fmu3_path, md3):
+def test_model_exchange_is_declared_as_in_fmi2(fmu_path, fmu3_path, md3, model_description):
     me2, me3 = _model_exchange(fmu_path), _model_exchange(fmu3_path)
     for a, b in [("modelIdentifier",) * 2,
                  ("canGetAndSetFMUstate", "canGetAndSetFMUState"),
@@ -33,7 +33,7 @@ def test_model_exchange_is_declared_as_in_fmi2(fmu_path, fmu3_path, md3):
     assert (me2["completedIntegratorStepNotNeeded"] == "true") == \
         (me3["needsCompletedIntegratorStep"] == "false")
     assert [(d.variable.name, d.variable.derivative.name) for d in md3.derivatives] == \
-        [("v", "x"), ("a", "v")] + [(p, e) for p, e in zip(P_NAMES, E_NAMES)]
+        derivative_pairs(model_description)
     assert len(md3.eventIndicators) == 1
 
 
@@ -54,7 +54,7 @@ def test_cycles_are_fmi2_model_exchange_bit_for_bit(fmu_dir, model_description, 
     r3 = me(fmu3_dir, md3, **kw)
     r2 = me(fmu_dir, model_description, **kw)
     assert len(r3) == len(r2) > cycle.duration
-    assert _bits_equal(r3, r2, ["time", "v", "x", "a"] + E_NAMES), name
+    assert _bits_equal(r3, r2, ["time", "v", "x", "a"] + energy_names(md3)), name
     assert_follows_the_closed_form(r3, fmu_dir, model_description, **kw)
 
 

@@ -1,7 +1,8 @@
 """The FMU's interface as an importer sees it: `fmpy validate`, variables, units, capabilities.
 
-The expected values are the FMU's interface table (the README's), written out here, not read
-from the project's XML: a change of the interface must show up as a failing test.
+The expected variables are the interface snapshot, tests/data/interface/VehicleBody.txt (the
+one written-out copy of the interface, checked against the XML by tests/interface.rs): fmpy
+reads the packaged FMU, and a change of the interface that the snapshot does not record fails.
 """
 import re
 import subprocess
@@ -15,50 +16,36 @@ from vehicle import LIMITS, TABLE1
 
 GUID_RE = re.compile(r"^\{[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\}$")
 
-# name: (type, causality, variability, unit, start, min, max); None = not declared.
-HALF_PI = "1.5707963267948966"
-VARIABLES = {
-    "F_traction": ("Real", "input", "continuous", "N", "0", None, None),
-    "F_brake": ("Real", "input", "continuous", "N", "0", "0", None),
-    "theta": ("Real", "input", "continuous", "rad", "0", "-" + HALF_PI, HALF_PI),
-    "m": ("Real", "parameter", "fixed", "kg", "1524", "0", None),
-    "g": ("Real", "parameter", "fixed", "m/s2", "9.81", "0", None),
-    "Cr": ("Real", "parameter", "fixed", None, "0.013", "0", None),
-    "rho_a": ("Real", "parameter", "fixed", "kg/m3", "1.202", "0", None),
-    "A_f": ("Real", "parameter", "fixed", "m2", "2.26", "0", None),
-    "C_d": ("Real", "parameter", "fixed", None, "0.31", "0", None),
-    "v0": ("Real", "parameter", "fixed", "m/s", "0", None, None),
-    "x0": ("Real", "parameter", "fixed", "m", "0", None, None),
-    "F_traction_max": ("Real", "parameter", "tunable", "N", "2500", "0", None),
-    "F_brake_max": ("Real", "parameter", "tunable", "N", "7460", "0", None),
-    "P_traction_max": ("Real", "parameter", "tunable", "W", "92500", "0", None),
-    "clip_to_limits": ("Boolean", "parameter", "tunable", None, "false", None, None),
-    "v": ("Real", "output", "continuous", "m/s", None, None, None),
-    "x": ("Real", "output", "continuous", "m", None, None, None),
-    "a": ("Real", "output", "continuous", "m/s2", None, None, None),
-    "F_aero": ("Real", "output", "continuous", "N", None, None, None),
-    "F_roll": ("Real", "output", "continuous", "N", None, None, None),
-    "F_slope": ("Real", "output", "continuous", "N", None, None, None),
-    "F_traction_applied": ("Real", "output", "continuous", "N", None, None, None),
-    "F_brake_applied": ("Real", "output", "continuous", "N", None, None, None),
-    "P_traction": ("Real", "output", "continuous", "W", None, None, None),
-    "limit_exceeded": ("Boolean", "output", "discrete", None, None, None, None),
-    "E_traction": ("Real", "output", "continuous", "J", None, None, None),
-    "E_brake": ("Real", "output", "continuous", "J", None, None, None),
-    "E_aero": ("Real", "output", "continuous", "J", None, None, None),
-    "E_roll": ("Real", "output", "continuous", "J", None, None, None),
-    "E_slope": ("Real", "output", "continuous", "J", None, None, None),
-    # Issue 15's road-load extensions, all off by default.
-    "v_wind": ("Real", "input", "continuous", "m/s", "0", "-100", "100"),
-    "m_rot": ("Real", "parameter", "fixed", "kg", "0", "0", None),
-    "F1": ("Real", "parameter", "fixed", "N.s/m", "0", "0", None),
-    "E_F1": ("Real", "output", "continuous", "J", None, None, None),
-    "P_brake": ("Real", "output", "continuous", "W", None, None, None),
-    "P_aero": ("Real", "output", "continuous", "W", None, None, None),
-    "P_roll": ("Real", "output", "continuous", "W", None, None, None),
-    "P_slope": ("Real", "output", "continuous", "W", None, None, None),
-    "P_F1": ("Real", "output", "continuous", "W", None, None, None),
-}
+SNAPSHOT = "tests/data/interface/VehicleBody.txt"
+
+
+def read_snapshot(path):
+    """The snapshot's variables (name: row, `-` read as None, in its order) and its Outputs
+    section (name: dependency names, in its order)."""
+    lines = path.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.split()[:2] == ["name", "vr"])
+    header = lines[start].split()
+    variables = {}
+    for line in lines[start + 1:]:
+        if not line.strip():
+            break
+        row = {k: (None if x == "-" else x) for k, x in zip(header, line.split())}
+        row["type"] = row["type"].split("(")[0]
+        variables[row["name"]] = row
+    outputs = {}
+    section = lines.index("Outputs (name: dependencies)")
+    for line in lines[section + 1:]:
+        if not line.strip():
+            break
+        name, deps = line.strip().split(": ", 1)
+        outputs[name] = [] if deps == "(none)" else deps.split()
+    return variables, outputs
+
+
+@pytest.fixture(scope="module")
+def snapshot(repo_file):
+    return read_snapshot(repo_file(SNAPSHOT))
+
 
 # The SI base-unit exponents of every unit used (kg, m, s, rad).
 UNITS = {
@@ -88,23 +75,41 @@ def test_fmpy_validate_command_reports_no_problems(fmu_path):
     assert "No problems found." in res.stdout
 
 
-def test_variables_match_the_design_table(model_description):
+def test_variables_match_the_interface_snapshot(model_description, snapshot):
+    variables, _ = snapshot
     got = {v.name: v for v in model_description.modelVariables}
-    assert list(got) == list(VARIABLES), "variables (or their order) differ from the interface table"
-    for name, (ty, causality, variability, unit, start, lo, hi) in VARIABLES.items():
+    assert list(got) == list(variables), "variables (or their order) differ from the snapshot"
+    for name, want in variables.items():
         v = got[name]
-        assert (v.type, v.causality, v.variability) == (ty, causality, variability), name
-        assert v.unit == unit, f"{name}: unit {v.unit!r}, expected {unit!r}"
+        assert (v.type, v.causality, v.variability) == \
+            (want["type"], want["causality"], want["variability"]), name
+        assert v.valueReference == int(want["vr"]), name
+        assert v.unit == want["unit"], f"{name}: unit {v.unit!r}, expected {want['unit']!r}"
+        start = want["start"]
         if start is None:
             assert v.start is None, f"{name} is calculated and must have no start value"
-        elif ty == "Real":
+        elif v.type == "Real":
             assert float(v.start) == float(start), name
         else:
             assert str(v.start).lower() == start, name
-        assert _num(v.min) == _num(lo), f"{name}: min {v.min}"
-        assert _num(v.max) == _num(hi), f"{name}: max {v.max}"
+        assert _num(v.min) == _num(want["min"]), f"{name}: min {v.min}"
+        assert _num(v.max) == _num(want["max"]), f"{name}: max {v.max}"
     value_refs = [(v.type, v.valueReference) for v in model_description.modelVariables]
     assert len(set(value_refs)) == len(value_refs), "value references must be unique per type"
+
+
+def test_output_dependencies_match_the_interface_snapshot(model_description, snapshot):
+    _, outputs = snapshot
+    got = {u.variable.name: [d.name for d in u.dependencies] for u in model_description.outputs}
+    assert got == outputs
+
+
+def test_snapshot_reader_sees_a_changed_interface(repo_file, tmp_path):
+    """The comparison can fail: a snapshot with one unit changed is another interface."""
+    text = repo_file(SNAPSHOT).read_text()
+    changed = tmp_path / "changed.txt"
+    changed.write_text(text.replace("  N  ", "  kN ", 1))
+    assert read_snapshot(changed)[0] != read_snapshot(repo_file(SNAPSHOT))[0]
 
 
 def test_the_suite_uses_the_fmus_defaults(model_description):
@@ -158,8 +163,8 @@ def test_capabilities_and_identity(model_description, fmu_path):
     categories = {c.name for c in md.logCategories}
     assert {"logEvents", "logStatusWarning", "logStatusError", "logStatusFatal",
             "logCalls"} <= categories
-    outputs = [u.variable.name for u in md.outputs]
-    assert outputs == [n for n, spec in VARIABLES.items() if spec[1] == "output"]
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    assert [u.variable.name for u in md.outputs] == outputs, "ModelStructure/Outputs: all, in order"
     with zipfile.ZipFile(fmu_path) as z:
         names = set(z.namelist())
     assert "binaries/linux64/VehicleBody.so" in names, "modelIdentifier.so, no lib prefix"

@@ -37,10 +37,19 @@ X_REL = 1e-6
 #: The energies E_* (states under Model Exchange, their derivatives the powers P_*) against the
 #: Co-Simulation's exact integrals, relative to each energy's largest magnitude over the cycle.
 #: Observed at 1e-8: at most 8.8e-6 (UDDS's E_aero), 5.2e-6 (E_brake), 3.3e-6 (E_traction).
-E_NAMES = ["E_traction", "E_brake", "E_aero", "E_roll", "E_slope", "E_F1"]
 E_REL = 2e-5
-#: Their derivatives, in the same order.
-P_NAMES = ["P_traction", "P_brake", "P_aero", "P_roll", "P_slope", "P_F1"]
+
+
+def energy_names(md):
+    """The energies E_*, the outputs the model description names so, in its order."""
+    return [v.name for v in md.modelVariables
+            if v.causality == "output" and v.name.startswith("E_")]
+
+
+def derivative_pairs(md):
+    """The (derivative, state) pairs the FMU declares: v of x, a of v, and the power P_k of each
+    energy E_k, in the model description's order of the states."""
+    return [("v", "x"), ("a", "v")] + [("P_" + e[2:], e) for e in energy_names(md)]
 
 #: A state event located by CVode's root finding: well inside 1e-6 s.
 STOP_TOL = 1e-6
@@ -50,7 +59,7 @@ def me(fmu_dir, md, **kw):
     kw.setdefault("solver", "CVode")
     kw.setdefault("relative_tolerance", RTOL)
     return simulate_fmu(fmu_dir, model_description=md, fmi_type="ModelExchange",
-                        output=["v", "x", "a"] + E_NAMES, **kw)
+                        output=["v", "x", "a"] + energy_names(md), **kw)
 
 
 def assert_follows_the_closed_form(got, fmu_dir, md, **kw):
@@ -59,7 +68,7 @@ def assert_follows_the_closed_form(got, fmu_dir, md, **kw):
     within V_REL and X_REL, the energies within E_REL (exactly 0 where the closed form's are);
     and held at every stop (v never below 0). Returns the relative errors by name."""
     ref = simulate_fmu(fmu_dir, model_description=md, fmi_type="CoSimulation",
-                       output=["v", "x"] + E_NAMES, **kw)
+                       output=["v", "x"] + energy_names(md), **kw)
     # fmpy records an event twice (before and after it): take the row after, at each second.
     last = {round(t, 9): i for i, t in enumerate(got["time"])}
     rows = np.array([last[round(t, 9)] for t in ref["time"]])
@@ -68,7 +77,7 @@ def assert_follows_the_closed_form(got, fmu_dir, md, **kw):
     assert dv < V_REL * np.abs(ref["v"]).max(), f"max |dv| = {dv} m/s"
     assert dx < X_REL * ref["x"][-1], f"max |dx| = {dx} m"
     errors = {"v": dv / np.abs(ref["v"]).max(), "x": dx / ref["x"][-1]}
-    for name in E_NAMES:
+    for name in energy_names(md):
         scale = np.abs(ref[name]).max()
         de = np.abs(got[name][rows] - ref[name]).max()
         if scale == 0.0:
@@ -77,7 +86,8 @@ def assert_follows_the_closed_form(got, fmu_dir, md, **kw):
             assert de < E_REL * scale, f"{name}: max |dE| = {de} J of {scale} J"
         errors[name] = de / scale if scale else de
     # A real drive: traction, brake, aero and rolling resistance all took their share.
-    assert all(ref[n][-1] > 1e5 for n in E_NAMES[:4]), [ref[n][-1] for n in E_NAMES]
+    took = ["E_traction", "E_brake", "E_aero", "E_roll"]
+    assert all(ref[n][-1] > 1e5 for n in took), [ref[n][-1] for n in took]
     # Held at every cycle stop: no creeping back, no chattering through v = 0 (before a stop
     # event fmpy records the solver's overshoot, ~1e-11 m/s below 0; after it, v is 0).
     assert got["v"][rows].min() >= 0.0
@@ -91,7 +101,8 @@ def test_model_description_declares_model_exchange(fmu_path, model_description):
     # One binary for both interfaces.
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier
     assert [(d.variable.name, d.variable.derivative.name) for d in md.derivatives] == \
-        [("v", "x"), ("a", "v")] + [(p, e) for p, e in zip(P_NAMES, E_NAMES)]
+        derivative_pairs(md)
+    assert len(energy_names(md)) == 6, energy_names(md)
     assert md.numberOfEventIndicators == 1
 
 
