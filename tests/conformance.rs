@@ -101,6 +101,17 @@ fn output_vrs(inst: &Instance) -> Vec<u32> {
         .collect()
 }
 
+/// The energy outputs, in the order of the physics' energy flows (traction, brake, aero, roll,
+/// potential, linear): the names `verify` reads.
+const ENERGIES: [&str; 6] = vehicle_verify::Energy::OUTPUTS;
+
+/// The index in [`ENERGIES`] of the energy whose derivative is the output `name` (a power).
+fn energy_of_power(md: &fmi2_loader::ModelDescription, name: &str) -> Option<usize> {
+    let state = md.variable(name)?.derivative()? as usize;
+    let energy = md.model_variables[state - 1].name.as_str();
+    ENERGIES.iter().position(|n| *n == energy)
+}
+
 fn bits(xs: &[f64]) -> Vec<u64> {
     xs.iter().map(|x| x.to_bits()).collect()
 }
@@ -1778,6 +1789,7 @@ fn random_sequences_match_the_physics_bit_exactly() {
     let mut steps = 0;
     let mut stops = 0;
     let mut rollbacks = 0;
+    let mut named = 0;
     for case in 0..60 {
         let p = random_extended_params(&mut rng);
         let windy = rng.chance(0.5);
@@ -1795,6 +1807,13 @@ fn random_sequences_match_the_physics_bit_exactly() {
             vr(&inst, "v_wind"),
         );
         let outs = output_vrs(&inst);
+        let md = inst.model_description().clone();
+        let out_names: Vec<&str> = md
+            .model_variables
+            .iter()
+            .filter(|v| v.causality == Causality::Output && v.variable_type() == VariableType::Real)
+            .map(|v| v.name.as_str())
+            .collect();
         let mut s = State { x: x0, v: v0 };
         // The energies, accumulated step by step as the FMU does (same order, so bit for bit).
         let mut e = [0.0; 6];
@@ -1852,29 +1871,52 @@ fn random_sequences_match_the_physics_bit_exactly() {
                     rollbacks += 1;
                 }
                 let f = model::forces(&p, &u, s.v);
-                let expected = [
-                    s.v,
-                    s.x,
-                    f.a,
-                    0.0 - f.f_aero,
-                    0.0 - f.f_roll,
-                    0.0 - f.f_slope,
-                    u.f_traction,
-                    u.f_brake,
+                // The powers -f v of the forces, in the order of ENERGIES.
+                let powers = [
                     u.f_traction * s.v,
-                    e[0],
-                    e[1],
-                    e[2],
-                    e[3],
-                    e[4],
-                    e[5],
-                    // The powers -f v (P_brake, P_aero, P_roll, P_slope, P_F1).
                     0.0 - f.f_brake * s.v,
                     0.0 - f.f_aero * s.v,
                     0.0 - f.f_roll * s.v,
                     0.0 - f.f_slope * s.v,
                     0.0 - f.f_linear * s.v,
                 ];
+                // The physics of each output, by name; each power found as the derivative of its
+                // energy in the XML.
+                let physics = |name: &str| -> Option<f64> {
+                    Some(match name {
+                        "v" => s.v,
+                        "x" => s.x,
+                        "a" => f.a,
+                        "F_aero" => 0.0 - f.f_aero,
+                        "F_roll" => 0.0 - f.f_roll,
+                        "F_slope" => 0.0 - f.f_slope,
+                        "F_traction_applied" => u.f_traction,
+                        "F_brake_applied" => u.f_brake,
+                        _ => match ENERGIES.iter().position(|n| *n == name) {
+                            Some(k) => e[k],
+                            None => powers[energy_of_power(&md, name)?],
+                        },
+                    })
+                };
+                // The binding's outputs, for those the physics above does not name.
+                let binding = vehicle_body::outputs(&p, &u, s.v, false);
+                let of_binding = |name: &str| {
+                    let k = vehicle_body::vars::Outputs::NAMES
+                        .iter()
+                        .filter(|n| md.variable(n).unwrap().variable_type() == VariableType::Real)
+                        .position(|n| *n == name)?;
+                    Some(binding.reals()[k])
+                };
+                let expected: Vec<f64> = out_names
+                    .iter()
+                    .map(|&name| {
+                        let want = physics(name)
+                            .or_else(|| of_binding(name))
+                            .unwrap_or_else(|| panic!("output {name}: no reference"));
+                        named += physics(name).is_some() as usize;
+                        want
+                    })
+                    .collect();
                 let got = inst.get_real(&outs).unwrap();
                 assert_eq!(
                     bits(&got),
@@ -1888,6 +1930,12 @@ fn random_sequences_match_the_physics_bit_exactly() {
     assert!(
         stops > 50 && rollbacks > 10,
         "stops {stops}, roll-backs {rollbacks}"
+    );
+    // v, x, a, the five forces, the six energies and their six powers: against the physics.
+    assert_eq!(
+        named,
+        20 * steps,
+        "outputs checked against the physics by name"
     );
     println!("bit-exact: {steps} random steps in 60 cases ({stops} stops, {rollbacks} roll-backs)");
 }

@@ -150,12 +150,13 @@ fn replay_saved_sequences() {
     }
 }
 
-/// The hard-coded reference table agrees with the variable table built from the XML.
+/// The reference's table, read from the XML with the schema's parser, agrees with the variable
+/// table the build generated from it.
 #[test]
 fn reference_table_is_the_model_description() {
     use fmi2_export::table::{Causality, Variability, VariableType};
     let info = &vehicle_body::MODEL_INFO;
-    for var in &REALS {
+    for var in REALS.iter() {
         let spec = info.lookup(VariableType::Real, var.vr).expect(var.name);
         assert_eq!(spec.name, var.name);
         let kind = match (spec.causality, spec.variability) {
@@ -874,12 +875,12 @@ fn forged_states_are_refused() {
     k.r[VR_THETA as usize] = 3.0;
     bad.push((4, k, "theta"));
     let mut k = base.clone();
-    k.r[4] = 1e300;
-    k.r[3] = 1e300;
+    k.r[vehicle_body::vr::G as usize] = 1e300;
+    k.r[VR_M as usize] = 1e300;
     bad.push((4, k, "m*g"));
     let mut k = base.clone();
-    k.r[4] = 1e300;
-    k.r[3] = 1e300;
+    k.r[vehicle_body::vr::G as usize] = 1e300;
+    k.r[VR_M as usize] = 1e300;
     for (phase, core, what) in bad {
         let bytes = forge(phase, &core, false);
         let mut t = std::ptr::null_mut();

@@ -78,6 +78,8 @@ fn long() -> bool {
 
 /// Runs `f` and asserts that it leaves the live bytes as they were.
 fn no_leak<R>(what: &str, f: impl FnOnce() -> R) -> R {
+    // The reference's table is read from the XML once, on first use: not a leak of `f`.
+    std::sync::LazyLock::force(&REALS);
     let before = live();
     let r = f();
     let after = live();

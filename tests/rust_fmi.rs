@@ -535,16 +535,21 @@ fn fmi_schema_parses_our_model_description() {
         ms.outputs.unknowns.len(),
         by_causality(loader::Causality::Output)
     );
-    // The derivatives of the states x and v, v (index 16) and a (18), and of the six energies,
-    // the powers P_traction (24) and P_brake to P_F1 (35 to 39), as our parser reads them.
+    // The derivatives of the continuous states (x, v and the six energies), as our parser
+    // reads them: each the variable whose `derivative` names a state.
     assert_eq!(
         ms.derivatives
             .unknowns
             .iter()
             .map(|u| u.index as usize)
             .collect::<Vec<_>>(),
-        [16, 18, 24, 35, 36, 37, 38, 39]
+        ours.model_structure
+            .derivatives
+            .iter()
+            .map(|u| u.index)
+            .collect::<Vec<_>>()
     );
+    assert_eq!(ms.derivatives.unknowns.len(), 8);
     assert_eq!(
         theirs_deps(&ms.derivatives.unknowns),
         ours.model_structure

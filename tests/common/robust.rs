@@ -289,99 +289,92 @@ pub struct RVar {
     pub kind: Kind,
     pub min: f64,
     pub max: f64,
+    /// The start value (NaN for the calculated outputs, which have none).
+    pub start: f64,
 }
 
-const NO_MIN: f64 = f64::NEG_INFINITY;
-const NO_MAX: f64 = f64::INFINITY;
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
-const fn rv(vr: u32, name: &'static str, kind: Kind, min: f64, max: f64) -> RVar {
-    RVar {
-        vr,
-        name,
-        kind,
-        min,
-        max,
-    }
-}
-
-/// Number of Real variables (value references 0..N_REAL), from the model description: the table
-/// below must list every one of them (a compile error otherwise).
+/// Number of Real variables (value references 0..N_REAL), from the model description.
 pub const N_REAL: usize = vehicle_body::MODEL_INFO.n_real;
 
-/// The Real variables, by value reference (0..N_REAL), as in modelDescription.xml.
-pub const REALS: [RVar; N_REAL] = [
-    rv(0, "F_traction", Kind::Input, NO_MIN, NO_MAX),
-    rv(1, "F_brake", Kind::Input, 0.0, NO_MAX),
-    rv(2, "theta", Kind::Input, -HALF_PI, HALF_PI),
-    rv(3, "m", Kind::Fixed, 0.0, NO_MAX),
-    rv(4, "g", Kind::Fixed, 0.0, NO_MAX),
-    rv(5, "Cr", Kind::Fixed, 0.0, NO_MAX),
-    rv(6, "rho_a", Kind::Fixed, 0.0, NO_MAX),
-    rv(7, "A_f", Kind::Fixed, 0.0, NO_MAX),
-    rv(8, "C_d", Kind::Fixed, 0.0, NO_MAX),
-    rv(9, "v0", Kind::Fixed, NO_MIN, NO_MAX),
-    rv(10, "x0", Kind::Fixed, NO_MIN, NO_MAX),
-    rv(11, "F_traction_max", Kind::Tunable, 0.0, NO_MAX),
-    rv(12, "F_brake_max", Kind::Tunable, 0.0, NO_MAX),
-    rv(13, "P_traction_max", Kind::Tunable, 0.0, NO_MAX),
-    rv(14, "v", Kind::Output, NO_MIN, NO_MAX),
-    rv(15, "x", Kind::Output, NO_MIN, NO_MAX),
-    rv(16, "a", Kind::Output, NO_MIN, NO_MAX),
-    rv(17, "F_aero", Kind::Output, NO_MIN, NO_MAX),
-    rv(18, "F_roll", Kind::Output, NO_MIN, NO_MAX),
-    rv(19, "F_slope", Kind::Output, NO_MIN, NO_MAX),
-    rv(20, "F_traction_applied", Kind::Output, NO_MIN, NO_MAX),
-    rv(21, "F_brake_applied", Kind::Output, NO_MIN, NO_MAX),
-    rv(22, "P_traction", Kind::Output, NO_MIN, NO_MAX),
-    rv(23, "E_traction", Kind::Output, NO_MIN, NO_MAX),
-    rv(24, "E_brake", Kind::Output, NO_MIN, NO_MAX),
-    rv(25, "E_aero", Kind::Output, NO_MIN, NO_MAX),
-    rv(26, "E_roll", Kind::Output, NO_MIN, NO_MAX),
-    rv(27, "E_slope", Kind::Output, NO_MIN, NO_MAX),
-    rv(28, "v_wind", Kind::Input, -100.0, 100.0),
-    rv(29, "m_rot", Kind::Fixed, 0.0, NO_MAX),
-    rv(30, "F1", Kind::Fixed, 0.0, NO_MAX),
-    rv(31, "E_F1", Kind::Output, NO_MIN, NO_MAX),
-    rv(32, "P_brake", Kind::Output, NO_MIN, NO_MAX),
-    rv(33, "P_aero", Kind::Output, NO_MIN, NO_MAX),
-    rv(34, "P_roll", Kind::Output, NO_MIN, NO_MAX),
-    rv(35, "P_slope", Kind::Output, NO_MIN, NO_MAX),
-    rv(36, "P_F1", Kind::Output, NO_MIN, NO_MAX),
+/// The Real variables, by value reference (0..N_REAL), read from modelDescription.xml with the
+/// schema's parser (not from the glue's generated table, which
+/// `reference_table_is_the_model_description` checks against it).
+pub static REALS: std::sync::LazyLock<Vec<RVar>> = std::sync::LazyLock::new(|| {
+    use fmi2_schema::{Causality, ModelDescription, Variability, VariableType};
+    let md = ModelDescription::from_xml(vehicle_body::MODEL_DESCRIPTION_XML).expect("the XML");
+    let mut reals: Vec<RVar> = md
+        .model_variables
+        .iter()
+        .filter(|v| v.variable_type() == VariableType::Real)
+        .map(|v| RVar {
+            vr: v.value_reference,
+            name: String::leak(v.name.clone()),
+            kind: match (v.causality, v.variability) {
+                (Causality::Input, _) => Kind::Input,
+                (Causality::Parameter, Variability::Fixed) => Kind::Fixed,
+                (Causality::Parameter, Variability::Tunable) => Kind::Tunable,
+                (Causality::Output, _) => Kind::Output,
+                other => panic!("{}: {other:?} is none of the reference's kinds", v.name),
+            },
+            min: v
+                .min()
+                .and_then(|x| x.as_f64())
+                .unwrap_or(f64::NEG_INFINITY),
+            max: v.max().and_then(|x| x.as_f64()).unwrap_or(f64::INFINITY),
+            start: v.start().and_then(|x| x.as_f64()).unwrap_or(f64::NAN),
+        })
+        .collect();
+    reals.sort_by_key(|v| v.vr);
+    assert!(
+        reals.iter().enumerate().all(|(k, v)| v.vr as usize == k) && reals.len() == N_REAL,
+        "the reference indexes the Real variables by value reference: they must be 0..N_REAL"
+    );
+    reals
+});
+
+use vehicle_body::vr;
+/// The energy outputs (E_traction, E_brake, E_aero, E_roll, E_slope, E_F1) by value reference,
+/// in the order of [`energy_terms`]: accumulated over the steps like the state, so they are kept
+/// in the reference's core, not derived.
+pub const ENERGY: [usize; 6] = [
+    vr::E_TRACTION as usize,
+    vr::E_BRAKE as usize,
+    vr::E_AERO as usize,
+    vr::E_ROLL as usize,
+    vr::E_SLOPE as usize,
+    vr::E_F1 as usize,
 ];
-/// The energy outputs (E_traction, E_brake, E_aero, E_roll, E_slope, E_F1) by value reference:
-/// accumulated over the steps like the state, so they are kept in the reference's core, not
-/// derived.
-pub const ENERGY: [usize; 6] = [23, 24, 25, 26, 27, 31];
-/// The derived outputs (a, the forces, the applied forces, the traction power), by value
-/// reference; the other powers are [`POWERS`].
-pub const DERIVED: std::ops::Range<usize> = 16..23;
-/// The powers of brake, aero, rolling resistance, slope and F1, by value reference.
-pub const POWERS: std::ops::Range<usize> = 32..37;
-pub const VR_V_WIND: u32 = 28;
-pub const VR_M_ROT: u32 = 29;
-pub const VR_F1: u32 = 30;
-pub const VR_F_TRACTION: u32 = 0;
-pub const VR_F_BRAKE: u32 = 1;
-pub const VR_THETA: u32 = 2;
-pub const VR_M: u32 = 3;
-pub const VR_V0: u32 = 9;
-pub const VR_X0: u32 = 10;
-pub const VR_V: u32 = 14;
-pub const VR_X: u32 = 15;
-pub const VR_CLIP: u32 = 100;
-pub const VR_LIMIT_EXCEEDED: u32 = 101;
+
+/// A step's energy flows in the order of [`ENERGY`] (the physics books exactly what the
+/// outputs are defined as: the XML's descriptions of E_*).
+pub fn energy_terms(e: &model::Energy) -> [f64; 6] {
+    [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear]
+}
+
+pub const VR_V_WIND: u32 = vr::V_WIND;
+pub const VR_M_ROT: u32 = vr::M_ROT;
+pub const VR_F1: u32 = vr::F1;
+pub const VR_F_TRACTION: u32 = vr::F_TRACTION;
+pub const VR_F_BRAKE: u32 = vr::F_BRAKE;
+pub const VR_THETA: u32 = vr::THETA;
+pub const VR_M: u32 = vr::M;
+pub const VR_V0: u32 = vr::V0;
+pub const VR_X0: u32 = vr::X0;
+pub const VR_V: u32 = vr::V;
+pub const VR_X: u32 = vr::X;
+pub const VR_CLIP: u32 = vr::CLIP_TO_LIMITS;
+pub const VR_LIMIT_EXCEEDED: u32 = vr::LIMIT_EXCEEDED;
+/// Indices into the reference's value arrays (by value reference).
+const V: usize = VR_V as usize;
+const X: usize = VR_X as usize;
+const V0: usize = VR_V0 as usize;
+const X0: usize = VR_X0 as usize;
 
 /// The start values of the XML (NaN for the calculated outputs, which have none).
 pub fn real_starts() -> [f64; N_REAL] {
-    let mut r = [f64::NAN; N_REAL];
-    let starts = [
-        0.0, 0.0, 0.0, 1524.0, 9.81, 0.013, 1.202, 2.26, 0.31, 0.0, 0.0, 2500.0, 7460.0, 92500.0,
-    ];
-    r[..14].copy_from_slice(&starts);
-    // v_wind, m_rot, F1: off.
-    r[28..31].fill(0.0);
-    r
+    std::array::from_fn(|k| REALS[k].start)
 }
 
 /// Why setting `x` into `var` in phase `ph` is refused, if it is. A finite input outside its
@@ -422,15 +415,16 @@ pub fn value_refusal(var: &RVar, x: f64) -> Option<&'static str> {
 }
 
 pub fn params_of(r: &[f64; N_REAL]) -> Params {
+    let at = |vr: u32| r[vr as usize];
     Params {
-        m: r[3],
-        g: r[4],
-        cr: r[5],
-        rho_a: r[6],
-        a_f: r[7],
-        c_d: r[8],
-        m_rot: r[29],
-        f1: r[30],
+        m: at(vr::M),
+        g: at(vr::G),
+        cr: at(vr::CR),
+        rho_a: at(vr::RHO_A),
+        a_f: at(vr::A_F),
+        c_d: at(vr::C_D),
+        m_rot: at(vr::M_ROT),
+        f1: at(vr::F1),
     }
 }
 
@@ -442,8 +436,13 @@ pub fn params_ok(r: &[f64; N_REAL]) -> bool {
 /// The forces acting after the optional clipping, and the limit flag, as the model description
 /// documents them (clip_to_limits, limit_exceeded).
 pub fn applied(r: &[f64; N_REAL], clip: bool) -> (Inputs, bool) {
-    let (ft, fb, v) = (r[0], r[1], r[14]);
-    let (ft_max, fb_max, p_max) = (r[11], r[12], r[13]);
+    let at = |vr: u32| r[vr as usize];
+    let (ft, fb, v) = (at(vr::F_TRACTION), at(vr::F_BRAKE), r[V]);
+    let (ft_max, fb_max, p_max) = (
+        at(vr::F_TRACTION_MAX),
+        at(vr::F_BRAKE_MAX),
+        at(vr::P_TRACTION_MAX),
+    );
     let exceeded = ft > ft_max || fb > fb_max || ft * v.abs() > p_max;
     let (ft, fb) = if clip {
         let pl = if v != 0.0 {
@@ -459,8 +458,8 @@ pub fn applied(r: &[f64; N_REAL], clip: bool) -> (Inputs, bool) {
         Inputs {
             f_traction: ft,
             f_brake: fb,
-            theta: r[2],
-            v_wind: r[28],
+            theta: at(vr::THETA),
+            v_wind: at(vr::V_WIND),
         },
         exceeded,
     )
@@ -473,7 +472,7 @@ pub struct RefState {
     pub time: f64,
     pub start: f64,
     pub stop: Option<f64>,
-    /// By value reference. `v`, `x` (14, 15) and the energies ([`ENERGY`]) are the state; the
+    /// By value reference. `v`, `x` and the energies ([`ENERGY`]) are the state; the
     /// other outputs are derived.
     pub r: [f64; N_REAL],
     pub clip: bool,
@@ -496,8 +495,8 @@ impl RefState {
     pub fn visible(&self) -> ([f64; N_REAL], bool) {
         let mut r = self.r;
         if self.phase == Ph::Init {
-            r[14] = r[9];
-            r[15] = r[10];
+            r[V] = r[V0];
+            r[X] = r[X0];
             // Energy since initialization: none yet.
             for k in ENERGY {
                 r[k] = 0.0;
@@ -505,20 +504,17 @@ impl RefState {
         }
         let p = params_of(&r);
         let (u, exceeded) = applied(&r, self.clip);
-        let v = r[14];
-        let f = model::forces(&p, &u, v);
-        // Outputs: the resistive forces of Eq. 2 to 4, positive when they oppose forward motion
-        // (the physics signs them along +x); `0.0 - x` as documented: no -0.0 at standstill.
-        r[16] = f.a;
-        r[17] = 0.0 - f.f_aero;
-        r[18] = 0.0 - f.f_roll;
-        r[19] = 0.0 - f.f_slope;
-        r[20] = u.f_traction;
-        r[21] = u.f_brake;
-        r[22] = u.f_traction * v;
-        // The powers -f v of the resistive forces (the rates of the energies).
-        let e = model::Energy::rates(&f, u.f_traction, v);
-        r[POWERS].copy_from_slice(&[e.brake, e.aero, e.roll, e.potential, e.linear]);
+        // The outputs that are not states are a function of the state and the applied inputs:
+        // the binding's (`vehicle_body::outputs`, checked against the physics by name in
+        // tests/conformance.rs), so that this reference of the state machine, the set rules
+        // and the state follows every output the XML declares.
+        let out = vehicle_body::outputs(&p, &u, r[V], exceeded);
+        for (vr, y) in vehicle_body::vars::Outputs::REAL_VRS
+            .iter()
+            .zip(out.reals())
+        {
+            r[*vr as usize] = y;
+        }
         (r, exceeded)
     }
 
@@ -530,18 +526,14 @@ impl RefState {
             &p,
             &u,
             State {
-                x: self.r[15],
-                v: self.r[14],
+                x: self.r[X],
+                v: self.r[V],
             },
             h,
         );
-        self.r[14] = s.v;
-        self.r[15] = s.x;
-        for (k, de) in
-            ENERGY
-                .into_iter()
-                .zip([e.traction, e.brake, e.aero, e.roll, e.potential, e.linear])
-        {
+        self.r[V] = s.v;
+        self.r[X] = s.x;
+        for (k, de) in ENERGY.into_iter().zip(energy_terms(&e)) {
             self.r[k] += de;
         }
         self.time = t + h;
@@ -1460,7 +1452,7 @@ impl Harness {
         let other = Fmu::new("other", false);
         // The other instance: F_traction = 5 set, in the instantiated state.
         let mut other_core = RefState::fresh();
-        other_core.r[0] = 5.0;
+        other_core.r[VR_F_TRACTION as usize] = 5.0;
         let mut other_state: fmi2FMUstate = std::ptr::null_mut();
         let mut blob = vec![0u8; serialized_len()];
         unsafe {
@@ -1673,8 +1665,8 @@ impl Harness {
                 self.logs(got, mask::EXIT_INIT, false);
                 if ok {
                     self.m.phase = Ph::StepComplete;
-                    self.m.r[14] = self.m.r[9];
-                    self.m.r[15] = self.m.r[10];
+                    self.m.r[V] = self.m.r[V0];
+                    self.m.r[X] = self.m.r[X0];
                     for k in ENERGY {
                         self.m.r[k] = 0.0;
                     }
@@ -2084,14 +2076,11 @@ impl Harness {
                 for (vr, val) in edits {
                     core.r[*vr as usize] = *val;
                 }
-                core.r[14] = *v;
-                core.r[15] = *x;
+                core.r[V] = *v;
+                core.r[X] = *x;
                 // The derived outputs (the energies are kept: they are state).
-                for o in &mut core.r[DERIVED] {
-                    *o = f64::NAN;
-                }
-                for o in &mut core.r[POWERS] {
-                    *o = f64::NAN;
+                for vr in vehicle_body::vars::Outputs::REAL_VRS {
+                    core.r[vr as usize] = f64::NAN;
                 }
                 core.clip = *clip;
                 let bytes = forge(*phase, &core, true);
