@@ -3,7 +3,7 @@
 //! FMU-state bookkeeping and that nothing leaks. The capturing logger (C-variadic) and the random
 //! sequences are in `tests/robustness*.rs`.
 use crate::fmi2_exports::*;
-use crate::{MODEL_INFO, VehicleBody};
+use crate::{MODEL_INFO, VehicleBody, vr};
 use fmi2_export::glue;
 use fmi2_export::model::Model;
 use fmi2_export::state::{self, ComponentState, Phase};
@@ -48,7 +48,12 @@ fn initialized() -> fmi2Component {
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 100.0), OK);
         assert_eq!(fmi2EnterInitializationMode(c), OK);
         assert_eq!(
-            fmi2SetReal(c, [0, 9].as_ptr(), 2, [1500.0, 2.0].as_ptr()),
+            fmi2SetReal(
+                c,
+                [vr::F_TRACTION, vr::V0].as_ptr(),
+                2,
+                [1500.0, 2.0].as_ptr()
+            ),
             OK
         );
         assert_eq!(fmi2ExitInitializationMode(c), OK);
@@ -66,26 +71,46 @@ fn get(c: fmi2Component, vr: u32) -> f64 {
 fn lifecycle_values_and_steps() {
     let c = initialized();
     unsafe {
-        assert_eq!(get(c, 14), 2.0);
+        assert_eq!(get(c, vr::V), 2.0);
         assert_eq!(fmi2DoStep(c, 0.0, 0.5, 1), OK);
         assert_eq!(fmi2DoStep(c, 0.5, 0.5, 0), OK);
-        let v = get(c, 14);
+        let v = get(c, vr::V);
         assert!(v > 2.0 && v.is_finite());
         // Fixed parameter after initialization, output, NaN: refused.
-        assert_eq!(fmi2SetReal(c, [3].as_ptr(), 1, [1.0].as_ptr()), ERROR);
-        assert_eq!(fmi2SetReal(c, [14].as_ptr(), 1, [1.0].as_ptr()), ERROR);
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [f64::NAN].as_ptr()), ERROR);
-        assert_eq!(get(c, 0), 1500.0);
+        assert_eq!(fmi2SetReal(c, [vr::M].as_ptr(), 1, [1.0].as_ptr()), ERROR);
+        assert_eq!(fmi2SetReal(c, [vr::V].as_ptr(), 1, [1.0].as_ptr()), ERROR);
+        assert_eq!(
+            fmi2SetReal(c, [vr::F_TRACTION].as_ptr(), 1, [f64::NAN].as_ptr()),
+            ERROR
+        );
+        assert_eq!(get(c, vr::F_TRACTION), 1500.0);
         // A negative brake is clipped to 0: a warning the first time, then silently.
-        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()), WARNING);
-        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-2.0].as_ptr()), OK);
-        assert_eq!(get(c, 1), 0.0);
+        assert_eq!(
+            fmi2SetReal(c, [vr::F_BRAKE].as_ptr(), 1, [-1.0].as_ptr()),
+            WARNING
+        );
+        assert_eq!(
+            fmi2SetReal(c, [vr::F_BRAKE].as_ptr(), 1, [-2.0].as_ptr()),
+            OK
+        );
+        assert_eq!(get(c, vr::F_BRAKE), 0.0);
         // Booleans: the tunable flag is settable, the output flag not.
-        assert_eq!(fmi2SetBoolean(c, [100].as_ptr(), 1, [7].as_ptr()), OK);
-        assert_eq!(fmi2SetBoolean(c, [101].as_ptr(), 1, [1].as_ptr()), ERROR);
+        assert_eq!(
+            fmi2SetBoolean(c, [vr::CLIP_TO_LIMITS].as_ptr(), 1, [7].as_ptr()),
+            OK
+        );
+        assert_eq!(
+            fmi2SetBoolean(c, [vr::LIMIT_EXCEEDED].as_ptr(), 1, [1].as_ptr()),
+            ERROR
+        );
         let mut b = [-1; 2];
         assert_eq!(
-            fmi2GetBoolean(c, [100, 101].as_ptr(), 2, b.as_mut_ptr()),
+            fmi2GetBoolean(
+                c,
+                [vr::CLIP_TO_LIMITS, vr::LIMIT_EXCEEDED].as_ptr(),
+                2,
+                b.as_mut_ptr()
+            ),
             OK
         );
         assert_eq!(b[0], 1);
@@ -101,7 +126,7 @@ fn lifecycle_values_and_steps() {
         assert_eq!(fmi2Terminate(c), OK);
         assert_eq!(fmi2DoStep(c, 1.0, 1.0, 0), ERROR);
         assert_eq!(fmi2Reset(c), OK);
-        assert_eq!(fmi2GetReal(c, [14].as_ptr(), 1, &mut t), ERROR);
+        assert_eq!(fmi2GetReal(c, [vr::V].as_ptr(), 1, &mut t), ERROR);
         fmi2FreeInstance(c);
     }
 }
@@ -113,7 +138,10 @@ fn null_and_bad_arguments() {
     let cb = quiet();
     unsafe {
         assert_eq!(fmi2DoStep(n, 0.0, 1.0, 0), ERROR);
-        assert_eq!(fmi2GetReal(n, [0].as_ptr(), 1, [0.0].as_mut_ptr()), ERROR);
+        assert_eq!(
+            fmi2GetReal(n, [vr::F_TRACTION].as_ptr(), 1, [0.0].as_mut_ptr()),
+            ERROR
+        );
         assert_eq!(fmi2SetFMUstate(n, n), ERROR);
         assert_eq!(fmi2Reset(n), ERROR);
         fmi2FreeInstance(n);
@@ -153,17 +181,30 @@ fn null_and_bad_arguments() {
             ERROR
         );
         assert_eq!(
-            fmi2GetReal(c, [0, 100].as_ptr(), 2, [-1.0; 2].as_mut_ptr()),
+            fmi2GetReal(
+                c,
+                [vr::F_TRACTION, vr::CLIP_TO_LIMITS].as_ptr(),
+                2,
+                [-1.0; 2].as_mut_ptr()
+            ),
             ERROR
         );
         let mut two = [-1.0; 2];
         assert_eq!(
-            fmi2GetReal(c, [0, 4000].as_ptr(), 2, two.as_mut_ptr()),
+            fmi2GetReal(c, [vr::F_TRACTION, 4000].as_ptr(), 2, two.as_mut_ptr()),
             ERROR
         );
         assert_eq!(two, [-1.0, -1.0]);
-        assert_eq!(fmi2SetReal(c, [1, 1].as_ptr(), 2, [5.0, 6.0].as_ptr()), OK);
-        assert_eq!(get(c, 1), 6.0);
+        assert_eq!(
+            fmi2SetReal(
+                c,
+                [vr::F_BRAKE, vr::F_BRAKE].as_ptr(),
+                2,
+                [5.0, 6.0].as_ptr()
+            ),
+            OK
+        );
+        assert_eq!(get(c, vr::F_BRAKE), 6.0);
         // Status kinds outside the enum, NULL value.
         assert_eq!(fmi2GetRealStatus(c, 9, r.as_mut_ptr()), ERROR);
         assert_eq!(fmi2GetBooleanStatus(c, -1, [0].as_mut_ptr()), ERROR);
@@ -184,12 +225,15 @@ fn null_and_bad_arguments() {
         assert_eq!(fmi2DoStep(c, 0.0, f64::MAX, 0), OK);
         assert_eq!(fmi2DoStep(c, f64::MAX, f64::MAX, 0), ERROR);
         assert_eq!(fmi2Reset(c), OK);
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [f64::MAX].as_ptr()), OK);
+        assert_eq!(
+            fmi2SetReal(c, [vr::F_TRACTION].as_ptr(), 1, [f64::MAX].as_ptr()),
+            OK
+        );
         assert_eq!(fmi2EnterInitializationMode(c), OK);
         assert_eq!(fmi2ExitInitializationMode(c), OK);
         assert_eq!(fmi2DoStep(c, 0.0, 1.0, 0), ERROR);
-        assert_eq!(get(c, 14), 0.0);
-        assert_eq!(get(c, 15), 0.0);
+        assert_eq!(get(c, vr::V), 0.0);
+        assert_eq!(get(c, vr::X), 0.0);
         fmi2FreeInstance(c);
     }
 }
@@ -236,7 +280,7 @@ fn fmu_states_pointers_and_serialization() {
     let other = new_instance(false);
     unsafe {
         assert_eq!(fmi2DoStep(c, 0.0, 1.0, 0), OK);
-        let v1 = get(c, 14);
+        let v1 = get(c, vr::V);
         let mut s = null_mut();
         assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
         let kept = s;
@@ -244,7 +288,7 @@ fn fmu_states_pointers_and_serialization() {
         assert_eq!(s, kept);
         assert_eq!(fmi2DoStep(c, 1.0, 1.0, 0), OK);
         assert_eq!(fmi2SetFMUstate(c, s), OK);
-        assert_eq!(get(c, 14), v1);
+        assert_eq!(get(c, vr::V), v1);
         // Pointers not handed out: a local, another instance's state, NULL. Never read.
         let mut local = 0u64;
         let bogus = &mut local as *mut u64 as fmi2FMUstate;
@@ -271,7 +315,7 @@ fn fmu_states_pointers_and_serialization() {
         let (got, t) = deserialize(c, &bytes, bytes.len());
         assert_eq!(got, OK);
         assert_eq!(fmi2SetFMUstate(c, t), OK);
-        assert_eq!(get(c, 14), v1);
+        assert_eq!(get(c, vr::V), v1);
         for len in (0..bytes.len()).step_by(5) {
             assert_eq!(
                 deserialize(c, &bytes[..len], len).0,

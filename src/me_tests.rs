@@ -20,15 +20,17 @@ const OK: fmi2Status = fmi2Status::fmi2OK;
 const PAST_STOP: f64 = -1e-9;
 const ERROR: fmi2Status = fmi2Status::fmi2Error;
 
-/// Value references of the model description.
-const VR_F_BRAKE: u32 = 1;
-const VR_THETA: u32 = 2;
-const VR_CR: u32 = 5;
-const VR_V0: u32 = 9;
-const VR_F_TRACTION_MAX: u32 = 11;
-const VR_V: u32 = 14;
-const VR_X: u32 = 15;
-const VR_A: u32 = 16;
+/// Value references of the model description, generated from it.
+const VR_F_BRAKE: u32 = crate::vr::F_BRAKE;
+const VR_THETA: u32 = crate::vr::THETA;
+const VR_CR: u32 = crate::vr::CR;
+const VR_V0: u32 = crate::vr::V0;
+const VR_F_TRACTION_MAX: u32 = crate::vr::F_TRACTION_MAX;
+const VR_V: u32 = crate::vr::V;
+const VR_X: u32 = crate::vr::X;
+const VR_A: u32 = crate::vr::A;
+/// The inputs, in the order of the XML.
+const INPUT_VRS: [u32; 4] = crate::vars::Inputs::REAL_VRS;
 
 /// The continuous states: x, v and the six energies E_*.
 const NX: usize = 8;
@@ -447,7 +449,14 @@ fn energy_derivatives_are_the_powers_in_the_mode() {
         let e = hybrid::powers(&p, &u, m, v);
         [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear].map(f64::to_bits)
     };
-    let p_vrs = [22, 32, 33, 34, 35, 36];
+    // The powers: the derivatives of the energies (the states after x and v).
+    let me = crate::MODEL_EXCHANGE.unwrap();
+    let p_vrs: [u32; 6] = std::array::from_fn(|k| {
+        MODEL_INFO
+            .real_at(me.derivatives[2 + k])
+            .unwrap()
+            .value_reference
+    });
     unsafe {
         for v in [20.0, 0.5, -1e-9] {
             set_states(c, 10.0, v);
@@ -645,8 +654,8 @@ fn directional_derivatives_of_the_derivatives() {
     assert_eq!(dd(VR_X, VR_X), (OK, 1.0));
     assert_eq!(dd(VR_A, VR_F_BRAKE), (OK, j.a[1]));
     // The other outputs with respect to the states too: F_aero on the speed.
-    assert_eq!(dd(17, VR_V), (OK, -j.f_aero[3]));
-    assert_eq!(dd(17, VR_X), (OK, 0.0));
+    assert_eq!(dd(crate::vr::F_AERO, VR_V), (OK, -j.f_aero[3]));
+    assert_eq!(dd(crate::vr::F_AERO, VR_X), (OK, 0.0));
     // A Co-Simulation instance takes inputs only as knowns.
     let cs = instantiate(1);
     unsafe {
@@ -668,12 +677,12 @@ fn me_moving(v0: f64, u: [f64; 4]) -> fmi2Component {
     let c = instantiate(0);
     unsafe {
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        let (m_rot, f1) = (29, 30);
+        let (m_rot, f1) = (crate::vr::M_ROT, crate::vr::F1);
         assert_eq!(
             fmi2SetReal(c, [VR_V0, m_rot, f1].as_ptr(), 3, [v0, 35.0, 4.0].as_ptr()),
             OK
         );
-        assert_eq!(fmi2SetReal(c, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr()), OK);
+        assert_eq!(fmi2SetReal(c, INPUT_VRS.as_ptr(), 4, u.as_ptr()), OK);
         assert_eq!(fmi2EnterInitializationMode(c), OK);
         assert_eq!(fmi2ExitInitializationMode(c), OK);
         let mut info = fmi2EventInfo::default();
@@ -700,7 +709,7 @@ fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_m
     let me = crate::MODEL_EXCHANGE.unwrap();
     let vr_of_slot = |slot: usize| MODEL_INFO.real_at(slot).unwrap().value_reference;
     let state_vrs: Vec<u32> = me.states.iter().map(|s| vr_of_slot(*s)).collect();
-    let inputs = [0u32, 1, 2, 28];
+    let inputs = INPUT_VRS;
     // (unknown vr, declared dependencies as vrs), Real unknowns only.
     let mut unknowns: Vec<(u32, Vec<u32>)> = Vec::new();
     for u in md
@@ -721,9 +730,16 @@ fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_m
             unknowns.push(entry);
         }
     }
+    let real_outputs = md
+        .model_variables
+        .iter()
+        .filter(|v| {
+            v.causality == fmi2_schema::Causality::Output && matches!(v.kind, VariableKind::Real(_))
+        })
+        .count();
     assert_eq!(
         unknowns.len(),
-        20,
+        real_outputs,
         "every Real output (some are derivatives too)"
     );
     let get = |c: fmi2Component, vr: u32| {
@@ -796,5 +812,8 @@ fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_m
         }
         unsafe { fmi2FreeInstance(c) };
     }
-    assert_eq!(compared, cases.len() * 12 * 20);
+    assert_eq!(
+        compared,
+        cases.len() * (inputs.len() + state_vrs.len()) * unknowns.len()
+    );
 }

@@ -11,7 +11,7 @@ use std::ffi::{CStr, CString, c_void};
 use std::ptr::{null, null_mut};
 use vehicle_body::fmi2_exports as f2;
 use vehicle_body::fmi3_exports::*;
-use vehicle_body::{MODEL_INFO, VehicleBody, real};
+use vehicle_body::{MODEL_INFO, VehicleBody, real, vr};
 
 const OK: fmi3Status = fmi3Status::fmi3OK;
 const WARNING: fmi3Status = fmi3Status::fmi3Warning;
@@ -218,7 +218,7 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
         }),
         ("fmi3GetFloat64", GET, |i| unsafe {
             let mut x = [0.0; 2];
-            fmi3GetFloat64(i, [14, 16].as_ptr(), 2, x.as_mut_ptr(), 2)
+            fmi3GetFloat64(i, [vr::V, vr::A].as_ptr(), 2, x.as_mut_ptr(), 2)
         }),
         ("fmi3GetInt8", GET, |i| unsafe {
             fmi3GetInt8(i, null(), 0, null_mut(), 0)
@@ -246,7 +246,13 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
         }),
         ("fmi3GetBoolean", GET, |i| unsafe {
             let mut b = [true; 2];
-            fmi3GetBoolean(i, [100, 101].as_ptr(), 2, b.as_mut_ptr(), 2)
+            fmi3GetBoolean(
+                i,
+                [vr::CLIP_TO_LIMITS, vr::LIMIT_EXCEEDED].as_ptr(),
+                2,
+                b.as_mut_ptr(),
+                2,
+            )
         }),
         ("fmi3GetString", GET, |i| unsafe {
             fmi3GetString(i, null(), 0, null_mut(), 0)
@@ -261,7 +267,13 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             fmi3SetFloat32(i, null(), 0, null(), 0)
         }),
         ("fmi3SetFloat64", SET, |i| unsafe {
-            fmi3SetFloat64(i, [0, 1].as_ptr(), 2, [100.0, 0.0].as_ptr(), 2)
+            fmi3SetFloat64(
+                i,
+                [vr::F_TRACTION, vr::F_BRAKE].as_ptr(),
+                2,
+                [100.0, 0.0].as_ptr(),
+                2,
+            )
         }),
         ("fmi3SetInt8", SET, |i| unsafe {
             fmi3SetInt8(i, null(), 0, null(), 0)
@@ -288,7 +300,7 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             fmi3SetUInt64(i, null(), 0, null(), 0)
         }),
         ("fmi3SetBoolean", SET, |i| unsafe {
-            fmi3SetBoolean(i, [100].as_ptr(), 1, [true].as_ptr(), 1)
+            fmi3SetBoolean(i, [vr::CLIP_TO_LIMITS].as_ptr(), 1, [true].as_ptr(), 1)
         }),
         ("fmi3SetString", SET, |i| unsafe {
             fmi3SetString(i, null(), 0, null(), 0)
@@ -357,9 +369,9 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             let mut d = 0.0;
             fmi3GetDirectionalDerivative(
                 i,
-                [16].as_ptr(),
+                [vr::A].as_ptr(),
                 1,
-                [0].as_ptr(),
+                [vr::F_TRACTION].as_ptr(),
                 1,
                 [1.0].as_ptr(),
                 1,
@@ -371,9 +383,9 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             let mut d = 0.0;
             fmi3GetAdjointDerivative(
                 i,
-                [16].as_ptr(),
+                [vr::A].as_ptr(),
                 1,
-                [0].as_ptr(),
+                [vr::F_TRACTION].as_ptr(),
                 1,
                 [1.0].as_ptr(),
                 1,
@@ -462,7 +474,7 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
         }),
         ("fmi3GetOutputDerivatives", NONE, |i| unsafe {
             let mut x = 0.0;
-            fmi3GetOutputDerivatives(i, [14].as_ptr(), 1, [1].as_ptr(), &mut x, 1)
+            fmi3GetOutputDerivatives(i, [vr::V].as_ptr(), 1, [1].as_ptr(), &mut x, 1)
         }),
         ("fmi3DoStep", &[StepMode], |i| unsafe {
             let (mut a, mut b, mut c, mut t) = (true, true, true, f64::NAN);
@@ -982,38 +994,62 @@ fn the_input_policy_and_messages_are_fmi2s_under_fmi3_names() {
     assert_eq!(f.set(real::M as u32, 1000.0), ERROR);
     unsafe {
         assert_eq!(
-            fmi3SetFloat64(f.inst, [0].as_ptr(), 1, [1.0, 2.0].as_ptr(), 2),
+            fmi3SetFloat64(f.inst, [vr::F_TRACTION].as_ptr(), 1, [1.0, 2.0].as_ptr(), 2),
             ERROR
         );
         let mut x = 0.0f32;
-        assert_eq!(fmi3GetFloat32(f.inst, [0].as_ptr(), 1, &mut x, 1), ERROR);
         assert_eq!(
-            fmi3SetInt64(f.inst, [0].as_ptr(), 1, [1i64 << 40].as_ptr(), 1),
+            fmi3GetFloat32(f.inst, [vr::F_TRACTION].as_ptr(), 1, &mut x, 1),
+            ERROR
+        );
+        assert_eq!(
+            fmi3SetInt64(
+                f.inst,
+                [vr::F_TRACTION].as_ptr(),
+                1,
+                [1i64 << 40].as_ptr(),
+                1
+            ),
             ERROR
         );
         let mut i = 0i32;
-        assert_eq!(fmi3GetInt32(f.inst, [0].as_ptr(), 1, &mut i, 1), ERROR);
+        assert_eq!(
+            fmi3GetInt32(f.inst, [vr::F_TRACTION].as_ptr(), 1, &mut i, 1),
+            ERROR
+        );
         // Booleans cross as C bool both ways.
         assert_eq!(
-            fmi3SetBoolean(f.inst, [100].as_ptr(), 1, [true].as_ptr(), 1),
+            fmi3SetBoolean(f.inst, [vr::CLIP_TO_LIMITS].as_ptr(), 1, [true].as_ptr(), 1),
             OK
         );
         let mut b = [false; 2];
         assert_eq!(
-            fmi3GetBoolean(f.inst, [100, 101].as_ptr(), 2, b.as_mut_ptr(), 2),
+            fmi3GetBoolean(
+                f.inst,
+                [vr::CLIP_TO_LIMITS, vr::LIMIT_EXCEEDED].as_ptr(),
+                2,
+                b.as_mut_ptr(),
+                2
+            ),
             OK
         );
         assert!(b[0]);
         // A refused get writes nothing.
         let mut y = [7.0; 2];
         assert_eq!(
-            fmi3GetFloat64(f.inst, [14, 999].as_ptr(), 2, y.as_mut_ptr(), 2),
+            fmi3GetFloat64(f.inst, [vr::V, 999].as_ptr(), 2, y.as_mut_ptr(), 2),
             ERROR
         );
         assert_eq!(y, [7.0; 2]);
         let mut bb = [true; 2];
         assert_eq!(
-            fmi3GetBoolean(f.inst, [100, 999].as_ptr(), 2, bb.as_mut_ptr(), 2),
+            fmi3GetBoolean(
+                f.inst,
+                [vr::CLIP_TO_LIMITS, 999].as_ptr(),
+                2,
+                bb.as_mut_ptr(),
+                2
+            ),
             ERROR
         );
         assert_eq!(bb, [true; 2]);
@@ -1367,11 +1403,22 @@ fn model_exchange_directional_derivatives_with_the_states_equal_fmi2s() {
         let f3 = fmi3_instance_of(Fmu::model_exchange(false), 1524.0, v0);
         unsafe {
             assert_eq!(
-                f2::fmi2SetReal(c2, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr()),
+                f2::fmi2SetReal(
+                    c2,
+                    [vr::F_TRACTION, vr::F_BRAKE, vr::THETA, vr::V_WIND].as_ptr(),
+                    4,
+                    u.as_ptr()
+                ),
                 fmi2Status::fmi2OK
             );
             assert_eq!(
-                fmi3SetFloat64(f3.inst, [0, 1, 2, 28].as_ptr(), 4, u.as_ptr(), 4),
+                fmi3SetFloat64(
+                    f3.inst,
+                    [vr::F_TRACTION, vr::F_BRAKE, vr::THETA, vr::V_WIND].as_ptr(),
+                    4,
+                    u.as_ptr(),
+                    4
+                ),
                 OK
             );
             let mut moved_by_v = false;
