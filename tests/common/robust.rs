@@ -5,8 +5,11 @@
 //! every log message against the reference.
 //!
 //! The reference is written from the standard (section 4.2.4, the allowed-state table), the
-//! README ("C API behaviour") and the model description, not from the glue: its masks, value
-//! references, min/max and set rules are spelled out here again on purpose.
+//! README ("C API behaviour") and the model description, not from the glue: its masks and set
+//! rules are spelled out here again on purpose. The variables (value references, kinds, min,
+//! max, start values) are the XML's, read with the schema's parser ([`REALS`]) and named through
+//! the generated `vr` constants; the outputs that are not states are the binding's `outputs` of
+//! the reference's own state and applied inputs.
 #![allow(dead_code)]
 
 use fmi2_sys::*;
