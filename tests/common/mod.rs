@@ -13,7 +13,7 @@ pub fn platform() -> Platform {
 
 /// The VehicleBody package of this checkout (the root of the workspace).
 pub fn source() -> FmuSource {
-    FmuSource::new(env!("CARGO_MANIFEST_DIR"), ".", "vehicle-body")
+    fmu_package::registry::VEHICLE_BODY.source(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// The cdylib cargo built for this test run: next to the test executable (in `deps/`) or one
