@@ -220,7 +220,7 @@ pub fn event_update(p: &Params, u: &Inputs, mode: Mode, s: State) -> (Mode, Stat
 mod tests {
     use super::*;
     use crate::advance;
-    use crate::model::tests::windy;
+    use crate::model::test_support::windy;
 
     fn cases() -> Vec<(Params, Inputs)> {
         let paper = Params::default();
