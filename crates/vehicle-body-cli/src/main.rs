@@ -343,8 +343,8 @@ fn run(cli: Cli) -> Result<bool, Failure> {
                 strict,
                 csv_step,
             };
-            let outcome = verify::run(&opts, &mut std::io::stderr())?;
-            print!("{}", verify::report::terminal(&outcome));
+            let (outcome, written) = verify::run(&opts, &mut std::io::stderr())?;
+            print!("{}", verify::report::terminal(&outcome, &written));
             // Once a run, on stderr; VB_NO_WIN64_WARNING=1 turns it off for Linux-only users.
             let quiet = std::env::var_os("VB_NO_WIN64_WARNING").is_some_and(|v| v == "1");
             if let (Some(w), false) = (&outcome.fmu.warning, quiet) {

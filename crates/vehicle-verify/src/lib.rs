@@ -22,9 +22,11 @@
 
 pub mod demand;
 pub mod driver;
+pub mod envelope;
 pub mod epa;
 pub mod fmu_plant;
 pub mod j2951;
+pub mod numbers;
 pub mod paper;
 pub mod plot;
 pub mod rating;
@@ -625,9 +627,6 @@ pub struct Outcome {
     /// Output directory.
     #[serde(skip)]
     pub out: PathBuf,
-    /// Files written, with their sizes in bytes (filled by [`report::write_all`]).
-    #[serde(skip)]
-    pub written: Vec<(PathBuf, u64)>,
     /// What the run did that the user did not write: a value clipped, `v0` taken from a cycle
     /// that starts moving, a constant slope added to a graded cycle's, a title line read. The
     /// terminal prints them once, before the table.
@@ -781,7 +780,7 @@ pub fn paper_row(cycle: &Cycle) -> Option<&'static PaperRow> {
 /// Seconds with the decimals they need (`455`, `12.34`).
 pub fn fmt_t(t: f64) -> String {
     if !t.is_finite() || t.abs() >= 1e9 {
-        report::sig(t)
+        numbers::sig(t)
     } else if t == 0.0 {
         "0".into()
     } else {
@@ -855,12 +854,16 @@ pub fn vehicle_body_source() -> Result<fmu_package::FmuSource, fmu_package::Pack
     ))
 }
 
+/// The files [`report::write_all`] wrote, with their sizes in bytes.
+pub type Written = Vec<(PathBuf, u64)>;
+
 /// Runs the whole verification: FMU, parameters, cycles; computes the [`Outcome`], then writes
-/// its renderings ([`report::write_all`]). Progress notes go to `log`.
-pub fn run(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyError> {
-    let mut outcome = compute(opts, log)?;
-    report::write_all(&mut outcome)?;
-    Ok(outcome)
+/// its renderings ([`report::write_all`]), which read it and change nothing. Progress notes go
+/// to `log`.
+pub fn run(opts: &Options, log: &mut dyn Write) -> Result<(Outcome, Written), VerifyError> {
+    let outcome = compute(opts, log)?;
+    let written = report::write_all(&outcome)?;
+    Ok((outcome, written))
 }
 
 /// The computation of [`run`], writing nothing.
@@ -884,7 +887,7 @@ pub fn compute(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyErr
         let (csv, every) = match opts.csv_step {
             CsvStep::Samples => continue,
             CsvStep::All => ("all".to_string(), opts.step),
-            CsvStep::Every(h) => (report::sig(h), h),
+            CsvStep::Every(h) => (numbers::sig(h), h),
         };
         let rows = duration / every;
         if rows > MAX_CSV_ROWS {
@@ -892,9 +895,9 @@ pub fn compute(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyErr
                 "--csv-step {csv}: {} would get {} rows in its CSV, more than the {} it may \
                  have; choose --csv-step {} or more (or samples)",
                 c.name(),
-                report::sig(rows.ceil()),
-                report::sig(MAX_CSV_ROWS),
-                report::sig(duration / MAX_CSV_ROWS)
+                numbers::sig(rows.ceil()),
+                numbers::sig(MAX_CSV_ROWS),
+                numbers::sig(duration / MAX_CSV_ROWS)
             )));
         }
     }
@@ -970,7 +973,6 @@ pub fn compute(opts: &Options, log: &mut dyn Write) -> Result<Outcome, VerifyErr
         runtime_s: started.elapsed().as_secs_f64(),
         resolved,
         out: opts.out.clone(),
-        written: Vec::new(),
         notes,
     })
 }
@@ -1023,12 +1025,12 @@ pub fn check_steps(cycles: &[Cycle], step: f64) -> Result<(), VerifyError> {
             return Err(VerifyError::TooMuch(format!(
                 "step {} s: {} ({} s) would take {} communication steps, more than the {} a run \
                  may take; choose a step of at least {} s",
-                report::sig(step),
+                numbers::sig(step),
                 c.name(),
-                report::sig(duration),
-                report::sig(steps.ceil()),
-                report::sig(MAX_STEPS),
-                report::sig(duration / MAX_STEPS)
+                numbers::sig(duration),
+                numbers::sig(steps.ceil()),
+                numbers::sig(MAX_STEPS),
+                numbers::sig(duration / MAX_STEPS)
             )));
         }
     }
@@ -1072,8 +1074,8 @@ pub fn cycle_notes(
             "{}: the cycle starts moving at {} km/h, so the car starts there: v0 = {} m/s from \
              the cycle (--set v0=... to choose)",
             cycle.name(),
-            report::sig(v * 3.6),
-            report::sig(v)
+            numbers::sig(v * 3.6),
+            numbers::sig(v)
         ));
     }
     if let (Some(road), true) = (cycle.road(), resolved.theta != 0.0) {
@@ -1081,9 +1083,9 @@ pub fn cycle_notes(
         notes.push(format!(
             "{}: theta = {} rad adds to the cycle's own grade: the road's slope is now {} to {} rad",
             cycle.name(),
-            report::sig(resolved.theta),
-            report::sig(lo),
-            report::sig(hi)
+            numbers::sig(resolved.theta),
+            numbers::sig(lo),
+            numbers::sig(hi)
         ));
     }
     notes

@@ -14,8 +14,8 @@ use drive_cycles::Cycle;
 use vehicle_physics::Params;
 
 use crate::driver::{Binding, Command, PlantOutputs, Recorder, Trace, grid_len, grid_time};
-use crate::plot::{COLUMNS, Envelope};
-use crate::{BindingEpisode, BindingSummary, ClosedLoop, CsvStep, epa, j2951, report, road_load};
+use crate::envelope::{COLUMNS, Envelope};
+use crate::{BindingEpisode, BindingSummary, ClosedLoop, CsvStep, epa, j2951, road_load};
 
 /// The half-width of the window around the demand peak that [`crate::PeakContext`] describes, s.
 pub const PEAK_WINDOW_S: f64 = 5.0;
@@ -45,7 +45,7 @@ impl Keep {
         let n = grid_len(start, end, step);
         Keep {
             every_row: false,
-            rows: report::rows_for(cycle, csv_step, n + 1, |k| {
+            rows: rows_for(cycle, csv_step, n + 1, |k| {
                 grid_time(start, end, step, n, k)
             }),
             around_s: Some(peak_s),
@@ -68,6 +68,51 @@ impl Keep {
             rows: Vec::new(),
             around_s: None,
             binding_starts: false,
+        }
+    }
+}
+
+/// The first index of the times `t(i)`, `i < len` (increasing), at or after each target
+/// (increasing), without repeats.
+fn first_at_or_after(
+    len: usize,
+    t: impl Fn(usize) -> f64,
+    targets: impl IntoIterator<Item = f64>,
+) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    let mut i = 0;
+    for target in targets {
+        // A communication point within 1e-9 s of a target is on it (grid times are k·h sums).
+        while i < len && t(i) < target - 1e-9 {
+            i += 1;
+        }
+        if i == len {
+            break;
+        }
+        if out.last() != Some(&i) {
+            out.push(i);
+        }
+    }
+    out
+}
+
+/// The rows of a trace over `cycle` of `len` rows at times `t(i)` that the CSV holds for
+/// `step`: [`csv_rows`](crate::report::csv_rows), also for a closed loop's grid before it runs. On a trace that keeps
+/// some of the rows, among them these, it picks the same rows.
+pub fn rows_for(cycle: &Cycle, step: CsvStep, len: usize, t: impl Fn(usize) -> f64) -> Vec<usize> {
+    let (start, end) = (cycle.start_s(), cycle.end_s());
+    match step {
+        CsvStep::All => (0..len).collect(),
+        CsvStep::Samples => first_at_or_after(len, t, cycle.time_s().iter().copied()),
+        CsvStep::Every(h) => {
+            let n = ((end - start) / h + 1e-9).floor() as usize;
+            first_at_or_after(
+                len,
+                t,
+                (0..=n)
+                    .map(|k| start + k as f64 * h)
+                    .chain(std::iter::once(end)),
+            )
         }
     }
 }

@@ -8,9 +8,11 @@ use std::fmt::Write as _;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use drive_cycles::{Cycle, CycleStats};
+use drive_cycles::CycleStats;
 
-use super::{CsvStep, CycleResult, Energy, Outcome, VerifyError, fmt_t, plot};
+pub use crate::numbers::{sig, tidy_numbers};
+use crate::rating::rows_for;
+use crate::{CsvStep, CycleResult, Energy, Outcome, VerifyError, Written, fmt_t, plot};
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> VerifyError + '_ {
     move |source| VerifyError::Io {
@@ -205,55 +207,10 @@ fn md_header(first: &str, headers: &[&str]) -> String {
 pub const CSV_HEADER: &str = "time_s,v_cycle_mps,v_mps,a_mps2,F_traction_applied_N,\
 F_brake_applied_N,F_aero_N,F_roll_N,F_slope_N,P_traction_W,F_request_N,F_feedforward_N,binding";
 
-/// The first index of the times `t(i)`, `i < len` (increasing), at or after each target
-/// (increasing), without repeats.
-fn first_at_or_after(
-    len: usize,
-    t: impl Fn(usize) -> f64,
-    targets: impl IntoIterator<Item = f64>,
-) -> Vec<usize> {
-    let mut out: Vec<usize> = Vec::new();
-    let mut i = 0;
-    for target in targets {
-        // A communication point within 1e-9 s of a target is on it (grid times are k·h sums).
-        while i < len && t(i) < target - 1e-9 {
-            i += 1;
-        }
-        if i == len {
-            break;
-        }
-        if out.last() != Some(&i) {
-            out.push(i);
-        }
-    }
-    out
-}
-
 /// The trace rows the CSV holds for `step` (see [`CsvStep`]). `r`'s trace keeps the rows of the
 /// CSV step [`crate::verify_cycle`] was given; another step finds only the kept rows near its own.
 pub fn csv_rows(r: &CycleResult, step: CsvStep) -> Vec<usize> {
     rows_for(&r.cycle, step, r.trace.len(), |i| r.trace.t[i])
-}
-
-/// The rows of a trace over `cycle` of `len` rows at times `t(i)` that the CSV holds for
-/// `step`: [`csv_rows`], also for a closed loop's grid before it runs. On a trace that keeps
-/// some of the rows, among them these, it picks the same rows.
-pub fn rows_for(cycle: &Cycle, step: CsvStep, len: usize, t: impl Fn(usize) -> f64) -> Vec<usize> {
-    let (start, end) = (cycle.start_s(), cycle.end_s());
-    match step {
-        CsvStep::All => (0..len).collect(),
-        CsvStep::Samples => first_at_or_after(len, t, cycle.time_s().iter().copied()),
-        CsvStep::Every(h) => {
-            let n = ((end - start) / h + 1e-9).floor() as usize;
-            first_at_or_after(
-                len,
-                t,
-                (0..=n)
-                    .map(|k| start + k as f64 * h)
-                    .chain(std::iter::once(end)),
-            )
-        }
-    }
 }
 
 /// A number for a CSV: every digit it needs to read back exactly, as Rust's `{}` writes it
@@ -267,67 +224,6 @@ pub fn csv_real(x: f64) -> String {
     } else {
         format!("{x:?}")
     }
-}
-
-/// `text` with every number written in more than 21 characters (`1e308` as 309 digits,
-/// `1e-300` as 302) in [`sig`]'s 6 significant digits, and every minus zero without its sign:
-/// the last line of defence of "no 300-digit numbers, no -0" for text from every layer (the
-/// terminal, report.md, error messages). A run of 21 characters or fewer (an index, a hash's
-/// digits, a shortest round-trip form) is left as it is.
-pub fn tidy_numbers(text: &str) -> String {
-    let b = text.as_bytes();
-    let mut out = String::with_capacity(text.len());
-    let mut copied = 0;
-    let mut i = 0;
-    while i < b.len() {
-        let word_before =
-            i > 0 && (b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b'.');
-        if !b[i].is_ascii_digit() || word_before {
-            i += 1;
-            continue;
-        }
-        // A sign right before the digits, unless it joins two words (`a-0`).
-        let neg = i > 0 && b[i - 1] == b'-' && (i < 2 || !b[i - 2].is_ascii_alphanumeric());
-        let start = if neg { i - 1 } else { i };
-        let mut j = i;
-        while j < b.len() && (b[j].is_ascii_digit() || b[j] == b'.') {
-            j += 1;
-        }
-        // A trailing full stop ends a sentence, not the number.
-        while j > i + 1 && b[j - 1] == b'.' {
-            j -= 1;
-        }
-        let mantissa_end = j;
-        // An exponent: `e-5`, `e0`.
-        if j + 1 < b.len() && b[j] == b'e' {
-            let k = j + 1 + usize::from(b[j + 1] == b'-' || b[j + 1] == b'+');
-            if k < b.len() && b[k].is_ascii_digit() {
-                j = k;
-                while j < b.len() && b[j].is_ascii_digit() {
-                    j += 1;
-                }
-            }
-        }
-        let (token, mantissa) = (&text[start..j], &text[i..mantissa_end]);
-        let in_word = j < b.len() && (b[j].is_ascii_alphabetic() || b[j] == b'_');
-        if let (Ok(x), false) = (token.parse::<f64>(), in_word) {
-            let replacement = if mantissa.len() > 21 {
-                Some(sig(x))
-            } else if x == 0.0 && neg {
-                Some(token[1..].to_string())
-            } else {
-                None
-            };
-            if let Some(r) = replacement {
-                out.push_str(&text[copied..start]);
-                out.push_str(&r);
-                copied = j;
-            }
-        }
-        i = j.max(i + 1);
-    }
-    out.push_str(&text[copied..]);
-    out
 }
 
 /// Writes `r`'s closed-loop trace as CSV, the rows [`csv_rows`] picks; the forces are those
@@ -376,10 +272,10 @@ fn write_file(path: &Path, text: &str) -> Result<(), VerifyError> {
     std::fs::write(path, text).map_err(io_err(path))
 }
 
-/// Writes every rendering of `o` into `o.out` and records the files with their sizes.
-pub fn write_all(o: &mut Outcome) -> Result<(), VerifyError> {
-    let dir = o.out.clone();
-    std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+/// Writes every rendering of `o` into `o.out`; returns the files written, with their sizes.
+pub fn write_all(o: &Outcome) -> Result<Written, VerifyError> {
+    let dir = &o.out;
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let (ft, fb) = (o.limits.f_traction_max, o.limits.f_brake_max);
     let mut written: Vec<PathBuf> = Vec::new();
     for r in &o.cycles {
@@ -396,41 +292,13 @@ pub fn write_all(o: &mut Outcome) -> Result<(), VerifyError> {
     let json = dir.join("summary.json");
     write_file(&json, &summary_json(o))?;
     written.push(json);
-    o.written = written
+    Ok(written
         .into_iter()
         .map(|p| {
             let bytes = std::fs::metadata(&p).map_or(0, |m| m.len());
             (p, bytes)
         })
-        .collect();
-    Ok(())
-}
-
-/// A number for a person to read: 6 significant digits, trailing zeros dropped, in scientific
-/// notation beyond 1e9 or below 1e-4 (`1e308`, not 309 digits), never `-0`; `NaN` and `inf`
-/// as such.
-pub fn sig(x: f64) -> String {
-    if !x.is_finite() {
-        return format!("{x}");
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let a = x.abs();
-    if !(1e-4..1e9).contains(&a) {
-        let s = format!("{x:.5e}");
-        let (m, e) = s.split_once('e').expect("an exponent");
-        let m = m.trim_end_matches('0').trim_end_matches('.');
-        return format!("{m}e{e}");
-    }
-    let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
-    let s = format!("{x:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" { "0".into() } else { s }
+        .collect())
 }
 
 /// A size in bytes as people read it (`812 B`, `45.1 kB`, `3.20 MB`).
@@ -549,8 +417,8 @@ pub fn peak_sentence(r: &CycleResult) -> String {
     )
 }
 
-/// The table printed on the terminal.
-pub fn terminal(o: &Outcome) -> String {
+/// The table printed on the terminal, ending with the files `written` ([`write_all`]).
+pub fn terminal(o: &Outcome, written: &[(PathBuf, u64)]) -> String {
     let mut s = String::new();
     let l = o.limits;
     let _ = writeln!(
@@ -749,7 +617,7 @@ pub fn terminal(o: &Outcome) -> String {
         o.closed_loop_runtime_s,
         o.out.display()
     );
-    for (path, bytes) in &o.written {
+    for (path, bytes) in written {
         let name = path.file_name().map_or_else(
             || path.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
@@ -1271,50 +1139,4 @@ fn paper_notes(w: &mut String, o: &Outcome) {
          Figs. 9 to 11 is the cycle itself. The closed loop above is what shows that the forward \
          model, within the limits, does follow the cycles."
     );
-}
-
-#[cfg(test)]
-mod sig_tests {
-    use super::{sig, tidy_numbers};
-
-    #[test]
-    fn tidy_numbers_shortens_long_ones_and_drops_minus_zero() {
-        let big = format!("V = {} m/s: no", 1e308);
-        assert_eq!(tidy_numbers(&big), "V = 1e308 m/s: no");
-        assert_eq!(
-            tidy_numbers(&format!("theta = {} rad", -1e300)),
-            "theta = -1e300 rad"
-        );
-        assert_eq!(tidy_numbers(&format!("x = {}.", 1e-300)), "x = 1e-300.");
-        let keep = "run 12 of 200, t = 0.010000000000000231, 3.3479737463719113e-299, a1234567890123456789012.csv, sha 40412a0da210d09";
-        assert_eq!(tidy_numbers(keep), keep);
-        assert_eq!(tidy_numbers("--runs 2..9: 0..4"), "--runs 2..9: 0..4");
-        assert_eq!(
-            tidy_numbers("m = -0: must be > 0, x = -0.0, [-0.000000e0 1]"),
-            "m = 0: must be > 0, x = 0.0, [0.000000e0 1]"
-        );
-        assert_eq!(
-            tidy_numbers("t = -0.5, id a-0, -0x"),
-            "t = -0.5, id a-0, -0x"
-        );
-    }
-
-    #[test]
-    fn significant_digits_scientific_beyond_no_minus_zero() {
-        assert_eq!(sig(0.0), "0");
-        assert_eq!(sig(-0.0), "0");
-        assert_eq!(sig(-1e-20), "-1e-20");
-        assert_eq!(sig(1e308), "1e308");
-        assert_eq!(sig(f64::MAX), "1.79769e308");
-        assert_eq!(sig(1e200), "1e200");
-        assert_eq!(sig(2.0), "2");
-        assert_eq!(sig(std::f64::consts::FRAC_PI_2), "1.5708");
-        assert_eq!(sig(13.8889), "13.8889");
-        assert_eq!(sig(50.00004), "50");
-        assert_eq!(sig(-0.000001), "-1e-6");
-        assert_eq!(sig(123456789.0), "123456789");
-        assert_eq!(sig(-0.00004), "-4e-5");
-        assert_eq!(sig(-0.0000000001 * 0.0), "0");
-        assert_eq!(sig(f64::NAN), "NaN");
-    }
 }

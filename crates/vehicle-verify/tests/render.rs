@@ -99,7 +99,7 @@ const S: &str = "Cycle statistics";
 fn energy_and_statistics_are_printed_from_the_outcome() {
     let mut o = outcome(&["udds", "wltc_class2"], &[]);
     let e = o.cycles[0].energy.expect("the FMU has E_* outputs");
-    let (term, md) = (terminal(&o), markdown(&o));
+    let (term, md) = (terminal(&o, &[]), markdown(&o));
     for text in [&term, &md] {
         let row = cells(line(text, E, "udds "));
         assert_cells_are(&row[..11], &energy_values(&e), text);
@@ -136,7 +136,7 @@ fn energy_and_statistics_are_printed_from_the_outcome() {
     fake.aero_share = f64::NAN;
     o.cycles[0].energy = Some(fake);
     o.cycles[1].stats.phases[0].stats.distance_m = 9876.5;
-    for text in [terminal(&o), markdown(&o)] {
+    for text in [terminal(&o, &[]), markdown(&o)] {
         let row = cells(line(&text, E, "udds "));
         assert_eq!(row[0], "1234.5");
         assert_eq!(row[4], "43.2");
@@ -144,7 +144,7 @@ fn energy_and_statistics_are_printed_from_the_outcome() {
         assert!(cells(line(&text, S, "low ")).contains(&"9.877".to_string()));
     }
     o.cycles[0].energy = None;
-    assert!(terminal(&o).contains("(the FMU has no E_* outputs)"));
+    assert!(terminal(&o, &[]).contains("(the FMU has no E_* outputs)"));
 }
 
 #[test]
@@ -183,7 +183,7 @@ fn a_car_that_cannot_move_prints_dashes_for_its_ratios() {
     let o = outcome(&["hwfet"], &[("Cr", "0.31")]);
     let e = o.cycles[0].energy.expect("E_* outputs");
     assert!(e.regen_share.is_nan(), "{e:?}");
-    let row = cells(line(&terminal(&o), E, "hwfet "));
+    let row = cells(line(&terminal(&o, &[]), E, "hwfet "));
     assert_eq!(row[1], "-");
     assert_eq!(row[4], "-");
     // And summary.json says null there, as its schema allows.
@@ -251,5 +251,5 @@ fn the_linear_road_load_term_closes_the_energy_balance() {
     );
     let flat = outcome(&["udds"], &[]).cycles[0].energy.unwrap();
     assert_eq!(flat.linear_kJ, 0.0);
-    assert!(terminal(&o).contains("F1 kJ"));
+    assert!(terminal(&o, &[]).contains("F1 kJ"));
 }
