@@ -189,9 +189,17 @@ fn aligned(first: &str, w0: usize, headers: &[&str], cells: &[String]) -> String
     line
 }
 
-/// A markdown table row.
+/// A markdown table row; an empty cell is written `| |`.
 fn md_row(first: &str, cells: &[String]) -> String {
-    format!("| {first} | {} |", cells.join(" | "))
+    let mut row = format!("| {first} |");
+    for c in cells {
+        if c.is_empty() {
+            row.push_str(" |");
+        } else {
+            let _ = write!(row, " {c} |");
+        }
+    }
+    row
 }
 
 /// A markdown table's header and rule.
@@ -201,6 +209,223 @@ fn md_header(first: &str, headers: &[&str]) -> String {
         headers.join(" | "),
         "---|".repeat(headers.len())
     )
+}
+
+/// Where a column of a per-cycle table stands in report.md.
+#[derive(Clone, Copy)]
+enum Md {
+    /// A column with this header.
+    Column(&'static str),
+    /// A time, written into the previous cell as `value (t s)`.
+    At,
+}
+
+/// One column of a table that the terminal and report.md both show from the same cells.
+#[derive(Clone, Copy)]
+struct Column {
+    /// On the terminal: the header lines, the width (0: unpadded), the gap before the column;
+    /// `None`: report.md only.
+    term: Option<(&'static [&'static str], usize, &'static str)>,
+    md: Md,
+}
+
+impl Column {
+    const fn both(head: &'static [&'static str], width: usize, gap: &'static str, md: Md) -> Self {
+        Column {
+            term: Some((head, width, gap)),
+            md,
+        }
+    }
+
+    const fn md_only(header: &'static str) -> Self {
+        Column {
+            term: None,
+            md: Md::Column(header),
+        }
+    }
+
+    const fn md_at() -> Self {
+        Column {
+            term: None,
+            md: Md::At,
+        }
+    }
+}
+
+/// A table's rows: the left column's label and one cell per column (empty: nothing).
+type Rows = Vec<(String, Vec<String>)>;
+
+/// The terminal's rendering: the header lines under `first`'s labels (`w0` wide), then each row,
+/// right-aligned; trailing empty cells are left out.
+fn term_table(s: &mut String, first: &[&str], w0: usize, columns: &[Column], rows: &Rows) {
+    let line = |s: &mut String, label: &str, cell: &dyn Fn(usize) -> String| {
+        let mut l = format!("{label:<w0$}");
+        let last = (0..columns.len())
+            .rev()
+            .find(|&i| columns[i].term.is_some() && !cell(i).is_empty());
+        for (i, c) in columns.iter().enumerate() {
+            if let (Some((_, width, gap)), true) = (c.term, Some(i) <= last) {
+                let _ = write!(l, "{gap}{:>width$}", cell(i));
+            }
+        }
+        let _ = writeln!(s, "{l}");
+    };
+    for (k, label) in first.iter().enumerate() {
+        line(s, label, &|i| {
+            columns[i]
+                .term
+                .map_or_else(String::new, |(head, _, _)| head[k].to_string())
+        });
+    }
+    for (label, cells) in rows {
+        line(s, label, &|i| cells[i].clone());
+    }
+}
+
+/// report.md's rendering of the same table: a time joins the cell before it.
+fn md_table(w: &mut String, first: &str, columns: &[Column], rows: &Rows) {
+    let headers: Vec<&str> = columns
+        .iter()
+        .filter_map(|c| match c.md {
+            Md::Column(h) => Some(h),
+            Md::At => None,
+        })
+        .collect();
+    let _ = writeln!(w, "{}", md_header(first, &headers));
+    for (label, cells) in rows {
+        let mut out: Vec<String> = Vec::new();
+        for (c, cell) in columns.iter().zip(cells) {
+            match c.md {
+                Md::Column(_) => out.push(cell.clone()),
+                Md::At => {
+                    if let (Some(prev), false) = (out.last_mut(), cell.is_empty()) {
+                        let _ = write!(prev, " ({cell} s)");
+                    }
+                }
+            }
+        }
+        let _ = writeln!(w, "{}", md_row(label, &out));
+    }
+}
+
+/// The demand table's columns: the peaks, the samples, the paper's Table 2 beside them.
+const DEMAND_COLUMNS: [Column; 13] = [
+    Column::both(&["traction N"], 11, " ", Md::Column("peak traction N (t)")),
+    Column::both(&["at t s"], 7, " ", Md::At),
+    Column::both(&["sampled"], 9, " ", Md::Column("sampled")),
+    Column::both(&["Table 2"], 8, " ", Md::Column("Table 2")),
+    Column::both(&["diff"], 8, " ", Md::Column("difference")),
+    Column::both(&["brake N"], 9, "   ", Md::Column("peak brake N (t)")),
+    Column::both(&["at t s"], 7, " ", Md::At),
+    Column::both(&["sampled"], 9, " ", Md::Column("sampled")),
+    Column::both(&["Table 2"], 8, " ", Md::Column("Table 2")),
+    Column::both(&["diff"], 8, " ", Md::Column("difference")),
+    Column::both(&["power kW"], 9, "   ", Md::Column("peak power kW (t)")),
+    Column::both(&["at t s"], 7, " ", Md::At),
+    Column::md_only("sampled"),
+];
+
+/// The demand table's rows: per cycle, then the limits.
+fn demand_rows(o: &Outcome) -> Rows {
+    let mut rows: Rows = o
+        .cycles
+        .iter()
+        .map(|r| {
+            let d = &r.demand;
+            let (pt, dt, pb, db) = paper_columns(r);
+            let cells = vec![
+                fixed(d.peak_traction_n, 1),
+                fmt_t(d.peak_traction_t_s),
+                fixed(d.peak_traction_sample_n, 1),
+                pt,
+                dt,
+                fixed(d.peak_brake_n, 1),
+                fmt_t(d.peak_brake_t_s),
+                fixed(d.peak_brake_sample_n, 1),
+                pb,
+                db,
+                fixed(d.peak_power_w / 1e3, 2),
+                fmt_t(d.peak_power_t_s),
+                fixed(d.peak_power_sample_w / 1e3, 2),
+            ];
+            (r.key.clone(), cells)
+        })
+        .collect();
+    let l = o.limits;
+    let mut limit = vec![String::new(); DEMAND_COLUMNS.len()];
+    limit[0] = fixed(l.f_traction_max, 1);
+    limit[5] = fixed(l.f_brake_max, 1);
+    limit[10] = fixed(l.p_traction_max / 1e3, 2);
+    rows.push(("limit".into(), limit));
+    rows
+}
+
+/// The closed loop's table columns: tracking, EPA, J2951, the peaks, the limits binding.
+const CLOSED_LOOP_COLUMNS: [Column; 15] = [
+    Column::both(&["RMS err", "km/h"], 8, " ", Md::Column("RMS error km/h")),
+    Column::both(
+        &["max err", "km/h"],
+        8,
+        " ",
+        Md::Column("max error km/h (t)"),
+    ),
+    Column::both(&["at t s", ""], 8, " ", Md::At),
+    Column::both(&["EPA", "viol."], 5, " ", Md::Column("EPA violations")),
+    Column::both(
+        &["EPA", "time s"],
+        7,
+        " ",
+        Md::Column("EPA violation time s"),
+    ),
+    Column::md_only("min EPA margin km/h"),
+    Column::both(&["IWR", "%"], 7, "  ", Md::Column("IWR %")),
+    Column::both(&["ASCR", "%"], 7, " ", Md::Column("ASCR %")),
+    Column::both(&["EER", "%"], 7, " ", Md::Column("EER %")),
+    Column::both(&["RMSSE", "km/h"], 7, " ", Md::Column("RMSSE km/h")),
+    Column::both(
+        &["traction", "peak N"],
+        8,
+        "  ",
+        Md::Column("peak traction N (t)"),
+    ),
+    Column::md_at(),
+    Column::both(&["brake", "peak N"], 8, " ", Md::Column("peak brake N (t)")),
+    Column::md_at(),
+    Column::both(
+        &["limit binding, s", "traction / power / brake"],
+        0,
+        "  ",
+        Md::Column("binding s: traction / power / brake"),
+    ),
+];
+
+/// The closed loop's table rows, per cycle.
+fn closed_loop_rows(o: &Outcome) -> Rows {
+    o.cycles
+        .iter()
+        .map(|r| {
+            let c = &r.closed_loop;
+            let j = &c.j2951;
+            let cells = vec![
+                small(c.rms_error_kmh),
+                small(c.max_error_kmh),
+                fmt_t(c.max_error_t_s),
+                c.epa.violations.len().to_string(),
+                fixed(c.epa.total_time_s, 2),
+                fixed(c.epa.min_margin_mps * 3.6, 2),
+                fixed(j.iwr_pct, 3),
+                fixed(j.ascr_pct, 3),
+                fixed(j.eer_pct, 3),
+                small(j.rmsse_kmh()),
+                fixed(c.peak_traction_n, 1),
+                fmt_t(c.peak_traction_t_s),
+                fixed(c.peak_brake_n, 1),
+                fmt_t(c.peak_brake_t_s),
+                binding_line(r),
+            ];
+            (r.key.clone(), cells)
+        })
+        .collect()
 }
 
 /// The CSV header of the per-cycle time series.
@@ -420,7 +645,6 @@ pub fn peak_sentence(r: &CycleResult) -> String {
 /// The table printed on the terminal, ending with the files `written` ([`write_all`]).
 pub fn terminal(o: &Outcome, written: &[(PathBuf, u64)]) -> String {
     let mut s = String::new();
-    let l = o.limits;
     let _ = writeln!(
         s,
         "FMU {} ({}), sha256 {}",
@@ -438,107 +662,19 @@ pub fn terminal(o: &Outcome, written: &[(PathBuf, u64)]) -> String {
         "\nDemand: the force the cycle needs (paper's Fig. 8 method), exact over the cycle's interpolant \
          and at its samples (backward difference), vs the paper's Table 2"
     );
-    let _ = writeln!(
-        s,
-        "{:<12} {:>11} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7}",
-        "cycle",
-        "traction N",
-        "at t s",
-        "sampled",
-        "Table 2",
-        "diff",
-        "brake N",
-        "at t s",
-        "sampled",
-        "Table 2",
-        "diff",
-        "power kW",
-        "at t s"
-    );
-    for r in &o.cycles {
-        let d = &r.demand;
-        let (pt, dt, pb, db) = paper_columns(r);
-        let _ = writeln!(
-            s,
-            "{:<12} {:>11} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7}",
-            r.key,
-            fixed(d.peak_traction_n, 1),
-            fmt_t(d.peak_traction_t_s),
-            fixed(d.peak_traction_sample_n, 1),
-            pt,
-            dt,
-            fixed(d.peak_brake_n, 1),
-            fmt_t(d.peak_brake_t_s),
-            fixed(d.peak_brake_sample_n, 1),
-            pb,
-            db,
-            fixed(d.peak_power_w / 1e3, 2),
-            fmt_t(d.peak_power_t_s)
-        );
-    }
-    let _ = writeln!(
-        s,
-        "{:<12} {:>11} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7} {:>9} {:>8} {:>8}   {:>9}",
-        "limit",
-        fixed(l.f_traction_max, 1),
-        "",
-        "",
-        "",
-        "",
-        fixed(l.f_brake_max, 1),
-        "",
-        "",
-        "",
-        "",
-        fixed(l.p_traction_max / 1e3, 2)
-    );
+    term_table(&mut s, &["cycle"], 12, &DEMAND_COLUMNS, &demand_rows(o));
     let _ = writeln!(
         s,
         "\nClosed loop: feedforward + PI driver through the FMU, communication step {} s",
         o.step_s
     );
-    let _ = writeln!(
-        s,
-        "{:<12} {:>8} {:>8} {:>8} {:>5} {:>7}  {:>7} {:>7} {:>7} {:>7}  {:>8} {:>8}  limit binding, s",
-        "cycle",
-        "RMS err",
-        "max err",
-        "at t s",
-        "EPA",
-        "EPA",
-        "IWR",
-        "ASCR",
-        "EER",
-        "RMSSE",
-        "traction",
-        "brake",
+    term_table(
+        &mut s,
+        &["cycle", ""],
+        12,
+        &CLOSED_LOOP_COLUMNS,
+        &closed_loop_rows(o),
     );
-    let _ = writeln!(
-        s,
-        "{:<12} {:>8} {:>8} {:>8} {:>5} {:>7}  {:>7} {:>7} {:>7} {:>7}  {:>8} {:>8}  traction / power / brake",
-        "", "km/h", "km/h", "", "viol.", "time s", "%", "%", "%", "km/h", "peak N", "peak N",
-    );
-    for r in &o.cycles {
-        let c = &r.closed_loop;
-        let j = &c.j2951;
-        let _ = writeln!(
-            s,
-            "{:<12} {:>8} {:>8} {:>8} {:>5} {:>7}  {:>7} {:>7} {:>7} {:>7}  {:>8} {:>8}  {}",
-            r.key,
-            small(c.rms_error_kmh),
-            small(c.max_error_kmh),
-            fmt_t(c.max_error_t_s),
-            c.epa.violations.len(),
-            fixed(c.epa.total_time_s, 2),
-            fixed(j.iwr_pct, 3),
-            fixed(j.ascr_pct, 3),
-            fixed(j.eer_pct, 3),
-            small(j.rmsse_kmh()),
-            fixed(c.peak_traction_n, 1),
-            fixed(c.peak_brake_n, 1),
-            binding_line(r)
-        );
-    }
     let _ = writeln!(s, "\nEnergy at the wheels: {ENERGY_NOTE}");
     let w0 = 12;
     let _ = writeln!(
@@ -771,39 +907,7 @@ pub fn markdown(o: &Outcome) -> String {
          samples with a backward difference (what a Simulink Derivative block on the table \
          outputs), never above the exact one.\n"
     );
-    let _ = writeln!(
-        w,
-        "| cycle | peak traction N (t) | sampled | Table 2 | difference | peak brake N (t) | sampled | Table 2 | difference | peak power kW (t) | sampled |\n|---|---|---|---|---|---|---|---|---|---|---|"
-    );
-    for r in &o.cycles {
-        let d = &r.demand;
-        let (pt, dt, pb, db) = paper_columns(r);
-        let _ = writeln!(
-            w,
-            "| {} | {:.1} ({} s) | {:.1} | {} | {} | {:.1} ({} s) | {:.1} | {} | {} | {:.2} ({} s) | {:.2} |",
-            r.key,
-            d.peak_traction_n,
-            fmt_t(d.peak_traction_t_s),
-            d.peak_traction_sample_n,
-            pt,
-            dt,
-            d.peak_brake_n,
-            fmt_t(d.peak_brake_t_s),
-            d.peak_brake_sample_n,
-            pb,
-            db,
-            d.peak_power_w / 1e3,
-            fmt_t(d.peak_power_t_s),
-            d.peak_power_sample_w / 1e3
-        );
-    }
-    let _ = writeln!(
-        w,
-        "| limit | {:.1} | | | | {:.1} | | | | {:.2} | |",
-        l.f_traction_max,
-        l.f_brake_max,
-        l.p_traction_max / 1e3
-    );
+    md_table(w, "cycle", &DEMAND_COLUMNS, &demand_rows(o));
     road_extremes(w, o);
 
     let _ = writeln!(w, "\n## Closed loop through the FMU\n");
@@ -817,34 +921,7 @@ pub fn markdown(o: &Outcome) -> String {
          P_traction_max / v), braking to F_brake_max.\n",
         o.step_s, cfg.kp, cfg.ki
     );
-    let _ = writeln!(
-        w,
-        "| cycle | RMS error km/h | max error km/h (t) | EPA violations | EPA violation time s | min EPA margin km/h | IWR % | ASCR % | EER % | RMSSE km/h | peak traction N (t) | peak brake N (t) | binding s: traction / power / brake |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-    );
-    for r in &o.cycles {
-        let c = &r.closed_loop;
-        let j = &c.j2951;
-        let _ = writeln!(
-            w,
-            "| {} | {} | {} ({} s) | {} | {:.2} | {:.2} | {} | {} | {} | {} | {:.1} ({} s) | {:.1} ({} s) | {} |",
-            r.key,
-            small(c.rms_error_kmh),
-            small(c.max_error_kmh),
-            fmt_t(c.max_error_t_s),
-            c.epa.violations.len(),
-            c.epa.total_time_s,
-            c.epa.min_margin_mps * 3.6,
-            fixed(j.iwr_pct, 3),
-            fixed(j.ascr_pct, 3),
-            fixed(j.eer_pct, 3),
-            small(j.rmsse_kmh()),
-            c.peak_traction_n,
-            fmt_t(c.peak_traction_t_s),
-            c.peak_brake_n,
-            fmt_t(c.peak_brake_t_s),
-            binding_line(r)
-        );
-    }
+    md_table(w, "cycle", &CLOSED_LOOP_COLUMNS, &closed_loop_rows(o));
     let _ = writeln!(
         w,
         "\nThe feedforward inverts the same model the FMU integrates, so on the schedule it is the \
