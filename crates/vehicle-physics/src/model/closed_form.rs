@@ -612,39 +612,6 @@ mod tests {
         use super::*;
         use proptest::prelude::*;
 
-        fn params() -> impl Strategy<Value = Params> {
-            (
-                300.0..5000.0f64,
-                prop_oneof![Just(0.0), 0.0..0.05f64],
-                prop_oneof![Just(0.0), 0.1..1.0f64],
-            )
-                .prop_map(|(m, cr, c_d)| Params {
-                    m,
-                    cr,
-                    c_d,
-                    ..Params::default()
-                })
-        }
-
-        fn inputs() -> impl Strategy<Value = Inputs> {
-            (
-                prop_oneof![Just(0.0), 0.0..5000.0f64],
-                prop_oneof![Just(0.0), 0.0..8000.0f64],
-                prop_oneof![Just(0.0), -0.4..0.4f64],
-            )
-                .prop_map(|(f_traction, f_brake, theta)| Inputs {
-                    f_traction,
-                    f_brake,
-                    theta,
-                    v_wind: 0.0,
-                })
-        }
-
-        /// Log-uniform step sizes from 1 µs to 1000 s.
-        fn step() -> impl Strategy<Value = f64> {
-            (-6.0..3.0f64).prop_map(|e| 10f64.powf(e))
-        }
-
         proptest! {
             /// The three textbook branches over random parameters, flat road, no brake:
             /// tanh below and coth above the terminal speed, tan while braking.
@@ -700,35 +667,13 @@ mod tests {
         proptest! {
             #[test]
             fn advance_composes(
-                p in params(),
-                u in inputs(),
+                p in params(false),
+                u in inputs(false),
                 v0 in prop_oneof![Just(0.0), -60.0..60.0f64],
                 h1 in step(),
                 h2 in step(),
             ) {
-                let s0 = State { x: 0.0, v: v0 };
-                let (whole, e_whole) = advance_with_energy(&p, &u, s0, h1 + h2);
-                let (mid, e1) = advance_with_energy(&p, &u, s0, h1);
-                let (parts, e2) = advance_with_energy(&p, &u, mid, h2);
-                let v_scale = whole.v.abs().max(mid.v.abs()).max(v0.abs());
-                let x_scale = whole.x.abs().max(mid.x.abs());
-                prop_assert!((whole.v - parts.v).abs() <= 1e-11 * v_scale,
-                    "v: {whole:?} vs {parts:?} (mid {mid:?})");
-                prop_assert!((whole.x - parts.x).abs() <= 1e-11 * x_scale,
-                    "x: {whole:?} vs {parts:?} (mid {mid:?})");
-                let mut sum = e1;
-                sum += e2;
-                let e_scale = e_whole.traction.abs() + e_whole.brake + e_whole.roll
-                    + e_whole.aero + e_whole.potential.abs();
-                for (a, b) in [
-                    (e_whole.traction, sum.traction),
-                    (e_whole.brake, sum.brake),
-                    (e_whole.roll, sum.roll),
-                    (e_whole.aero, sum.aero),
-                    (e_whole.potential, sum.potential),
-                ] {
-                    prop_assert!((a - b).abs() <= 1e-11 * e_scale, "{e_whole:?} vs {sum:?}");
-                }
+                composes(&p, &u, v0, h1, h2, 1e-11, 0.0)?;
             }
         }
     }

@@ -89,32 +89,10 @@ pub(super) fn paper_model(p: &Params, u: &Inputs) -> bool {
 ///   forces against that direction, and `a = sgn(D_s) (|D_s| - R) / (m + m_rot)`.
 pub fn forces(p: &Params, u: &Inputs, v: f64) -> Forces {
     let c = Setup::new(p, u);
-    let f_slope = -c.slope;
     if paper_model(p, u) {
         // The paper's model, exactly as it always was computed (bit for bit).
         return if v == 0.0 {
-            if c.d.abs() <= c.resist {
-                // min/max rather than clamp: no panic even for unchecked (negative) parameters.
-                let by_roll = c.d.max(-c.roll).min(c.roll);
-                Forces {
-                    a: 0.0,
-                    f_aero: 0.0,
-                    f_roll: -by_roll,
-                    f_slope,
-                    f_brake: -(c.d - by_roll),
-                    f_linear: 0.0,
-                }
-            } else {
-                let sg = c.d.signum();
-                Forces {
-                    a: sg * (c.d.abs() - c.resist) / p.m,
-                    f_aero: 0.0,
-                    f_roll: -sg * c.roll,
-                    f_slope,
-                    f_brake: -sg * c.brake,
-                    f_linear: 0.0,
-                }
-            }
+            at_rest(&c, c.d, 0.0, p.m)
         } else {
             moving(p, u, &c, v, v.signum())
         };
@@ -123,30 +101,40 @@ pub fn forces(p: &Params, u: &Inputs, v: f64) -> Forces {
     let w = u.v_wind;
     if v == 0.0 {
         let f_aero = -c.k * w * w.abs();
-        let ds = c.d + f_aero;
-        if ds.abs() <= c.resist {
-            let by_roll = ds.max(-c.roll).min(c.roll);
-            Forces {
-                a: 0.0,
-                f_aero,
-                f_roll: -by_roll,
-                f_slope,
-                f_brake: -(ds - by_roll),
-                f_linear: 0.0,
-            }
-        } else {
-            let sg = ds.signum();
-            Forces {
-                a: sg * (ds.abs() - c.resist) / me,
-                f_aero,
-                f_roll: -sg * c.roll,
-                f_slope,
-                f_brake: -sg * c.brake,
-                f_linear: 0.0,
-            }
-        }
+        at_rest(&c, c.d + f_aero, f_aero, me)
     } else {
         moving(p, u, &c, v, v.signum())
+    }
+}
+
+/// The forces at standstill with the driving force `ds` (traction, slope and the wind's force
+/// `f_aero` on the parked car) and the inertia `me`: held (`|ds| <= R`), with the static
+/// friction actually needed, rolling resistance first; or starting in the direction of `ds`
+/// (see [`forces`]).
+#[inline(always)]
+fn at_rest(c: &Setup, ds: f64, f_aero: f64, me: f64) -> Forces {
+    let f_slope = -c.slope;
+    if ds.abs() <= c.resist {
+        // min/max rather than clamp: no panic even for unchecked (negative) parameters.
+        let by_roll = ds.max(-c.roll).min(c.roll);
+        Forces {
+            a: 0.0,
+            f_aero,
+            f_roll: -by_roll,
+            f_slope,
+            f_brake: -(ds - by_roll),
+            f_linear: 0.0,
+        }
+    } else {
+        let sg = ds.signum();
+        Forces {
+            a: sg * (ds.abs() - c.resist) / me,
+            f_aero,
+            f_roll: -sg * c.roll,
+            f_slope,
+            f_brake: -sg * c.brake,
+            f_linear: 0.0,
+        }
     }
 }
 
@@ -339,6 +327,55 @@ mod tests {
     use crate::model::test_support::*;
     use crate::model::*;
 
+    /// The exact Jacobian of `forces` at `(u, v)` against central finite differences, in the
+    /// first `columns` inputs (`F_traction`, `F_brake`, `theta`, `v_wind`) and, moving, in `v`.
+    fn check_against_finite_differences(p: &Params, u: Inputs, v: f64, columns: usize) {
+        let j = forces_jacobian(p, &u, v).expect("differentiable here");
+        // Where the car moves at the wind's speed (v + w = 0) the second derivative of
+        // k q|q| jumps: the central difference is off by k h there.
+        let kink = |h: f64| {
+            if v != 0.0 && v + u.v_wind == 0.0 {
+                p.drag_k() * h
+            } else {
+                0.0
+            }
+        };
+        for col in 0..columns {
+            let h = [1e-3, 1e-3, 1e-7, 1e-6][col];
+            let (mut up, mut dn) = (u, u);
+            match col {
+                0 => (up.f_traction, dn.f_traction) = (u.f_traction + h, u.f_traction - h),
+                1 => (up.f_brake, dn.f_brake) = (u.f_brake + h, u.f_brake - h),
+                2 => (up.theta, dn.theta) = (u.theta + h, u.theta - h),
+                _ => (up.v_wind, dn.v_wind) = (u.v_wind + h, u.v_wind - h),
+            }
+            let (fu, fd) = (forces(p, &up, v), forces(p, &dn, v));
+            for (name, got, hi, lo) in [
+                ("a", j.a[col], fu.a, fd.a),
+                ("f_aero", j.f_aero[col], fu.f_aero, fd.f_aero),
+                ("f_roll", j.f_roll[col], fu.f_roll, fd.f_roll),
+                ("f_slope", j.f_slope[col], fu.f_slope, fd.f_slope),
+                ("f_brake", j.f_brake[col], fu.f_brake, fd.f_brake),
+                ("f_linear", j.f_linear[col], fu.f_linear, fd.f_linear),
+            ] {
+                let fd = (hi - lo) / (2.0 * h);
+                assert!(
+                    (got - fd).abs() <= 1e-6 * fd.abs().max(1e-3) + kink(h),
+                    "{name} column {col} at {u:?}, v = {v}: {got} vs FD {fd}"
+                );
+            }
+        }
+        if v != 0.0 {
+            let h = 1e-6 * v.abs();
+            let fd = (forces(p, &u, v + h).a - forces(p, &u, v - h).a) / (2.0 * h);
+            assert!(
+                (j.da_dv - fd).abs() <= 1e-6 * fd.abs() + kink(h) / p.inertial_mass(),
+                "da/dv {} vs {fd}",
+                j.da_dv
+            );
+        }
+    }
+
     /// Central finite differences of `forces` against `forces_jacobian`, moving and held.
     #[test]
     fn forces_jacobian_matches_finite_differences() {
@@ -400,49 +437,7 @@ mod tests {
             ), // moving off
         ];
         for (u, v) in cases {
-            let j = forces_jacobian(&p, &u, v).expect("differentiable here");
-            let steps = [1e-3, 1e-3, 1e-7];
-            for (col, h) in steps.into_iter().enumerate() {
-                let mut up = u;
-                let mut dn = u;
-                match col {
-                    0 => {
-                        up.f_traction += h;
-                        dn.f_traction -= h;
-                    }
-                    1 => {
-                        up.f_brake += h;
-                        dn.f_brake -= h;
-                    }
-                    _ => {
-                        up.theta += h;
-                        dn.theta -= h;
-                    }
-                }
-                let (fu, fd) = (forces(&p, &up, v), forces(&p, &dn, v));
-                for (name, got, hi, lo) in [
-                    ("a", j.a[col], fu.a, fd.a),
-                    ("f_aero", j.f_aero[col], fu.f_aero, fd.f_aero),
-                    ("f_roll", j.f_roll[col], fu.f_roll, fd.f_roll),
-                    ("f_slope", j.f_slope[col], fu.f_slope, fd.f_slope),
-                    ("f_brake", j.f_brake[col], fu.f_brake, fd.f_brake),
-                ] {
-                    let fd = (hi - lo) / (2.0 * h);
-                    assert!(
-                        (got - fd).abs() <= 1e-6 * fd.abs().max(1e-3),
-                        "{name} column {col} at {u:?}, v = {v}: {got} vs FD {fd}"
-                    );
-                }
-            }
-            if v != 0.0 {
-                let h = 1e-6 * v.abs();
-                let fd = (forces(&p, &u, v + h).a - forces(&p, &u, v - h).a) / (2.0 * h);
-                assert!(
-                    (j.da_dv - fd).abs() <= 1e-6 * fd.abs(),
-                    "da/dv {} vs {fd}",
-                    j.da_dv
-                );
-            }
+            check_against_finite_differences(&p, u, v, 3);
         }
     }
 
@@ -539,53 +534,7 @@ mod tests {
             (windy(0.0, 10.0, 0.0, -35.0), 0.0),     // blown away
         ];
         for (u, v) in cases {
-            let j = forces_jacobian(&p, &u, v).expect("differentiable here");
-            for col in 0..4 {
-                let h = [1e-3, 1e-3, 1e-7, 1e-6][col];
-                let (mut up, mut dn) = (u, u);
-                match col {
-                    0 => (up.f_traction, dn.f_traction) = (u.f_traction + h, u.f_traction - h),
-                    1 => (up.f_brake, dn.f_brake) = (u.f_brake + h, u.f_brake - h),
-                    2 => (up.theta, dn.theta) = (u.theta + h, u.theta - h),
-                    _ => (up.v_wind, dn.v_wind) = (u.v_wind + h, u.v_wind - h),
-                }
-                let (fu, fd) = (forces(&p, &up, v), forces(&p, &dn, v));
-                for (name, got, hi, lo) in [
-                    ("a", j.a[col], fu.a, fd.a),
-                    ("f_aero", j.f_aero[col], fu.f_aero, fd.f_aero),
-                    ("f_roll", j.f_roll[col], fu.f_roll, fd.f_roll),
-                    ("f_slope", j.f_slope[col], fu.f_slope, fd.f_slope),
-                    ("f_brake", j.f_brake[col], fu.f_brake, fd.f_brake),
-                    ("f_linear", j.f_linear[col], fu.f_linear, fd.f_linear),
-                ] {
-                    let fd = (hi - lo) / (2.0 * h);
-                    // At v + w = 0 the second derivative of k q|q| jumps: the central
-                    // difference is off by k h there.
-                    let kink = if v + u.v_wind == 0.0 {
-                        p.drag_k() * h
-                    } else {
-                        0.0
-                    };
-                    assert!(
-                        (got - fd).abs() <= 1e-6 * fd.abs().max(1e-3) + kink,
-                        "{name} column {col} at {u:?}, v = {v}: {got} vs FD {fd}"
-                    );
-                }
-            }
-            if v != 0.0 {
-                let h = 1e-6 * v.abs();
-                let fd = (forces(&p, &u, v + h).a - forces(&p, &u, v - h).a) / (2.0 * h);
-                let kink = if v + u.v_wind == 0.0 {
-                    p.drag_k() * h / p.inertial_mass()
-                } else {
-                    0.0
-                };
-                assert!(
-                    (j.da_dv - fd).abs() <= 1e-6 * fd.abs() + kink,
-                    "da/dv {} vs {fd}",
-                    j.da_dv
-                );
-            }
+            check_against_finite_differences(&p, u, v, 4);
         }
     }
 

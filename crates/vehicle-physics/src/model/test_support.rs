@@ -4,6 +4,8 @@
 //! `tanh`, `cosh`, `atan`, ... of the textbook solutions), never by calling the module's
 //! helpers.
 
+use proptest::prelude::*;
+
 use crate::model::*;
 
 /// Relative difference, with `b` the reference; exact zeros compare as 0.
@@ -234,4 +236,97 @@ pub(crate) fn windy(f_traction: f64, f_brake: f64, theta: f64, v_wind: f64) -> I
         theta,
         v_wind,
     }
+}
+
+/// `[traction, brake, roll, linear, aero, potential]`, J: the flows in the order of the wind
+/// tests' reference.
+pub(crate) fn flows(e: &Energy) -> [f64; 6] {
+    [e.traction, e.brake, e.roll, e.linear, e.aero, e.potential]
+}
+
+/// Random parameters for the composition properties: mass, rolling resistance and drag (each
+/// sometimes exactly 0) and, if `extended`, a rotating mass and `F1` (else both 0).
+pub(crate) fn params(extended: bool) -> impl Strategy<Value = Params> {
+    (
+        300.0..5000.0f64,
+        prop_oneof![Just(0.0), 0.0..0.05f64],
+        prop_oneof![Just(0.0), 0.1..1.0f64],
+        prop_oneof![Just(0.0), 0.0..300.0f64],
+        prop_oneof![Just(0.0), 0.0..100.0f64],
+    )
+        .prop_map(move |(m, cr, c_d, m_rot, f1)| Params {
+            m,
+            cr,
+            c_d,
+            m_rot: if extended { m_rot } else { 0.0 },
+            f1: if extended { f1 } else { 0.0 },
+            ..Params::default()
+        })
+}
+
+/// Random inputs (each sometimes exactly 0) and, if `wind`, a head- or tailwind (else still air).
+pub(crate) fn inputs(wind: bool) -> impl Strategy<Value = Inputs> {
+    (
+        prop_oneof![Just(0.0), 0.0..5000.0f64],
+        prop_oneof![Just(0.0), 0.0..8000.0f64],
+        prop_oneof![Just(0.0), -0.4..0.4f64],
+        prop_oneof![Just(0.0), -40.0..40.0f64],
+    )
+        .prop_map(move |(f_traction, f_brake, theta, v_wind)| Inputs {
+            f_traction,
+            f_brake,
+            theta,
+            v_wind: if wind { v_wind } else { 0.0 },
+        })
+}
+
+/// Log-uniform step sizes from 1 µs to 1000 s.
+pub(crate) fn step() -> impl Strategy<Value = f64> {
+    (-6.0..3.0f64).prop_map(|e| 10f64.powf(e))
+}
+
+/// One step of `h1 + h2` against a step of `h1` and one of `h2`, from speed `v0`: the states
+/// agree to 1e-11 of their scale, and each energy flow to `e_tol` of the flows' sum plus
+/// `ke_floor` of the kinetic energy at the largest speed.
+pub(crate) fn composes(
+    p: &Params,
+    u: &Inputs,
+    v0: f64,
+    h1: f64,
+    h2: f64,
+    e_tol: f64,
+    ke_floor: f64,
+) -> Result<(), TestCaseError> {
+    let s0 = State { x: 0.0, v: v0 };
+    let (whole, e_whole) = advance_with_energy(p, u, s0, h1 + h2);
+    let (mid, e1) = advance_with_energy(p, u, s0, h1);
+    let (parts, e2) = advance_with_energy(p, u, mid, h2);
+    let v_scale = whole
+        .v
+        .abs()
+        .max(mid.v.abs())
+        .max(v0.abs())
+        .max(u.v_wind.abs());
+    let x_scale = whole.x.abs().max(mid.x.abs());
+    prop_assert!(
+        (whole.v - parts.v).abs() <= 1e-11 * v_scale,
+        "v: {whole:?} vs {parts:?} (mid {mid:?})"
+    );
+    prop_assert!(
+        (whole.x - parts.x).abs() <= 1e-11 * x_scale,
+        "x: {whole:?} vs {parts:?} (mid {mid:?})"
+    );
+    let mut sum = e1;
+    sum += e2;
+    let e_scale = e_whole.traction.abs()
+        + e_whole.brake
+        + e_whole.roll
+        + e_whole.linear
+        + e_whole.aero.abs()
+        + e_whole.potential.abs()
+        + ke_floor * 0.5 * p.inertial_mass() * v_scale * v_scale;
+    for (a, b) in flows(&e_whole).iter().zip(flows(&sum).iter()) {
+        prop_assert!((a - b).abs() <= e_tol * e_scale, "{e_whole:?} vs {sum:?}");
+    }
+    Ok(())
 }

@@ -995,11 +995,7 @@ mod tests {
         }
     }
 
-    use reference::{Flows, Reference};
-
-    fn flows(e: &Energy) -> Flows {
-        [e.traction, e.brake, e.roll, e.linear, e.aero, e.potential]
-    }
+    use reference::Reference;
 
     /// A drive: piecewise-constant inputs, each held for a multiple of 10 s.
     type Drive = Vec<(Inputs, f64)>;
@@ -1435,66 +1431,16 @@ mod tests {
         use super::*;
         use proptest::prelude::*;
 
-        fn params() -> impl Strategy<Value = Params> {
-            (
-                300.0..5000.0f64,
-                prop_oneof![Just(0.0), 0.0..0.05f64],
-                prop_oneof![Just(0.0), 0.1..1.0f64],
-                prop_oneof![Just(0.0), 0.0..300.0f64],
-                prop_oneof![Just(0.0), 0.0..100.0f64],
-            )
-                .prop_map(|(m, cr, c_d, m_rot, f1)| Params {
-                    m,
-                    cr,
-                    c_d,
-                    m_rot,
-                    f1,
-                    ..Params::default()
-                })
-        }
-
-        fn inputs() -> impl Strategy<Value = Inputs> {
-            (
-                prop_oneof![Just(0.0), 0.0..5000.0f64],
-                prop_oneof![Just(0.0), 0.0..8000.0f64],
-                prop_oneof![Just(0.0), -0.4..0.4f64],
-                prop_oneof![Just(0.0), -40.0..40.0f64],
-            )
-                .prop_map(|(f_traction, f_brake, theta, v_wind)| Inputs {
-                    f_traction,
-                    f_brake,
-                    theta,
-                    v_wind,
-                })
-        }
-
         proptest! {
             #[test]
             fn windy_advance_composes(
-                p in params(),
-                u in inputs(),
+                p in params(true),
+                u in inputs(true),
                 v0 in prop_oneof![Just(0.0), -60.0..60.0f64],
-                h1 in (-6.0..3.0f64).prop_map(|e| 10f64.powf(e)),
-                h2 in (-6.0..3.0f64).prop_map(|e| 10f64.powf(e)),
+                h1 in step(),
+                h2 in step(),
             ) {
-                let s0 = State { x: 0.0, v: v0 };
-                let (whole, e_whole) = advance_with_energy(&p, &u, s0, h1 + h2);
-                let (mid, e1) = advance_with_energy(&p, &u, s0, h1);
-                let (parts, e2) = advance_with_energy(&p, &u, mid, h2);
-                let v_scale = whole.v.abs().max(mid.v.abs()).max(v0.abs()).max(u.v_wind.abs());
-                let x_scale = whole.x.abs().max(mid.x.abs());
-                prop_assert!((whole.v - parts.v).abs() <= 1e-11 * v_scale,
-                    "v: {whole:?} vs {parts:?} (mid {mid:?})");
-                prop_assert!((whole.x - parts.x).abs() <= 1e-11 * x_scale,
-                    "x: {whole:?} vs {parts:?} (mid {mid:?})");
-                let mut sum = e1;
-                sum += e2;
-                let e_scale = e_whole.traction.abs() + e_whole.brake + e_whole.roll
-                    + e_whole.linear + e_whole.aero.abs() + e_whole.potential.abs()
-                    + 0.5 * p.inertial_mass() * v_scale * v_scale * 1e-3;
-                for (a, b) in flows(&e_whole).iter().zip(flows(&sum).iter()) {
-                    prop_assert!((a - b).abs() <= 1e-10 * e_scale, "{e_whole:?} vs {sum:?}");
-                }
+                composes(&p, &u, v0, h1, h2, 1e-10, 1e-3)?;
             }
         }
     }
