@@ -192,13 +192,22 @@ impl Peak {
     }
 }
 
+/// The road load on interval `i` of `cycle` (from sample i to i + 1): at the road's slope there
+/// if the cycle is graded, else at `theta_rad`.
+fn interval_load<'a>(
+    cycle: &'a Cycle,
+    params: &'a Params,
+    theta_rad: f64,
+) -> impl Fn(usize) -> RoadLoad + 'a {
+    let flat = RoadLoad::new(params, theta_rad);
+    let road = cycle.road();
+    move |i| road.map_or(flat, |r| RoadLoad::new(params, r.theta_rad()[i]))
+}
+
 /// The exact demand peaks of `cycle` for the vehicle `params` on a road of slope `theta_rad`.
 /// Allocation-free but for the name; O(samples).
 pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummary {
-    let flat = RoadLoad::new(params, theta_rad);
-    let road = cycle.road();
-    // The road load on interval i (from sample i to i + 1): the road's slope there, if graded.
-    let load = |i: usize| road.map_or(flat, |r| RoadLoad::new(params, r.theta_rad()[i]));
+    let load = interval_load(cycle, params, theta_rad);
     let m = params.inertial_mass();
     let lin = params.f1;
     let (ts, vs) = (cycle.time_s(), cycle.speed_mps());
@@ -261,8 +270,10 @@ pub fn summarize(cycle: &Cycle, params: &Params, theta_rad: f64) -> DemandSummar
             }
         }
     }
-    let extremes = road.map(|r| r.extremes());
-    let steepest = extremes.map_or(flat, |(_, hi)| RoadLoad::new(params, hi));
+    let extremes = cycle.road().map(|r| r.extremes());
+    let steepest = extremes.map_or(RoadLoad::new(params, theta_rad), |(_, hi)| {
+        RoadLoad::new(params, hi)
+    });
     DemandSummary {
         cycle: cycle.name().to_string(),
         theta_rad,
@@ -296,9 +307,7 @@ pub fn series(cycle: &Cycle, params: &Params, theta_rad: f64) -> Vec<DemandSampl
 
 /// [`series`] into a reused buffer (cleared first): no allocation once `out` is large enough.
 pub fn series_into(cycle: &Cycle, params: &Params, theta_rad: f64, out: &mut Vec<DemandSample>) {
-    let flat = RoadLoad::new(params, theta_rad);
-    let road = cycle.road();
-    let load = |i: usize| road.map_or(flat, |r| RoadLoad::new(params, r.theta_rad()[i]));
+    let load = interval_load(cycle, params, theta_rad);
     let m = params.inertial_mass();
     let lin = params.f1;
     let (ts, vs) = (cycle.time_s(), cycle.speed_mps());

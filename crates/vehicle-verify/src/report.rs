@@ -189,6 +189,12 @@ fn aligned(first: &str, w0: usize, headers: &[&str], cells: &[String]) -> String
     line
 }
 
+/// `headers` right-aligned over their own columns, as [`aligned`] sets the cells under them.
+fn aligned_header(first: &str, w0: usize, headers: &[&str]) -> String {
+    let cells: Vec<String> = headers.iter().map(|h| h.to_string()).collect();
+    aligned(first, w0, headers, &cells)
+}
+
 /// A markdown table row; an empty cell is written `| |`.
 fn md_row(first: &str, cells: &[String]) -> String {
     let mut row = format!("| {first} |");
@@ -677,16 +683,7 @@ pub fn terminal(o: &Outcome, written: &[(PathBuf, u64)]) -> String {
     );
     let _ = writeln!(s, "\nEnergy at the wheels: {ENERGY_NOTE}");
     let w0 = 12;
-    let _ = writeln!(
-        s,
-        "{}",
-        aligned(
-            "cycle",
-            w0,
-            &ENERGY_HEADERS,
-            &ENERGY_HEADERS.map(String::from)
-        )
-    );
+    let _ = writeln!(s, "{}", aligned_header("cycle", w0, &ENERGY_HEADERS));
     for r in &o.cycles {
         let _ = match &r.energy {
             Some(e) => writeln!(
@@ -702,16 +699,7 @@ pub fn terminal(o: &Outcome, written: &[(PathBuf, u64)]) -> String {
         "\nCycle statistics, per cycle and per phase (the schedule's linear interpolant)"
     );
     let w0 = 24;
-    let _ = writeln!(
-        s,
-        "{}",
-        aligned(
-            "cycle / phase",
-            w0,
-            &STATS_HEADERS,
-            &STATS_HEADERS.map(String::from)
-        )
-    );
+    let _ = writeln!(s, "{}", aligned_header("cycle / phase", w0, &STATS_HEADERS));
     for r in &o.cycles {
         for (label, c) in stats_rows(r) {
             let _ = writeln!(
