@@ -586,20 +586,31 @@ impl Cycle {
         self.time_s[self.time_s.len() - 1]
     }
 
-    /// The linear interpolant's speed at `t`, m/s; held at the first and last sample outside
-    /// the cycle's time span (NaN for a NaN `t`).
-    pub fn speed_at(&self, t: f64) -> f64 {
+    /// Where the interpolant holds the speed: NaN for a NaN `t`, the first sample's up to it,
+    /// the last sample's from it on; `None` strictly inside the span.
+    #[inline]
+    fn held_speed(&self, t: f64) -> Option<f64> {
         let (ts, vs) = (&self.time_s, &self.speed_mps);
         if t.is_nan() {
-            return f64::NAN;
+            return Some(f64::NAN);
         }
         if t <= ts[0] {
-            return vs[0];
+            return Some(vs[0]);
         }
         let last = ts.len() - 1;
         if t >= ts[last] {
-            return vs[last];
+            return Some(vs[last]);
         }
+        None
+    }
+
+    /// The linear interpolant's speed at `t`, m/s; held at the first and last sample outside
+    /// the cycle's time span (NaN for a NaN `t`).
+    pub fn speed_at(&self, t: f64) -> f64 {
+        if let Some(v) = self.held_speed(t) {
+            return v;
+        }
+        let (ts, vs) = (&self.time_s, &self.speed_mps);
         // First index with ts[j] > t: 1 ..= last.
         let j = ts.partition_point(|&x| x <= t);
         lerp(ts, vs, j, t)
@@ -624,17 +635,10 @@ impl Cycle {
     /// [`Cycle::speed_at_near`] when `t` left the hint's interval: walk or search.
     #[inline(never)]
     fn speed_at_walk(&self, t: f64, hint: &mut usize) -> f64 {
+        if let Some(v) = self.held_speed(t) {
+            return v;
+        }
         let (ts, vs) = (&self.time_s, &self.speed_mps);
-        if t.is_nan() {
-            return f64::NAN;
-        }
-        if t <= ts[0] {
-            return vs[0];
-        }
-        let last = ts.len() - 1;
-        if t >= ts[last] {
-            return vs[last];
-        }
         let j = self.interval_near(t, hint);
         lerp(ts, vs, j, t)
     }

@@ -106,24 +106,11 @@ fn assert_partition(s: &CycleStats) {
         s.phases.iter().map(|p| p.stats.stops).sum::<usize>(),
         s.stops
     );
-    let vmax = s
-        .phases
-        .iter()
-        .map(|p| p.stats.max_speed_mps)
-        .fold(0.0, f64::max);
-    assert_eq!(vmax, s.max_speed_mps);
-    let amax = s
-        .phases
-        .iter()
-        .map(|p| p.stats.max_accel_mps2)
-        .fold(0.0, f64::max);
-    assert_eq!(amax, s.max_accel_mps2);
-    let dmax = s
-        .phases
-        .iter()
-        .map(|p| p.stats.max_decel_mps2)
-        .fold(0.0, f64::max);
-    assert_eq!(dmax, s.max_decel_mps2);
+    let max =
+        |f: &dyn Fn(&CycleStats) -> f64| s.phases.iter().map(|p| f(&p.stats)).fold(0.0, f64::max);
+    assert_eq!(max(&|p| p.max_speed_mps), s.max_speed_mps);
+    assert_eq!(max(&|p| p.max_accel_mps2), s.max_accel_mps2);
+    assert_eq!(max(&|p| p.max_decel_mps2), s.max_decel_mps2);
     for w in s.phases.windows(2) {
         assert_eq!(w[0].end_s, w[1].start_s, "{name}: phases are contiguous");
     }
