@@ -1293,14 +1293,25 @@ mod tests {
             WIN64.fmu_entry("VehicleBody"),
             "binaries/win64/VehicleBody.dll"
         );
-        assert_eq!(
-            LINUX64.entry(FmiVersion::Fmi3, "VehicleBody"),
-            "binaries/x86_64-linux/VehicleBody.so"
-        );
-        assert_eq!(
-            WIN64.entry(FmiVersion::Fmi3, "VehicleBody"),
-            "binaries/x86_64-windows/VehicleBody.dll"
-        );
+        assert_entries(&[
+            (
+                LINUX64,
+                FmiVersion::Fmi3,
+                "binaries/x86_64-linux/VehicleBody.so",
+            ),
+            (
+                WIN64,
+                FmiVersion::Fmi3,
+                "binaries/x86_64-windows/VehicleBody.dll",
+            ),
+        ]);
+    }
+
+    /// Each platform's library entry in an FMU of each FMI version.
+    fn assert_entries(rows: &[(Platform, FmiVersion, &str)]) {
+        for (p, fmi, entry) in rows {
+            assert_eq!(p.entry(*fmi, "VehicleBody"), *entry, "{}", p.name);
+        }
     }
 
     #[test]
@@ -1366,20 +1377,28 @@ mod tests {
             DARWIN_AARCH64.cargo_file_name("vehicle_body"),
             "libvehicle_body.dylib"
         );
-        for p in [DARWIN_X86_64, DARWIN_AARCH64] {
-            assert_eq!(
-                p.entry(FmiVersion::Fmi2, "VehicleBody"),
-                "binaries/darwin64/VehicleBody.dylib"
-            );
-        }
-        assert_eq!(
-            DARWIN_X86_64.entry(FmiVersion::Fmi3, "VehicleBody"),
-            "binaries/x86_64-darwin/VehicleBody.dylib"
-        );
-        assert_eq!(
-            DARWIN_AARCH64.entry(FmiVersion::Fmi3, "VehicleBody"),
-            "binaries/aarch64-darwin/VehicleBody.dylib"
-        );
+        assert_entries(&[
+            (
+                DARWIN_X86_64,
+                FmiVersion::Fmi2,
+                "binaries/darwin64/VehicleBody.dylib",
+            ),
+            (
+                DARWIN_AARCH64,
+                FmiVersion::Fmi2,
+                "binaries/darwin64/VehicleBody.dylib",
+            ),
+            (
+                DARWIN_X86_64,
+                FmiVersion::Fmi3,
+                "binaries/x86_64-darwin/VehicleBody.dylib",
+            ),
+            (
+                DARWIN_AARCH64,
+                FmiVersion::Fmi3,
+                "binaries/aarch64-darwin/VehicleBody.dylib",
+            ),
+        ]);
         assert_eq!(DARWIN_X86_64.macos_min(), Some("10.12"));
         assert_eq!(DARWIN_AARCH64.macos_min(), Some("11.0"));
         assert_eq!(LINUX64.macos_min(), None);
