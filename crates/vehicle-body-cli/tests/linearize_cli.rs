@@ -1,6 +1,8 @@
 //! `vehicle-body linearize --set`: the one `--set` parser, against VehicleBody's model
 //! description, and the one name → parameter table.
 
+mod common;
+
 use std::process::{Command, Output};
 
 fn linearize(args: &[&str]) -> Output {
@@ -12,12 +14,7 @@ fn linearize(args: &[&str]) -> Output {
 }
 
 fn trim_force(o: &Output) -> f64 {
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::assert_ok(o);
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     json.pointer("/operating_point/f_traction_n")
         .and_then(serde_json::Value::as_f64)

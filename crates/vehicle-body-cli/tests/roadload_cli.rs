@@ -13,12 +13,7 @@ fn cli(args: &[&str]) -> Output {
 }
 
 fn json(o: &Output) -> serde_json::Value {
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::assert_ok(o);
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
@@ -79,12 +74,7 @@ fn coastdown_of_the_fmu_recovers_its_parameters() {
         "--out",
         run.to_str().unwrap(),
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::assert_ok(&o);
     // The run's time and speed as a coastdown file (time_s, speed_mps), while still rolling.
     let text = std::fs::read_to_string(&run).unwrap();
     let mut lines = text.lines();
@@ -141,12 +131,7 @@ fn coastdown_takes_run_fmu_output_and_a_negative_b() {
         "--out",
         run.to_str().unwrap(),
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::assert_ok(&o);
     let j = json(&cli(&["coastdown", run.to_str().unwrap(), "--json"]));
     let b = num(&j, "B_N_per_mps");
     assert!(b.abs() < 0.05, "B = {b}");
@@ -155,12 +140,7 @@ fn coastdown_takes_run_fmu_output_and_a_negative_b() {
     let o = cli(&[
         "roadload", "--a", "30", "--b", "-0.25", "--c", "0.02", "--units", "epa",
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::assert_ok(&o);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("note: B < 0: F1 = -2.48759"), "{stderr}");
     assert!(

@@ -6,16 +6,14 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use common::text;
+
 fn run_fmu(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
         .arg("run-fmu")
         .args(args)
         .output()
         .expect("run vehicle-body")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }
 
 /// The entries of the packaged VehicleBody FMU.

@@ -5,6 +5,8 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
+use common::text;
+
 fn sweep(spec: &Path, out: &Path, threads: &str) -> Output {
     Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
         .arg("sweep")
@@ -16,10 +18,6 @@ fn sweep(spec: &Path, out: &Path, threads: &str) -> Output {
         .args(["--threads", threads])
         .output()
         .expect("run vehicle-body")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }
 
 /// A spec on the first 120 s of UDDS in `dir`.
@@ -157,12 +155,7 @@ fn shares_of_the_runs_make_the_whole_file() {
     }
     assert_eq!(joined, std::fs::read_to_string(&whole).unwrap());
     let o = cli(&["sweep", s, "--fmu", fmu, "--runs", "2..9"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        text(&o.stderr).contains("--runs 2..9: the spec has runs 0..4"),
-        "{}",
-        text(&o.stderr)
-    );
+    common::assert_exit_saying(&o, 2, "--runs 2..9: the spec has runs 0..4");
 }
 
 /// A constant theta on a graded cycle adds to its grade in the sweep as in verify; an unknown

@@ -4,6 +4,8 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
+use common::text;
+
 fn verify(out: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
         .arg("verify")
@@ -14,10 +16,6 @@ fn verify(out: &Path, args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("run vehicle-body")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }
 
 fn summary(out: &Path) -> serde_json::Value {
@@ -445,12 +443,7 @@ fn theta_adds_to_a_graded_cycles_grade() {
         &dir.path().join("c"),
         &["--cycle", hill, "--set", "theta=1.55"],
     );
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        text(&o.stderr).contains("on hwfet_hill, which carries its own grade"),
-        "{}",
-        text(&o.stderr)
-    );
+    common::assert_exit_saying(&o, 2, "on hwfet_hill, which carries its own grade");
 }
 
 /// A clipped value says so once, with the value used; --csv-step below the step is refused at
@@ -519,12 +512,7 @@ fn clipped_values_csv_step_and_a_moving_start_are_said() {
 fn another_fmu_and_a_misspelt_cycle_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let o = verify(dir.path(), &["--cycle", "uds"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        text(&o.stderr).contains("did you mean \"udds\"?"),
-        "{}",
-        text(&o.stderr)
-    );
+    common::assert_exit_saying(&o, 2, "did you mean \"udds\"?");
     let o = verify(dir.path(), &["--set", "Cd=0.3"]);
     assert!(
         text(&o.stderr).contains("did you mean \"C_d\"?"),
@@ -551,12 +539,7 @@ fn another_fmu_and_a_misspelt_cycle_are_named() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        text(&o.stderr).contains("this is not a VehicleBody FMU (model \"Driver\")"),
-        "{}",
-        text(&o.stderr)
-    );
+    common::assert_exit_saying(&o, 2, "this is not a VehicleBody FMU (model \"Driver\")");
 }
 
 /// On a climb the traction cannot take, the driver holds the car with the brake (it stands at

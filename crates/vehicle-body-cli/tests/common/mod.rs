@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::process::Output;
 use std::sync::OnceLock;
 
 /// The packaged FMU, once per test binary.
@@ -19,4 +20,21 @@ pub fn fmu() -> &'static Path {
             .expect("package the FMU");
         out
     })
+}
+
+/// A process's output as text.
+pub fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// `o` exited with status 0 (else the failure shows its stderr).
+pub fn assert_ok(o: &Output) {
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+/// `o` exited with `code` and its stderr says `what`.
+pub fn assert_exit_saying(o: &Output, code: i32, what: &str) {
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(code), "{err}");
+    assert!(err.contains(what), "{err}");
 }
