@@ -187,54 +187,29 @@ pub type fmi2EnterInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -
 pub type fmi2ExitInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
 pub type fmi2TerminateTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
 pub type fmi2ResetTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-pub type fmi2GetRealTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2Real,
-) -> fmi2Status;
-pub type fmi2GetIntegerTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2Integer,
-) -> fmi2Status;
-pub type fmi2GetBooleanTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2Boolean,
-) -> fmi2Status;
-pub type fmi2GetStringTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *mut fmi2String,
-) -> fmi2Status;
-pub type fmi2SetRealTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Real,
-) -> fmi2Status;
-pub type fmi2SetIntegerTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Integer,
-) -> fmi2Status;
-pub type fmi2SetBooleanTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Boolean,
-) -> fmi2Status;
-pub type fmi2SetStringTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2String,
-) -> fmi2Status;
+/// `fmi2Get<Type>TYPE` and `fmi2Set<Type>TYPE` of the four value types.
+macro_rules! get_set_types {
+    ($($get:ident, $set:ident: $t:ty;)*) => {$(
+        pub type $get = unsafe extern "C" fn(
+            fmi2Component,
+            *const fmi2ValueReference,
+            usize,
+            *mut $t,
+        ) -> fmi2Status;
+        pub type $set = unsafe extern "C" fn(
+            fmi2Component,
+            *const fmi2ValueReference,
+            usize,
+            *const $t,
+        ) -> fmi2Status;
+    )*};
+}
+get_set_types! {
+    fmi2GetRealTYPE, fmi2SetRealTYPE: fmi2Real;
+    fmi2GetIntegerTYPE, fmi2SetIntegerTYPE: fmi2Integer;
+    fmi2GetBooleanTYPE, fmi2SetBooleanTYPE: fmi2Boolean;
+    fmi2GetStringTYPE, fmi2SetStringTYPE: fmi2String;
+}
 pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
 pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
 pub type fmi2FreeFMUstateTYPE =

@@ -179,90 +179,40 @@ pub type fmi3ExitInitializationModeTYPE = unsafe extern "C" fn(fmi3Instance) -> 
 pub type fmi3EnterEventModeTYPE = unsafe extern "C" fn(fmi3Instance) -> fmi3Status;
 pub type fmi3TerminateTYPE = unsafe extern "C" fn(fmi3Instance) -> fmi3Status;
 pub type fmi3ResetTYPE = unsafe extern "C" fn(fmi3Instance) -> fmi3Status;
-pub type fmi3GetFloat32TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3Float32,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetFloat64TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3Float64,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetInt8TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3Int8,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetUInt8TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3UInt8,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetInt16TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3Int16,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetUInt16TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3UInt16,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetInt32TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3Int32,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetUInt32TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3UInt32,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetInt64TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3Int64,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetUInt64TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3UInt64,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetBooleanTYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3Boolean,
-    usize,
-) -> fmi3Status;
-pub type fmi3GetStringTYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *mut fmi3String,
-    usize,
-) -> fmi3Status;
+/// `fmi3Get<Type>TYPE` and `fmi3Set<Type>TYPE` for the value types whose get and set pass one
+/// array of values and its length: all but Binary and Clock, which are written out below.
+macro_rules! get_set_types {
+    ($($get:ident, $set:ident: $t:ty;)*) => {$(
+        pub type $get = unsafe extern "C" fn(
+            fmi3Instance,
+            *const fmi3ValueReference,
+            usize,
+            *mut $t,
+            usize,
+        ) -> fmi3Status;
+        pub type $set = unsafe extern "C" fn(
+            fmi3Instance,
+            *const fmi3ValueReference,
+            usize,
+            *const $t,
+            usize,
+        ) -> fmi3Status;
+    )*};
+}
+get_set_types! {
+    fmi3GetFloat32TYPE, fmi3SetFloat32TYPE: fmi3Float32;
+    fmi3GetFloat64TYPE, fmi3SetFloat64TYPE: fmi3Float64;
+    fmi3GetInt8TYPE, fmi3SetInt8TYPE: fmi3Int8;
+    fmi3GetUInt8TYPE, fmi3SetUInt8TYPE: fmi3UInt8;
+    fmi3GetInt16TYPE, fmi3SetInt16TYPE: fmi3Int16;
+    fmi3GetUInt16TYPE, fmi3SetUInt16TYPE: fmi3UInt16;
+    fmi3GetInt32TYPE, fmi3SetInt32TYPE: fmi3Int32;
+    fmi3GetUInt32TYPE, fmi3SetUInt32TYPE: fmi3UInt32;
+    fmi3GetInt64TYPE, fmi3SetInt64TYPE: fmi3Int64;
+    fmi3GetUInt64TYPE, fmi3SetUInt64TYPE: fmi3UInt64;
+    fmi3GetBooleanTYPE, fmi3SetBooleanTYPE: fmi3Boolean;
+    fmi3GetStringTYPE, fmi3SetStringTYPE: fmi3String;
+}
 pub type fmi3GetBinaryTYPE = unsafe extern "C" fn(
     fmi3Instance,
     *const fmi3ValueReference,
@@ -276,90 +226,6 @@ pub type fmi3GetClockTYPE = unsafe extern "C" fn(
     *const fmi3ValueReference,
     usize,
     *mut fmi3Clock,
-) -> fmi3Status;
-pub type fmi3SetFloat32TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3Float32,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetFloat64TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3Float64,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetInt8TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3Int8,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetUInt8TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3UInt8,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetInt16TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3Int16,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetUInt16TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3UInt16,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetInt32TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3Int32,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetUInt32TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3UInt32,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetInt64TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3Int64,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetUInt64TYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3UInt64,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetBooleanTYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3Boolean,
-    usize,
-) -> fmi3Status;
-pub type fmi3SetStringTYPE = unsafe extern "C" fn(
-    fmi3Instance,
-    *const fmi3ValueReference,
-    usize,
-    *const fmi3String,
-    usize,
 ) -> fmi3Status;
 pub type fmi3SetBinaryTYPE = unsafe extern "C" fn(
     fmi3Instance,
