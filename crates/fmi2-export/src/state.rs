@@ -348,6 +348,21 @@ impl<'a> Reader<'a> {
         }
         Ok(found)
     }
+    /// The values of type `ty`, as many as the model's `expected` ([`Reader::count`]), each
+    /// read by `value`.
+    fn values<T>(
+        &mut self,
+        ty: &'static str,
+        expected: usize,
+        mut value: impl FnMut(&mut Self) -> Result<T, StateError>,
+    ) -> Result<Vec<T>, StateError> {
+        let n = self.count(ty, expected)?;
+        let mut out = Vec::with_capacity(n);
+        for _ in 0..n {
+            out.push(value(self)?);
+        }
+        Ok(out)
+    }
     fn flag(&mut self, what: &'static str) -> Result<bool, StateError> {
         match self.u8(what)? {
             0 => Ok(false),
@@ -402,32 +417,20 @@ pub fn deserialize(
     let stop_defined = r.flag("the stop-time flag")?;
     let stop = r.f64("the stop time")?;
     let dirty = r.flag("the dirty flag")?;
-    let n_real = r.count("Real", info.n_real)?;
-    let mut real = Vec::with_capacity(n_real);
-    for _ in 0..n_real {
-        real.push(r.f64("a Real value")?);
-    }
-    let n_integer = r.count("Integer", info.n_integer)?;
-    let mut integer = Vec::with_capacity(n_integer);
-    for _ in 0..n_integer {
-        integer.push(r.u32("an Integer value")? as i32);
-    }
-    let n_boolean = r.count("Boolean", info.n_boolean)?;
-    let mut boolean = Vec::with_capacity(n_boolean);
-    for _ in 0..n_boolean {
-        boolean.push(r.flag("a Boolean value")?);
-    }
-    let n_string = r.count("String", info.n_string)?;
-    let mut string = Vec::with_capacity(n_string);
-    for _ in 0..n_string {
+    let real = r.values("Real", info.n_real, |r| r.f64("a Real value"))?;
+    let integer = r.values("Integer", info.n_integer, |r| {
+        Ok(r.u32("an Integer value")? as i32)
+    })?;
+    let boolean = r.values("Boolean", info.n_boolean, |r| r.flag("a Boolean value"))?;
+    let string = r.values("String", info.n_string, |r| {
         let len = r.u32("a String length")? as usize;
         let bytes = r.take(len, "a String value")?;
         let text = std::str::from_utf8(bytes)
             .ok()
             .filter(|t| !t.contains('\0'))
             .ok_or(StateError::BadString)?;
-        string.push(text.to_string());
-    }
+        Ok(text.to_string())
+    })?;
     r.count("discrete", discrete.len())?;
     let mut codes = Vec::with_capacity(discrete.len());
     for d in discrete {
