@@ -732,6 +732,8 @@ struct RawScalarVariable {
     initial: Option<String>,
     #[serde(rename = "@canHandleMultipleSetPerTimeInstant")]
     can_handle_multiple_set_per_time_instant: Option<String>,
+    // The type elements as in RawSimpleType: not shared through #[serde(flatten)], with which
+    // quick-xml refuses an Enumeration's items (reads_one_type_element_... fails).
     #[serde(rename = "Real")]
     real: Option<RawTypeAttrs>,
     #[serde(rename = "Integer")]
@@ -1391,5 +1393,44 @@ mod tests {
         let e =
             ModelDescription::from_xml(&MINIMAL.replace("name=\"e\"", "name=\"x\"")).unwrap_err();
         assert!(matches!(e, ModelDescriptionError::DuplicateName(_)), "{e}");
+    }
+
+    /// The type element of a `<SimpleType>` and of a `<ScalarVariable>`: exactly one, with its
+    /// attributes and an enumeration's items.
+    #[test]
+    fn reads_one_type_element_with_its_attributes_and_items() {
+        let typed = MINIMAL.replace(
+            "  <ModelVariables>",
+            r#"  <TypeDefinitions>
+    <SimpleType name="E"><Enumeration><Item name="a" value="1"/><Item name="b" value="2"/></Enumeration></SimpleType>
+    <SimpleType name="F"><Real unit="N" min="-1" max="2.5"/></SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>"#,
+        );
+        let md = ModelDescription::from_xml(&typed).unwrap();
+        let names = |t: &SimpleType| match &t.kind {
+            SimpleTypeKind::Enumeration { items, .. } => {
+                items.iter().map(|i| (i.name.clone(), i.value)).collect()
+            }
+            _ => Vec::new(),
+        };
+        assert_eq!(
+            names(&md.type_definitions[0]),
+            vec![("a".to_string(), 1), ("b".to_string(), 2)]
+        );
+        assert!(matches!(
+            &md.type_definitions[1].kind,
+            SimpleTypeKind::Real { unit: Some(u), min: Some(lo), max: Some(hi), .. }
+                if u == "N" && *lo == -1.0 && *hi == 2.5
+        ));
+        let two = MINIMAL.replace(
+            "><Real/></ScalarVariable>",
+            "><Real/><Integer/></ScalarVariable>",
+        );
+        let e = ModelDescription::from_xml(&two).unwrap_err();
+        assert!(
+            matches!(&e, ModelDescriptionError::TypeElement { count: 2, .. }),
+            "{e}"
+        );
     }
 }
