@@ -824,6 +824,38 @@ fn refused_before_read<T>(p: *const T, n: usize) -> bool {
     n == 0 || p.is_null() || n > MAX_NVR
 }
 
+/// The values of an FMI 2 getter `get`, each converted by `convert` into the FMI 3 array
+/// `values`: read into a buffer first, and written only when the read succeeds. A call refused
+/// before it reads (no values, a null array, too many) goes to `get` with a null array, so that
+/// the FMI 2 glue refuses it and nothing is written.
+///
+/// # Safety
+/// `vr` and `values` must hold `n_refs` elements when non-null; `get` is a getter of the FMI 2
+/// glue (with its own safety contract on `c` and `vr`).
+unsafe fn get_converted<T: Copy + Default, U>(
+    c: fmi2Component,
+    vr: *const fmi3ValueReference,
+    n_refs: usize,
+    values: *mut U,
+    get: unsafe fn(fmi2Component, *const fmi2ValueReference, usize, *mut T) -> fmi2Status,
+    convert: impl Fn(T) -> U,
+) -> fmi2Status {
+    unsafe {
+        if refused_before_read(values, n_refs) {
+            return get(c, vr, n_refs, null_mut());
+        }
+        let mut buf = vec![T::default(); n_refs];
+        let s = get(c, vr, n_refs, buf.as_mut_ptr());
+        if !failed(status3(s)) {
+            let out = std::slice::from_raw_parts_mut(values, n_refs);
+            for (o, i) in out.iter_mut().zip(&buf) {
+                *o = convert(*i);
+            }
+        }
+        s
+    }
+}
+
 /// `fmi3GetBoolean`: read as FMI 2 `int`s, written as C `bool`s; nothing is written when the
 /// call is refused.
 ///
@@ -844,18 +876,9 @@ pub unsafe fn get_boolean<M: Model>(
             n_refs,
             n_values,
             |c| {
-                if refused_before_read(values, n_refs) {
-                    return g2::get_boolean::<M>(c, vr, n_refs, null_mut());
-                }
-                let mut ints = vec![fmi2False; n_refs];
-                let s = g2::get_boolean::<M>(c, vr, n_refs, ints.as_mut_ptr());
-                if !failed(status3(s)) {
-                    let out = std::slice::from_raw_parts_mut(values, n_refs);
-                    for (o, i) in out.iter_mut().zip(&ints) {
-                        *o = *i != fmi2False;
-                    }
-                }
-                s
+                get_converted(c, vr, n_refs, values, g2::get_boolean::<M>, |i| {
+                    i != fmi2False
+                })
             },
         )
     }
@@ -911,20 +934,7 @@ pub unsafe fn get_int64<M: Model>(
             allowed::GET,
             n_refs,
             n_values,
-            |c| {
-                if refused_before_read(values, n_refs) {
-                    return g2::get_integer::<M>(c, vr, n_refs, null_mut());
-                }
-                let mut ints = vec![0; n_refs];
-                let s = g2::get_integer::<M>(c, vr, n_refs, ints.as_mut_ptr());
-                if !failed(status3(s)) {
-                    let out = std::slice::from_raw_parts_mut(values, n_refs);
-                    for (o, i) in out.iter_mut().zip(&ints) {
-                        *o = i64::from(*i);
-                    }
-                }
-                s
-            },
+            |c| get_converted(c, vr, n_refs, values, g2::get_integer::<M>, i64::from),
         )
     }
 }
