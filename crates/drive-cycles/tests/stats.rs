@@ -156,30 +156,14 @@ fn udds_bags_are_the_regulations() {
 fn serialized_names_carry_their_units() {
     let s = Cycle::builtin("wltc_class2").unwrap().stats();
     let j = serde_json::to_value(&s).unwrap();
-    close(
-        "distance_km",
-        j["distance_km"].as_f64().unwrap(),
-        s.distance_km(),
-        1e-15,
-    );
-    close(
-        "max_speed_kmh",
-        j["max_speed_kmh"].as_f64().unwrap(),
-        123.1,
-        1e-12,
-    );
-    close(
-        "mean_speed_kmh",
-        j["mean_speed_kmh"].as_f64().unwrap(),
-        s.mean_speed_kmh(),
-        1e-15,
-    );
-    close(
-        "mean_moving_speed_kmh",
-        j["mean_moving_speed_kmh"].as_f64().unwrap(),
-        s.mean_moving_speed_kmh(),
-        1e-15,
-    );
+    for (key, want, tol) in [
+        ("distance_km", s.distance_km(), 1e-15),
+        ("max_speed_kmh", 123.1, 1e-12),
+        ("mean_speed_kmh", s.mean_speed_kmh(), 1e-15),
+        ("mean_moving_speed_kmh", s.mean_moving_speed_kmh(), 1e-15),
+    ] {
+        close(key, j[key].as_f64().unwrap(), want, tol);
+    }
     for key in [
         "duration_s",
         "idle_share_pct",
