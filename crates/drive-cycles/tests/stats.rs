@@ -106,24 +106,11 @@ fn assert_partition(s: &CycleStats) {
         s.phases.iter().map(|p| p.stats.stops).sum::<usize>(),
         s.stops
     );
-    let vmax = s
-        .phases
-        .iter()
-        .map(|p| p.stats.max_speed_mps)
-        .fold(0.0, f64::max);
-    assert_eq!(vmax, s.max_speed_mps);
-    let amax = s
-        .phases
-        .iter()
-        .map(|p| p.stats.max_accel_mps2)
-        .fold(0.0, f64::max);
-    assert_eq!(amax, s.max_accel_mps2);
-    let dmax = s
-        .phases
-        .iter()
-        .map(|p| p.stats.max_decel_mps2)
-        .fold(0.0, f64::max);
-    assert_eq!(dmax, s.max_decel_mps2);
+    let max =
+        |f: &dyn Fn(&CycleStats) -> f64| s.phases.iter().map(|p| f(&p.stats)).fold(0.0, f64::max);
+    assert_eq!(max(&|p| p.max_speed_mps), s.max_speed_mps);
+    assert_eq!(max(&|p| p.max_accel_mps2), s.max_accel_mps2);
+    assert_eq!(max(&|p| p.max_decel_mps2), s.max_decel_mps2);
     for w in s.phases.windows(2) {
         assert_eq!(w[0].end_s, w[1].start_s, "{name}: phases are contiguous");
     }
@@ -169,30 +156,14 @@ fn udds_bags_are_the_regulations() {
 fn serialized_names_carry_their_units() {
     let s = Cycle::builtin("wltc_class2").unwrap().stats();
     let j = serde_json::to_value(&s).unwrap();
-    close(
-        "distance_km",
-        j["distance_km"].as_f64().unwrap(),
-        s.distance_km(),
-        1e-15,
-    );
-    close(
-        "max_speed_kmh",
-        j["max_speed_kmh"].as_f64().unwrap(),
-        123.1,
-        1e-12,
-    );
-    close(
-        "mean_speed_kmh",
-        j["mean_speed_kmh"].as_f64().unwrap(),
-        s.mean_speed_kmh(),
-        1e-15,
-    );
-    close(
-        "mean_moving_speed_kmh",
-        j["mean_moving_speed_kmh"].as_f64().unwrap(),
-        s.mean_moving_speed_kmh(),
-        1e-15,
-    );
+    for (key, want, tol) in [
+        ("distance_km", s.distance_km(), 1e-15),
+        ("max_speed_kmh", 123.1, 1e-12),
+        ("mean_speed_kmh", s.mean_speed_kmh(), 1e-15),
+        ("mean_moving_speed_kmh", s.mean_moving_speed_kmh(), 1e-15),
+    ] {
+        close(key, j[key].as_f64().unwrap(), want, tol);
+    }
     for key in [
         "duration_s",
         "idle_share_pct",

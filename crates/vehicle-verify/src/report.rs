@@ -8,9 +8,11 @@ use std::fmt::Write as _;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use drive_cycles::{Cycle, CycleStats};
+use drive_cycles::CycleStats;
 
-use super::{CsvStep, CycleResult, Energy, Outcome, VerifyError, fmt_t, plot};
+pub use crate::numbers::{sig, tidy_numbers};
+use crate::rating::rows_for;
+use crate::{CsvStep, CycleResult, Energy, Outcome, VerifyError, Written, fmt_t, plot};
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> VerifyError + '_ {
     move |source| VerifyError::Io {
@@ -187,9 +189,23 @@ fn aligned(first: &str, w0: usize, headers: &[&str], cells: &[String]) -> String
     line
 }
 
-/// A markdown table row.
+/// `headers` right-aligned over their own columns, as [`aligned`] sets the cells under them.
+fn aligned_header(first: &str, w0: usize, headers: &[&str]) -> String {
+    let cells: Vec<String> = headers.iter().map(|h| h.to_string()).collect();
+    aligned(first, w0, headers, &cells)
+}
+
+/// A markdown table row; an empty cell is written `| |`.
 fn md_row(first: &str, cells: &[String]) -> String {
-    format!("| {first} | {} |", cells.join(" | "))
+    let mut row = format!("| {first} |");
+    for c in cells {
+        if c.is_empty() {
+            row.push_str(" |");
+        } else {
+            let _ = write!(row, " {c} |");
+        }
+    }
+    row
 }
 
 /// A markdown table's header and rule.
@@ -201,59 +217,231 @@ fn md_header(first: &str, headers: &[&str]) -> String {
     )
 }
 
+/// Where a column of a per-cycle table stands in report.md.
+#[derive(Clone, Copy)]
+enum Md {
+    /// A column with this header.
+    Column(&'static str),
+    /// A time, written into the previous cell as `value (t s)`.
+    At,
+}
+
+/// One column of a table that the terminal and report.md both show from the same cells.
+#[derive(Clone, Copy)]
+struct Column {
+    /// On the terminal: the header lines, the width (0: unpadded), the gap before the column;
+    /// `None`: report.md only.
+    term: Option<(&'static [&'static str], usize, &'static str)>,
+    md: Md,
+}
+
+impl Column {
+    const fn both(head: &'static [&'static str], width: usize, gap: &'static str, md: Md) -> Self {
+        Column {
+            term: Some((head, width, gap)),
+            md,
+        }
+    }
+
+    const fn md_only(header: &'static str) -> Self {
+        Column {
+            term: None,
+            md: Md::Column(header),
+        }
+    }
+
+    const fn md_at() -> Self {
+        Column {
+            term: None,
+            md: Md::At,
+        }
+    }
+}
+
+/// A table's rows: the left column's label and one cell per column (empty: nothing).
+type Rows = Vec<(String, Vec<String>)>;
+
+/// The terminal's rendering: the header lines under `first`'s labels (`w0` wide), then each row,
+/// right-aligned; trailing empty cells are left out.
+fn term_table(s: &mut String, first: &[&str], w0: usize, columns: &[Column], rows: &Rows) {
+    let line = |s: &mut String, label: &str, cell: &dyn Fn(usize) -> String| {
+        let mut l = format!("{label:<w0$}");
+        let last = (0..columns.len())
+            .rev()
+            .find(|&i| columns[i].term.is_some() && !cell(i).is_empty());
+        for (i, c) in columns.iter().enumerate() {
+            if let (Some((_, width, gap)), true) = (c.term, Some(i) <= last) {
+                let _ = write!(l, "{gap}{:>width$}", cell(i));
+            }
+        }
+        let _ = writeln!(s, "{l}");
+    };
+    for (k, label) in first.iter().enumerate() {
+        line(s, label, &|i| {
+            columns[i]
+                .term
+                .map_or_else(String::new, |(head, _, _)| head[k].to_string())
+        });
+    }
+    for (label, cells) in rows {
+        line(s, label, &|i| cells[i].clone());
+    }
+}
+
+/// report.md's rendering of the same table: a time joins the cell before it.
+fn md_table(w: &mut String, first: &str, columns: &[Column], rows: &Rows) {
+    let headers: Vec<&str> = columns
+        .iter()
+        .filter_map(|c| match c.md {
+            Md::Column(h) => Some(h),
+            Md::At => None,
+        })
+        .collect();
+    let _ = writeln!(w, "{}", md_header(first, &headers));
+    for (label, cells) in rows {
+        let mut out: Vec<String> = Vec::new();
+        for (c, cell) in columns.iter().zip(cells) {
+            match c.md {
+                Md::Column(_) => out.push(cell.clone()),
+                Md::At => {
+                    if let (Some(prev), false) = (out.last_mut(), cell.is_empty()) {
+                        let _ = write!(prev, " ({cell} s)");
+                    }
+                }
+            }
+        }
+        let _ = writeln!(w, "{}", md_row(label, &out));
+    }
+}
+
+/// The demand table's columns: the peaks, the samples, the paper's Table 2 beside them.
+const DEMAND_COLUMNS: [Column; 13] = [
+    Column::both(&["traction N"], 11, " ", Md::Column("peak traction N (t)")),
+    Column::both(&["at t s"], 7, " ", Md::At),
+    Column::both(&["sampled"], 9, " ", Md::Column("sampled")),
+    Column::both(&["Table 2"], 8, " ", Md::Column("Table 2")),
+    Column::both(&["diff"], 8, " ", Md::Column("difference")),
+    Column::both(&["brake N"], 9, "   ", Md::Column("peak brake N (t)")),
+    Column::both(&["at t s"], 7, " ", Md::At),
+    Column::both(&["sampled"], 9, " ", Md::Column("sampled")),
+    Column::both(&["Table 2"], 8, " ", Md::Column("Table 2")),
+    Column::both(&["diff"], 8, " ", Md::Column("difference")),
+    Column::both(&["power kW"], 9, "   ", Md::Column("peak power kW (t)")),
+    Column::both(&["at t s"], 7, " ", Md::At),
+    Column::md_only("sampled"),
+];
+
+/// The demand table's rows: per cycle, then the limits.
+fn demand_rows(o: &Outcome) -> Rows {
+    let mut rows: Rows = o
+        .cycles
+        .iter()
+        .map(|r| {
+            let d = &r.demand;
+            let (pt, dt, pb, db) = paper_columns(r);
+            let cells = vec![
+                fixed(d.peak_traction_n, 1),
+                fmt_t(d.peak_traction_t_s),
+                fixed(d.peak_traction_sample_n, 1),
+                pt,
+                dt,
+                fixed(d.peak_brake_n, 1),
+                fmt_t(d.peak_brake_t_s),
+                fixed(d.peak_brake_sample_n, 1),
+                pb,
+                db,
+                fixed(d.peak_power_w / 1e3, 2),
+                fmt_t(d.peak_power_t_s),
+                fixed(d.peak_power_sample_w / 1e3, 2),
+            ];
+            (r.key.clone(), cells)
+        })
+        .collect();
+    let l = o.limits;
+    let mut limit = vec![String::new(); DEMAND_COLUMNS.len()];
+    limit[0] = fixed(l.f_traction_max, 1);
+    limit[5] = fixed(l.f_brake_max, 1);
+    limit[10] = fixed(l.p_traction_max / 1e3, 2);
+    rows.push(("limit".into(), limit));
+    rows
+}
+
+/// The closed loop's table columns: tracking, EPA, J2951, the peaks, the limits binding.
+const CLOSED_LOOP_COLUMNS: [Column; 15] = [
+    Column::both(&["RMS err", "km/h"], 8, " ", Md::Column("RMS error km/h")),
+    Column::both(
+        &["max err", "km/h"],
+        8,
+        " ",
+        Md::Column("max error km/h (t)"),
+    ),
+    Column::both(&["at t s", ""], 8, " ", Md::At),
+    Column::both(&["EPA", "viol."], 5, " ", Md::Column("EPA violations")),
+    Column::both(
+        &["EPA", "time s"],
+        7,
+        " ",
+        Md::Column("EPA violation time s"),
+    ),
+    Column::md_only("min EPA margin km/h"),
+    Column::both(&["IWR", "%"], 7, "  ", Md::Column("IWR %")),
+    Column::both(&["ASCR", "%"], 7, " ", Md::Column("ASCR %")),
+    Column::both(&["EER", "%"], 7, " ", Md::Column("EER %")),
+    Column::both(&["RMSSE", "km/h"], 7, " ", Md::Column("RMSSE km/h")),
+    Column::both(
+        &["traction", "peak N"],
+        8,
+        "  ",
+        Md::Column("peak traction N (t)"),
+    ),
+    Column::md_at(),
+    Column::both(&["brake", "peak N"], 8, " ", Md::Column("peak brake N (t)")),
+    Column::md_at(),
+    Column::both(
+        &["limit binding, s", "traction / power / brake"],
+        0,
+        "  ",
+        Md::Column("binding s: traction / power / brake"),
+    ),
+];
+
+/// The closed loop's table rows, per cycle.
+fn closed_loop_rows(o: &Outcome) -> Rows {
+    o.cycles
+        .iter()
+        .map(|r| {
+            let c = &r.closed_loop;
+            let j = &c.j2951;
+            let cells = vec![
+                small(c.rms_error_kmh),
+                small(c.max_error_kmh),
+                fmt_t(c.max_error_t_s),
+                c.epa.violations.len().to_string(),
+                fixed(c.epa.total_time_s, 2),
+                fixed(c.epa.min_margin_mps * 3.6, 2),
+                fixed(j.iwr_pct, 3),
+                fixed(j.ascr_pct, 3),
+                fixed(j.eer_pct, 3),
+                small(j.rmsse_kmh()),
+                fixed(c.peak_traction_n, 1),
+                fmt_t(c.peak_traction_t_s),
+                fixed(c.peak_brake_n, 1),
+                fmt_t(c.peak_brake_t_s),
+                binding_line(r),
+            ];
+            (r.key.clone(), cells)
+        })
+        .collect()
+}
+
 /// The CSV header of the per-cycle time series.
 pub const CSV_HEADER: &str = "time_s,v_cycle_mps,v_mps,a_mps2,F_traction_applied_N,\
 F_brake_applied_N,F_aero_N,F_roll_N,F_slope_N,P_traction_W,F_request_N,F_feedforward_N,binding";
-
-/// The first index of the times `t(i)`, `i < len` (increasing), at or after each target
-/// (increasing), without repeats.
-fn first_at_or_after(
-    len: usize,
-    t: impl Fn(usize) -> f64,
-    targets: impl IntoIterator<Item = f64>,
-) -> Vec<usize> {
-    let mut out: Vec<usize> = Vec::new();
-    let mut i = 0;
-    for target in targets {
-        // A communication point within 1e-9 s of a target is on it (grid times are k·h sums).
-        while i < len && t(i) < target - 1e-9 {
-            i += 1;
-        }
-        if i == len {
-            break;
-        }
-        if out.last() != Some(&i) {
-            out.push(i);
-        }
-    }
-    out
-}
 
 /// The trace rows the CSV holds for `step` (see [`CsvStep`]). `r`'s trace keeps the rows of the
 /// CSV step [`crate::verify_cycle`] was given; another step finds only the kept rows near its own.
 pub fn csv_rows(r: &CycleResult, step: CsvStep) -> Vec<usize> {
     rows_for(&r.cycle, step, r.trace.len(), |i| r.trace.t[i])
-}
-
-/// The rows of a trace over `cycle` of `len` rows at times `t(i)` that the CSV holds for
-/// `step`: [`csv_rows`], also for a closed loop's grid before it runs. On a trace that keeps
-/// some of the rows, among them these, it picks the same rows.
-pub fn rows_for(cycle: &Cycle, step: CsvStep, len: usize, t: impl Fn(usize) -> f64) -> Vec<usize> {
-    let (start, end) = (cycle.start_s(), cycle.end_s());
-    match step {
-        CsvStep::All => (0..len).collect(),
-        CsvStep::Samples => first_at_or_after(len, t, cycle.time_s().iter().copied()),
-        CsvStep::Every(h) => {
-            let n = ((end - start) / h + 1e-9).floor() as usize;
-            first_at_or_after(
-                len,
-                t,
-                (0..=n)
-                    .map(|k| start + k as f64 * h)
-                    .chain(std::iter::once(end)),
-            )
-        }
-    }
 }
 
 /// A number for a CSV: every digit it needs to read back exactly, as Rust's `{}` writes it
@@ -267,67 +455,6 @@ pub fn csv_real(x: f64) -> String {
     } else {
         format!("{x:?}")
     }
-}
-
-/// `text` with every number written in more than 21 characters (`1e308` as 309 digits,
-/// `1e-300` as 302) in [`sig`]'s 6 significant digits, and every minus zero without its sign:
-/// the last line of defence of "no 300-digit numbers, no -0" for text from every layer (the
-/// terminal, report.md, error messages). A run of 21 characters or fewer (an index, a hash's
-/// digits, a shortest round-trip form) is left as it is.
-pub fn tidy_numbers(text: &str) -> String {
-    let b = text.as_bytes();
-    let mut out = String::with_capacity(text.len());
-    let mut copied = 0;
-    let mut i = 0;
-    while i < b.len() {
-        let word_before =
-            i > 0 && (b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b'.');
-        if !b[i].is_ascii_digit() || word_before {
-            i += 1;
-            continue;
-        }
-        // A sign right before the digits, unless it joins two words (`a-0`).
-        let neg = i > 0 && b[i - 1] == b'-' && (i < 2 || !b[i - 2].is_ascii_alphanumeric());
-        let start = if neg { i - 1 } else { i };
-        let mut j = i;
-        while j < b.len() && (b[j].is_ascii_digit() || b[j] == b'.') {
-            j += 1;
-        }
-        // A trailing full stop ends a sentence, not the number.
-        while j > i + 1 && b[j - 1] == b'.' {
-            j -= 1;
-        }
-        let mantissa_end = j;
-        // An exponent: `e-5`, `e0`.
-        if j + 1 < b.len() && b[j] == b'e' {
-            let k = j + 1 + usize::from(b[j + 1] == b'-' || b[j + 1] == b'+');
-            if k < b.len() && b[k].is_ascii_digit() {
-                j = k;
-                while j < b.len() && b[j].is_ascii_digit() {
-                    j += 1;
-                }
-            }
-        }
-        let (token, mantissa) = (&text[start..j], &text[i..mantissa_end]);
-        let in_word = j < b.len() && (b[j].is_ascii_alphabetic() || b[j] == b'_');
-        if let (Ok(x), false) = (token.parse::<f64>(), in_word) {
-            let replacement = if mantissa.len() > 21 {
-                Some(sig(x))
-            } else if x == 0.0 && neg {
-                Some(token[1..].to_string())
-            } else {
-                None
-            };
-            if let Some(r) = replacement {
-                out.push_str(&text[copied..start]);
-                out.push_str(&r);
-                copied = j;
-            }
-        }
-        i = j.max(i + 1);
-    }
-    out.push_str(&text[copied..]);
-    out
 }
 
 /// Writes `r`'s closed-loop trace as CSV, the rows [`csv_rows`] picks; the forces are those
@@ -376,10 +503,10 @@ fn write_file(path: &Path, text: &str) -> Result<(), VerifyError> {
     std::fs::write(path, text).map_err(io_err(path))
 }
 
-/// Writes every rendering of `o` into `o.out` and records the files with their sizes.
-pub fn write_all(o: &mut Outcome) -> Result<(), VerifyError> {
-    let dir = o.out.clone();
-    std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+/// Writes every rendering of `o` into `o.out`; returns the files written, with their sizes.
+pub fn write_all(o: &Outcome) -> Result<Written, VerifyError> {
+    let dir = &o.out;
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let (ft, fb) = (o.limits.f_traction_max, o.limits.f_brake_max);
     let mut written: Vec<PathBuf> = Vec::new();
     for r in &o.cycles {
@@ -396,41 +523,13 @@ pub fn write_all(o: &mut Outcome) -> Result<(), VerifyError> {
     let json = dir.join("summary.json");
     write_file(&json, &summary_json(o))?;
     written.push(json);
-    o.written = written
+    Ok(written
         .into_iter()
         .map(|p| {
             let bytes = std::fs::metadata(&p).map_or(0, |m| m.len());
             (p, bytes)
         })
-        .collect();
-    Ok(())
-}
-
-/// A number for a person to read: 6 significant digits, trailing zeros dropped, in scientific
-/// notation beyond 1e9 or below 1e-4 (`1e308`, not 309 digits), never `-0`; `NaN` and `inf`
-/// as such.
-pub fn sig(x: f64) -> String {
-    if !x.is_finite() {
-        return format!("{x}");
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let a = x.abs();
-    if !(1e-4..1e9).contains(&a) {
-        let s = format!("{x:.5e}");
-        let (m, e) = s.split_once('e').expect("an exponent");
-        let m = m.trim_end_matches('0').trim_end_matches('.');
-        return format!("{m}e{e}");
-    }
-    let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
-    let s = format!("{x:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" { "0".into() } else { s }
+        .collect())
 }
 
 /// A size in bytes as people read it (`812 B`, `45.1 kB`, `3.20 MB`).
@@ -549,10 +648,9 @@ pub fn peak_sentence(r: &CycleResult) -> String {
     )
 }
 
-/// The table printed on the terminal.
-pub fn terminal(o: &Outcome) -> String {
+/// The table printed on the terminal, ending with the files `written` ([`write_all`]).
+pub fn terminal(o: &Outcome, written: &[(PathBuf, u64)]) -> String {
     let mut s = String::new();
-    let l = o.limits;
     let _ = writeln!(
         s,
         "FMU {} ({}), sha256 {}",
@@ -570,119 +668,22 @@ pub fn terminal(o: &Outcome) -> String {
         "\nDemand: the force the cycle needs (paper's Fig. 8 method), exact over the cycle's interpolant \
          and at its samples (backward difference), vs the paper's Table 2"
     );
-    let _ = writeln!(
-        s,
-        "{:<12} {:>11} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7}",
-        "cycle",
-        "traction N",
-        "at t s",
-        "sampled",
-        "Table 2",
-        "diff",
-        "brake N",
-        "at t s",
-        "sampled",
-        "Table 2",
-        "diff",
-        "power kW",
-        "at t s"
-    );
-    for r in &o.cycles {
-        let d = &r.demand;
-        let (pt, dt, pb, db) = paper_columns(r);
-        let _ = writeln!(
-            s,
-            "{:<12} {:>11} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7}",
-            r.key,
-            fixed(d.peak_traction_n, 1),
-            fmt_t(d.peak_traction_t_s),
-            fixed(d.peak_traction_sample_n, 1),
-            pt,
-            dt,
-            fixed(d.peak_brake_n, 1),
-            fmt_t(d.peak_brake_t_s),
-            fixed(d.peak_brake_sample_n, 1),
-            pb,
-            db,
-            fixed(d.peak_power_w / 1e3, 2),
-            fmt_t(d.peak_power_t_s)
-        );
-    }
-    let _ = writeln!(
-        s,
-        "{:<12} {:>11} {:>7} {:>9} {:>8} {:>8}   {:>9} {:>7} {:>9} {:>8} {:>8}   {:>9}",
-        "limit",
-        fixed(l.f_traction_max, 1),
-        "",
-        "",
-        "",
-        "",
-        fixed(l.f_brake_max, 1),
-        "",
-        "",
-        "",
-        "",
-        fixed(l.p_traction_max / 1e3, 2)
-    );
+    term_table(&mut s, &["cycle"], 12, &DEMAND_COLUMNS, &demand_rows(o));
     let _ = writeln!(
         s,
         "\nClosed loop: feedforward + PI driver through the FMU, communication step {} s",
         o.step_s
     );
-    let _ = writeln!(
-        s,
-        "{:<12} {:>8} {:>8} {:>8} {:>5} {:>7}  {:>7} {:>7} {:>7} {:>7}  {:>8} {:>8}  limit binding, s",
-        "cycle",
-        "RMS err",
-        "max err",
-        "at t s",
-        "EPA",
-        "EPA",
-        "IWR",
-        "ASCR",
-        "EER",
-        "RMSSE",
-        "traction",
-        "brake",
+    term_table(
+        &mut s,
+        &["cycle", ""],
+        12,
+        &CLOSED_LOOP_COLUMNS,
+        &closed_loop_rows(o),
     );
-    let _ = writeln!(
-        s,
-        "{:<12} {:>8} {:>8} {:>8} {:>5} {:>7}  {:>7} {:>7} {:>7} {:>7}  {:>8} {:>8}  traction / power / brake",
-        "", "km/h", "km/h", "", "viol.", "time s", "%", "%", "%", "km/h", "peak N", "peak N",
-    );
-    for r in &o.cycles {
-        let c = &r.closed_loop;
-        let j = &c.j2951;
-        let _ = writeln!(
-            s,
-            "{:<12} {:>8} {:>8} {:>8} {:>5} {:>7}  {:>7} {:>7} {:>7} {:>7}  {:>8} {:>8}  {}",
-            r.key,
-            small(c.rms_error_kmh),
-            small(c.max_error_kmh),
-            fmt_t(c.max_error_t_s),
-            c.epa.violations.len(),
-            fixed(c.epa.total_time_s, 2),
-            fixed(j.iwr_pct, 3),
-            fixed(j.ascr_pct, 3),
-            fixed(j.eer_pct, 3),
-            small(j.rmsse_kmh()),
-            fixed(c.peak_traction_n, 1),
-            fixed(c.peak_brake_n, 1),
-            binding_line(r)
-        );
-    }
     let _ = writeln!(s, "\nEnergy at the wheels: {ENERGY_NOTE}");
     let w0 = 12;
-    let _ = writeln!(
-        s,
-        "{}",
-        aligned(
-            "cycle",
-            w0,
-            &ENERGY_HEADERS,
-            &ENERGY_HEADERS.map(String::from)
-        )
-    );
+    let _ = writeln!(s, "{}", aligned_header("cycle", w0, &ENERGY_HEADERS));
     for r in &o.cycles {
         let _ = match &r.energy {
             Some(e) => writeln!(
@@ -698,16 +699,7 @@ pub fn terminal(o: &Outcome) -> String {
         "\nCycle statistics, per cycle and per phase (the schedule's linear interpolant)"
     );
     let w0 = 24;
-    let _ = writeln!(
-        s,
-        "{}",
-        aligned(
-            "cycle / phase",
-            w0,
-            &STATS_HEADERS,
-            &STATS_HEADERS.map(String::from)
-        )
-    );
+    let _ = writeln!(s, "{}", aligned_header("cycle / phase", w0, &STATS_HEADERS));
     for r in &o.cycles {
         for (label, c) in stats_rows(r) {
             let _ = writeln!(
@@ -749,7 +741,7 @@ pub fn terminal(o: &Outcome) -> String {
         o.closed_loop_runtime_s,
         o.out.display()
     );
-    for (path, bytes) in &o.written {
+    for (path, bytes) in written {
         let name = path.file_name().map_or_else(
             || path.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
@@ -903,39 +895,7 @@ pub fn markdown(o: &Outcome) -> String {
          samples with a backward difference (what a Simulink Derivative block on the table \
          outputs), never above the exact one.\n"
     );
-    let _ = writeln!(
-        w,
-        "| cycle | peak traction N (t) | sampled | Table 2 | difference | peak brake N (t) | sampled | Table 2 | difference | peak power kW (t) | sampled |\n|---|---|---|---|---|---|---|---|---|---|---|"
-    );
-    for r in &o.cycles {
-        let d = &r.demand;
-        let (pt, dt, pb, db) = paper_columns(r);
-        let _ = writeln!(
-            w,
-            "| {} | {:.1} ({} s) | {:.1} | {} | {} | {:.1} ({} s) | {:.1} | {} | {} | {:.2} ({} s) | {:.2} |",
-            r.key,
-            d.peak_traction_n,
-            fmt_t(d.peak_traction_t_s),
-            d.peak_traction_sample_n,
-            pt,
-            dt,
-            d.peak_brake_n,
-            fmt_t(d.peak_brake_t_s),
-            d.peak_brake_sample_n,
-            pb,
-            db,
-            d.peak_power_w / 1e3,
-            fmt_t(d.peak_power_t_s),
-            d.peak_power_sample_w / 1e3
-        );
-    }
-    let _ = writeln!(
-        w,
-        "| limit | {:.1} | | | | {:.1} | | | | {:.2} | |",
-        l.f_traction_max,
-        l.f_brake_max,
-        l.p_traction_max / 1e3
-    );
+    md_table(w, "cycle", &DEMAND_COLUMNS, &demand_rows(o));
     road_extremes(w, o);
 
     let _ = writeln!(w, "\n## Closed loop through the FMU\n");
@@ -949,34 +909,7 @@ pub fn markdown(o: &Outcome) -> String {
          P_traction_max / v), braking to F_brake_max.\n",
         o.step_s, cfg.kp, cfg.ki
     );
-    let _ = writeln!(
-        w,
-        "| cycle | RMS error km/h | max error km/h (t) | EPA violations | EPA violation time s | min EPA margin km/h | IWR % | ASCR % | EER % | RMSSE km/h | peak traction N (t) | peak brake N (t) | binding s: traction / power / brake |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-    );
-    for r in &o.cycles {
-        let c = &r.closed_loop;
-        let j = &c.j2951;
-        let _ = writeln!(
-            w,
-            "| {} | {} | {} ({} s) | {} | {:.2} | {:.2} | {} | {} | {} | {} | {:.1} ({} s) | {:.1} ({} s) | {} |",
-            r.key,
-            small(c.rms_error_kmh),
-            small(c.max_error_kmh),
-            fmt_t(c.max_error_t_s),
-            c.epa.violations.len(),
-            c.epa.total_time_s,
-            c.epa.min_margin_mps * 3.6,
-            fixed(j.iwr_pct, 3),
-            fixed(j.ascr_pct, 3),
-            fixed(j.eer_pct, 3),
-            small(j.rmsse_kmh()),
-            c.peak_traction_n,
-            fmt_t(c.peak_traction_t_s),
-            c.peak_brake_n,
-            fmt_t(c.peak_brake_t_s),
-            binding_line(r)
-        );
-    }
+    md_table(w, "cycle", &CLOSED_LOOP_COLUMNS, &closed_loop_rows(o));
     let _ = writeln!(
         w,
         "\nThe feedforward inverts the same model the FMU integrates, so on the schedule it is the \
@@ -1271,50 +1204,4 @@ fn paper_notes(w: &mut String, o: &Outcome) {
          Figs. 9 to 11 is the cycle itself. The closed loop above is what shows that the forward \
          model, within the limits, does follow the cycles."
     );
-}
-
-#[cfg(test)]
-mod sig_tests {
-    use super::{sig, tidy_numbers};
-
-    #[test]
-    fn tidy_numbers_shortens_long_ones_and_drops_minus_zero() {
-        let big = format!("V = {} m/s: no", 1e308);
-        assert_eq!(tidy_numbers(&big), "V = 1e308 m/s: no");
-        assert_eq!(
-            tidy_numbers(&format!("theta = {} rad", -1e300)),
-            "theta = -1e300 rad"
-        );
-        assert_eq!(tidy_numbers(&format!("x = {}.", 1e-300)), "x = 1e-300.");
-        let keep = "run 12 of 200, t = 0.010000000000000231, 3.3479737463719113e-299, a1234567890123456789012.csv, sha 40412a0da210d09";
-        assert_eq!(tidy_numbers(keep), keep);
-        assert_eq!(tidy_numbers("--runs 2..9: 0..4"), "--runs 2..9: 0..4");
-        assert_eq!(
-            tidy_numbers("m = -0: must be > 0, x = -0.0, [-0.000000e0 1]"),
-            "m = 0: must be > 0, x = 0.0, [0.000000e0 1]"
-        );
-        assert_eq!(
-            tidy_numbers("t = -0.5, id a-0, -0x"),
-            "t = -0.5, id a-0, -0x"
-        );
-    }
-
-    #[test]
-    fn significant_digits_scientific_beyond_no_minus_zero() {
-        assert_eq!(sig(0.0), "0");
-        assert_eq!(sig(-0.0), "0");
-        assert_eq!(sig(-1e-20), "-1e-20");
-        assert_eq!(sig(1e308), "1e308");
-        assert_eq!(sig(f64::MAX), "1.79769e308");
-        assert_eq!(sig(1e200), "1e200");
-        assert_eq!(sig(2.0), "2");
-        assert_eq!(sig(std::f64::consts::FRAC_PI_2), "1.5708");
-        assert_eq!(sig(13.8889), "13.8889");
-        assert_eq!(sig(50.00004), "50");
-        assert_eq!(sig(-0.000001), "-1e-6");
-        assert_eq!(sig(123456789.0), "123456789");
-        assert_eq!(sig(-0.00004), "-4e-5");
-        assert_eq!(sig(-0.0000000001 * 0.0), "0");
-        assert_eq!(sig(f64::NAN), "NaN");
-    }
 }
