@@ -144,6 +144,8 @@
       <Real unit="W" derivative="30"/></ScalarVariable>
     <!-- 39 --><ScalarVariable name="P_F1" valueReference="36" causality="output" variability="continuous" initial="calculated" description="Power the linear road-load term takes from the car, F1 v^2 (>= 0); under Model Exchange the derivative of E_F1">
       <Real unit="W" derivative="34"/></ScalarVariable>
+    <!-- 40 --><ScalarVariable name="F_resist" valueReference="37" causality="output" variability="continuous" initial="calculated" description="Total road load on the car, F_aero + F_roll + F_slope + F1 v (rolling, aerodynamic, slope and linear road-load terms), positive when it opposes forward motion: moving forward, (m + m_rot) a = F_traction_applied - F_brake_applied - F_resist; at standstill the share of the holding force rolling resistance provides, as in F_roll">
+      <Real unit="N"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -172,6 +174,7 @@
       <Unknown index="37" dependencies="3 16"/>
       <Unknown index="38" dependencies="3 16"/>
       <Unknown index="39" dependencies="16"/>
+      <Unknown index="40" dependencies="1 2 3 16 31"/>
     </Outputs>
     <Derivatives>
       <Unknown index="16" dependencies="16"/>
@@ -205,6 +208,7 @@
       <Unknown index="37" dependencies="3 4 5 6 10"/>
       <Unknown index="38" dependencies="3 4 5 10"/>
       <Unknown index="39" dependencies="10 33"/>
+      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 31 33"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

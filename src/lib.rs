@@ -224,6 +224,7 @@ fn outputs_of(f: &Forces, rates: &Energy, u: &Inputs, exceeded: bool) -> vars::O
         p_roll: rates.roll,
         p_slope: rates.potential,
         p_f1: rates.linear,
+        f_resist: 0.0 - (f.f_aero + f.f_roll + f.f_slope + f.f_linear),
     }
 }
 
@@ -540,6 +541,11 @@ fn output_jacobian(
         real::P_ROLL => Some(rate(|e| e.roll)),
         real::P_SLOPE => Some(rate(|e| e.potential)),
         real::P_F1 => Some(rate(|e| e.linear)),
+        real::F_RESIST => {
+            let rows = [f.f_aero, f.f_roll, f.f_slope, f.f_linear];
+            let row = std::array::from_fn(|k| rows.iter().map(|r| r[k]).sum());
+            Some(chain(row, j.df_aero_dv + j.df_linear_dv, -1.0))
+        }
         // v and x are states, and the energies integrals of the past steps: they do not
         // depend on the inputs at the same instant (`directional_derivative` refuses any other
         // slot).
