@@ -9,6 +9,7 @@ use fmi3_export::types::*;
 use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_void};
 use std::ptr::{null, null_mut};
+use std::rc::Rc;
 use vehicle_body::fmi2_exports as f2;
 use vehicle_body::fmi3_exports::*;
 use vehicle_body::{MODEL_INFO, VehicleBody, real, vr};
@@ -23,7 +24,9 @@ const NX: usize = 8;
 /// One log record: status, category, message.
 type Rec = (fmi3Status, String, String);
 
-/// The log of one instance; boxed so that its address, the instance environment, stays put.
+/// The log of one instance; in an `Rc` so that its address, the instance environment, stays put
+/// and stays valid when the handle moves (a `Box` moved into [`Fmu`] would reassert unique
+/// access and invalidate the pointer the FMU holds: Miri reports that).
 struct Log(RefCell<Vec<Rec>>);
 
 unsafe extern "C" fn capture(
@@ -42,7 +45,7 @@ unsafe extern "C" fn capture(
 /// An instance and its log.
 struct Fmu {
     inst: fmi3Instance,
-    log: Box<Log>,
+    log: Rc<Log>,
 }
 
 impl Fmu {
@@ -60,7 +63,7 @@ impl Fmu {
     }
 
     fn instantiate(me: bool, token: &str, logging_on: bool) -> Result<Fmu, Vec<Rec>> {
-        let log = Box::new(Log(RefCell::new(Vec::new())));
+        let log = Rc::new(Log(RefCell::new(Vec::new())));
         let token = CString::new(token).unwrap();
         let inst = unsafe {
             if me {
@@ -70,7 +73,7 @@ impl Fmu {
                     c"/tmp/no such dir/resources/".as_ptr(),
                     false,
                     logging_on,
-                    &*log as *const Log as *mut c_void,
+                    Rc::as_ptr(&log) as *mut c_void,
                     Some(capture),
                 )
             } else {
@@ -84,7 +87,7 @@ impl Fmu {
                     false,
                     null(),
                     0,
-                    &*log as *const Log as *mut c_void,
+                    Rc::as_ptr(&log) as *mut c_void,
                     Some(capture),
                     None,
                 )
@@ -659,8 +662,8 @@ fn refused_instantiations_return_null_and_say_why() {
         "{logs:?}"
     );
     // Event mode asked for, an FMU without it.
-    let log = Box::new(Log(RefCell::new(Vec::new())));
-    let env = &*log as *const Log as *mut c_void;
+    let log = Rc::new(Log(RefCell::new(Vec::new())));
+    let env = Rc::as_ptr(&log) as *mut c_void;
     let token = CString::new(MODEL_INFO.guid).unwrap();
     let inst = unsafe {
         fmi3InstantiateCoSimulation(
