@@ -255,65 +255,14 @@ fn go_on(inst: &mut Instance, context: &str) {
 // 1. The state table
 // ------------------------------------------------------------------------------------------
 
-// The states of FMI 2.0 Co-Simulation (standard, section 4.2.4), as bits.
-const INST: u8 = 1;
-const INIT: u8 = 2;
-const DONE: u8 = 4; // stepComplete
-const PROG: u8 = 8; // stepInProgress
-const FAIL: u8 = 16; // stepFailed
-const CANC: u8 = 32; // stepCanceled
-const TERM: u8 = 64;
-const ERR: u8 = 128;
-const ANY: u8 = INST | INIT | DONE | PROG | FAIL | CANC | TERM | ERR;
-
-/// The standard's table of "functions that can be called in a state" for Co-Simulation
-/// (FMI 2.0.4, section 4.2.4), columns instantiated .. error; written from the standard, not
-/// from the FMU's masks. Footnoted cells (Get in stepFailed/stepCanceled/error "for
-/// debugging", Set per causality/variability) count as allowed; the variables used for the
-/// Set calls follow the footnotes (see [`settable_reals`]). `fmi2Instantiate` is a
-/// start/end function: calling it while *another* instance is in a state is always allowed.
-const STANDARD: [(&str, u8); 34] = [
-    ("fmi2GetTypesPlatform", ANY),
-    ("fmi2GetVersion", ANY),
-    ("fmi2SetDebugLogging", ANY),
-    ("fmi2Instantiate", ANY),
-    ("fmi2FreeInstance", ANY & !PROG),
-    ("fmi2SetupExperiment", INST),
-    ("fmi2EnterInitializationMode", INST),
-    ("fmi2ExitInitializationMode", INIT),
-    ("fmi2Terminate", DONE | FAIL),
-    ("fmi2Reset", ANY & !PROG),
-    ("fmi2GetReal", INIT | DONE | FAIL | CANC | TERM | ERR),
-    ("fmi2GetInteger", INIT | DONE | FAIL | CANC | TERM | ERR),
-    ("fmi2GetBoolean", INIT | DONE | FAIL | CANC | TERM | ERR),
-    ("fmi2GetString", INIT | DONE | FAIL | CANC | TERM | ERR),
-    ("fmi2SetReal", INST | INIT | DONE),
-    ("fmi2SetInteger", INST | INIT | DONE),
-    ("fmi2SetBoolean", INST | INIT | DONE),
-    ("fmi2SetString", INST | INIT | DONE),
-    ("fmi2GetFMUstate", ANY & !PROG),
-    ("fmi2SetFMUstate", ANY & !PROG),
-    ("fmi2FreeFMUstate", ANY & !PROG),
-    ("fmi2SerializedFMUstateSize", ANY & !PROG),
-    ("fmi2SerializeFMUstate", ANY & !PROG),
-    ("fmi2DeSerializeFMUstate", ANY & !PROG),
-    (
-        "fmi2GetDirectionalDerivative",
-        INIT | DONE | FAIL | CANC | TERM | ERR,
-    ),
-    ("fmi2SetRealInputDerivatives", INST | INIT | DONE),
-    (
-        "fmi2GetRealOutputDerivatives",
-        DONE | FAIL | CANC | TERM | ERR,
-    ),
-    ("fmi2DoStep", DONE),
-    ("fmi2CancelStep", PROG),
-    ("fmi2GetStatus", DONE | PROG | FAIL | TERM),
-    ("fmi2GetRealStatus", DONE | PROG | FAIL | TERM),
-    ("fmi2GetIntegerStatus", DONE | PROG | FAIL | TERM),
-    ("fmi2GetBooleanStatus", DONE | PROG | FAIL | TERM),
-    ("fmi2GetStringStatus", DONE | PROG | FAIL | TERM),
-];
+// The states of FMI 2.0 Co-Simulation as bits, and the standard's table of the functions that
+// can be called in each: the tests' one oracle (`fmi2_sys::state_table`), written from the
+// standard, not from the FMU's masks. The variables used for the Set calls follow its footnotes
+// (see [`settable_reals`]).
+use fmi2_sys::state_table::{
+    CO_SIMULATION as STANDARD, INITIALIZATION_MODE as INIT, INSTANTIATED as INST,
+    STEP_COMPLETE as DONE, TERMINATED as TERM,
+};
 
 /// Functions whose capability flag is false in the model description: the standard forbids
 /// calling them at all, and the README documents fmi2Error for them in every state.

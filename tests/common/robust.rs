@@ -247,33 +247,43 @@ impl Ph {
     }
 }
 
-/// Allowed states per function: the table of FMI 2.0, section 4.2.4 (Co-Simulation).
+/// Allowed states per function: the table of FMI 2.0, section 4.2.4 (Co-Simulation), from the
+/// tests' one oracle, `fmi2_sys::state_table`, whose state bits are [`Ph`]'s.
 pub mod mask {
-    use super::Ph::*;
-    const IN: u8 = Instantiated as u8;
-    const INIT: u8 = Init as u8;
-    const SC: u8 = StepComplete as u8;
-    const IP: u8 = InProgress as u8;
-    const SF: u8 = StepFailed as u8;
-    const SCAN: u8 = StepCanceled as u8;
-    const TERM: u8 = Terminated as u8;
-    const ERR: u8 = Error as u8;
-    pub const ANY: u8 = 0xff;
-    pub const SET_DEBUG_LOGGING: u8 = ANY;
-    pub const SETUP_EXPERIMENT: u8 = IN;
-    pub const ENTER_INIT: u8 = IN;
-    pub const EXIT_INIT: u8 = INIT;
-    pub const TERMINATE: u8 = SC | SF;
-    pub const RESET: u8 = ANY & !IP;
-    pub const GET: u8 = INIT | SC | SF | SCAN | TERM | ERR;
-    pub const SET: u8 = IN | INIT | SC;
-    pub const FMU_STATE: u8 = ANY & !IP;
-    pub const DIRECTIONAL_DERIVATIVE: u8 = INIT | SC | SF | SCAN | TERM | ERR;
-    pub const SET_REAL_INPUT_DERIVATIVES: u8 = IN | INIT | SC;
-    pub const GET_REAL_OUTPUT_DERIVATIVES: u8 = SC | SF | SCAN | TERM | ERR;
-    pub const DO_STEP: u8 = SC;
-    pub const CANCEL_STEP: u8 = IP;
-    pub const GET_STATUS: u8 = SC | IP | SF | TERM;
+    use fmi2_sys::state_table::allowed;
+    pub const ANY: u8 = fmi2_sys::state_table::ANY;
+    pub const SET_DEBUG_LOGGING: u8 = allowed("fmi2SetDebugLogging");
+    pub const SETUP_EXPERIMENT: u8 = allowed("fmi2SetupExperiment");
+    pub const ENTER_INIT: u8 = allowed("fmi2EnterInitializationMode");
+    pub const EXIT_INIT: u8 = allowed("fmi2ExitInitializationMode");
+    pub const TERMINATE: u8 = allowed("fmi2Terminate");
+    pub const RESET: u8 = allowed("fmi2Reset");
+    pub const GET: u8 = allowed("fmi2GetReal");
+    pub const SET: u8 = allowed("fmi2SetReal");
+    pub const FMU_STATE: u8 = allowed("fmi2GetFMUstate");
+    pub const DIRECTIONAL_DERIVATIVE: u8 = allowed("fmi2GetDirectionalDerivative");
+    pub const SET_REAL_INPUT_DERIVATIVES: u8 = allowed("fmi2SetRealInputDerivatives");
+    pub const GET_REAL_OUTPUT_DERIVATIVES: u8 = allowed("fmi2GetRealOutputDerivatives");
+    pub const DO_STEP: u8 = allowed("fmi2DoStep");
+    pub const CANCEL_STEP: u8 = allowed("fmi2CancelStep");
+    pub const GET_STATUS: u8 = allowed("fmi2GetStatus");
+
+    // Ph's bits are the table's.
+    const _: () = {
+        use super::Ph;
+        use fmi2_sys::state_table as t;
+        assert!(
+            Ph::Instantiated as u8 == t::INSTANTIATED && Ph::Init as u8 == t::INITIALIZATION_MODE
+        );
+        assert!(
+            Ph::StepComplete as u8 == t::STEP_COMPLETE
+                && Ph::InProgress as u8 == t::STEP_IN_PROGRESS
+        );
+        assert!(
+            Ph::StepFailed as u8 == t::STEP_FAILED && Ph::StepCanceled as u8 == t::STEP_CANCELED
+        );
+        assert!(Ph::Terminated as u8 == t::TERMINATED && Ph::Error as u8 == t::ERROR);
+    };
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -54,44 +54,18 @@ const REACHABLE: [St; 4] = [St::Instantiated, St::Init, St::StepComplete, St::Te
 
 use St::{Error as Err_, Init, Instantiated as Inst, StepComplete as Done, Terminated as Term};
 
-/// The standard's table for Co-Simulation (FMI 2.0.4, 4.2.4): in which of the five states each
-/// function may be called. Written from the standard, not from the FMU.
-fn standard(function: &str) -> &'static [St] {
-    const EVERY: &[St] = &[Inst, Init, Done, Term, Err_];
-    const GET: &[St] = &[Init, Done, Term, Err_];
-    const SET: &[St] = &[Inst, Init, Done];
-    match function {
-        "fmi2SetDebugLogging"
-        | "fmi2Reset"
-        | "fmi2GetFMUstate"
-        | "fmi2SetFMUstate"
-        | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => EVERY,
-        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => &[Inst],
-        "fmi2ExitInitializationMode" => &[Init],
-        "fmi2Terminate" | "fmi2DoStep" => &[Done],
-        "fmi2GetReal"
-        | "fmi2GetInteger"
-        | "fmi2GetBoolean"
-        | "fmi2GetString"
-        | "fmi2GetDirectionalDerivative" => GET,
-        "fmi2SetReal"
-        | "fmi2SetInteger"
-        | "fmi2SetBoolean"
-        | "fmi2SetString"
-        | "fmi2SetRealInputDerivatives" => SET,
-        "fmi2GetRealOutputDerivatives" => &[Done, Term, Err_],
-        // stepInProgress only, which a synchronous FMU never is in.
-        "fmi2CancelStep" => &[],
-        "fmi2GetStatus"
-        | "fmi2GetRealStatus"
-        | "fmi2GetIntegerStatus"
-        | "fmi2GetBooleanStatus"
-        | "fmi2GetStringStatus" => &[Done, Term],
-        other => panic!("{other} is not in the table"),
-    }
+/// Whether the standard's table for Co-Simulation (FMI 2.0.4, 4.2.4; the tests' one oracle,
+/// `fmi2_sys::state_table`) lets `function` be called in state `s`.
+fn standard(function: &str, s: St) -> bool {
+    use fmi2_sys::state_table as table;
+    let bit = match s {
+        Inst => table::INSTANTIATED,
+        Init => table::INITIALIZATION_MODE,
+        Done => table::STEP_COMPLETE,
+        Term => table::TERMINATED,
+        Err_ => table::ERROR,
+    };
+    table::allowed(function) & bit != 0
 }
 
 /// The functions called on a live instance: the standard's 34 (`fmi2_sys::FUNCTION_NAMES`)
@@ -328,7 +302,7 @@ fn call(inst: &mut Instance, s: St, function: &str) -> fmi2Status {
             // The variables the state allows (in a state the table forbids, those settable
             // before initialization: the call is refused whatever the variable); none of the
             // type: an empty call, which the table governs all the same.
-            let vals = if standard(function).contains(&s) {
+            let vals = if standard(function, s) {
                 settable(inst, ty, s)
             } else {
                 settable(inst, ty, Inst)
@@ -468,7 +442,7 @@ fn every_function_in_every_state_follows_the_standard_table() {
         for s in REACHABLE {
             for function in functions() {
                 let context = format!("{name}: {function} in {s:?}");
-                let allowed = standard(function).contains(&s) && !denied.contains(&function);
+                let allowed = standard(function, s) && !denied.contains(&function);
                 let mut inst = drive(fmu, s);
                 let before = snapshot(&mut inst);
                 inst.take_log();
@@ -561,8 +535,8 @@ fn after_an_error_the_error_columns_functions_work_and_nothing_changed() {
             assert_eq!(status(inst.get_real(&[bad])), ERROR, "{context}");
             assert_eq!(snapshot(&mut inst), before, "{context}");
             for function in functions() {
-                let in_error = standard(function).contains(&Err_)
-                    && standard(function).contains(&s)
+                let in_error = standard(function, Err_)
+                    && standard(function, s)
                     && !denied(fmu).contains(&function)
                     && function != "fmi2Reset";
                 if in_error {
@@ -1052,7 +1026,7 @@ fn play(fmu: &Fmu, name: &str, ops: &[(usize, f64, f64)]) -> Vec<u64> {
                 // Through the branch above, with the right time.
                 continue;
             }
-            let allowed = standard(function).contains(&s) && !denied.contains(&function);
+            let allowed = standard(function, s) && !denied.contains(&function);
             let before = if allowed {
                 None
             } else {
