@@ -54,6 +54,30 @@ pub enum LoadError {
         /// The platform folders under `binaries/`.
         found: Vec<String>,
     },
+    /// An FMI 3.0 FMU without `<CoSimulation>` (this loader runs FMI 3.0 Co-Simulation only).
+    #[error(
+        "the FMU does not implement FMI 3.0 Co-Simulation (no <CoSimulation> element); this \
+         importer runs FMI 3.0 Co-Simulation only"
+    )]
+    NotFmi3CoSimulation,
+    /// `fmiVersion` neither 2.0 nor 3.x.
+    #[error("unsupported fmiVersion \"{0}\": this importer reads FMI 2.0 and FMI 3.0")]
+    FmiVersion(String),
+    #[error("this importer has no FMI 3.0 platform tuple for {os}/{arch}")]
+    UnsupportedFmi3Platform {
+        os: &'static str,
+        arch: &'static str,
+    },
+    /// Functions every FMI 3.0 Co-Simulation FMU must export.
+    #[error(
+        "the shared library {path} lacks the FMI 3.0 function(s) {} (which every Co-Simulation \
+         FMU must export)",
+        .symbols.join(", ")
+    )]
+    MissingFmi3Symbols {
+        path: PathBuf,
+        symbols: Vec<&'static str>,
+    },
     #[error("cannot load the shared library {path}: {source}")]
     Library {
         path: PathBuf,
@@ -102,7 +126,13 @@ pub struct FmiError {
 
 impl fmt::Display for FmiError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} returned {}", self.function, self.status.name())?;
+        let fmi3 = self.function.starts_with("fmi3");
+        write!(
+            f,
+            "{} returned {}",
+            self.function,
+            crate::logger::status_name(self.status, fmi3)
+        )?;
         write_log(f, &self.log)
     }
 }
@@ -140,6 +170,21 @@ pub enum Error {
         }
     )]
     InstantiateFailed {
+        instance_name: String,
+        log: Vec<LogMessage>,
+    },
+    /// `fmi3InstantiateCoSimulation` returned NULL.
+    #[error(
+        "fmi3InstantiateCoSimulation returned NULL for instance \"{instance_name}\"{}",
+        if .log.is_empty() {
+            " and logged nothing (an instantiationToken in modelDescription.xml that differs \
+             from the binary's is a common cause)"
+                .to_owned()
+        } else {
+            LogLines(.log).to_string()
+        }
+    )]
+    Instantiate3Failed {
         instance_name: String,
         log: Vec<LogMessage>,
     },
@@ -191,7 +236,7 @@ impl Error {
     pub fn log(&self) -> &[LogMessage] {
         match self {
             Error::Fmi(e) => &e.log,
-            Error::InstantiateFailed { log, .. } => log,
+            Error::InstantiateFailed { log, .. } | Error::Instantiate3Failed { log, .. } => log,
             _ => &[],
         }
     }

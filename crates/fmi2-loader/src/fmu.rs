@@ -35,6 +35,25 @@ pub fn platform_folder() -> Option<&'static str> {
     }
 }
 
+/// The FMI 3.0 platform tuple (the folder under `binaries/`) for the platform this crate is
+/// built for, or `None` where the loader's ABI argument has not been made (as for
+/// [`platform_folder`]).
+pub fn fmi3_platform_tuple() -> Option<&'static str> {
+    if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
+        Some("x86_64-linux")
+    } else if cfg!(all(target_os = "windows", target_arch = "x86_64")) {
+        Some("x86_64-windows")
+    } else if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
+        Some("aarch64-linux")
+    } else if cfg!(all(target_os = "macos", target_arch = "x86_64")) {
+        Some("x86_64-darwin")
+    } else if cfg!(all(target_os = "macos", target_arch = "aarch64")) {
+        Some("aarch64-darwin")
+    } else {
+        None
+    }
+}
+
 /// The file name of the shared library of `model_identifier` on this platform.
 pub fn library_file_name(model_identifier: &str) -> String {
     let ext = if cfg!(windows) {
@@ -77,29 +96,7 @@ impl Fmu {
     /// [`Fmu::instantiate_model_exchange`] works; Co-Simulation's `fmi2DoStep` is not required).
     pub fn open(path: impl AsRef<Path>) -> Result<Fmu, LoadError> {
         let path = path.as_ref();
-        let io = |source| LoadError::Io {
-            path: path.to_owned(),
-            source,
-        };
-        let file = std::fs::File::open(path).map_err(io)?;
-        let mut archive =
-            zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(|source| {
-                LoadError::Zip {
-                    path: path.to_owned(),
-                    source,
-                }
-            })?;
-        let dir = tempfile::Builder::new()
-            .prefix("fmu-")
-            .tempdir()
-            .map_err(io)?;
-        archive
-            .extract(dir.path())
-            .map_err(|source| LoadError::Zip {
-                path: path.to_owned(),
-                source,
-            })?;
-        let root = dir.path().to_owned();
+        let (root, dir) = extract(path)?;
         Fmu::load(path, root, Some(dir))
     }
 
@@ -120,21 +117,18 @@ impl Fmu {
         root: PathBuf,
         tempdir: Option<tempfile::TempDir>,
     ) -> Result<Fmu, LoadError> {
-        let md_path = root.join("modelDescription.xml");
-        let bytes = match std::fs::read(&md_path) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(LoadError::MissingModelDescription(origin.to_owned()));
-            }
-            Err(source) => {
-                return Err(LoadError::Io {
-                    path: md_path,
-                    source,
-                });
-            }
-        };
-        let text = String::from_utf8(bytes).map_err(|_| LoadError::NotUtf8)?;
-        let md = ModelDescription::from_xml(text.trim_start_matches('\u{feff}'))?;
+        let text = read_model_description(origin, &root)?;
+        let md = ModelDescription::from_xml(&text)?;
+        Fmu::load_parsed(root, tempdir, md)
+    }
+
+    /// Loads the binary of the FMU extracted at `root`, whose FMI 2.0 model description is
+    /// `md`.
+    pub(crate) fn load_parsed(
+        root: PathBuf,
+        tempdir: Option<tempfile::TempDir>,
+        md: ModelDescription,
+    ) -> Result<Fmu, LoadError> {
         // One binary: that of Co-Simulation, else that of Model Exchange.
         let identifier = md
             .co_simulation_identifier()
@@ -147,23 +141,7 @@ impl Fmu {
             os: std::env::consts::OS,
             arch: std::env::consts::ARCH,
         })?;
-        let relative = Path::new("binaries")
-            .join(folder)
-            .join(library_file_name(identifier));
-        let binary = root.join(&relative);
-        if !binary.is_file() {
-            let mut found: Vec<String> = std::fs::read_dir(root.join("binaries"))
-                .into_iter()
-                .flatten()
-                .flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect();
-            found.sort();
-            return Err(LoadError::MissingBinary {
-                expected: relative,
-                found,
-            });
-        }
+        let binary = binary_path(&root, folder, identifier)?;
         // SAFETY: loading runs the library's initialisers: trusting the FMU's native code is
         // inherent in importing an FMU (see the type's documentation).
         let lib = unsafe { open_library(&binary) }.map_err(|source| LoadError::Library {
@@ -325,7 +303,7 @@ unsafe fn static_c_string(s: *const c_char) -> String {
 ///
 /// # Safety
 /// Runs the library's initialisation code.
-unsafe fn open_library(path: &Path) -> Result<libloading::Library, libloading::Error> {
+pub(crate) unsafe fn open_library(path: &Path) -> Result<libloading::Library, libloading::Error> {
     #[cfg(unix)]
     {
         use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
@@ -344,6 +322,79 @@ unsafe fn open_library(path: &Path) -> Result<libloading::Library, libloading::E
         // SAFETY: by the caller's contract.
         unsafe { libloading::Library::new(path.as_os_str()) }
     }
+}
+
+/// Extracts the `.fmu` archive at `path` into a new temporary directory (removed when the
+/// returned guard is dropped); the directory and its guard.
+pub(crate) fn extract(path: &Path) -> Result<(PathBuf, tempfile::TempDir), LoadError> {
+    let io = |source| LoadError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut archive =
+        zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(|source| LoadError::Zip {
+            path: path.to_owned(),
+            source,
+        })?;
+    let dir = tempfile::Builder::new()
+        .prefix("fmu-")
+        .tempdir()
+        .map_err(io)?;
+    archive
+        .extract(dir.path())
+        .map_err(|source| LoadError::Zip {
+            path: path.to_owned(),
+            source,
+        })?;
+    Ok((dir.path().to_owned(), dir))
+}
+
+/// The text of `modelDescription.xml` of the FMU extracted at `root` (a leading BOM removed);
+/// `origin` (the archive or directory given) names the FMU in errors.
+pub(crate) fn read_model_description(origin: &Path, root: &Path) -> Result<String, LoadError> {
+    let md_path = root.join("modelDescription.xml");
+    let bytes = match std::fs::read(&md_path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(LoadError::MissingModelDescription(origin.to_owned()));
+        }
+        Err(source) => {
+            return Err(LoadError::Io {
+                path: md_path,
+                source,
+            });
+        }
+    };
+    let text = String::from_utf8(bytes).map_err(|_| LoadError::NotUtf8)?;
+    Ok(text.trim_start_matches('\u{feff}').to_owned())
+}
+
+/// `binaries/<folder>/<identifier>.<so|dll|dylib>` under `root` if it is a file, else
+/// [`LoadError::MissingBinary`] with the platform folders the FMU has.
+pub(crate) fn binary_path(
+    root: &Path,
+    folder: &str,
+    identifier: &str,
+) -> Result<PathBuf, LoadError> {
+    let relative = Path::new("binaries")
+        .join(folder)
+        .join(library_file_name(identifier));
+    let binary = root.join(&relative);
+    if binary.is_file() {
+        return Ok(binary);
+    }
+    let mut found: Vec<String> = std::fs::read_dir(root.join("binaries"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    found.sort();
+    Err(LoadError::MissingBinary {
+        expected: relative,
+        found,
+    })
 }
 
 /// An absolute path as a `file:///` URI (RFC 8089), percent-encoding everything but

@@ -564,18 +564,7 @@ impl Instance {
         name: &str,
         access: VariableType,
     ) -> Result<fmi2ValueReference, Error> {
-        let v = self
-            .md
-            .variable(name)
-            .ok_or_else(|| Error::UnknownVariable(name.to_owned()))?;
-        if v.variable_type().access_type() != access.access_type() {
-            return Err(Error::TypeMismatch {
-                name: name.to_owned(),
-                expected: access,
-                actual: v.variable_type(),
-            });
-        }
-        Ok(v.value_reference)
+        value_reference_in(&self.md, name, access)
     }
 
     pub fn get_real_by_name(&mut self, name: &str) -> Result<f64, Error> {
@@ -1058,4 +1047,24 @@ impl Instance {
             Err(Error::ForeignState)
         }
     }
+}
+
+/// The value reference of `name` in `md`, checking that it is accessed with `access`
+/// (Enumeration variables are accessed as Integer); shared by the FMI 2.0 and 3.0 instances.
+pub(crate) fn value_reference_in(
+    md: &ModelDescription,
+    name: &str,
+    access: VariableType,
+) -> Result<fmi2ValueReference, Error> {
+    let v = md
+        .variable(name)
+        .ok_or_else(|| Error::UnknownVariable(name.to_owned()))?;
+    if v.variable_type().access_type() != access.access_type() {
+        return Err(Error::TypeMismatch {
+            name: name.to_owned(),
+            expected: access,
+            actual: v.variable_type(),
+        });
+    }
+    Ok(v.value_reference)
 }

@@ -29,6 +29,7 @@
 
 pub mod assignment;
 pub mod error;
+pub mod fmi3;
 pub mod fmu;
 pub mod functions;
 pub mod instance;
@@ -42,6 +43,7 @@ pub use fmi2_schema::{
     Causality, Initial, ModelDescription, ModelDescriptionError, ScalarVariable, Value,
     Variability, VariableKind, VariableType,
 };
+pub use fmi3::{Fmu3, Instance3, Step3};
 pub use fmu::Fmu;
 pub use functions::{Fmi2Functions, Fmi2MeFunctions};
 pub use instance::{EventInfo, FmuState, Instance, StepEvent, StepOutcome};

@@ -36,7 +36,7 @@ use std::collections::VecDeque;
 use std::ffi::{CStr, c_char, c_void};
 use std::fmt;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use fmi2_sys::{
     fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2String,
@@ -48,8 +48,22 @@ pub struct LogMessage {
     pub instance_name: String,
     pub status: fmi2Status,
     pub category: String,
-    /// The format string with `%%` un-escaped to `%` (varargs are not expanded).
+    /// The format string with `%%` un-escaped to `%` (varargs are not expanded); from an
+    /// FMI 3.0 FMU the plain text it passed.
     pub message: String,
+    /// Logged by an FMI 3.0 instance: the status is printed with FMI 3.0's name (`fmi3Error`),
+    /// and the instance name is the one the loader instantiated it with (FMI 3.0's logger gets
+    /// none).
+    pub fmi3: bool,
+}
+
+/// The name of `status` (`fmi2Error`), or FMI 3.0's (`fmi3Error`) when `fmi3`.
+pub(crate) fn status_name(status: fmi2Status, fmi3: bool) -> String {
+    let name = status.name();
+    match name.strip_prefix("fmi2") {
+        Some(rest) if fmi3 => format!("fmi3{rest}"),
+        _ => name.to_owned(),
+    }
 }
 
 impl fmt::Display for LogMessage {
@@ -57,7 +71,7 @@ impl fmt::Display for LogMessage {
         write!(
             f,
             "[{}] [{}] {}: {}",
-            self.status.name(),
+            status_name(self.status, self.fmi3),
             self.category,
             self.instance_name,
             self.message
@@ -91,6 +105,8 @@ pub struct CallbackEnvironment {
     /// Messages ever received (`first_seq + messages.len()` of the sink), readable without the
     /// lock: the loader asks for it before every call into the FMU, and most calls log nothing.
     received: AtomicU64,
+    /// The instance name an FMI 3.0 instance was instantiated with (its logger gets none).
+    fmi3_name: OnceLock<String>,
 }
 
 // SAFETY: `callbacks` holds function pointers and a pointer to `self`; neither is mutated
@@ -114,7 +130,14 @@ impl CallbackEnvironment {
             },
             sink: Mutex::new(Sink::default()),
             received: AtomicU64::new(0),
+            fmi3_name: OnceLock::new(),
         })
+    }
+
+    /// The instance name that messages from an FMI 3.0 instance carry (set once, before
+    /// instantiating; later calls are ignored).
+    pub fn set_fmi3_instance_name(&self, name: &str) {
+        let _ = self.fmi3_name.set(name.to_owned());
     }
 
     /// The pointer to pass as `functions` to `fmi2Instantiate`; valid while `self` lives.
@@ -233,6 +256,39 @@ unsafe extern "C" fn log_message(
             status: status.normalized(),
             category,
             message: unescape_percent(&format),
+            fmi3: false,
+        });
+    });
+}
+
+/// The FMI 3.0 logger (`fmi3LogMessageCallback`): not variadic, and the message is plain text.
+/// The instance environment is the same [`CallbackEnvironment`] pointer as FMI 2.0's
+/// `componentEnvironment`; the instance name is the one set with
+/// [`CallbackEnvironment::set_fmi3_instance_name`]. The status is read as a C `int`, as in
+/// [`log_message`].
+///
+/// # Safety
+/// As for [`log_message`].
+pub(crate) unsafe extern "C" fn log_message_fmi3(
+    env: *mut c_void,
+    status: fmi3_sys::fmi3Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        if env.is_null() {
+            return;
+        }
+        // SAFETY: as in `log_message`.
+        let env = unsafe { &*(env as *const CallbackEnvironment) };
+        // SAFETY: the FMU passes NULL or NUL-terminated strings valid during the call.
+        let (category, message) = unsafe { (c_string(category), c_string(message)) };
+        env.push(LogMessage {
+            instance_name: env.fmi3_name.get().cloned().unwrap_or_default(),
+            status: fmi2Status::from_raw(fmi3_sys::fmi3Status::from_raw(status.0).0),
+            category,
+            message,
+            fmi3: true,
         });
     });
 }
@@ -330,6 +386,7 @@ mod tests {
                 status: fmi2Status::fmi2OK,
                 category: String::new(),
                 message: i.to_string(),
+                fmi3: false,
             });
         }
         let m = env.messages();

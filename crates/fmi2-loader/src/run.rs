@@ -16,10 +16,13 @@ use fmi2_sys::{fmi2StatusKind, fmi2ValueReference};
 
 use super::assignment::{Assignment, SetError};
 use super::error::{Error, LoadError};
-use super::fmu::Fmu;
+use super::fmi3::{Fmu3, Instance3};
+use super::fmu::{Fmu, extract, read_model_description};
 use super::instance::{Instance, StepOutcome};
 use super::logger::LogMessage;
-use fmi2_schema::{Causality, ModelDescription, ScalarVariable, Value, VariableType};
+use fmi2_schema::{
+    Causality, ModelDescription, ModelDescriptionError, ScalarVariable, Value, VariableType,
+};
 use timeseries_csv::{Cell, TIME_COLUMNS, Table, TableError, TableWriter, WRITTEN_TIME_COLUMN};
 
 /// What to run and how.
@@ -178,10 +181,150 @@ pub enum RunError {
     Pending,
 }
 
-/// Runs the FMU as described by `opts`; writes `opts.output_csv` if given.
+/// What a run needs of an instance, so that one run loop serves the FMI 2.0 [`Instance`] and
+/// the FMI 3.0 [`Instance3`]: values by reference and by name, the initialization, a step, the
+/// end.
+trait RunInstance {
+    fn set_value(&mut self, name: &str, value: &Value) -> Result<(), Error>;
+    fn get_real(&mut self, vrs: &[u32]) -> Result<Vec<f64>, Error>;
+    fn get_integer(&mut self, vrs: &[u32]) -> Result<Vec<i32>, Error>;
+    fn get_boolean(&mut self, vrs: &[u32]) -> Result<Vec<bool>, Error>;
+    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error>;
+    /// Into initialization mode with the experiment (FMI 2.0: `fmi2SetupExperiment` first).
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: f64,
+    ) -> Result<(), Error>;
+    fn exit_initialization_mode(&mut self) -> Result<(), Error>;
+    /// One communication step from `t`: `None` when completed, `Some(time)` when the FMU ended
+    /// the run at `time` (FMI 2.0 `fmi2Discard`; FMI 3.0 `fmi3Discard` or
+    /// `terminateSimulation`).
+    fn step(&mut self, t: f64, dt: f64) -> Result<Option<f64>, RunError>;
+    fn terminate(&mut self) -> Result<(), Error>;
+    fn take_log(&self) -> Vec<LogMessage>;
+}
+
+impl RunInstance for Instance {
+    fn set_value(&mut self, name: &str, value: &Value) -> Result<(), Error> {
+        Instance::set_value(self, name, value)
+    }
+    fn get_real(&mut self, vrs: &[u32]) -> Result<Vec<f64>, Error> {
+        Instance::get_real(self, vrs)
+    }
+    fn get_integer(&mut self, vrs: &[u32]) -> Result<Vec<i32>, Error> {
+        Instance::get_integer(self, vrs)
+    }
+    fn get_boolean(&mut self, vrs: &[u32]) -> Result<Vec<bool>, Error> {
+        Instance::get_boolean(self, vrs)
+    }
+    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
+        Instance::get_string(self, vrs)
+    }
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: f64,
+    ) -> Result<(), Error> {
+        self.setup_experiment(tolerance, start, Some(stop))?;
+        self.enter_initialization_mode()
+    }
+    fn exit_initialization_mode(&mut self) -> Result<(), Error> {
+        Instance::exit_initialization_mode(self)
+    }
+    fn step(&mut self, t: f64, dt: f64) -> Result<Option<f64>, RunError> {
+        match self.do_step(t, dt, true)? {
+            StepOutcome::Completed => Ok(None),
+            StepOutcome::Discarded => Ok(Some(
+                self.get_real_status(fmi2StatusKind::fmi2LastSuccessfulTime)
+                    .unwrap_or(t),
+            )),
+            StepOutcome::Pending => Err(RunError::Pending),
+        }
+    }
+    fn terminate(&mut self) -> Result<(), Error> {
+        Instance::terminate(self)
+    }
+    fn take_log(&self) -> Vec<LogMessage> {
+        Instance::take_log(self)
+    }
+}
+
+impl RunInstance for Instance3 {
+    fn set_value(&mut self, name: &str, value: &Value) -> Result<(), Error> {
+        Instance3::set_value(self, name, value)
+    }
+    fn get_real(&mut self, vrs: &[u32]) -> Result<Vec<f64>, Error> {
+        self.get_float64(vrs)
+    }
+    fn get_integer(&mut self, vrs: &[u32]) -> Result<Vec<i32>, Error> {
+        self.get_int32(vrs)
+    }
+    fn get_boolean(&mut self, vrs: &[u32]) -> Result<Vec<bool>, Error> {
+        Instance3::get_boolean(self, vrs)
+    }
+    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
+        Instance3::get_string(self, vrs)
+    }
+    fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: f64,
+    ) -> Result<(), Error> {
+        self.enter_initialization_mode(tolerance, start, Some(stop))
+    }
+    fn exit_initialization_mode(&mut self) -> Result<(), Error> {
+        Instance3::exit_initialization_mode(self)
+    }
+    fn step(&mut self, t: f64, dt: f64) -> Result<Option<f64>, RunError> {
+        let step = self.do_step(t, dt)?;
+        Ok(match step.outcome {
+            StepOutcome::Completed => None,
+            _ => Some(step.last_successful_time),
+        })
+    }
+    fn terminate(&mut self) -> Result<(), Error> {
+        Instance3::terminate(self)
+    }
+    fn take_log(&self) -> Vec<LogMessage> {
+        Instance3::take_log(self)
+    }
+}
+
+/// Runs the FMU as described by `opts` (an FMI 2.0 or FMI 3.0 Co-Simulation FMU, told apart
+/// by its model description's `fmiVersion`); writes `opts.output_csv` if given.
 pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
-    let fmu = Fmu::open(&opts.fmu)?;
-    let md = fmu.model_description();
+    let (root, dir) = extract(&opts.fmu)?;
+    let text = read_model_description(&opts.fmu, &root)?;
+    match ModelDescription::from_xml(&text) {
+        Ok(md) => {
+            let fmu = Fmu::load_parsed(root, Some(dir), md)?;
+            run_with(opts, fmu.model_description(), |name| {
+                fmu.instantiate(name, opts.logging_on)
+            })
+        }
+        Err(ModelDescriptionError::FmiVersion(v)) if v.trim().starts_with("3.") => {
+            let md = ModelDescription::from_fmi3_xml(&text).map_err(LoadError::from)?;
+            let fmu = Fmu3::load_parsed(root, Some(dir), md)?;
+            run_with(opts, fmu.model_description(), |name| {
+                fmu.instantiate(name, opts.logging_on)
+            })
+        }
+        Err(ModelDescriptionError::FmiVersion(v)) => Err(LoadError::FmiVersion(v).into()),
+        Err(e) => Err(LoadError::from(e).into()),
+    }
+}
+
+/// The run itself, the same for both versions: `instantiate` makes the instance of the FMU
+/// whose model description is `md`.
+fn run_with<I: RunInstance>(
+    opts: &RunOptions,
+    md: &ModelDescription,
+    instantiate: impl FnOnce(&str) -> Result<I, Error>,
+) -> Result<RunReport, RunError> {
     let de = md.default_experiment.unwrap_or_default();
     let start = opts.start_time.or(de.start_time).unwrap_or(0.0);
     let stop = opts.stop_time.or(de.stop_time).unwrap_or(1.0);
@@ -217,15 +360,14 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
     let recorded = opts.record.variables(md)?;
     let recorder = Recorder::new(&recorded);
 
-    let mut inst = fmu.instantiate(&md.model_name, opts.logging_on)?;
+    let mut inst = instantiate(&md.model_name)?;
     for (var, value) in start_values
         .iter()
         .filter(|(v, _)| v.causality != Causality::Input)
     {
         inst.set_value(&var.name, value)?;
     }
-    inst.setup_experiment(de.tolerance, start, Some(stop))?;
-    inst.enter_initialization_mode()?;
+    inst.enter_initialization(de.tolerance, start, stop)?;
     for (var, value) in start_values
         .iter()
         .filter(|(v, _)| v.causality == Causality::Input)
@@ -268,18 +410,15 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
         if let Some(table) = &inputs {
             table.apply(&mut inst, t, eps, &mut cursor)?;
         }
-        match inst.do_step(t, dt, true)? {
-            StepOutcome::Completed => {
+        match inst.step(t, dt)? {
+            None => {
                 t = next;
                 k += 1;
                 report.steps += 1;
                 report.time.push(t);
                 report.rows.push(recorder.record(&mut inst)?);
             }
-            StepOutcome::Discarded => {
-                let last = inst
-                    .get_real_status(fmi2StatusKind::fmi2LastSuccessfulTime)
-                    .unwrap_or(t);
+            Some(last) => {
                 report.terminated_early = Some(last);
                 if last > t {
                     report.time.push(last);
@@ -287,7 +426,6 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
                 }
                 break;
             }
-            StepOutcome::Pending => return Err(RunError::Pending),
         }
     }
     // After a discarded step the FMU may refuse fmi2Terminate; the run has its result anyway.
@@ -330,7 +468,7 @@ impl Recorder {
         }
     }
 
-    fn record(&self, inst: &mut Instance) -> Result<Vec<Value>, Error> {
+    fn record(&self, inst: &mut impl RunInstance) -> Result<Vec<Value>, Error> {
         let mut row = vec![Value::Real(0.0); self.width];
         for (ty, vrs, pos) in &self.groups {
             let values: Vec<Value> = match ty {
@@ -447,7 +585,7 @@ impl InputTable {
     /// the first row the inputs keep their start values. `cursor` remembers the row.
     fn apply(
         &self,
-        inst: &mut Instance,
+        inst: &mut impl RunInstance,
         t: f64,
         eps: f64,
         cursor: &mut usize,

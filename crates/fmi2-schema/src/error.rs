@@ -32,4 +32,8 @@ pub enum ModelDescriptionError {
     DuplicateName(String),
     #[error("neither <CoSimulation> nor <ModelExchange> is present")]
     NoInterface,
+    /// An FMI 3.0 construct the FMI 2.0 model has no place for (see
+    /// [`ModelDescription::from_fmi3_xml`](crate::ModelDescription::from_fmi3_xml)).
+    #[error("{0}")]
+    UnsupportedFmi3(String),
 }

@@ -19,6 +19,8 @@ use serde::Deserialize;
 use crate::error::ModelDescriptionError;
 use crate::{CAUSALITIES, Causality, INITIALS, Initial, VARIABILITIES, Variability, VariableType};
 
+mod fmi3;
+
 /// The parsed `modelDescription.xml`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelDescription {
@@ -900,24 +902,8 @@ impl RawModelDescription {
         let unit_definitions = convert_all(self.unit_definitions.map(|u| u.units), convert_unit)?;
         let type_definitions =
             convert_all(self.type_definitions.map(|t| t.types), convert_simple_type)?;
-        let log_categories = convert_all(self.log_categories.map(|c| c.categories), |c| {
-            Ok(LogCategory {
-                name: Ctx("Category").required("name", c.name)?,
-                description: c.description,
-            })
-        })?;
-        let default_experiment = match self.default_experiment {
-            None => None,
-            Some(d) => {
-                let c = Ctx("DefaultExperiment");
-                Some(DefaultExperiment {
-                    start_time: c.parse("startTime", &d.start_time, REAL)?,
-                    stop_time: c.parse("stopTime", &d.stop_time, REAL)?,
-                    tolerance: c.parse("tolerance", &d.tolerance, REAL)?,
-                    step_size: c.parse("stepSize", &d.step_size, REAL)?,
-                })
-            }
-        };
+        let log_categories = convert_log_categories(self.log_categories)?;
+        let default_experiment = convert_default_experiment(self.default_experiment)?;
 
         let raw_vars = self
             .model_variables
@@ -1059,6 +1045,32 @@ fn convert_co_simulation(cs: RawInterface) -> Result<CoSimulation, ModelDescript
             Ctx("File").required("name", f.name)
         })?,
     })
+}
+
+/// `<LogCategories>` (absent: none).
+fn convert_log_categories(
+    c: Option<RawLogCategories>,
+) -> Result<Vec<LogCategory>, ModelDescriptionError> {
+    convert_all(c.map(|c| c.categories), |c| {
+        Ok(LogCategory {
+            name: Ctx("Category").required("name", c.name)?,
+            description: c.description,
+        })
+    })
+}
+
+/// `<DefaultExperiment>`, the same element in FMI 2.0 and 3.0.
+fn convert_default_experiment(
+    d: Option<RawDefaultExperiment>,
+) -> Result<Option<DefaultExperiment>, ModelDescriptionError> {
+    let Some(d) = d else { return Ok(None) };
+    let c = Ctx("DefaultExperiment");
+    Ok(Some(DefaultExperiment {
+        start_time: c.parse("startTime", &d.start_time, REAL)?,
+        stop_time: c.parse("stopTime", &d.stop_time, REAL)?,
+        tolerance: c.parse("tolerance", &d.tolerance, REAL)?,
+        step_size: c.parse("stepSize", &d.step_size, REAL)?,
+    }))
 }
 
 /// Each element of an optional list element (`<UnitDefinitions>`, ...; absent = empty) converted
@@ -1227,7 +1239,27 @@ fn convert_variable(
         v.string,
         v.enumeration,
     )?;
-    let kind = match ty {
+    let kind = convert_kind(ty, a, &c)?;
+    Ok(ScalarVariable {
+        name,
+        value_reference,
+        description: v.description,
+        causality,
+        variability,
+        initial,
+        can_handle_multiple_set_per_time_instant,
+        kind,
+    })
+}
+
+/// The type element's attributes as the variable's kind, for a variable of type `ty`; `c`
+/// names the variable in errors.
+fn convert_kind(
+    ty: VariableType,
+    a: RawTypeAttrs,
+    c: &Ctx<'_>,
+) -> Result<VariableKind, ModelDescriptionError> {
+    Ok(match ty {
         VariableType::Real => VariableKind::Real(RealAttributes {
             declared_type: a.declared_type,
             quantity: a.quantity,
@@ -1264,16 +1296,6 @@ fn convert_variable(
             max: c.parse("max", &a.max, INT)?,
             start: c.parse("start", &a.start, INT)?,
         }),
-    };
-    Ok(ScalarVariable {
-        name,
-        value_reference,
-        description: v.description,
-        causality,
-        variability,
-        initial,
-        can_handle_multiple_set_per_time_instant,
-        kind,
     })
 }
 

@@ -182,11 +182,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run any FMI 2.0 Co-Simulation FMU through our loader, like fmusim.
+    /// Run any FMI 2.0 or FMI 3.0 Co-Simulation FMU through our loader, like fmusim (the
+    /// archive's fmiVersion says which; the options are the same).
     ///
     /// Exit status: 0, or 2 when the FMU cannot be run (one line on stderr says why: not a zip,
-    /// no modelDescription.xml, not FMI 2.0 Co-Simulation, no binary for this platform, a
-    /// refused instantiation such as a wrong GUID, ...).
+    /// no modelDescription.xml, not Co-Simulation, no binary for this platform, a refused
+    /// instantiation such as a wrong GUID or instantiationToken, ...).
     RunFmu {
         /// The .fmu file.
         fmu: PathBuf,

@@ -20,7 +20,12 @@ fn text(b: &[u8]) -> String {
 
 /// The entries of the packaged VehicleBody FMU.
 fn entries() -> Vec<(String, Vec<u8>)> {
-    let file = std::fs::File::open(common::fmu()).unwrap();
+    entries_of(common::fmu())
+}
+
+/// The entries of an FMU archive.
+fn entries_of(fmu: &Path) -> Vec<(String, Vec<u8>)> {
+    let file = std::fs::File::open(fmu).unwrap();
     let mut zip = zip::ZipArchive::new(file).unwrap();
     (0..zip.len())
         .map(|i| {
@@ -32,19 +37,24 @@ fn entries() -> Vec<(String, Vec<u8>)> {
         .collect()
 }
 
-/// A copy of the FMU with its entries changed by `edit`.
-fn broken(dir: &Path, name: &str, edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> PathBuf {
-    let mut e = entries();
-    edit(&mut e);
+/// A zip of `entries` at `dir/name`.
+fn write_entries(dir: &Path, name: &str, entries: &[(String, Vec<u8>)]) -> PathBuf {
     let path = dir.join(name);
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
-    for (name, bytes) in &e {
+    for (name, bytes) in entries {
         zip.start_file(name.as_str(), zip::write::SimpleFileOptions::default())
             .unwrap();
         zip.write_all(bytes).unwrap();
     }
     zip.finish().unwrap();
     path
+}
+
+/// A copy of the FMU with its entries changed by `edit`.
+fn broken(dir: &Path, name: &str, edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> PathBuf {
+    let mut e = entries();
+    edit(&mut e);
+    write_entries(dir, name, &e)
 }
 
 /// Replaces `from` by `to` in the model description.
@@ -106,12 +116,75 @@ fn wrong_fmi_version() {
     let dir = tempfile::tempdir().unwrap();
     let path = broken(
         dir.path(),
+        "fmi4.fmu",
+        edit_xml("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\""),
+    );
+    let err = refused(&path);
+    assert!(
+        err.contains("unsupported fmiVersion \"4.0\": this importer reads FMI 2.0 and FMI 3.0"),
+        "{err}"
+    );
+}
+
+/// An FMI 2.0 model description that claims FMI 3.0 is read as FMI 3.0, and refused for what
+/// FMI 3.0 does not have.
+#[test]
+fn fmi2_xml_claiming_fmi3() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken(
+        dir.path(),
         "fmi3.fmu",
         edit_xml("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\""),
     );
     let err = refused(&path);
+    assert!(err.contains("invalid modelDescription.xml"), "{err}");
+}
+
+/// The FMI 3.0 archive runs with the same command and options, and gives the FMI 2.0
+/// archive's CSV (one binary, two interfaces).
+#[test]
+fn runs_the_fmi3_archive_like_the_fmi2_one() {
+    let args = [
+        "--stop",
+        "4",
+        "--step",
+        "0.25",
+        "--set",
+        "v0=12",
+        "--set",
+        "F_brake=3000",
+    ];
+    let run = |fmu: &Path| {
+        let mut all = vec![fmu.to_str().unwrap()];
+        all.extend(args);
+        let o = run_fmu(&all);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        (text(&o.stdout), text(&o.stderr))
+    };
+    let (csv2, err2) = run(common::fmu());
+    let (csv3, err3) = run(common::fmu3());
+    assert_eq!(csv3, csv2);
+    assert_eq!(csv3.lines().count(), 1 + 17);
+    assert_eq!(err3, err2);
+    assert_eq!(err3.trim(), "VehicleBody: 16 steps of 0.25 s from 0 to 4");
+}
+
+/// The FMI 3.0 archive without <CoSimulation> (Model Exchange only) is refused, saying so.
+#[test]
+fn fmi3_without_co_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut e = entries_of(common::fmu3());
+    let md = e
+        .iter_mut()
+        .find(|(n, _)| n == "modelDescription.xml")
+        .unwrap();
+    let xml = String::from_utf8(md.1.clone()).unwrap();
+    assert!(xml.contains("<CoSimulation"));
+    md.1 = xml.replace("<CoSimulation", "<CoSimulationX").into_bytes();
+    let path = write_entries(dir.path(), "me3.fmu", &e);
+    let err = refused(&path);
     assert!(
-        err.contains("unsupported fmiVersion \"3.0\": this importer reads FMI 2.0 only"),
+        err.contains("does not implement FMI 3.0 Co-Simulation (no <CoSimulation> element)"),
         "{err}"
     );
 }

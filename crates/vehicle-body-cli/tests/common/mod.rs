@@ -9,14 +9,31 @@ use std::sync::OnceLock;
 /// The packaged FMU, once per test binary.
 pub fn fmu() -> &'static Path {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let src = fmu_package::FmuSource::new(workspace, ".", "vehicle-body");
-        let host = fmu_package::Platform::host().expect("a platform FMUs can carry");
-        let lib = src.build_library(host).expect("build the FMU's library");
-        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-tests/VehicleBody.fmu");
-        src.write_fmu(&out, &[(host, lib)])
-            .expect("package the FMU");
-        out
-    })
+    FMU.get_or_init(|| package("VehicleBody.fmu", fmu_package::FmuSource::write_fmu))
+}
+
+/// The FMI 3.0 archive of the same library, once per test binary.
+pub fn fmu3() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| package("fmi3/VehicleBody.fmu", fmu_package::FmuSource::write_fmu3))
+}
+
+/// The release library packaged by `write` at `name` in this test build's directory.
+fn package<E: std::fmt::Debug>(
+    name: &str,
+    write: impl FnOnce(
+        &fmu_package::FmuSource,
+        &Path,
+        &[(fmu_package::Platform, PathBuf)],
+    ) -> Result<(), E>,
+) -> PathBuf {
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let src = fmu_package::FmuSource::new(workspace, ".", "vehicle-body");
+    let host = fmu_package::Platform::host().expect("a platform FMUs can carry");
+    let lib = src.build_library(host).expect("build the FMU's library");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli-tests")
+        .join(name);
+    write(&src, &out, &[(host, lib)]).expect("package the FMU");
+    out
 }
