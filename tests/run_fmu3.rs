@@ -5,7 +5,7 @@
 mod common;
 
 use fmi2_loader::run::{Record, RunOptions, run_fmu};
-use fmi2_loader::Assignment;
+use fmi2_loader::{Assignment, Fmu3};
 
 /// The stop, breakaway and roll-back of the importer tests, as `--set` start values and an
 /// input table with a jump at 3 s.
@@ -77,6 +77,48 @@ fn the_fmi3_run_gives_the_fmi2_runs_csv() {
             .iter()
             .any(|m| m.fmi3 && m.message.starts_with("fmi3DoStep"))
     );
+}
+
+/// An FMI 3.0 FMU's messages name FMI 3.0's functions and statuses, also inside the text (the
+/// glue's FMI 2.0 texts used to leak `fmi2Reset` and `fmi2ExitInitializationMode`).
+#[test]
+fn fmi3_messages_name_no_fmi2_function() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = input_table(dir.path());
+    // A brake below its minimum: clipped, with a warning that says until when.
+    let clipped = RunOptions {
+        start_values: vec![Assignment::new("F_brake", "-5")],
+        input_csv: None,
+        ..options(common::fmu3(), &input)
+    };
+    let report = run_fmu(&clipped).expect("a clipped input is a warning");
+    let warning = report
+        .log
+        .iter()
+        .find(|m| m.message.contains("clipped to 0"))
+        .expect("the clip warning");
+    assert!(
+        warning.to_string().starts_with("[fmi3Warning]"),
+        "{warning}"
+    );
+    for m in &report.log {
+        assert!(!m.to_string().contains("fmi2"), "{m}");
+    }
+    // A refusal: a fixed parameter after initialization, in the FMU's words.
+    let fmu = Fmu3::open(common::fmu3()).unwrap();
+    let mut inst = fmu.instantiate("refusal", true).unwrap();
+    inst.enter_initialization_mode(None, 0.0, None).unwrap();
+    inst.exit_initialization_mode().unwrap();
+    let vr = inst
+        .value_reference("m", fmi2_loader::VariableType::Real)
+        .unwrap();
+    let err = inst.set_float64(&[vr], &[1000.0]).unwrap_err().to_string();
+    assert!(
+        err.starts_with("fmi3SetFloat64 returned fmi3Error"),
+        "{err}"
+    );
+    assert!(err.contains("fixed parameter"), "{err}");
+    assert!(!err.contains("fmi2"), "{err}");
 }
 
 /// An FMI 3.0 archive without `<CoSimulation>` is refused at once, saying so.

@@ -148,7 +148,8 @@ unsafe extern "C" fn relay(
 
 /// An FMI 2 glue message as the FMI 3 logger gets it: the FMI 2 escaping of `%` and `#` undone
 /// (FMI 3 messages are plain text), and the FMI 2 function name that starts it
-/// (`fmi2SetReal: ...`, or only `fmi2SetReal` under logCalls) replaced by `function`.
+/// (`fmi2SetReal: ...`, or only `fmi2SetReal` under logCalls) replaced by `function`; FMI 2
+/// names elsewhere in the text by their FMI 3 names.
 pub fn fmi3_message(fmi2_message: &str, function: &str) -> String {
     let mut text = fmi2_message.replace("%%", "%").replace("##", "#");
     // The FMI 2 glue's state names, as FMI 3 names the states (its masks are subsets of the
@@ -169,10 +170,59 @@ pub fn fmi3_message(fmi2_message: &str, function: &str) -> String {
     if let Some(rest) = text.strip_prefix("fmi2") {
         let end = rest.find(':').unwrap_or(rest.len());
         if end > 0 && rest[..end].bytes().all(|b| b.is_ascii_alphanumeric()) {
-            return format!("{function}{}", &rest[end..]);
+            text = format!("{function}{}", &rest[end..]);
         }
     }
-    text
+    fmi3_names(&text)
+}
+
+/// Every other FMI 2 name in `text` (`... until fmi2Reset`, `set it before
+/// fmi2ExitInitializationMode`): `fmi2` and an identifier that starts with a capital, as FMI 3
+/// names it; a lone `fmi2` is kept.
+fn fmi3_names(text: &str) -> String {
+    const RENAMED: &[(&str, &str)] = &[
+        ("SetReal", "SetFloat64"),
+        ("GetReal", "GetFloat64"),
+        ("SetInteger", "SetInt32"),
+        ("GetInteger", "GetInt32"),
+        ("Real", "Float64"),
+        ("Integer", "Int32"),
+        ("SetupExperiment", "EnterInitializationMode"),
+        ("NewDiscreteStates", "UpdateDiscreteStates"),
+        ("GetDerivatives", "GetContinuousStateDerivatives"),
+        ("GetFMUstate", "GetFMUState"),
+        ("SetFMUstate", "SetFMUState"),
+        ("FreeFMUstate", "FreeFMUState"),
+        ("SerializedFMUstateSize", "SerializedFMUStateSize"),
+        ("SerializeFMUstate", "SerializeFMUState"),
+        ("DeSerializeFMUstate", "DeserializeFMUState"),
+        ("FMUstate", "FMUState"),
+        ("Component", "Instance"),
+    ];
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find("fmi2") {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + 4..];
+        let end = after
+            .find(|c: char| !c.is_ascii_alphanumeric())
+            .unwrap_or(after.len());
+        let ident = &after[..end];
+        if ident.starts_with(|c: char| c.is_ascii_uppercase()) {
+            let name = RENAMED
+                .iter()
+                .find(|(fmi2, _)| *fmi2 == ident)
+                .map_or(ident, |(_, fmi3)| fmi3);
+            out.push_str("fmi3");
+            out.push_str(name);
+        } else {
+            out.push_str("fmi2");
+            out.push_str(ident);
+        }
+        rest = &after[end..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// An FMI 2 status as FMI 3 has it: the same numbers, and no `fmi2Pending` (the FMI 2 glue's
