@@ -19,7 +19,11 @@ A cell is `v E x E stop S`: E the worst of |y - y_exact| / max(1, |y_exact|) ove
 of every scenario, S `yes` when every stop was found within 1e-6 s (a sample with v = 0 within
 1e-6 s of the exact stop time, and none before), else the worst stop-time error. An importer
 that reports only its output grid (Co-Simulation) finds a stop only to that grid, though it is
-exact on it: its cell says so. A failure shows the importer's message.
+exact on it, and a fixed-step integrator without event location (explicit Euler: fmusim's
+default, the Compliance Checker) finds it at the end of the step that crosses it: such a cell
+says `within its step` with the error and the step (the median spacing of its output times).
+`**reverses**` marks a car that moved again (|v| > 1e-9) after its stop under the brake, with
+the largest |v|. A failure shows the importer's message.
 """
 from __future__ import annotations
 
@@ -121,22 +125,35 @@ class Score:
     ex: float = 0.0
     stop_err: float = 0.0
     stop_ok: bool = True
+    #: Every stop found within one output step after the exact one.
+    within_step: bool = True
+    #: The largest of the scenarios' typical (median) spacings of output times.
+    step: float = 0.0
+    #: The largest |v| after a stop under the brake.
+    reversed_v: float = 0.0
     grid_only: bool = False
     scenarios: int = 0
 
     def add(self, sc: Scenario, samples, grid_only: bool):
         t_stop = sc.exact_stop()
         found = None
+        times = sorted({t for t, _, _ in samples})
+        gaps = sorted(b - a for a, b in zip(times, times[1:]))
+        step = gaps[len(gaps) // 2] if gaps else 0.0  # the typical (median) output step
         for t, x, v in samples:
             xe, ve = sc.exact(t)
             self.ev = max(self.ev, abs(v - ve) / max(1.0, abs(ve)))
             self.ex = max(self.ex, abs(x - xe) / max(1.0, abs(xe)))
             if found is None and t >= sc.phases[-1][0] and t > 0 and abs(v) <= 1e-9:
                 found = t
+            elif found is not None and t > found + 1e-12 and abs(v) > 1e-9:
+                self.reversed_v = max(self.reversed_v, abs(v))
         err = math.inf if found is None else found - t_stop
         if abs(err) > abs(self.stop_err):
             self.stop_err = err
         self.stop_ok &= abs(err) <= STOP_WITHIN
+        self.within_step &= -STOP_WITHIN <= err <= step * (1 + 1e-9) + STOP_WITHIN
+        self.step = max(self.step, step)
         self.grid_only |= grid_only
         self.scenarios += 1
 
@@ -145,9 +162,14 @@ class Score:
             stop = "yes"
         elif self.grid_only and math.isfinite(self.stop_err):
             stop = f"to its output grid ({self.stop_err:+.1e} s)"
+        elif self.within_step:
+            stop = f"within its step ({self.stop_err:+.1e} s, step {self.step:.1e} s)"
         else:
             stop = f"NO ({self.stop_err:+.1e} s)"
-        return f"v {self.ev:.1e} x {self.ex:.1e} stop {stop}"
+        cell = f"v {self.ev:.1e} x {self.ex:.1e} stop {stop}"
+        if self.reversed_v > 0:
+            cell += f", **reverses** (|v| up to {self.reversed_v:.2g} m/s)"
+        return cell
 
 
 # --- the importers ------------------------------------------------------------------------------
@@ -174,9 +196,12 @@ def fmpy_importer():
 
 
 def fmucheck_importer(exe: str):
-    out = subprocess.run([exe], capture_output=True, text=True)  # prints its usage and version
-    version = next((w for line in (out.stdout + out.stderr).splitlines() if "version" in line.lower()
-                    for w in line.split() if w[:1].isdigit()), "?")
+    # It prints "FMI compliance checker <version> [FMILibrary: <version>] ..." first; a build
+    # outside its Subversion tree says "Test" for both, so $FMUCHECK_VERSION can name them.
+    out = subprocess.run([exe], capture_output=True, text=True)
+    first = (out.stdout + out.stderr).strip().splitlines()[:1] or [""]
+    version = os.environ.get("FMUCHECK_VERSION") or first[0].replace(
+        "FMI compliance checker", "").split(" build date")[0].strip() or "?"
 
     def run(fmu: str, fmi: str, kind: str, sc: Scenario):
         if fmi == "3":
@@ -195,37 +220,54 @@ def fmucheck_importer(exe: str):
     return f"FMU Compliance Checker {version}", run
 
 
-def fmusim_importer(exe: str):
+def fmusim_importer(exe: str, solver: str | None = None):
+    """fmusim with its defaults, or with `--solver` (its ME integrator: euler, the default, or
+    cvode)."""
     out = subprocess.run([exe, "--version"], capture_output=True, text=True)
-    version = (out.stdout + out.stderr).strip().split()[-1:] or ["?"]
+    # "fmusim 0.0.39 (x86_64-linux)"
+    words = (out.stdout + out.stderr).split()
+    version = words[1] if len(words) > 1 else "?"
 
     def run(fmu: str, fmi: str, kind: str, sc: Scenario):
+        if solver and kind == "CS":
+            raise Skip("--solver is for Model Exchange")
         with tempfile.TemporaryDirectory() as d:
             inp = write_input_csv(sc, Path(d) / "in.csv")
             res = Path(d) / "out.csv"
             p = subprocess.run([exe, "--interface-type", kind.lower(), "--stop-time",
                                 str(sc.stop_time), "--start-value", "v0", str(sc.v0),
-                                "--input-file", str(inp), "--output-file", str(res), fmu],
+                                "--input-file", str(inp), "--output-file", str(res)]
+                               + (["--solver", solver] if solver else []) + [fmu],
                                capture_output=True, text=True)
             if p.returncode != 0 or not res.exists():
                 raise RuntimeError((p.stdout + p.stderr).strip().splitlines()[-1:])
             return read_csv(res)
 
-    return f"fmusim {version[0]}", run
+    return f"fmusim {version}" + (f" --solver {solver}" if solver else ""), run
 
 
 def pyfmi_importer():
+    import assimulo
     import numpy as np
     import pyfmi
 
     def run(fmu: str, fmi: str, kind: str, sc: Scenario):
-        model = pyfmi.load_fmu(fmu, kind=kind)
-        model.set("v0", sc.v0)
-        rows = np.array(input_rows(sc))
-        res = model.simulate(final_time=sc.stop_time, input=(list(INPUTS), rows))
-        return [(float(t), float(x), float(v)) for t, x, v in zip(res["time"], res["x"], res["v"])]
+        # PyFMI writes its log and result files into the working directory.
+        here = os.getcwd()
+        with tempfile.TemporaryDirectory() as d:
+            os.chdir(d)
+            try:
+                model = pyfmi.load_fmu(os.path.join(here, fmu), kind=kind)
+                model.set("v0", sc.v0)
+                rows = np.array(input_rows(sc))
+                res = model.simulate(final_time=sc.stop_time, input=(list(INPUTS), rows))
+                return [(float(t), float(x), float(v))
+                        for t, x, v in zip(res["time"], res["x"], res["v"])]
+            finally:
+                os.chdir(here)
 
-    return f"PyFMI {pyfmi.__version__}", run
+    assimulo_version = getattr(assimulo, "__version__", "?")
+    return f"PyFMI {pyfmi.__version__} (Assimulo {assimulo_version})", run
 
 
 def libcosim_importer():
@@ -296,11 +338,13 @@ def importers():
             found.append(make())
         except ImportError as e:
             skipped.append((name, f"not installed ({e})"))
-    for name, exe, make in [("FMU Compliance Checker", "fmuCheck.linux64", fmucheck_importer),
-                            ("fmusim", "fmusim", fmusim_importer)]:
+    for name, exe, makes in [
+        ("FMU Compliance Checker", "fmuCheck.linux64", [fmucheck_importer]),
+        ("fmusim", "fmusim", [fmusim_importer, lambda p: fmusim_importer(p, "cvode")]),
+    ]:
         path = os.environ.get(exe.upper().replace(".", "_")) or shutil.which(exe)
         if path:
-            found.append(make(path))
+            found.extend(make(path) for make in makes)
         else:
             skipped.append((name, f"`{exe}` not on PATH"))
     return found, skipped

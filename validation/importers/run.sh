@@ -11,7 +11,10 @@
 # FMPy and numpy of validation/requirements.txt.
 # PyFMI and libcosimpy run when that Python imports them; the FMU Compliance Checker
 # (`fmuCheck.linux64`) and fmusim when they are on PATH (or named by $FMUCHECK_LINUX64 and
-# $FMUSIM).
+# $FMUSIM; $FMUCHECK_VERSION names a checker built outside its Subversion tree, which calls
+# itself "Test"); fmusim also with `--solver cvode`. validation/importers/build-tools.sh builds
+# fmusim, the checker and PyFMI from their sources and prints these variables;
+# validation/importers/RESULTS.md has the last measured table.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
