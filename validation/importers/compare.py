@@ -214,7 +214,7 @@ def fmucheck_importer(exe: str):
             p = subprocess.run([exe, "-k", kind.lower(), "-s", str(sc.stop_time), "-i", str(inp),
                                 "-o", str(res), "-l", "3", fmu], capture_output=True, text=True)
             if p.returncode != 0 or not res.exists():
-                raise RuntimeError((p.stdout + p.stderr).strip().splitlines()[-1:])
+                raise RuntimeError(" ".join((p.stdout + p.stderr).strip().splitlines()[-1:]))
             return read_csv(res)
 
     return f"FMU Compliance Checker {version}", run
@@ -240,7 +240,7 @@ def fmusim_importer(exe: str, solver: str | None = None):
                                + (["--solver", solver] if solver else []) + [fmu],
                                capture_output=True, text=True)
             if p.returncode != 0 or not res.exists():
-                raise RuntimeError((p.stdout + p.stderr).strip().splitlines()[-1:])
+                raise RuntimeError(" ".join((p.stdout + p.stderr).strip().splitlines()[-1:]))
             return read_csv(res)
 
     return f"fmusim {version}" + (f" --solver {solver}" if solver else ""), run
@@ -359,24 +359,36 @@ def main(argv):
         cells = []
         for fmi, kind in COLUMNS:
             fmu = fmu2 if fmi == "2" else fmu3
-            score, skips = Score(), []
-            try:
-                for sc in SCENARIOS:
-                    try:
-                        score.add(sc, run(fmu, fmi, kind, sc), grid_only=kind == "CS")
-                    except Skip as s:
-                        skips.append(f"{sc.name}: {s}")
-                if score.scenarios == 0:
-                    cell = "— (" + "; ".join(sorted(set(str(s).split(": ", 1)[1]
-                                                         for s in skips))) + ")"
-                else:
-                    cell = score.cell() + (f" ({'; '.join(skips)})" if skips else "")
-            except Exception as e:  # the importer's own failure is the result
-                msg = " ".join(str(e).split())[:160] or type(e).__name__
-                cell = f"**fails**: {msg}"
-                if os.environ.get("IMPORTERS_TRACEBACK"):
-                    traceback.print_exc()
-            cells.append(cell)
+            score, skips, fails = Score(), [], []
+            for sc in SCENARIOS:
+                try:
+                    score.add(sc, run(fmu, fmi, kind, sc), grid_only=kind == "CS")
+                except Skip as s:
+                    skips.append(f"{sc.name}: {s}")
+                except Exception as e:  # the importer's own failure is the result
+                    msg = " ".join(str(e).split())[:160] or type(e).__name__
+                    fails.append((sc.name, msg))
+                    if os.environ.get("IMPORTERS_TRACEBACK"):
+                        traceback.print_exc()
+            if fails and score.scenarios == 0:
+                # Failed on every scenario it ran: one message (the first) says it.
+                cell = f"**fails**: {fails[0][1]}"
+                if len({m for _, m in fails}) > 1:
+                    cell += " (" + "; ".join(f"{n}: {m}" for n, m in fails[1:]) + ")"
+            elif score.scenarios == 0:
+                cell = "— (" + "; ".join(sorted(set(str(s).split(": ", 1)[1]
+                                                     for s in skips))) + ")"
+            else:
+                cell = score.cell()
+                if fails:  # the numbers are those of the scenarios that ran
+                    failed = {n for n, _ in fails}
+                    skipped_names = {k.split(":", 1)[0] for k in skips}
+                    ran = [sc.name for sc in SCENARIOS
+                           if sc.name not in failed and sc.name not in skipped_names]
+                    cell += f" on {', '.join(ran)}"
+                    cell += "".join(f"; **fails** on {n}: {m}" for n, m in fails)
+                cell += f" ({'; '.join(skips)})" if skips else ""
+            cells.append(cell.replace("|", "\\|"))  # a message's "|h|" is no column
         print(f"| {label} | " + " | ".join(cells) + " |")
     for name, reason in skipped:
         print(f"skipped {name}: {reason}")
