@@ -23,7 +23,8 @@ exact on it, and a fixed-step integrator without event location (explicit Euler:
 default, the Compliance Checker) finds it at the end of the step that crosses it: such a cell
 says `within its step` with the error and the step (the median spacing of its output times).
 `**reverses**` marks a car that moved again (|v| > 1e-9) after its stop under the brake, with
-the largest |v|. A failure shows the importer's message.
+the largest |v|. A failure shows the importer's message; an importer that fails on some
+scenarios gets the numbers of the others (`on stop`) and each failure with its message.
 """
 from __future__ import annotations
 
