@@ -1,5 +1,7 @@
 //! A general FMI 2.0 importer, the mirror of the exporter: Co-Simulation, and Model Exchange
-//! ([`Fmu::instantiate_model_exchange`]) for an FMU whose two interfaces share one binary.
+//! ([`Fmu::instantiate_model_exchange`]) for an FMU whose two interfaces share one binary; and
+//! FMI 3.0 Co-Simulation ([`Fmu3`], module [`fmi3`]) on the same layers, which the run
+//! ([`run::run_fmu`]) drives for either version.
 //!
 //! ```no_run
 //! use fmi2_loader::{Fmu, StepOutcome};
@@ -22,7 +24,9 @@
 //! - [`functions`]: the 34 entry points, resolved at load; which are required and which may be
 //!   missing (they then give [`Error::NotProvided`] when called); the 10 Model Exchange ones
 //!   ([`Fmi2MeFunctions`]), all required when the model description has `<ModelExchange>`.
-//! - [`run`]: an fmusim-like simulation run ([`run::run_fmu`]).
+//! - [`fmi3`]: FMI 3.0 Co-Simulation ([`Fmu3`], [`Instance3`]): the same extraction, library
+//!   loading, log sink and errors; FMI 3.0's model description read into the FMI 2.0 model.
+//! - [`run`]: an fmusim-like simulation run ([`run::run_fmu`]) of an FMI 2.0 or 3.0 FMU.
 //! - [`assignment`]: `NAME=VALUE`, the one `--set` parser, with "did you mean".
 //!
 //! The C types are those of `fmi2-sys`, shared with the exporter.

@@ -1,5 +1,6 @@
-//! An fmusim-like simulation run of an FMI 2.0 Co-Simulation FMU, for the CLI's `run`
-//! subcommand.
+//! An fmusim-like simulation run of an FMI 2.0 or FMI 3.0 Co-Simulation FMU, for the CLI's
+//! `run-fmu` subcommand; FMI 3.0 folds `fmi2SetupExperiment` into
+//! `fmi3EnterInitializationMode`, the rest of the sequence is the same.
 //!
 //! The sequence is the standard's: instantiate; start values of non-inputs (`--set`);
 //! `fmi2SetupExperiment` (tolerance from `DefaultExperiment`); enter initialization mode; start
@@ -299,6 +300,13 @@ impl RunInstance for Instance3 {
 pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
     let (root, dir) = extract(&opts.fmu)?;
     let text = read_model_description(&opts.fmu, &root)?;
+    if fmi_version(&text).is_some_and(|v| v.starts_with("3.")) {
+        let md = ModelDescription::from_fmi3_xml(&text).map_err(LoadError::from)?;
+        let fmu = Fmu3::load_parsed(root, Some(dir), md)?;
+        return run_with(opts, fmu.model_description(), |name| {
+            fmu.instantiate(name, opts.logging_on)
+        });
+    }
     match ModelDescription::from_xml(&text) {
         Ok(md) => {
             let fmu = Fmu::load_parsed(root, Some(dir), md)?;
@@ -306,16 +314,24 @@ pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
                 fmu.instantiate(name, opts.logging_on)
             })
         }
-        Err(ModelDescriptionError::FmiVersion(v)) if v.trim().starts_with("3.") => {
-            let md = ModelDescription::from_fmi3_xml(&text).map_err(LoadError::from)?;
-            let fmu = Fmu3::load_parsed(root, Some(dir), md)?;
-            run_with(opts, fmu.model_description(), |name| {
-                fmu.instantiate(name, opts.logging_on)
-            })
-        }
         Err(ModelDescriptionError::FmiVersion(v)) => Err(LoadError::FmiVersion(v).into()),
         Err(e) => Err(LoadError::from(e).into()),
     }
+}
+
+/// The `fmiVersion` attribute of the model description's root element, read from the text
+/// (so that the version decides the parser, whatever else the XML holds).
+fn fmi_version(xml: &str) -> Option<&str> {
+    let root = &xml[xml.find("<fmiModelDescription")?..];
+    let root = &root[..root.find('>')?];
+    let at = root.find("fmiVersion")?;
+    let rest = root[at + "fmiVersion".len()..]
+        .trim_start()
+        .strip_prefix('=')?;
+    let rest = rest.trim_start();
+    let quote = rest.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+    let value = &rest[1..];
+    Some(value[..value.find(quote)?].trim())
 }
 
 /// The run itself, the same for both versions: `instantiate` makes the instance of the FMU
@@ -646,4 +662,22 @@ fn write_csv(path: &Path, report: &RunReport) -> Result<(), RunError> {
         .and_then(|w| w.into_inner().map_err(|e| e.into_error()))
         .map(drop)
         .map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fmi_version;
+
+    #[test]
+    fn reads_the_root_elements_fmi_version() {
+        let xml = "<?xml version=\"1.0\"?>\n<!-- fmiVersion=\"9\" -->\n<fmiModelDescription\n  \
+                   modelName=\"M\" fmiVersion = '3.0' guid=\"g\">";
+        assert_eq!(fmi_version(xml), Some("3.0"));
+        assert_eq!(
+            fmi_version("<fmiModelDescription fmiVersion=\"2.0\">"),
+            Some("2.0")
+        );
+        assert_eq!(fmi_version("<fmiModelDescription modelName=\"M\">"), None);
+        assert_eq!(fmi_version("<other fmiVersion=\"3.0\">"), None);
+    }
 }

@@ -1,19 +1,5 @@
-//! `modelDescription.xml` of FMI 3.0, read into the same typed [`ModelDescription`] as FMI 2.0,
-//! so that an importer's layers above the XML (start values, input tables, recording) serve both.
-//!
-//! Only what maps one to one is read: scalar `Float64` (as Real), `Int32` (as Integer),
-//! `Boolean` and `String` variables. Any other type (`Float32`, the other integer widths,
-//! `Enumeration`, which FMI 3.0 accesses as `Int64`, `Binary`, `Clock`) and any array variable
-//! (`<Dimension>`) is refused with its name, since the FMI 2.0 model has no place for it.
-//! The differences the conversion makes explicit:
-//!
-//! - `instantiationToken` becomes [`ModelDescription::guid`] (what instantiation passes);
-//! - `derivative` and the `<ModelStructure>` entries name value references in FMI 3.0; they are
-//!   converted to the 1-based variable indices of FMI 2.0 (dependencies are not read: `None`);
-//! - `numberOfEventIndicators` is the number of `<EventIndicator>` elements;
-//! - the default variability is FMI 3.0's (`continuous` for Float64, else `discrete`);
-//! - `causality="structuralParameter"` is read as a parameter;
-//! - `<TypeDefinitions>` are not read (FMI 3.0's are per type: `Float64Type`, ...).
+//! `modelDescription.xml` of FMI 3.0, read into the FMI 2.0 model: see
+//! [`ModelDescription::from_fmi3_xml`].
 
 use std::collections::HashMap;
 
@@ -184,8 +170,24 @@ struct Raw3Unknown {
 }
 
 impl ModelDescription {
-    /// Parses and validates the text of an FMI 3.0 `modelDescription.xml` into the FMI 2.0
-    /// model (see the [module documentation](self) for what is read and what is refused).
+    /// Parses and validates an FMI 3.0 `modelDescription.xml` into the same typed
+    /// [`ModelDescription`] as FMI 2.0, so that an importer's layers above the XML (start
+    /// values, input tables, recording) serve both.
+    ///
+    /// Only what maps one to one is read: scalar `Float64` (as Real), `Int32` (as Integer),
+    /// `Boolean` and `String` variables. Any other type (`Float32`, the other integer widths,
+    /// `Enumeration`, which FMI 3.0 accesses as `Int64`, `Binary`, `Clock`) and any array
+    /// variable (`<Dimension>`) is refused with its name: the FMI 2.0 model has no place for it.
+    /// The differences the conversion makes explicit:
+    ///
+    /// - `instantiationToken` becomes [`ModelDescription::guid`] (what instantiation passes);
+    /// - `derivative` and the `<ModelStructure>` entries name value references in FMI 3.0;
+    ///   they are converted to the 1-based variable indices of FMI 2.0 (dependencies are not
+    ///   read: `None`);
+    /// - `numberOfEventIndicators` is the number of `<EventIndicator>` elements;
+    /// - the default variability is FMI 3.0's (`continuous` for Float64, else `discrete`);
+    /// - `causality="structuralParameter"` is read as a parameter;
+    /// - `<TypeDefinitions>` are not read (FMI 3.0's are per type: `Float64Type`, ...).
     pub fn from_fmi3_xml(xml: &str) -> Result<ModelDescription, ModelDescriptionError> {
         let raw: Raw3ModelDescription =
             quick_xml::de::from_str(xml).map_err(|e| ModelDescriptionError::Xml(e.to_string()))?;
