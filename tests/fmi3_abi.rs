@@ -643,7 +643,7 @@ fn refused_instantiations_return_null_and_say_why() {
     assert!(
         logs[0]
             .2
-            .starts_with("fmi3InstantiateCoSimulation: fmuGUID"),
+            .starts_with("fmi3InstantiateCoSimulation: instantiationToken"),
         "{logs:?}"
     );
     // Event mode asked for, an FMU without it.

@@ -149,7 +149,7 @@ unsafe extern "C" fn relay(
 /// An FMI 2 glue message as the FMI 3 logger gets it: the FMI 2 escaping of `%` and `#` undone
 /// (FMI 3 messages are plain text), and the FMI 2 function name that starts it
 /// (`fmi2SetReal: ...`, or only `fmi2SetReal` under logCalls) replaced by `function`; FMI 2
-/// names elsewhere in the text by their FMI 3 names.
+/// names elsewhere in the text by their FMI 3 names (and `fmuGUID` by `instantiationToken`).
 pub fn fmi3_message(fmi2_message: &str, function: &str) -> String {
     let mut text = fmi2_message.replace("%%", "%").replace("##", "#");
     // The FMI 2 glue's state names, as FMI 3 names the states (its masks are subsets of the
@@ -173,7 +173,8 @@ pub fn fmi3_message(fmi2_message: &str, function: &str) -> String {
             text = format!("{function}{}", &rest[end..]);
         }
     }
-    fmi3_names(&text)
+    // FMI 2's fmuGUID argument is FMI 3's instantiationToken.
+    fmi3_names(&text).replace("fmuGUID", "instantiationToken")
 }
 
 /// Every other FMI 2 name in `text` (`... until fmi2Reset`, `set it before

@@ -169,6 +169,39 @@ fn runs_the_fmi3_archive_like_the_fmi2_one() {
     assert_eq!(err3.trim(), "VehicleBody: 16 steps of 0.25 s from 0 to 4");
 }
 
+/// A wrong instantiationToken in the FMI 3.0 archive: refused by the FMU at instantiation, in
+/// FMI 3.0's words (its message used to say FMI 2.0's "fmuGUID").
+#[test]
+fn fmi3_wrong_instantiation_token() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut e = entries_of(common::fmu3());
+    let md = e
+        .iter_mut()
+        .find(|(n, _)| n == "modelDescription.xml")
+        .unwrap();
+    let xml = String::from_utf8(md.1.clone()).unwrap();
+    let token = "instantiationToken=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"";
+    assert!(xml.contains(token));
+    md.1 = xml
+        .replace(
+            token,
+            "instantiationToken=\"{00000000-0000-0000-0000-000000000000}\"",
+        )
+        .into_bytes();
+    let path = write_entries(dir.path(), "token3.fmu", &e);
+    let err = refused(&path);
+    assert!(
+        err.contains("fmi3InstantiateCoSimulation returned NULL"),
+        "{err}"
+    );
+    assert!(err.contains("[fmi3Error]"), "{err}");
+    assert!(
+        err.contains("instantiationToken {00000000-0000-0000-0000-000000000000}"),
+        "{err}"
+    );
+    assert!(!err.contains("fmi2") && !err.contains("GUID"), "{err}");
+}
+
 /// The FMI 3.0 archive without <CoSimulation> (Model Exchange only) is refused, saying so.
 #[test]
 fn fmi3_without_co_simulation() {
