@@ -18,11 +18,6 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-/// The entries of the packaged VehicleBody FMU.
-fn entries() -> Vec<(String, Vec<u8>)> {
-    entries_of(common::fmu())
-}
-
 /// The entries of an FMU archive.
 fn entries_of(fmu: &Path) -> Vec<(String, Vec<u8>)> {
     let file = std::fs::File::open(fmu).unwrap();
@@ -52,7 +47,17 @@ fn write_entries(dir: &Path, name: &str, entries: &[(String, Vec<u8>)]) -> PathB
 
 /// A copy of the FMU with its entries changed by `edit`.
 fn broken(dir: &Path, name: &str, edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> PathBuf {
-    let mut e = entries();
+    broken_of(common::fmu(), dir, name, edit)
+}
+
+/// A copy of the archive `fmu` with its entries changed by `edit`.
+fn broken_of(
+    fmu: &Path,
+    dir: &Path,
+    name: &str,
+    edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>),
+) -> PathBuf {
+    let mut e = entries_of(fmu);
     edit(&mut e);
     write_entries(dir, name, &e)
 }
@@ -174,21 +179,15 @@ fn runs_the_fmi3_archive_like_the_fmi2_one() {
 #[test]
 fn fmi3_wrong_instantiation_token() {
     let dir = tempfile::tempdir().unwrap();
-    let mut e = entries_of(common::fmu3());
-    let md = e
-        .iter_mut()
-        .find(|(n, _)| n == "modelDescription.xml")
-        .unwrap();
-    let xml = String::from_utf8(md.1.clone()).unwrap();
-    let token = "instantiationToken=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"";
-    assert!(xml.contains(token));
-    md.1 = xml
-        .replace(
-            token,
+    let path = broken_of(
+        common::fmu3(),
+        dir.path(),
+        "token3.fmu",
+        edit_xml(
+            "instantiationToken=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"",
             "instantiationToken=\"{00000000-0000-0000-0000-000000000000}\"",
-        )
-        .into_bytes();
-    let path = write_entries(dir.path(), "token3.fmu", &e);
+        ),
+    );
     let err = refused(&path);
     assert!(
         err.contains("fmi3InstantiateCoSimulation returned NULL"),
@@ -206,15 +205,12 @@ fn fmi3_wrong_instantiation_token() {
 #[test]
 fn fmi3_without_co_simulation() {
     let dir = tempfile::tempdir().unwrap();
-    let mut e = entries_of(common::fmu3());
-    let md = e
-        .iter_mut()
-        .find(|(n, _)| n == "modelDescription.xml")
-        .unwrap();
-    let xml = String::from_utf8(md.1.clone()).unwrap();
-    assert!(xml.contains("<CoSimulation"));
-    md.1 = xml.replace("<CoSimulation", "<CoSimulationX").into_bytes();
-    let path = write_entries(dir.path(), "me3.fmu", &e);
+    let path = broken_of(
+        common::fmu3(),
+        dir.path(),
+        "me3.fmu",
+        edit_xml("<CoSimulation", "<CoSimulationX"),
+    );
     let err = refused(&path);
     assert!(
         err.contains("does not implement FMI 3.0 Co-Simulation (no <CoSimulation> element)"),
