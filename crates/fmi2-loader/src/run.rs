@@ -363,7 +363,8 @@ fn run_with<I: RunInstance>(
     if points > MAX_STEPS as f64 {
         return Err(RunError::InvalidExperiment(format!(
             "step size {step} from {start} to {stop} makes more steps than the {MAX_STEPS} a run \
-             takes (it keeps every communication point in memory); give a larger --step"
+             takes (it keeps every communication point in memory); give a larger --step or an \
+             earlier --stop"
         )));
     }
     let can_vary_step = md

@@ -350,7 +350,7 @@ fn a_step_too_small_to_run_is_refused_at_once() {
     let e = text(&o.stderr);
     assert!(
         e.contains("step size 4.94066e-324 from 0 to 60 makes more steps than the 10000000")
-            && e.contains("give a larger --step"),
+            && e.contains("give a larger --step or an earlier --stop"),
         "{e}"
     );
     // One step more than the bound, also refused; the bound itself runs (not tried: 10^7 rows).
