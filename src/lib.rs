@@ -559,11 +559,6 @@ pub fn real_start(name: &str) -> Option<f64> {
 }
 
 #[cfg(test)]
-mod glue_tests;
-#[cfg(test)]
-mod me_tests;
-
-#[cfg(test)]
 mod tests {
     use super::*;
 

@@ -2,13 +2,15 @@
 //! a NULL logger: these run under Miri (`scripts/miri`), which checks every pointer use, the
 //! FMU-state bookkeeping and that nothing leaks. The capturing logger (C-variadic) and the random
 //! sequences are in `tests/robustness*.rs`.
-use crate::fmi2_exports::*;
-use crate::{MODEL_INFO, VehicleBody, vr};
 use fmi2_export::glue;
 use fmi2_export::model::Model;
 use fmi2_export::state::{self, ComponentState, Phase};
 use fmi2_export::types::*;
 use std::ffi::c_char;
+use vehicle_body::fmi2_exports::*;
+use vehicle_body::{MODEL_INFO, VehicleBody, vr};
+
+use fmu_abi_tests::serialize;
 use std::ptr::{null, null_mut};
 
 const OK: fmi2Status = fmi2Status::fmi2OK;
@@ -146,7 +148,7 @@ fn null_and_bad_arguments() {
         assert_eq!(fmi2Reset(n), ERROR);
         fmi2FreeInstance(n);
         // Refused instantiations: NULL callbacks, no such fmuType, GUID. (Model Exchange is
-        // accepted: src/me_tests.rs.)
+        // accepted: tests/model_exchange.rs.)
         assert!(fmi2Instantiate(c"x".as_ptr(), 1, g.as_ptr(), null(), null(), 0, 0).is_null());
         assert!(fmi2Instantiate(c"x".as_ptr(), 0, g.as_ptr(), null(), null(), 0, 0).is_null());
         assert!(fmi2Instantiate(c"x".as_ptr(), 7, g.as_ptr(), null(), &cb, 0, 0).is_null());
@@ -248,24 +250,10 @@ fn loggingon_false_then_one_category_turns_on_that_one() {
         );
     }
     // Only after the call: a reference held across it would alias the glue's &mut.
-    let inst = unsafe { &*(c as *const glue::Component<crate::VehicleBody>) };
+    let inst = unsafe { &*(c as *const glue::Component<vehicle_body::VehicleBody>) };
     assert!(inst.category_on(glue::LOG_EVENTS));
     assert!(!inst.category_on(glue::LOG_CALLS));
     unsafe { fmi2FreeInstance(c) };
-}
-
-/// The serialized bytes of the FMU state `s` of `c` (also for src/me_tests.rs).
-pub(crate) fn serialize(c: fmi2Component, s: fmi2FMUstate) -> Vec<u8> {
-    let mut n = 0;
-    unsafe {
-        assert_eq!(fmi2SerializedFMUstateSize(c, s, &mut n), OK);
-        let mut buf = vec![0u8; n];
-        assert_eq!(
-            fmi2SerializeFMUstate(c, s, buf.as_mut_ptr() as *mut c_char, n),
-            OK
-        );
-        buf
-    }
 }
 
 fn deserialize(c: fmi2Component, bytes: &[u8], size: usize) -> (fmi2Status, fmi2FMUstate) {
@@ -366,11 +354,11 @@ fn forged_states_are_refused() {
         &|k| k.phase = Phase::StepFailed,
         &|k| k.time = f64::INFINITY,
         &|k| k.stop_time = Some(-1.0),
-        &|k| k.values.real[crate::real::M] = -3.0,
+        &|k| k.values.real[vehicle_body::real::M] = -3.0,
         &|k| {
             k.phase = Phase::StepComplete;
-            k.values.real[crate::real::M] = 1e300;
-            k.values.real[crate::real::G] = 1e300;
+            k.values.real[vehicle_body::real::M] = 1e300;
+            k.values.real[vehicle_body::real::G] = 1e300;
         },
     ];
     for f in bad {

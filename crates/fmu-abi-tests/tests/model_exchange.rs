@@ -1,17 +1,17 @@
 //! Model Exchange through the VehicleBody's exported `extern "C"` functions, in-process with a
-//! NULL logger (as src/glue_tests.rs; these run under Miri too): the ME state machine with every
+//! NULL logger (as tests/glue.rs; these run under Miri too): the ME state machine with every
 //! Model Exchange function in every state it can be called in, the arguments it refuses, the
 //! right-hand side and the event iteration against the physics, FMU states, and the Jacobian.
 //!
 //! The expected masks are written here from the standard's table (FMI 2.0, section 3.2.3), not
 //! taken from the glue.
-use crate::fmi2_exports::*;
-use crate::glue_tests::serialize;
-use crate::{MODEL_INFO, VehicleBody};
 use fmi2_export::model::Model;
 use fmi2_export::state::{self, Phase};
 use fmi2_export::types::*;
+use fmu_abi_tests::serialize;
 use std::ptr::{null, null_mut};
+use vehicle_body::fmi2_exports::*;
+use vehicle_body::{MODEL_INFO, VehicleBody};
 use vehicle_physics::hybrid::{self, Mode};
 use vehicle_physics::{Inputs, Params, State};
 
@@ -21,16 +21,16 @@ const PAST_STOP: f64 = -1e-9;
 const ERROR: fmi2Status = fmi2Status::fmi2Error;
 
 /// Value references of the model description, generated from it.
-const VR_F_BRAKE: u32 = crate::vr::F_BRAKE;
-const VR_THETA: u32 = crate::vr::THETA;
-const VR_CR: u32 = crate::vr::CR;
-const VR_V0: u32 = crate::vr::V0;
-const VR_F_TRACTION_MAX: u32 = crate::vr::F_TRACTION_MAX;
-const VR_V: u32 = crate::vr::V;
-const VR_X: u32 = crate::vr::X;
-const VR_A: u32 = crate::vr::A;
+const VR_F_BRAKE: u32 = vehicle_body::vr::F_BRAKE;
+const VR_THETA: u32 = vehicle_body::vr::THETA;
+const VR_CR: u32 = vehicle_body::vr::CR;
+const VR_V0: u32 = vehicle_body::vr::V0;
+const VR_F_TRACTION_MAX: u32 = vehicle_body::vr::F_TRACTION_MAX;
+const VR_V: u32 = vehicle_body::vr::V;
+const VR_X: u32 = vehicle_body::vr::X;
+const VR_A: u32 = vehicle_body::vr::A;
 /// The inputs, in the order of the XML.
-const INPUT_VRS: [u32; 4] = crate::vars::Inputs::REAL_VRS;
+const INPUT_VRS: [u32; 4] = vehicle_body::vars::Inputs::REAL_VRS;
 
 /// The continuous states: x, v and the six energies E_*.
 const NX: usize = 8;
@@ -450,7 +450,7 @@ fn energy_derivatives_are_the_powers_in_the_mode() {
         [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear].map(f64::to_bits)
     };
     // The powers: the derivatives of the energies (the states after x and v).
-    let me = crate::MODEL_EXCHANGE.unwrap();
+    let me = vehicle_body::MODEL_EXCHANGE.unwrap();
     let p_vrs: [u32; 6] = std::array::from_fn(|k| {
         MODEL_INFO
             .real_at(me.derivatives[2 + k])
@@ -654,8 +654,8 @@ fn directional_derivatives_of_the_derivatives() {
     assert_eq!(dd(VR_X, VR_X), (OK, 1.0));
     assert_eq!(dd(VR_A, VR_F_BRAKE), (OK, j.a[1]));
     // The other outputs with respect to the states too: F_aero on the speed.
-    assert_eq!(dd(crate::vr::F_AERO, VR_V), (OK, -j.f_aero[3]));
-    assert_eq!(dd(crate::vr::F_AERO, VR_X), (OK, 0.0));
+    assert_eq!(dd(vehicle_body::vr::F_AERO, VR_V), (OK, -j.f_aero[3]));
+    assert_eq!(dd(vehicle_body::vr::F_AERO, VR_X), (OK, 0.0));
     // A Co-Simulation instance takes inputs only as knowns.
     let cs = instantiate(1);
     unsafe {
@@ -677,7 +677,7 @@ fn me_moving(v0: f64, u: [f64; 4]) -> fmi2Component {
     let c = instantiate(0);
     unsafe {
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        let (m_rot, f1) = (crate::vr::M_ROT, crate::vr::F1);
+        let (m_rot, f1) = (vehicle_body::vr::M_ROT, vehicle_body::vr::F1);
         assert_eq!(
             fmi2SetReal(c, [VR_V0, m_rot, f1].as_ptr(), 3, [v0, 35.0, 4.0].as_ptr()),
             OK
@@ -704,9 +704,9 @@ fn me_moving(v0: f64, u: [f64; 4]) -> fmi2Component {
 #[cfg_attr(miri, ignore = "parses the XML, 45 s under Miri; see the doc comment")]
 fn directional_derivatives_of_every_unknown_are_the_finite_differences_in_each_mode() {
     use fmi2_schema::model_description::{ModelDescription, VariableKind};
-    let md = ModelDescription::from_xml(crate::MODEL_DESCRIPTION_XML).unwrap();
+    let md = ModelDescription::from_xml(vehicle_body::MODEL_DESCRIPTION_XML).unwrap();
     let var = |i: usize| &md.model_variables[i - 1];
-    let me = crate::MODEL_EXCHANGE.unwrap();
+    let me = vehicle_body::MODEL_EXCHANGE.unwrap();
     let vr_of_slot = |slot: usize| MODEL_INFO.real_at(slot).unwrap().value_reference;
     let state_vrs: Vec<u32> = me.states.iter().map(|s| vr_of_slot(*s)).collect();
     let inputs = INPUT_VRS;

@@ -27,8 +27,6 @@ use vehicle_body::MODEL_INFO;
 // ---------------------------------------------------------------------------------------------
 // Opening the FMU.
 
-mod common;
-
 /// The FMU named by `VEHICLE_BODY_FMU`, if set.
 fn fmu_from_env() -> Option<PathBuf> {
     std::env::var_os("VEHICLE_BODY_FMU").map(PathBuf::from)
@@ -36,7 +34,7 @@ fn fmu_from_env() -> Option<PathBuf> {
 
 /// `VEHICLE_BODY_FMU`, or the FMU packaged from this test build's library.
 fn fmu_path() -> PathBuf {
-    fmu_from_env().unwrap_or_else(|| common::fmu().to_path_buf())
+    fmu_from_env().unwrap_or_else(|| fmu_abi_tests::fmu().to_path_buf())
 }
 
 /// This test's platform folder (`win64` under Wine).
@@ -118,8 +116,17 @@ fn vr(name: &str) -> fmi2ValueReference {
         .value_reference
 }
 
-/// The Real outputs the scenario records, in file order: those verify's plant reads.
-const OUTPUTS: [&str; 9] = vehicle_verify::driver::PlantOutputs::NAMES;
+/// The Real outputs the scenario records, in file order: every one the model description
+/// declares (the states v, x and the energies among them).
+fn outputs() -> Vec<&'static str> {
+    use fmi2_export::table::{Causality, VariableType};
+    MODEL_INFO
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.ty == VariableType::Real)
+        .map(|v| v.name)
+        .collect()
+}
 
 /// Instantiated (logging on), set up from `start` without a stop time, initialized.
 fn stepping(fmu: &Fmu, start: f64) -> loader::Instance {
@@ -565,7 +572,8 @@ fn scenario(fmu: &Fmu) -> Vec<String> {
         (4000.0, 0.0, -0.02, true, &[1.0, 2.0, 3.0]),
         (0.0, 8000.0, 0.0, true, &[0.5, 3.0, 3.0]),
     ];
-    let out_vrs: Vec<_> = OUTPUTS.iter().map(|n| vr(n)).collect();
+    let outputs = outputs();
+    let out_vrs: Vec<_> = outputs.iter().map(|n| vr(n)).collect();
     for &(ft, fb, theta, clip, steps) in phases {
         i.set_real(
             &[vr("F_traction"), vr("F_brake"), vr("theta")],
@@ -577,7 +585,7 @@ fn scenario(fmu: &Fmu) -> Vec<String> {
             assert_eq!(step(&mut i, t, h), OK, "log: {:?}", i.log());
             t = time(&mut i);
             let mut line = format!("t={:016x}", t.to_bits());
-            for (name, v) in OUTPUTS.iter().zip(i.get_real(&out_vrs).unwrap()) {
+            for (name, v) in outputs.iter().zip(i.get_real(&out_vrs).unwrap()) {
                 line.push_str(&format!(" {name}={:016x}", v.to_bits()));
             }
             let flag = i.get_boolean_by_name("limit_exceeded").unwrap();
@@ -685,7 +693,7 @@ fn scenario_bits_match_linux64() {
     let t = time(&mut i);
     assert_eq!(step(&mut i, t, 1.5), OK);
 
-    let compared = n_steps * (OUTPUTS.len() + 2);
+    let compared = n_steps * (outputs().len() + 2);
     let worst = diffs.iter().filter_map(|d| d.ulp).max().unwrap_or(0);
     let mut report = format!(
         "{}: {compared} values compared with linux64 bit for bit, {} differ (worst {worst} ulp)\n",
