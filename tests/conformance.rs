@@ -290,15 +290,11 @@ fn allowed_status(function: &str) -> fmi2Status {
     }
 }
 
-/// The state after an allowed call from `from`.
+/// The state after an allowed call from `from`: the oracle's transition, on the glue's phases
+/// (whose serialized byte is the table's state bit).
 fn transition(function: &str, from: Phase) -> Phase {
-    match function {
-        "fmi2EnterInitializationMode" => Phase::InitializationMode,
-        "fmi2ExitInitializationMode" => Phase::StepComplete,
-        "fmi2Terminate" => Phase::Terminated,
-        "fmi2Reset" => Phase::Instantiated,
-        _ => from,
-    }
+    let to = fmi2_sys::state_table::transition(function, from.to_u8());
+    Phase::from_u8(to).expect("the table's states are Co-Simulation phases")
 }
 
 /// Real variables a Set may address in `s` (the table's footnotes): before initialization

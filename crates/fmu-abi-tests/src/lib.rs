@@ -45,7 +45,6 @@ pub fn fmu() -> &'static Path {
         let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let src = fmu_package::registry::VEHICLE_BODY.source(workspace);
         let host = fmu_package::Platform::host().expect("a platform FMUs can carry");
-        let lib = src.build_library(host).expect("build the FMU's library");
         let exe = std::env::current_exe().expect("current_exe");
         let stem = exe
             .file_stem()
@@ -57,8 +56,7 @@ pub fn fmu() -> &'static Path {
             .expect("the test program has a directory")
             .join("test-fmus")
             .join(format!("{stem}.fmu"));
-        src.write_fmu(&out, &[(host, lib)])
-            .expect("package the FMU");
+        src.package(&out, &[host]).expect("package the FMU");
         out
     })
 }

@@ -54,18 +54,22 @@ const REACHABLE: [St; 4] = [St::Instantiated, St::Init, St::StepComplete, St::Te
 
 use St::{Error as Err_, Init, Instantiated as Inst, StepComplete as Done, Terminated as Term};
 
-/// Whether the standard's table for Co-Simulation (FMI 2.0.4, 4.2.4; the tests' one oracle,
-/// `fmi2_sys::state_table`) lets `function` be called in state `s`.
-fn standard(function: &str, s: St) -> bool {
+/// The bit of state `s` in the standard's table for Co-Simulation (FMI 2.0.4, 4.2.4; the tests'
+/// one oracle, `fmi2_sys::state_table`).
+fn bit(s: St) -> u8 {
     use fmi2_sys::state_table as table;
-    let bit = match s {
+    match s {
         Inst => table::INSTANTIATED,
         Init => table::INITIALIZATION_MODE,
         Done => table::STEP_COMPLETE,
         Term => table::TERMINATED,
         Err_ => table::ERROR,
-    };
-    table::allowed(function) & bit != 0
+    }
+}
+
+/// Whether the table lets `function` be called in state `s`.
+fn standard(function: &str, s: St) -> bool {
+    fmi2_sys::state_table::allowed(function) & bit(s) != 0
 }
 
 /// The functions called on a live instance: the standard's 34 (`fmi2_sys::FUNCTION_NAMES`)
@@ -103,13 +107,11 @@ fn allowed_status(function: &str, status: fmi2Status) -> bool {
 }
 
 fn next_state(function: &str, from: St) -> St {
-    match function {
-        "fmi2EnterInitializationMode" => Init,
-        "fmi2ExitInitializationMode" => Done,
-        "fmi2Terminate" => Term,
-        "fmi2Reset" => Inst,
-        _ => from,
-    }
+    let to = fmi2_sys::state_table::transition(function, bit(from));
+    [Inst, Init, Done, Term, Err_]
+        .into_iter()
+        .find(|s| bit(*s) == to)
+        .expect("a transition of the table ends in one of the five states")
 }
 
 /// The status of a loader call (`Ok`: fmi2OK or fmi2Warning as the FMU said).
