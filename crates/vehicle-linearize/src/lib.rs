@@ -227,11 +227,7 @@ mod tests {
     /// and the wind column of B is -rho C_d A_f |V + w| / (m + m_rot), written out by hand.
     #[test]
     fn f1_m_rot_and_wind_enter_the_time_constant_and_the_wind_column() {
-        let p = Params {
-            m_rot: 60.0,
-            f1: 12.0,
-            ..Params::default()
-        };
+        let p = Params::with_m_rot_and_f1(60.0, 12.0);
         let (v, w) = (20.0, 5.0);
         let l = linearize_in_wind(&p, v, 0.0, w).unwrap();
         let c = p.rho_a * p.c_d * p.a_f * (v + w);

@@ -224,11 +224,7 @@ mod tests {
 
     fn cases() -> Vec<(Params, Inputs)> {
         let paper = Params::default();
-        let ext = Params {
-            m_rot: 40.0,
-            f1: 3.5,
-            ..Params::default()
-        };
+        let ext = Params::with_m_rot_and_f1(40.0, 3.5);
         let mut out = Vec::new();
         for p in [paper, ext] {
             for u in [

@@ -371,11 +371,7 @@ mod tests {
     /// rotating mass and F1 set, sampled at 10 Hz until the car stops.
     #[test]
     fn the_fit_recovers_a_physics_coastdown_to_0_1_percent() {
-        let p = Params {
-            m_rot: 60.0,
-            f1: 6.0,
-            ..Params::default()
-        };
+        let p = Params::with_m_rot_and_f1(60.0, 6.0);
         let mut s = State {
             x: 0.0,
             v: 120.0 / 3.6,

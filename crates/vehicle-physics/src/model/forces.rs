@@ -518,11 +518,7 @@ mod tests {
     /// wind, all four input columns, moving (head- and tailwind, also at `v + w = 0`) and held.
     #[test]
     fn windy_forces_jacobian_matches_finite_differences() {
-        let p = Params {
-            f1: 12.0,
-            m_rot: 70.0,
-            ..Params::default()
-        };
+        let p = Params::with_m_rot_and_f1(70.0, 12.0);
         let cases = [
             (windy(800.0, 50.0, 0.0, 6.0), 20.0),
             (windy(300.0, 500.0, 0.05, -9.0), 3.0),
@@ -540,11 +536,7 @@ mod tests {
 
     #[test]
     fn windy_forces_follow_the_sign_conventions() {
-        let p = Params {
-            f1: 10.0,
-            m_rot: 50.0,
-            ..Params::default()
-        };
+        let p = Params::with_m_rot_and_f1(50.0, 10.0);
         let k = p.drag_k();
         let me = p.m + p.m_rot;
         // Forward into a headwind: aero and the linear term push back.

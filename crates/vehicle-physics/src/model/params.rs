@@ -41,6 +41,20 @@ impl Default for Params {
     }
 }
 
+/// A fixture for the tests of the extended model, here and (feature `test-support`) in the
+/// crates built on the physics.
+#[cfg(any(test, feature = "test-support"))]
+impl Params {
+    /// Table 1 (the [`Default`]) with a rotating mass `m_rot` and the linear term `f1`.
+    pub fn with_m_rot_and_f1(m_rot: f64, f1: f64) -> Params {
+        Params {
+            m_rot,
+            f1,
+            ..Params::default()
+        }
+    }
+}
+
 impl Params {
     /// The parameters' names as Table 1 writes them (and the road-load extensions `m_rot`, `F1`),
     /// which the FMU's variables carry too, in the order of [`Params::to_array`]. This is the one

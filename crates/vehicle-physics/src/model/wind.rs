@@ -1382,11 +1382,7 @@ mod tests {
 
     #[test]
     fn tiny_windy_steps_keep_relative_accuracy() {
-        let p = Params {
-            f1: 20.0,
-            m_rot: 50.0,
-            ..Params::default()
-        };
+        let p = Params::with_m_rot_and_f1(50.0, 20.0);
         let (k, me) = (p.drag_k(), p.m + p.m_rot);
         let roll = p.cr * p.m * p.g;
         let mut worst = 0.0_f64;
@@ -1450,11 +1446,7 @@ mod tests {
     #[test]
     #[ignore]
     fn cost_windy() {
-        let p = Params {
-            f1: 10.0,
-            m_rot: 60.0,
-            ..Params::default()
-        };
+        let p = Params::with_m_rot_and_f1(60.0, 10.0);
         let cases = [
             ("cruise, headwind", windy(400.0, 0.0, 0.0, 5.0), 25.0),
             ("cruise, tailwind", windy(400.0, 0.0, 0.0, -5.0), 25.0),
