@@ -144,39 +144,44 @@ mod tests {
     use crate::model::test_support::*;
     use crate::model::*;
 
-    /// A random drive of 50 000 steps from rest: piecewise constant inputs (and, if `wind`, a
-    /// head- or tailwind) and step sizes, stops, hills, reversals. The worst balance error of a
-    /// step, and that of the whole run (asserted below 1e-9).
-    fn random_drive_balance(p: &Params, rng: &mut Rng, wind: bool) -> (f64, f64) {
-        let me = p.inertial_mass();
-        let mut worst_step = 0.0_f64;
-        let mut s = at(0.0);
-        let mut total = Energy::default();
-        for _ in 0..50_000 {
-            let mut u = Inputs::still_air(
-                rng.some(0.5, 2500.0),
-                rng.some(0.3, 7460.0),
-                0.2 * (rng.next() - 0.5),
-            );
-            if wind {
-                u.v_wind = rng.zero_or(0.3, |r| 50.0 * (r.next() - 0.5));
+    /// A random drive of 50 000 steps from rest per parameter set, all drawn from one sequence
+    /// seeded with `seed`: piecewise constant inputs (and, if `wind`, a head- or tailwind) and
+    /// step sizes, stops, hills, reversals. The worst balance error of a step, and that of a
+    /// whole run (each run's asserted below 1e-9).
+    fn random_drives_balance(seed: u64, ps: &[Params], wind: bool) -> (f64, f64) {
+        let mut rng = Rng(seed);
+        let (mut worst_step, mut worst_run) = (0.0_f64, 0.0_f64);
+        for p in ps {
+            let me = p.inertial_mass();
+            let mut s = at(0.0);
+            let mut total = Energy::default();
+            for _ in 0..50_000 {
+                let mut u = Inputs::still_air(
+                    rng.some(0.5, 2500.0),
+                    rng.some(0.3, 7460.0),
+                    0.2 * (rng.next() - 0.5),
+                );
+                if wind {
+                    u.v_wind = rng.zero_or(0.3, |r| 50.0 * (r.next() - 0.5));
+                }
+                let h = 10f64.powf(-3.0 + 4.0 * rng.next());
+                let (s1, e) = advance_with_energy(p, &u, s, h);
+                worst_step = worst_step.max(step_balance(me, s, s1, &e));
+                total += e;
+                s = s1;
             }
-            let h = 10f64.powf(-3.0 + 4.0 * rng.next());
-            let (s1, e) = advance_with_energy(p, &u, s, h);
-            worst_step = worst_step.max(step_balance(me, s, s1, &e));
-            total += e;
-            s = s1;
+            let dke = 0.5 * me * s.v * s.v;
+            let scale = total.traction.abs()
+                + total.brake
+                + total.roll
+                + total.linear
+                + total.aero.abs()
+                + total.potential.abs();
+            let err = (total.net() - dke).abs() / scale;
+            assert!(err < 1e-9, "random drive, {p:?}: {total:?}, dKE {dke}");
+            worst_run = worst_run.max(err);
         }
-        let dke = 0.5 * me * s.v * s.v;
-        let scale = total.traction.abs()
-            + total.brake
-            + total.roll
-            + total.linear
-            + total.aero.abs()
-            + total.potential.abs();
-        let err = (total.net() - dke).abs() / scale;
-        assert!(err < 1e-9, "random drive, {p:?}: {total:?}, dKE {dke}");
-        (worst_step, err)
+        (worst_step, worst_run)
     }
 
     #[test]
@@ -203,19 +208,16 @@ mod tests {
             assert!(err < 1e-9, "{name}: {total:?}, dKE {dke}");
             worst_run = worst_run.max(err);
         }
-        // A random drive: piecewise constant inputs and step sizes, stops, hills, reversals.
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-        for p in [
-            Params::default(),
-            Params {
-                c_d: 0.0,
-                ..Params::default()
-            },
-        ] {
-            let (step, run) = random_drive_balance(&p, &mut rng, false);
-            worst_step = worst_step.max(step);
-            worst_run = worst_run.max(run);
-        }
+        // A random drive with drag and one without: piecewise constant inputs and step sizes,
+        // stops, hills, reversals.
+        let no_drag = Params {
+            c_d: 0.0,
+            ..Params::default()
+        };
+        let (step, run) =
+            random_drives_balance(0x9E37_79B9_7F4A_7C15, &[Params::default(), no_drag], false);
+        worst_step = worst_step.max(step);
+        worst_run = worst_run.max(run);
         eprintln!(
             "energy balance: worst rel err per step {worst_step:.1e}, per run {worst_run:.1e}"
         );
@@ -263,28 +265,22 @@ mod tests {
 
     #[test]
     fn windy_energy_balances_over_long_runs() {
-        let mut rng = Rng(0x5EED);
-        let (mut worst_step, mut worst_run) = (0.0_f64, 0.0_f64);
-        for p in [
-            Params {
-                f1: 25.0,
-                m_rot: 60.0,
-                ..Params::default()
-            },
-            Params {
-                f1: 25.0,
-                c_d: 0.0,
-                ..Params::default()
-            },
-            Params {
-                m_rot: 100.0,
-                ..Params::default()
-            },
-        ] {
-            let (step, run) = random_drive_balance(&p, &mut rng, true);
-            worst_step = worst_step.max(step);
-            worst_run = worst_run.max(run);
-        }
+        let (worst_step, worst_run) = random_drives_balance(
+            0x5EED,
+            &[
+                Params::with_m_rot_and_f1(60.0, 25.0),
+                Params {
+                    f1: 25.0,
+                    c_d: 0.0,
+                    ..Params::default()
+                },
+                Params {
+                    m_rot: 100.0,
+                    ..Params::default()
+                },
+            ],
+            true,
+        );
         eprintln!("windy energy balance: per step {worst_step:.1e}, per run {worst_run:.1e}");
         assert!(worst_step < 1e-12, "{worst_step:e}");
     }
