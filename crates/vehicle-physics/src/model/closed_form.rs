@@ -333,25 +333,37 @@ mod tests {
         }
     }
 
+    /// Single steps of `ts` from rest against the textbook tanh solution under the constant net
+    /// force `f` (its sign the direction of motion) and drag: `v = sign(f) v_T tanh(tau)`,
+    /// `x = sign(f) ln cosh(tau) / beta`. Every step moves in the direction of `f`; the worst
+    /// relative errors of `v` and `x`, printed under `name`, are below 1e-14.
+    fn check_from_rest(name: &str, p: &Params, u: &Inputs, f: f64, ts: &[f64]) {
+        let sigma = f.signum();
+        let (alpha, beta) = (f.abs() / p.m, p.drag_k() / p.m);
+        let v_t = (alpha / beta).sqrt();
+        let (mut ev, mut ex) = (0.0_f64, 0.0_f64);
+        for &t in ts {
+            let tau = t * (alpha * beta).sqrt();
+            let s = advance(p, u, at(0.0), t);
+            assert!(s.v * sigma > 0.0, "{name}, t {t:e}: {s:?}");
+            ev = ev.max(rel(s.v, sigma * v_t * tau.tanh()));
+            ex = ex.max(rel(s.x, sigma * ln_cosh(tau) / beta));
+        }
+        eprintln!("{name}: worst rel err v {ev:.1e}, x {ex:.1e}");
+        assert!(ev < 1e-14 && ex < 1e-14, "{name}: v {ev:e} x {ex:e}");
+    }
+
     #[test]
     fn accelerates_from_rest_toward_terminal_speed() {
         let p = Params::default();
         let u = Inputs::still_air(2000.0, 0.0, 0.0);
         let f = 2000.0 - p.cr * p.m * p.g;
-        let (alpha, beta) = (f / p.m, p.drag_k() / p.m);
-        let v_t = (f / p.drag_k()).sqrt();
-        let (mut ev, mut ex) = (0.0_f64, 0.0_f64);
-        for t in [
+        let ts = [
             1e-12, 1e-9, 1e-6, 1e-3, 0.1, 1.0, 10.0, 60.0, 300.0, 1e3, 1e4, 1e6,
-        ] {
-            let tau = t * (alpha * beta).sqrt();
-            let s = advance(&p, &u, at(0.0), t);
-            ev = ev.max(rel(s.v, v_t * tau.tanh()));
-            ex = ex.max(rel(s.x, ln_cosh(tau) / beta));
-        }
-        eprintln!("accelerate from rest: worst rel err v {ev:.1e}, x {ex:.1e}");
-        assert!(ev < 1e-14 && ex < 1e-14, "v {ev:e} x {ex:e}");
+        ];
+        check_from_rest("accelerate from rest", &p, &u, f, &ts);
         // At 1e6 s it is at the terminal speed, to the last bit or so.
+        let v_t = (f / p.drag_k()).sqrt();
         assert!(rel(advance(&p, &u, at(0.0), 1e6).v, v_t) < 1e-15);
     }
 
@@ -451,19 +463,10 @@ mod tests {
         let p = Params::default();
         let theta: f64 = 0.2;
         let u = Inputs::still_air(0.0, 500.0, theta);
+        // Down the hill, the slope force beats the brake and rolling resistance.
         let f = p.m * p.g * theta.sin() - 500.0 - p.cr * p.m * p.g * theta.cos();
-        let (alpha, beta) = (f / p.m, p.drag_k() / p.m);
-        let v_t = (alpha / beta).sqrt();
-        let (mut ev, mut ex) = (0.0_f64, 0.0_f64);
-        for t in [1e-9, 0.5, 5.0, 50.0, 500.0] {
-            let tau = t * (alpha * beta).sqrt();
-            let s = advance(&p, &u, at(0.0), t);
-            assert!(s.v < 0.0);
-            ev = ev.max(rel(s.v, -v_t * tau.tanh()));
-            ex = ex.max(rel(s.x, -ln_cosh(tau) / beta));
-        }
-        eprintln!("roll back from rest: worst rel err v {ev:.1e}, x {ex:.1e}");
-        assert!(ev < 1e-14 && ex < 1e-14, "v {ev:e} x {ex:e}");
+        let ts = [1e-9, 0.5, 5.0, 50.0, 500.0];
+        check_from_rest("roll back from rest", &p, &u, -f, &ts);
     }
 
     #[test]
