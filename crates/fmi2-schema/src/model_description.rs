@@ -488,49 +488,136 @@ impl ModelDescription {
 // ---------------------------------------------------------------------------------------------
 // Raw serde structs: attributes as strings, converted below.
 
-#[derive(Deserialize)]
-#[serde(rename = "fmiModelDescription")]
-struct RawModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    fmi_version: Option<String>,
-    #[serde(rename = "@modelName")]
-    model_name: Option<String>,
-    #[serde(rename = "@guid")]
-    guid: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "@author")]
-    author: Option<String>,
-    #[serde(rename = "@version")]
-    version: Option<String>,
-    #[serde(rename = "@copyright")]
-    copyright: Option<String>,
-    #[serde(rename = "@license")]
-    license: Option<String>,
-    #[serde(rename = "@generationTool")]
-    generation_tool: Option<String>,
-    #[serde(rename = "@generationDateAndTime")]
-    generation_date_and_time: Option<String>,
-    #[serde(rename = "@variableNamingConvention")]
-    variable_naming_convention: Option<String>,
-    #[serde(rename = "@numberOfEventIndicators")]
-    number_of_event_indicators: Option<String>,
-    #[serde(rename = "ModelExchange")]
-    model_exchange: Option<RawInterface>,
-    #[serde(rename = "CoSimulation")]
-    co_simulation: Option<RawInterface>,
-    #[serde(rename = "UnitDefinitions")]
-    unit_definitions: Option<RawUnitDefinitions>,
-    #[serde(rename = "TypeDefinitions")]
-    type_definitions: Option<RawTypeDefinitions>,
-    #[serde(rename = "LogCategories")]
-    log_categories: Option<RawLogCategories>,
-    #[serde(rename = "DefaultExperiment")]
-    default_experiment: Option<RawDefaultExperiment>,
-    #[serde(rename = "ModelVariables")]
-    model_variables: Option<RawModelVariables>,
-    #[serde(rename = "ModelStructure")]
-    model_structure: Option<RawModelStructure>,
+/// Declares a raw serde struct whose body may name, as `..group,`, a list of fields that two
+/// structs share, each list written once here: `..model_description` (the root's attributes
+/// and elements alike in FMI 2.0 and 3.0), `..variable_attrs` (a variable's own attributes),
+/// `..type_attrs` (the attributes of a type: on FMI 2.0's type element, on the variable itself
+/// in FMI 3.0) and `..type_elements` (FMI 2.0's five type elements, of a `<SimpleType>` and of a
+/// `<ScalarVariable>`). Not shared through `#[serde(flatten)]`, with which quick-xml refuses an
+/// Enumeration's items (reads_one_type_element_... fails).
+macro_rules! raw_struct {
+    ($(#[$meta:meta])* struct $name:ident { $($body:tt)* }) => {
+        raw_struct!(@munch [$(#[$meta])* struct $name] [] $($body)*);
+    };
+    (@munch [$($head:tt)*] [$($done:tt)*]) => {
+        $($head)* { $($done)* }
+    };
+    (@munch $head:tt [$($done:tt)*] ..model_description, $($rest:tt)*) => {
+        raw_struct!(@munch $head [$($done)*
+            #[serde(rename = "@fmiVersion")]
+            fmi_version: Option<String>,
+            #[serde(rename = "@modelName")]
+            model_name: Option<String>,
+            #[serde(rename = "@description")]
+            description: Option<String>,
+            #[serde(rename = "@author")]
+            author: Option<String>,
+            #[serde(rename = "@version")]
+            version: Option<String>,
+            #[serde(rename = "@copyright")]
+            copyright: Option<String>,
+            #[serde(rename = "@license")]
+            license: Option<String>,
+            #[serde(rename = "@generationTool")]
+            generation_tool: Option<String>,
+            #[serde(rename = "@generationDateAndTime")]
+            generation_date_and_time: Option<String>,
+            #[serde(rename = "@variableNamingConvention")]
+            variable_naming_convention: Option<String>,
+            #[serde(rename = "UnitDefinitions")]
+            unit_definitions: Option<RawUnitDefinitions>,
+            #[serde(rename = "LogCategories")]
+            log_categories: Option<RawLogCategories>,
+            #[serde(rename = "DefaultExperiment")]
+            default_experiment: Option<RawDefaultExperiment>,
+        ] $($rest)*);
+    };
+    (@munch $head:tt [$($done:tt)*] ..variable_attrs, $($rest:tt)*) => {
+        raw_struct!(@munch $head [$($done)*
+            #[serde(rename = "@name")]
+            name: Option<String>,
+            #[serde(rename = "@valueReference")]
+            value_reference: Option<String>,
+            #[serde(rename = "@description")]
+            description: Option<String>,
+            #[serde(rename = "@causality")]
+            causality: Option<String>,
+            #[serde(rename = "@variability")]
+            variability: Option<String>,
+            #[serde(rename = "@initial")]
+            initial: Option<String>,
+            #[serde(rename = "@canHandleMultipleSetPerTimeInstant")]
+            can_handle_multiple_set_per_time_instant: Option<String>,
+        ] $($rest)*);
+    };
+    (@munch $head:tt [$($done:tt)*] ..type_attrs, $($rest:tt)*) => {
+        raw_struct!(@munch $head [$($done)*
+            #[serde(rename = "@declaredType")]
+            declared_type: Option<String>,
+            #[serde(rename = "@quantity")]
+            quantity: Option<String>,
+            #[serde(rename = "@unit")]
+            unit: Option<String>,
+            #[serde(rename = "@displayUnit")]
+            display_unit: Option<String>,
+            #[serde(rename = "@relativeQuantity")]
+            relative_quantity: Option<String>,
+            #[serde(rename = "@min")]
+            min: Option<String>,
+            #[serde(rename = "@max")]
+            max: Option<String>,
+            #[serde(rename = "@nominal")]
+            nominal: Option<String>,
+            #[serde(rename = "@unbounded")]
+            unbounded: Option<String>,
+            #[serde(rename = "@start")]
+            start: Option<String>,
+            #[serde(rename = "@derivative")]
+            derivative: Option<String>,
+            #[serde(rename = "@reinit")]
+            reinit: Option<String>,
+        ] $($rest)*);
+    };
+    (@munch $head:tt [$($done:tt)*] ..type_elements, $($rest:tt)*) => {
+        raw_struct!(@munch $head [$($done)*
+            #[serde(rename = "Real")]
+            real: Option<RawTypeAttrs>,
+            #[serde(rename = "Integer")]
+            integer: Option<RawTypeAttrs>,
+            #[serde(rename = "Boolean")]
+            boolean: Option<RawTypeAttrs>,
+            #[serde(rename = "String")]
+            string: Option<RawTypeAttrs>,
+            #[serde(rename = "Enumeration")]
+            enumeration: Option<RawTypeAttrs>,
+        ] $($rest)*);
+    };
+    (@munch $head:tt [$($done:tt)*] $(#[$field_meta:meta])* $field:ident: $ty:ty, $($rest:tt)*) => {
+        raw_struct!(@munch $head [$($done)* $(#[$field_meta])* $field: $ty,] $($rest)*);
+    };
+}
+use raw_struct;
+
+raw_struct! {
+    #[derive(Deserialize)]
+    #[serde(rename = "fmiModelDescription")]
+    struct RawModelDescription {
+        ..model_description,
+        #[serde(rename = "@guid")]
+        guid: Option<String>,
+        #[serde(rename = "@numberOfEventIndicators")]
+        number_of_event_indicators: Option<String>,
+        #[serde(rename = "ModelExchange")]
+        model_exchange: Option<RawInterface>,
+        #[serde(rename = "CoSimulation")]
+        co_simulation: Option<RawInterface>,
+        #[serde(rename = "TypeDefinitions")]
+        type_definitions: Option<RawTypeDefinitions>,
+        #[serde(rename = "ModelVariables")]
+        model_variables: Option<RawModelVariables>,
+        #[serde(rename = "ModelStructure")]
+        model_structure: Option<RawModelStructure>,
+    }
 }
 
 /// `<CoSimulation>` and `<ModelExchange>`: one set of attributes, each element reading its own.
@@ -634,54 +721,26 @@ struct RawTypeDefinitions {
     types: Vec<RawSimpleType>,
 }
 
-#[derive(Deserialize)]
-struct RawSimpleType {
-    #[serde(rename = "@name")]
-    name: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "Real")]
-    real: Option<RawTypeAttrs>,
-    #[serde(rename = "Integer")]
-    integer: Option<RawTypeAttrs>,
-    #[serde(rename = "Boolean")]
-    boolean: Option<RawTypeAttrs>,
-    #[serde(rename = "String")]
-    string: Option<RawTypeAttrs>,
-    #[serde(rename = "Enumeration")]
-    enumeration: Option<RawTypeAttrs>,
+raw_struct! {
+    #[derive(Deserialize)]
+    struct RawSimpleType {
+        #[serde(rename = "@name")]
+        name: Option<String>,
+        #[serde(rename = "@description")]
+        description: Option<String>,
+        ..type_elements,
+    }
 }
 
-/// The attributes of a type element, shared by `<SimpleType>` children and
-/// `<ScalarVariable>` children (each kind reads the ones it has).
-#[derive(Deserialize, Default)]
-struct RawTypeAttrs {
-    #[serde(rename = "@declaredType")]
-    declared_type: Option<String>,
-    #[serde(rename = "@quantity")]
-    quantity: Option<String>,
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@displayUnit")]
-    display_unit: Option<String>,
-    #[serde(rename = "@relativeQuantity")]
-    relative_quantity: Option<String>,
-    #[serde(rename = "@min")]
-    min: Option<String>,
-    #[serde(rename = "@max")]
-    max: Option<String>,
-    #[serde(rename = "@nominal")]
-    nominal: Option<String>,
-    #[serde(rename = "@unbounded")]
-    unbounded: Option<String>,
-    #[serde(rename = "@start")]
-    start: Option<String>,
-    #[serde(rename = "@derivative")]
-    derivative: Option<String>,
-    #[serde(rename = "@reinit")]
-    reinit: Option<String>,
-    #[serde(rename = "Item", default)]
-    items: Vec<RawItem>,
+raw_struct! {
+    /// The attributes of a type element, shared by `<SimpleType>` children and
+    /// `<ScalarVariable>` children (each kind reads the ones it has).
+    #[derive(Deserialize, Default)]
+    struct RawTypeAttrs {
+        ..type_attrs,
+        #[serde(rename = "Item", default)]
+        items: Vec<RawItem>,
+    }
 }
 
 #[derive(Deserialize)]
@@ -718,34 +777,12 @@ struct RawModelVariables {
     variables: Vec<RawScalarVariable>,
 }
 
-#[derive(Deserialize)]
-struct RawScalarVariable {
-    #[serde(rename = "@name")]
-    name: Option<String>,
-    #[serde(rename = "@valueReference")]
-    value_reference: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "@causality")]
-    causality: Option<String>,
-    #[serde(rename = "@variability")]
-    variability: Option<String>,
-    #[serde(rename = "@initial")]
-    initial: Option<String>,
-    #[serde(rename = "@canHandleMultipleSetPerTimeInstant")]
-    can_handle_multiple_set_per_time_instant: Option<String>,
-    // The type elements as in RawSimpleType: not shared through #[serde(flatten)], with which
-    // quick-xml refuses an Enumeration's items (reads_one_type_element_... fails).
-    #[serde(rename = "Real")]
-    real: Option<RawTypeAttrs>,
-    #[serde(rename = "Integer")]
-    integer: Option<RawTypeAttrs>,
-    #[serde(rename = "Boolean")]
-    boolean: Option<RawTypeAttrs>,
-    #[serde(rename = "String")]
-    string: Option<RawTypeAttrs>,
-    #[serde(rename = "Enumeration")]
-    enumeration: Option<RawTypeAttrs>,
+raw_struct! {
+    #[derive(Deserialize)]
+    struct RawScalarVariable {
+        ..variable_attrs,
+        ..type_elements,
+    }
 }
 
 #[derive(Deserialize)]

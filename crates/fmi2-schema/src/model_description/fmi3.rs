@@ -7,45 +7,22 @@ use serde::Deserialize;
 
 use super::*;
 
-#[derive(Deserialize)]
-#[serde(rename = "fmiModelDescription")]
-struct Raw3ModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    fmi_version: Option<String>,
-    #[serde(rename = "@modelName")]
-    model_name: Option<String>,
-    #[serde(rename = "@instantiationToken")]
-    instantiation_token: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "@author")]
-    author: Option<String>,
-    #[serde(rename = "@version")]
-    version: Option<String>,
-    #[serde(rename = "@copyright")]
-    copyright: Option<String>,
-    #[serde(rename = "@license")]
-    license: Option<String>,
-    #[serde(rename = "@generationTool")]
-    generation_tool: Option<String>,
-    #[serde(rename = "@generationDateAndTime")]
-    generation_date_and_time: Option<String>,
-    #[serde(rename = "@variableNamingConvention")]
-    variable_naming_convention: Option<String>,
-    #[serde(rename = "ModelExchange")]
-    model_exchange: Option<Raw3Interface>,
-    #[serde(rename = "CoSimulation")]
-    co_simulation: Option<Raw3Interface>,
-    #[serde(rename = "UnitDefinitions")]
-    unit_definitions: Option<RawUnitDefinitions>,
-    #[serde(rename = "LogCategories")]
-    log_categories: Option<RawLogCategories>,
-    #[serde(rename = "DefaultExperiment")]
-    default_experiment: Option<RawDefaultExperiment>,
-    #[serde(rename = "ModelVariables")]
-    model_variables: Option<Raw3ModelVariables>,
-    #[serde(rename = "ModelStructure")]
-    model_structure: Option<Raw3ModelStructure>,
+raw_struct! {
+    #[derive(Deserialize)]
+    #[serde(rename = "fmiModelDescription")]
+    struct Raw3ModelDescription {
+        ..model_description,
+        #[serde(rename = "@instantiationToken")]
+        instantiation_token: Option<String>,
+        #[serde(rename = "ModelExchange")]
+        model_exchange: Option<Raw3Interface>,
+        #[serde(rename = "CoSimulation")]
+        co_simulation: Option<Raw3Interface>,
+        #[serde(rename = "ModelVariables")]
+        model_variables: Option<Raw3ModelVariables>,
+        #[serde(rename = "ModelStructure")]
+        model_structure: Option<Raw3ModelStructure>,
+    }
 }
 
 /// `<CoSimulation>` and `<ModelExchange>` of FMI 3.0 (the capability flags are spelt
@@ -98,51 +75,18 @@ enum Raw3Variable {
     Clock(Raw3Attrs),
 }
 
-#[derive(Deserialize, Default)]
-struct Raw3Attrs {
-    #[serde(rename = "@name")]
-    name: Option<String>,
-    #[serde(rename = "@valueReference")]
-    value_reference: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "@causality")]
-    causality: Option<String>,
-    #[serde(rename = "@variability")]
-    variability: Option<String>,
-    #[serde(rename = "@initial")]
-    initial: Option<String>,
-    #[serde(rename = "@canHandleMultipleSetPerTimeInstant")]
-    can_handle_multiple_set_per_time_instant: Option<String>,
-    #[serde(rename = "@declaredType")]
-    declared_type: Option<String>,
-    #[serde(rename = "@quantity")]
-    quantity: Option<String>,
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@displayUnit")]
-    display_unit: Option<String>,
-    #[serde(rename = "@relativeQuantity")]
-    relative_quantity: Option<String>,
-    #[serde(rename = "@min")]
-    min: Option<String>,
-    #[serde(rename = "@max")]
-    max: Option<String>,
-    #[serde(rename = "@nominal")]
-    nominal: Option<String>,
-    #[serde(rename = "@unbounded")]
-    unbounded: Option<String>,
-    #[serde(rename = "@start")]
-    start: Option<String>,
-    #[serde(rename = "@derivative")]
-    derivative: Option<String>,
-    #[serde(rename = "@reinit")]
-    reinit: Option<String>,
-    /// `<Start value="..."/>` of a String variable.
-    #[serde(rename = "Start", default)]
-    start_elements: Vec<Raw3Start>,
-    #[serde(rename = "Dimension", default)]
-    dimensions: Vec<serde::de::IgnoredAny>,
+raw_struct! {
+    /// An FMI 3.0 variable: its own attributes and those of its type, on one element.
+    #[derive(Deserialize, Default)]
+    struct Raw3Attrs {
+        ..variable_attrs,
+        ..type_attrs,
+        /// `<Start value="..."/>` of a String variable.
+        #[serde(rename = "Start", default)]
+        start_elements: Vec<Raw3Start>,
+        #[serde(rename = "Dimension", default)]
+        dimensions: Vec<serde::de::IgnoredAny>,
+    }
 }
 
 #[derive(Deserialize)]
