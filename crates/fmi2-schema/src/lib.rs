@@ -49,94 +49,72 @@ impl fmt::Display for VariableType {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    #[default]
-    Local,
-    Independent,
+/// Declares an enum of `<ScalarVariable>` with the XML keyword of each variant, written once
+/// beside it: the enum, `$table` (each keyword and its variant, which the reader parses with),
+/// `name()` and `Display` (the keyword).
+macro_rules! keyword_enum {
+    (
+        $(#[$meta:meta])*
+        pub enum $name:ident, keywords $table:ident {
+            $($(#[$variant_meta:meta])* $variant:ident = $keyword:literal,)*
+        }
+    ) => {
+        $(#[$meta])*
+        pub enum $name {
+            $($(#[$variant_meta])* $variant,)*
+        }
+
+        #[doc = concat!("The XML keyword of each `", stringify!($name), "`.")]
+        pub const $table: &[(&str, $name)] = &[$(($keyword, $name::$variant),)*];
+
+        impl $name {
+            /// The keyword of the XML.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($name::$variant => $keyword,)*
+                }
+            }
+        }
+
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    #[default]
-    Continuous,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Initial {
-    Exact,
-    Approx,
-    Calculated,
-}
-
-/// The XML keyword of each causality.
-pub const CAUSALITIES: &[(&str, Causality)] = &[
-    ("parameter", Causality::Parameter),
-    ("calculatedParameter", Causality::CalculatedParameter),
-    ("input", Causality::Input),
-    ("output", Causality::Output),
-    ("local", Causality::Local),
-    ("independent", Causality::Independent),
-];
-pub const VARIABILITIES: &[(&str, Variability)] = &[
-    ("constant", Variability::Constant),
-    ("fixed", Variability::Fixed),
-    ("tunable", Variability::Tunable),
-    ("discrete", Variability::Discrete),
-    ("continuous", Variability::Continuous),
-];
-pub const INITIALS: &[(&str, Initial)] = &[
-    ("exact", Initial::Exact),
-    ("approx", Initial::Approx),
-    ("calculated", Initial::Calculated),
-];
-
-impl Causality {
-    /// The keyword of the XML (`"parameter"`, `"input"`, ...).
-    pub fn name(self) -> &'static str {
-        keyword(CAUSALITIES, self)
+keyword_enum! {
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+    pub enum Causality, keywords CAUSALITIES {
+        Parameter = "parameter",
+        CalculatedParameter = "calculatedParameter",
+        Input = "input",
+        Output = "output",
+        #[default]
+        Local = "local",
+        Independent = "independent",
     }
 }
 
-impl Variability {
-    /// The keyword of the XML (`"fixed"`, `"continuous"`, ...).
-    pub fn name(self) -> &'static str {
-        keyword(VARIABILITIES, self)
+keyword_enum! {
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+    pub enum Variability, keywords VARIABILITIES {
+        Constant = "constant",
+        Fixed = "fixed",
+        Tunable = "tunable",
+        Discrete = "discrete",
+        #[default]
+        Continuous = "continuous",
     }
 }
 
-impl Initial {
-    /// The keyword of the XML (`"exact"`, `"approx"`, `"calculated"`).
-    pub fn name(self) -> &'static str {
-        keyword(INITIALS, self)
-    }
-}
-
-fn keyword<T: PartialEq + Copy>(table: &[(&'static str, T)], value: T) -> &'static str {
-    table
-        .iter()
-        .find(|(_, t)| *t == value)
-        .map(|(k, _)| *k)
-        .expect("every variant has a keyword")
-}
-
-impl fmt::Display for Causality {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl fmt::Display for Variability {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+keyword_enum! {
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Initial, keywords INITIALS {
+        Exact = "exact",
+        Approx = "approx",
+        Calculated = "calculated",
     }
 }
 
