@@ -849,6 +849,23 @@ impl Ctx<'_> {
         }
     }
 
+    /// A required attribute, parsed: absent and unparsable are both errors.
+    fn parse_required<T: FromStr>(
+        &self,
+        attr: &str,
+        v: Option<String>,
+        expected: &str,
+    ) -> Result<T, ModelDescriptionError> {
+        let text = Some(self.required(attr, v)?);
+        Ok(self.parse(attr, &text, expected)?.expect("present"))
+    }
+
+    /// The required `valueReference` attribute of a variable (FMI 2.0 and 3.0) or of an FMI 3.0
+    /// `<ModelStructure>` entry.
+    fn value_reference(&self, v: Option<String>) -> Result<u32, ModelDescriptionError> {
+        self.parse_required("valueReference", v, "an unsigned integer")
+    }
+
     fn boolean(
         &self,
         attr: &str,
@@ -1255,10 +1272,7 @@ fn convert_variable(
     let name = Ctx(&format!("ScalarVariable #{index}")).required("name", v.name)?;
     let ctx_name = format!("ScalarVariable \"{name}\"");
     let c = Ctx(&ctx_name);
-    let vr_text = c.required("valueReference", v.value_reference)?;
-    let value_reference = c
-        .parse::<u32>("valueReference", &Some(vr_text), "an unsigned integer")?
-        .expect("present");
+    let value_reference = c.value_reference(v.value_reference)?;
     let causality = c
         .keyword("causality", &v.causality, CAUSALITIES)?
         .unwrap_or_default();
@@ -1352,11 +1366,7 @@ fn convert_unknown(u: RawUnknown, list: &str, n: usize) -> Result<Unknown, Model
             Ok(i)
         }
     };
-    let index_text = c.required("index", u.index)?;
-    let index = check(
-        c.parse::<usize>("index", &Some(index_text), INT)?
-            .expect("present"),
-    )?;
+    let index = check(c.parse_required("index", u.index, INT)?)?;
     let dependencies = match &u.dependencies {
         None => None,
         Some(s) => Some(

@@ -271,10 +271,7 @@ impl Raw3ModelDescription {
                     .map(|u| {
                         let ctx_name = format!("ModelStructure/{what}");
                         let c = Ctx(&ctx_name);
-                        let text = c.required("valueReference", u.value_reference)?;
-                        let vr = c
-                            .parse::<u32>("valueReference", &Some(text), "an unsigned integer")?
-                            .expect("present");
+                        let vr = c.value_reference(u.value_reference)?;
                         Ok(Unknown {
                             index: index_of(format!("{ctx_name} (a value reference)"), vr)?,
                             dependencies: None,
@@ -351,10 +348,7 @@ fn convert_variable3(
             "{ctx_name} is an array (<Dimension>); only scalar variables are read"
         )));
     }
-    let vr_text = c.required("valueReference", a.value_reference)?;
-    let value_reference = c
-        .parse::<u32>("valueReference", &Some(vr_text), "an unsigned integer")?
-        .expect("present");
+    let value_reference = c.value_reference(a.value_reference)?;
     // FMI 3.0's causalities are FMI 2.0's and `structuralParameter`, read as a parameter.
     let causality = match a.causality.as_deref().map(str::trim) {
         Some("structuralParameter") => Causality::Parameter,
