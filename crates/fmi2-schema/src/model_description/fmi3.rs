@@ -139,6 +139,33 @@ impl ModelDescription {
     }
 }
 
+/// FMI 2.0's `$interface` (`ModelExchange` or `CoSimulation`) from FMI 3.0's element `$raw`,
+/// read with `$c`: the attributes both elements have, around the element's own (`$own`), in the
+/// order the standard lists them, and `false` for FMI 2.0's `canNotUseMemoryManagementFunctions`,
+/// which FMI 3.0 dropped.
+macro_rules! interface3 {
+    ($interface:ident, $c:ident, $raw:ident, { $($own:tt)* }) => {
+        $interface {
+            model_identifier: $c.required("modelIdentifier", $raw.model_identifier)?,
+            needs_execution_tool: $c.flag("needsExecutionTool", &$raw.needs_execution_tool)?,
+            $($own)*
+            can_be_instantiated_only_once_per_process: $c.flag(
+                "canBeInstantiatedOnlyOncePerProcess",
+                &$raw.can_be_instantiated_only_once_per_process,
+            )?,
+            can_not_use_memory_management_functions: false,
+            can_get_and_set_fmu_state: $c
+                .flag("canGetAndSetFMUState", &$raw.can_get_and_set_fmu_state)?,
+            can_serialize_fmu_state: $c
+                .flag("canSerializeFMUState", &$raw.can_serialize_fmu_state)?,
+            provides_directional_derivative: $c.flag(
+                "providesDirectionalDerivatives",
+                &$raw.provides_directional_derivatives,
+            )?,
+        }
+    };
+}
+
 impl Raw3ModelDescription {
     fn convert(self) -> Result<ModelDescription, ModelDescriptionError> {
         let root = Ctx("fmiModelDescription");
@@ -159,36 +186,19 @@ impl Raw3ModelDescription {
             None => None,
             Some(me) => {
                 let c = Ctx("ModelExchange");
-                Some(ModelExchange {
-                    model_identifier: c.required("modelIdentifier", me.model_identifier)?,
-                    needs_execution_tool: c.flag("needsExecutionTool", &me.needs_execution_tool)?,
+                Some(interface3!(ModelExchange, c, me, {
                     completed_integrator_step_not_needed: !c.flag(
                         "needsCompletedIntegratorStep",
                         &me.needs_completed_integrator_step,
                     )?,
-                    can_be_instantiated_only_once_per_process: c.flag(
-                        "canBeInstantiatedOnlyOncePerProcess",
-                        &me.can_be_instantiated_only_once_per_process,
-                    )?,
-                    can_not_use_memory_management_functions: false,
-                    can_get_and_set_fmu_state: c
-                        .flag("canGetAndSetFMUState", &me.can_get_and_set_fmu_state)?,
-                    can_serialize_fmu_state: c
-                        .flag("canSerializeFMUState", &me.can_serialize_fmu_state)?,
-                    provides_directional_derivative: c.flag(
-                        "providesDirectionalDerivatives",
-                        &me.provides_directional_derivatives,
-                    )?,
-                })
+                }))
             }
         };
         let co_simulation = match self.co_simulation {
             None => None,
             Some(cs) => {
                 let c = Ctx("CoSimulation");
-                Some(CoSimulation {
-                    model_identifier: c.required("modelIdentifier", cs.model_identifier)?,
-                    needs_execution_tool: c.flag("needsExecutionTool", &cs.needs_execution_tool)?,
+                Some(interface3!(CoSimulation, c, cs, {
                     can_handle_variable_communication_step_size: c.flag(
                         "canHandleVariableCommunicationStepSize",
                         &cs.can_handle_variable_communication_step_size,
@@ -202,21 +212,8 @@ impl Raw3ModelDescription {
                         )?
                         .unwrap_or(0),
                     can_run_asynchronuously: false,
-                    can_be_instantiated_only_once_per_process: c.flag(
-                        "canBeInstantiatedOnlyOncePerProcess",
-                        &cs.can_be_instantiated_only_once_per_process,
-                    )?,
-                    can_not_use_memory_management_functions: false,
-                    can_get_and_set_fmu_state: c
-                        .flag("canGetAndSetFMUState", &cs.can_get_and_set_fmu_state)?,
-                    can_serialize_fmu_state: c
-                        .flag("canSerializeFMUState", &cs.can_serialize_fmu_state)?,
-                    provides_directional_derivative: c.flag(
-                        "providesDirectionalDerivatives",
-                        &cs.provides_directional_derivatives,
-                    )?,
                     source_files: Vec::new(),
-                })
+                }))
             }
         };
         if co_simulation.is_none() && model_exchange.is_none() {
