@@ -7,45 +7,22 @@ use serde::Deserialize;
 
 use super::*;
 
-#[derive(Deserialize)]
-#[serde(rename = "fmiModelDescription")]
-struct Raw3ModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    fmi_version: Option<String>,
-    #[serde(rename = "@modelName")]
-    model_name: Option<String>,
-    #[serde(rename = "@instantiationToken")]
-    instantiation_token: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "@author")]
-    author: Option<String>,
-    #[serde(rename = "@version")]
-    version: Option<String>,
-    #[serde(rename = "@copyright")]
-    copyright: Option<String>,
-    #[serde(rename = "@license")]
-    license: Option<String>,
-    #[serde(rename = "@generationTool")]
-    generation_tool: Option<String>,
-    #[serde(rename = "@generationDateAndTime")]
-    generation_date_and_time: Option<String>,
-    #[serde(rename = "@variableNamingConvention")]
-    variable_naming_convention: Option<String>,
-    #[serde(rename = "ModelExchange")]
-    model_exchange: Option<Raw3Interface>,
-    #[serde(rename = "CoSimulation")]
-    co_simulation: Option<Raw3Interface>,
-    #[serde(rename = "UnitDefinitions")]
-    unit_definitions: Option<RawUnitDefinitions>,
-    #[serde(rename = "LogCategories")]
-    log_categories: Option<RawLogCategories>,
-    #[serde(rename = "DefaultExperiment")]
-    default_experiment: Option<RawDefaultExperiment>,
-    #[serde(rename = "ModelVariables")]
-    model_variables: Option<Raw3ModelVariables>,
-    #[serde(rename = "ModelStructure")]
-    model_structure: Option<Raw3ModelStructure>,
+raw_struct! {
+    #[derive(Deserialize)]
+    #[serde(rename = "fmiModelDescription")]
+    struct Raw3ModelDescription {
+        ..model_description,
+        #[serde(rename = "@instantiationToken")]
+        instantiation_token: Option<String>,
+        #[serde(rename = "ModelExchange")]
+        model_exchange: Option<Raw3Interface>,
+        #[serde(rename = "CoSimulation")]
+        co_simulation: Option<Raw3Interface>,
+        #[serde(rename = "ModelVariables")]
+        model_variables: Option<Raw3ModelVariables>,
+        #[serde(rename = "ModelStructure")]
+        model_structure: Option<Raw3ModelStructure>,
+    }
 }
 
 /// `<CoSimulation>` and `<ModelExchange>` of FMI 3.0 (the capability flags are spelt
@@ -98,51 +75,18 @@ enum Raw3Variable {
     Clock(Raw3Attrs),
 }
 
-#[derive(Deserialize, Default)]
-struct Raw3Attrs {
-    #[serde(rename = "@name")]
-    name: Option<String>,
-    #[serde(rename = "@valueReference")]
-    value_reference: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "@causality")]
-    causality: Option<String>,
-    #[serde(rename = "@variability")]
-    variability: Option<String>,
-    #[serde(rename = "@initial")]
-    initial: Option<String>,
-    #[serde(rename = "@canHandleMultipleSetPerTimeInstant")]
-    can_handle_multiple_set_per_time_instant: Option<String>,
-    #[serde(rename = "@declaredType")]
-    declared_type: Option<String>,
-    #[serde(rename = "@quantity")]
-    quantity: Option<String>,
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@displayUnit")]
-    display_unit: Option<String>,
-    #[serde(rename = "@relativeQuantity")]
-    relative_quantity: Option<String>,
-    #[serde(rename = "@min")]
-    min: Option<String>,
-    #[serde(rename = "@max")]
-    max: Option<String>,
-    #[serde(rename = "@nominal")]
-    nominal: Option<String>,
-    #[serde(rename = "@unbounded")]
-    unbounded: Option<String>,
-    #[serde(rename = "@start")]
-    start: Option<String>,
-    #[serde(rename = "@derivative")]
-    derivative: Option<String>,
-    #[serde(rename = "@reinit")]
-    reinit: Option<String>,
-    /// `<Start value="..."/>` of a String variable.
-    #[serde(rename = "Start", default)]
-    start_elements: Vec<Raw3Start>,
-    #[serde(rename = "Dimension", default)]
-    dimensions: Vec<serde::de::IgnoredAny>,
+raw_struct! {
+    /// An FMI 3.0 variable: its own attributes and those of its type, on one element.
+    #[derive(Deserialize, Default)]
+    struct Raw3Attrs {
+        ..variable_attrs,
+        ..type_attrs,
+        /// `<Start value="..."/>` of a String variable.
+        #[serde(rename = "Start", default)]
+        start_elements: Vec<Raw3Start>,
+        #[serde(rename = "Dimension", default)]
+        dimensions: Vec<serde::de::IgnoredAny>,
+    }
 }
 
 #[derive(Deserialize)]
@@ -195,6 +139,33 @@ impl ModelDescription {
     }
 }
 
+/// FMI 2.0's `$interface` (`ModelExchange` or `CoSimulation`) from FMI 3.0's element `$raw`,
+/// read with `$c`: the attributes both elements have, around the element's own (`$own`), in the
+/// order the standard lists them, and `false` for FMI 2.0's `canNotUseMemoryManagementFunctions`,
+/// which FMI 3.0 dropped.
+macro_rules! interface3 {
+    ($interface:ident, $c:ident, $raw:ident, { $($own:tt)* }) => {
+        $interface {
+            model_identifier: $c.required("modelIdentifier", $raw.model_identifier)?,
+            needs_execution_tool: $c.flag("needsExecutionTool", &$raw.needs_execution_tool)?,
+            $($own)*
+            can_be_instantiated_only_once_per_process: $c.flag(
+                "canBeInstantiatedOnlyOncePerProcess",
+                &$raw.can_be_instantiated_only_once_per_process,
+            )?,
+            can_not_use_memory_management_functions: false,
+            can_get_and_set_fmu_state: $c
+                .flag("canGetAndSetFMUState", &$raw.can_get_and_set_fmu_state)?,
+            can_serialize_fmu_state: $c
+                .flag("canSerializeFMUState", &$raw.can_serialize_fmu_state)?,
+            provides_directional_derivative: $c.flag(
+                "providesDirectionalDerivatives",
+                &$raw.provides_directional_derivatives,
+            )?,
+        }
+    };
+}
+
 impl Raw3ModelDescription {
     fn convert(self) -> Result<ModelDescription, ModelDescriptionError> {
         let root = Ctx("fmiModelDescription");
@@ -215,36 +186,19 @@ impl Raw3ModelDescription {
             None => None,
             Some(me) => {
                 let c = Ctx("ModelExchange");
-                Some(ModelExchange {
-                    model_identifier: c.required("modelIdentifier", me.model_identifier)?,
-                    needs_execution_tool: c.flag("needsExecutionTool", &me.needs_execution_tool)?,
+                Some(interface3!(ModelExchange, c, me, {
                     completed_integrator_step_not_needed: !c.flag(
                         "needsCompletedIntegratorStep",
                         &me.needs_completed_integrator_step,
                     )?,
-                    can_be_instantiated_only_once_per_process: c.flag(
-                        "canBeInstantiatedOnlyOncePerProcess",
-                        &me.can_be_instantiated_only_once_per_process,
-                    )?,
-                    can_not_use_memory_management_functions: false,
-                    can_get_and_set_fmu_state: c
-                        .flag("canGetAndSetFMUState", &me.can_get_and_set_fmu_state)?,
-                    can_serialize_fmu_state: c
-                        .flag("canSerializeFMUState", &me.can_serialize_fmu_state)?,
-                    provides_directional_derivative: c.flag(
-                        "providesDirectionalDerivatives",
-                        &me.provides_directional_derivatives,
-                    )?,
-                })
+                }))
             }
         };
         let co_simulation = match self.co_simulation {
             None => None,
             Some(cs) => {
                 let c = Ctx("CoSimulation");
-                Some(CoSimulation {
-                    model_identifier: c.required("modelIdentifier", cs.model_identifier)?,
-                    needs_execution_tool: c.flag("needsExecutionTool", &cs.needs_execution_tool)?,
+                Some(interface3!(CoSimulation, c, cs, {
                     can_handle_variable_communication_step_size: c.flag(
                         "canHandleVariableCommunicationStepSize",
                         &cs.can_handle_variable_communication_step_size,
@@ -258,21 +212,8 @@ impl Raw3ModelDescription {
                         )?
                         .unwrap_or(0),
                     can_run_asynchronuously: false,
-                    can_be_instantiated_only_once_per_process: c.flag(
-                        "canBeInstantiatedOnlyOncePerProcess",
-                        &cs.can_be_instantiated_only_once_per_process,
-                    )?,
-                    can_not_use_memory_management_functions: false,
-                    can_get_and_set_fmu_state: c
-                        .flag("canGetAndSetFMUState", &cs.can_get_and_set_fmu_state)?,
-                    can_serialize_fmu_state: c
-                        .flag("canSerializeFMUState", &cs.can_serialize_fmu_state)?,
-                    provides_directional_derivative: c.flag(
-                        "providesDirectionalDerivatives",
-                        &cs.provides_directional_derivatives,
-                    )?,
                     source_files: Vec::new(),
-                })
+                }))
             }
         };
         if co_simulation.is_none() && model_exchange.is_none() {
@@ -327,10 +268,7 @@ impl Raw3ModelDescription {
                     .map(|u| {
                         let ctx_name = format!("ModelStructure/{what}");
                         let c = Ctx(&ctx_name);
-                        let text = c.required("valueReference", u.value_reference)?;
-                        let vr = c
-                            .parse::<u32>("valueReference", &Some(text), "an unsigned integer")?
-                            .expect("present");
+                        let vr = c.value_reference(u.value_reference)?;
                         Ok(Unknown {
                             index: index_of(format!("{ctx_name} (a value reference)"), vr)?,
                             dependencies: None,
@@ -407,10 +345,7 @@ fn convert_variable3(
             "{ctx_name} is an array (<Dimension>); only scalar variables are read"
         )));
     }
-    let vr_text = c.required("valueReference", a.value_reference)?;
-    let value_reference = c
-        .parse::<u32>("valueReference", &Some(vr_text), "an unsigned integer")?
-        .expect("present");
+    let value_reference = c.value_reference(a.value_reference)?;
     // FMI 3.0's causalities are FMI 2.0's and `structuralParameter`, read as a parameter.
     let causality = match a.causality.as_deref().map(str::trim) {
         Some("structuralParameter") => Causality::Parameter,
