@@ -21,61 +21,32 @@ use fmi3_sys::*;
 
 use crate::error::{Error, FmiError, LoadError};
 use crate::fmu::{binary_path, extract, fmi3_platform_tuple, open_library, read_model_description};
+use crate::functions::required_functions;
 use crate::instance::StepOutcome;
 use crate::logger::{CallbackEnvironment, LogMessage, log_message_fmi3};
 
-/// Declares [`Fmi3CsFunctions`] with one field per function and its resolver, from one list.
-macro_rules! fmi3_cs_functions {
-    ($($name:ident: $ty:ty,)*) => {
-        /// The FMI 3.0 functions a Co-Simulation run calls, resolved at load; all required.
-        #[allow(non_snake_case)]
-        #[derive(Clone, Copy)]
-        struct Fmi3CsFunctions {
-            $($name: $ty,)*
-        }
-
-        impl Fmi3CsFunctions {
-            /// All of them, or [`LoadError::MissingFmi3Symbols`] naming every missing one.
-            ///
-            /// # Safety
-            /// The library's symbols of these names must have the FMI 3.0 signatures.
-            #[allow(non_snake_case)]
-            unsafe fn resolve(lib: &libloading::Library, path: &Path) -> Result<Self, LoadError> {
-                let mut missing = Vec::new();
-                $(
-                    // SAFETY: the symbol's type is the FMI 3.0 declaration (caller's contract).
-                    let $name = unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) }
-                        .map(|sym| *sym)
-                        .map_err(|_| missing.push(stringify!($name)))
-                        .ok();
-                )*
-                match ($($name,)*) {
-                    ($(Some($name),)*) => Ok(Fmi3CsFunctions { $($name,)* }),
-                    _ => Err(LoadError::MissingFmi3Symbols {
-                        path: path.to_owned(),
-                        symbols: missing,
-                    }),
-                }
-            }
-        }
-    };
-}
-
-fmi3_cs_functions! {
-    fmi3InstantiateCoSimulation: fmi3InstantiateCoSimulationTYPE,
-    fmi3FreeInstance: fmi3FreeInstanceTYPE,
-    fmi3EnterInitializationMode: fmi3EnterInitializationModeTYPE,
-    fmi3ExitInitializationMode: fmi3ExitInitializationModeTYPE,
-    fmi3Terminate: fmi3TerminateTYPE,
-    fmi3DoStep: fmi3DoStepTYPE,
-    fmi3GetFloat64: fmi3GetFloat64TYPE,
-    fmi3SetFloat64: fmi3SetFloat64TYPE,
-    fmi3GetInt32: fmi3GetInt32TYPE,
-    fmi3SetInt32: fmi3SetInt32TYPE,
-    fmi3GetBoolean: fmi3GetBooleanTYPE,
-    fmi3SetBoolean: fmi3SetBooleanTYPE,
-    fmi3GetString: fmi3GetStringTYPE,
-    fmi3SetString: fmi3SetStringTYPE,
+required_functions! {
+    /// The FMI 3.0 functions a Co-Simulation run calls, resolved at load; all required (else
+    /// [`LoadError::MissingFmi3Symbols`] naming every missing one).
+    #[derive(Clone, Copy)]
+    struct Fmi3CsFunctions,
+    missing: |path, symbols| LoadError::MissingFmi3Symbols { path, symbols },
+    {
+        fmi3InstantiateCoSimulation: fmi3InstantiateCoSimulationTYPE,
+        fmi3FreeInstance: fmi3FreeInstanceTYPE,
+        fmi3EnterInitializationMode: fmi3EnterInitializationModeTYPE,
+        fmi3ExitInitializationMode: fmi3ExitInitializationModeTYPE,
+        fmi3Terminate: fmi3TerminateTYPE,
+        fmi3DoStep: fmi3DoStepTYPE,
+        fmi3GetFloat64: fmi3GetFloat64TYPE,
+        fmi3SetFloat64: fmi3SetFloat64TYPE,
+        fmi3GetInt32: fmi3GetInt32TYPE,
+        fmi3SetInt32: fmi3SetInt32TYPE,
+        fmi3GetBoolean: fmi3GetBooleanTYPE,
+        fmi3SetBoolean: fmi3SetBooleanTYPE,
+        fmi3GetString: fmi3GetStringTYPE,
+        fmi3SetString: fmi3SetStringTYPE,
+    }
 }
 
 /// The loaded library, shared by the [`Fmu3`] and its instances (fields drop in order: the

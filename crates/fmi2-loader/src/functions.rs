@@ -239,108 +239,80 @@ fmi2_functions! {
         "" (fmi2Component, fmi2StatusKind, *mut fmi2String),
 }
 
-/// The 10 Model Exchange functions of FMI 2.0 (beyond the common ones), resolved at load when
-/// the model description has `<ModelExchange>`: the mirror of [`Fmi2Functions`] for the other
-/// interface. All 10 are required then (FMI Library refuses an ME FMU that lacks one of them),
-/// so a missing one refuses the FMU at load, named in [`LoadError::MissingSymbols`].
-#[allow(non_snake_case)]
-#[derive(Clone, Copy, Debug)]
-pub struct Fmi2MeFunctions {
-    pub fmi2EnterEventMode: fmi2EnterEventModeTYPE,
-    pub fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE,
-    pub fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE,
-    pub fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE,
-    pub fmi2SetTime: fmi2SetTimeTYPE,
-    pub fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE,
-    pub fmi2GetDerivatives: fmi2GetDerivativesTYPE,
-    pub fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE,
-    pub fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE,
-    pub fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE,
+/// Declares a table of functions that are all required: a struct with one field per function
+/// (named as in C) and its `resolve`, which returns all of them or, naming every missing one,
+/// the error that `missing` makes of the library's path and the missing names.
+macro_rules! required_functions {
+    (
+        $(#[$attr:meta])*
+        $vis:vis struct $table:ident, missing: $missing:expr,
+        { $($name:ident: $ty:ty,)* }
+    ) => {
+        $(#[$attr])*
+        #[allow(non_snake_case)]
+        $vis struct $table {
+            $($vis $name: $ty,)*
+        }
+
+        impl $table {
+            /// All of them, or the error naming every missing one.
+            ///
+            /// # Safety
+            /// The library's symbols of these names must have the signatures of the fields'
+            /// types: this cannot be checked at run time.
+            #[allow(non_snake_case)]
+            pub(crate) unsafe fn resolve(
+                lib: &::libloading::Library,
+                path: &::std::path::Path,
+            ) -> Result<$table, $crate::error::LoadError> {
+                let mut missing = Vec::new();
+                $(
+                    // SAFETY: the symbol's type is the FMI declaration (caller's contract).
+                    let $name = unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) }
+                        .map(|sym| *sym)
+                        .map_err(|_| missing.push(stringify!($name)))
+                        .ok();
+                )*
+                match ($($name,)*) {
+                    ($(Some($name),)*) => Ok($table { $($name,)* }),
+                    _ => Err(($missing)(path.to_owned(), missing)),
+                }
+            }
+        }
+    };
+}
+pub(crate) use required_functions;
+
+required_functions! {
+    /// The 10 Model Exchange functions of FMI 2.0 (beyond the common ones), resolved at load when
+    /// the model description has `<ModelExchange>`: the mirror of [`Fmi2Functions`] for the other
+    /// interface. All 10 are required then (FMI Library refuses an ME FMU that lacks one of them),
+    /// so a missing one refuses the FMU at load, named in [`LoadError::MissingSymbols`] (each as
+    /// required by `<ModelExchange>`).
+    #[derive(Clone, Copy, Debug)]
+    pub struct Fmi2MeFunctions,
+    missing: |path, symbols: Vec<&'static str>| LoadError::MissingSymbols {
+        path,
+        flags: vec![Some(MODEL_EXCHANGE_FLAG); symbols.len()],
+        symbols,
+    },
+    {
+        fmi2EnterEventMode: fmi2EnterEventModeTYPE,
+        fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE,
+        fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE,
+        fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE,
+        fmi2SetTime: fmi2SetTimeTYPE,
+        fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE,
+        fmi2GetDerivatives: fmi2GetDerivativesTYPE,
+        fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE,
+        fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE,
+        fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE,
+    }
 }
 
 impl Fmi2MeFunctions {
     /// The C names in field order (that of [`ME_FUNCTION_NAMES`]).
     pub const NAMES: &'static [&'static str] = &ME_FUNCTION_NAMES;
-
-    /// Resolves the 10 functions; all missing ones are reported together (each as required by
-    /// `<ModelExchange>`).
-    ///
-    /// # Safety
-    /// The library's symbols of these names must have the FMI 2.0 signatures (the types of
-    /// `fmi2-sys`): this cannot be checked at run time.
-    #[allow(non_snake_case)]
-    pub(crate) unsafe fn resolve(
-        lib: &libloading::Library,
-        path: &Path,
-    ) -> Result<Fmi2MeFunctions, LoadError> {
-        let mut missing = Vec::new();
-        macro_rules! get {
-            ($name:ident: $ty:ty) => {
-                // SAFETY: the symbol's type is the FMI declaration (caller's contract).
-                match unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) } {
-                    Ok(sym) => Some(*sym),
-                    Err(_) => {
-                        missing.push(stringify!($name));
-                        None
-                    }
-                }
-            };
-        }
-        let fmi2EnterEventMode = get!(fmi2EnterEventMode: fmi2EnterEventModeTYPE);
-        let fmi2NewDiscreteStates = get!(fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE);
-        let fmi2EnterContinuousTimeMode =
-            get!(fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE);
-        let fmi2CompletedIntegratorStep =
-            get!(fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE);
-        let fmi2SetTime = get!(fmi2SetTime: fmi2SetTimeTYPE);
-        let fmi2SetContinuousStates = get!(fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE);
-        let fmi2GetDerivatives = get!(fmi2GetDerivatives: fmi2GetDerivativesTYPE);
-        let fmi2GetEventIndicators = get!(fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE);
-        let fmi2GetContinuousStates = get!(fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE);
-        let fmi2GetNominalsOfContinuousStates =
-            get!(fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE);
-        match (
-            fmi2EnterEventMode,
-            fmi2NewDiscreteStates,
-            fmi2EnterContinuousTimeMode,
-            fmi2CompletedIntegratorStep,
-            fmi2SetTime,
-            fmi2SetContinuousStates,
-            fmi2GetDerivatives,
-            fmi2GetEventIndicators,
-            fmi2GetContinuousStates,
-            fmi2GetNominalsOfContinuousStates,
-        ) {
-            (
-                Some(fmi2EnterEventMode),
-                Some(fmi2NewDiscreteStates),
-                Some(fmi2EnterContinuousTimeMode),
-                Some(fmi2CompletedIntegratorStep),
-                Some(fmi2SetTime),
-                Some(fmi2SetContinuousStates),
-                Some(fmi2GetDerivatives),
-                Some(fmi2GetEventIndicators),
-                Some(fmi2GetContinuousStates),
-                Some(fmi2GetNominalsOfContinuousStates),
-            ) => Ok(Fmi2MeFunctions {
-                fmi2EnterEventMode,
-                fmi2NewDiscreteStates,
-                fmi2EnterContinuousTimeMode,
-                fmi2CompletedIntegratorStep,
-                fmi2SetTime,
-                fmi2SetContinuousStates,
-                fmi2GetDerivatives,
-                fmi2GetEventIndicators,
-                fmi2GetContinuousStates,
-                fmi2GetNominalsOfContinuousStates,
-            }),
-            _ => Err(LoadError::MissingSymbols {
-                path: path.to_owned(),
-                flags: vec![Some(MODEL_EXCHANGE_FLAG); missing.len()],
-                symbols: missing,
-            }),
-        }
-    }
 }
 
 /// What [`LoadError::MissingSymbols`] names as the requirement of a Model Exchange function.
