@@ -9,7 +9,7 @@
 //! accepts). Model Exchange, Scheduled Execution, FMU states, clocks and arrays are not
 //! implemented.
 
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::c_void;
 use std::path::{Path, PathBuf};
 use std::ptr::NonNull;
 use std::sync::Arc;
@@ -22,7 +22,7 @@ use fmi3_sys::*;
 use crate::error::{Error, FmiError, LoadError};
 use crate::fmu::{binary_path, extract, fmi3_platform_tuple, open_library, read_model_description};
 use crate::functions::required_functions;
-use crate::instance::StepOutcome;
+use crate::instance::{StepOutcome, c_string, check_lengths, copy_string};
 use crate::logger::{CallbackEnvironment, LogMessage, log_message_fmi3};
 
 required_functions! {
@@ -193,9 +193,22 @@ impl Fmu3 {
     }
 }
 
-fn c_string(s: &str) -> Result<CString, Error> {
-    CString::new(s).map_err(|_| Error::Nul(s.to_owned()))
-}
+/// The type of `fmi3Get<Type>` for the values `T`.
+type Get3<T> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *mut T,
+    usize,
+) -> fmi3Status;
+/// The type of `fmi3Set<Type>` for the values `T`.
+type Set3<T> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *const T,
+    usize,
+) -> fmi3Status;
 
 /// How an `fmi3DoStep` that did not fail ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -350,28 +363,51 @@ impl Instance3 {
         }
     }
 
-    pub fn get_float64(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<f64>, Error> {
-        let mut out = vec![0.0; vrs.len()];
+    /// `function` (`fmi3Get<Type>`, of the table by `get`): one value per (scalar) reference,
+    /// each `init` before the call.
+    fn get_values<T: Clone>(
+        &mut self,
+        function: &'static str,
+        get: fn(&Fmi3CsFunctions) -> Get3<T>,
+        vrs: &[fmi3ValueReference],
+        init: T,
+    ) -> Result<Vec<T>, Error> {
+        let mut out = vec![init; vrs.len()];
         // SAFETY: one value per (scalar) reference.
-        self.call("fmi3GetFloat64", |f, i| unsafe {
-            (f.fmi3GetFloat64)(i, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len())
+        self.call(function, |f, i| unsafe {
+            get(f)(i, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len())
         })?;
         Ok(out)
     }
 
+    /// `function` (`fmi3Set<Type>`, of the table by `set`): one value per reference.
+    fn set_values<T>(
+        &mut self,
+        function: &'static str,
+        set: fn(&Fmi3CsFunctions) -> Set3<T>,
+        vrs: &[fmi3ValueReference],
+        values: &[T],
+    ) -> Result<(), Error> {
+        check_lengths(function, vrs.len(), values.len())?;
+        // SAFETY: one value per reference (pointed-to strings live during the call; the FMU
+        // copies them).
+        self.call(function, |f, i| unsafe {
+            set(f)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+        })
+    }
+
+    pub fn get_float64(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<f64>, Error> {
+        self.get_values("fmi3GetFloat64", |f| f.fmi3GetFloat64, vrs, 0.0)
+    }
+
     pub fn get_int32(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<i32>, Error> {
-        let mut out = vec![0; vrs.len()];
-        // SAFETY: as for `get_float64`.
-        self.call("fmi3GetInt32", |f, i| unsafe {
-            (f.fmi3GetInt32)(i, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len())
-        })?;
-        Ok(out)
+        self.get_values("fmi3GetInt32", |f| f.fmi3GetInt32, vrs, 0)
     }
 
     pub fn get_boolean(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<bool>, Error> {
         // Read as bytes, so that a value other than 0/1 from the FMU is not an invalid `bool`.
         let mut raw = vec![0u8; vrs.len()];
-        // SAFETY: as for `get_float64`; a C `bool` is one byte.
+        // SAFETY: one value per (scalar) reference; a C `bool` is one byte.
         self.call("fmi3GetBoolean", |f, i| unsafe {
             (f.fmi3GetBoolean)(
                 i,
@@ -385,42 +421,19 @@ impl Instance3 {
     }
 
     pub fn get_string(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<String>, Error> {
-        let mut ptrs: Vec<fmi3String> = vec![std::ptr::null(); vrs.len()];
-        // SAFETY: as for `get_float64`.
-        self.call("fmi3GetString", |f, i| unsafe {
-            (f.fmi3GetString)(i, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr(), ptrs.len())
-        })?;
+        let ptrs = self.get_values("fmi3GetString", |f| f.fmi3GetString, vrs, std::ptr::null())?;
         ptrs.into_iter()
-            .map(|p| {
-                if p.is_null() {
-                    Err(Error::NullFromFmu {
-                        function: "fmi3GetString",
-                        what: "string",
-                    })
-                } else {
-                    // SAFETY: the FMU returned a NUL-terminated string valid until the next call.
-                    Ok(unsafe { CStr::from_ptr(p as *const c_char) }
-                        .to_string_lossy()
-                        .into_owned())
-                }
-            })
+            // SAFETY: the FMU returned NULL or NUL-terminated strings valid until the next call.
+            .map(|p| unsafe { copy_string("fmi3GetString", p) })
             .collect()
     }
 
     pub fn set_float64(&mut self, vrs: &[fmi3ValueReference], values: &[f64]) -> Result<(), Error> {
-        check_len("fmi3SetFloat64", vrs.len(), values.len())?;
-        // SAFETY: one value per reference.
-        self.call("fmi3SetFloat64", |f, i| unsafe {
-            (f.fmi3SetFloat64)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
-        })
+        self.set_values("fmi3SetFloat64", |f| f.fmi3SetFloat64, vrs, values)
     }
 
     pub fn set_int32(&mut self, vrs: &[fmi3ValueReference], values: &[i32]) -> Result<(), Error> {
-        check_len("fmi3SetInt32", vrs.len(), values.len())?;
-        // SAFETY: one value per reference.
-        self.call("fmi3SetInt32", |f, i| unsafe {
-            (f.fmi3SetInt32)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
-        })
+        self.set_values("fmi3SetInt32", |f| f.fmi3SetInt32, vrs, values)
     }
 
     pub fn set_boolean(
@@ -428,11 +441,7 @@ impl Instance3 {
         vrs: &[fmi3ValueReference],
         values: &[bool],
     ) -> Result<(), Error> {
-        check_len("fmi3SetBoolean", vrs.len(), values.len())?;
-        // SAFETY: one value per reference.
-        self.call("fmi3SetBoolean", |f, i| unsafe {
-            (f.fmi3SetBoolean)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
-        })
+        self.set_values("fmi3SetBoolean", |f| f.fmi3SetBoolean, vrs, values)
     }
 
     pub fn set_string<S: AsRef<str>>(
@@ -440,16 +449,14 @@ impl Instance3 {
         vrs: &[fmi3ValueReference],
         values: &[S],
     ) -> Result<(), Error> {
-        check_len("fmi3SetString", vrs.len(), values.len())?;
+        // Also before the conversion, so that a length mismatch is reported before a NUL byte.
+        check_lengths("fmi3SetString", vrs.len(), values.len())?;
         let owned = values
             .iter()
             .map(|s| c_string(s.as_ref()))
             .collect::<Result<Vec<_>, _>>()?;
         let ptrs: Vec<fmi3String> = owned.iter().map(|s| s.as_ptr()).collect();
-        // SAFETY: the strings live during the call (the FMU copies them).
-        self.call("fmi3SetString", |f, i| unsafe {
-            (f.fmi3SetString)(i, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), ptrs.len())
-        })
+        self.set_values("fmi3SetString", |f| f.fmi3SetString, vrs, &ptrs)
     }
 
     /// The value reference of `name`, checking that it is accessed as `access` (as
@@ -478,17 +485,5 @@ impl Instance3 {
                 self.set_string(&[vr], &[v])
             }
         }
-    }
-}
-
-fn check_len(function: &'static str, references: usize, values: usize) -> Result<(), Error> {
-    if references == values {
-        Ok(())
-    } else {
-        Err(Error::LengthMismatch {
-            function,
-            references,
-            values,
-        })
     }
 }

@@ -16,7 +16,7 @@
 //! this must declare `canBeInstantiatedOnlyOncePerProcess`, which is enforced (per loaded
 //! library).
 
-use std::ffi::{CString, c_int, c_void};
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::ptr::NonNull;
 use std::sync::atomic::{Ordering, fence};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -172,12 +172,71 @@ impl Drop for FmuState {
     }
 }
 
+/// Calls `f` on `component` (the caller holds the core's lock, or needs none) unless an earlier
+/// call was fatal: the status (an out-of-range one from a misbehaving FMU counts as fatal) and
+/// the log position before the call.
+fn call_component(
+    lib: &Library,
+    component: NonNull<c_void>,
+    env: &CallbackEnvironment,
+    f: impl FnOnce(&Fmi2Functions, fmi2Component) -> fmi2Status,
+) -> Result<(fmi2Status, u64), Error> {
+    if lib.is_fatal() {
+        return Err(Error::FatalEarlier);
+    }
+    let seq = env.next_seq();
+    let status = f(&lib.functions, component.as_ptr()).normalized();
+    if status == fmi2Status::fmi2Fatal {
+        lib.fatal.store(true, Ordering::SeqCst);
+    }
+    Ok((status, seq))
+}
+
+/// The type of the Model Exchange functions that fill an array of reals (`fmi2GetDerivatives`
+/// and three others).
+type GetRealsFn = unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+
 fn fmi_bool(b: bool) -> fmi2Boolean {
     if b { fmi2True } else { fmi2False }
 }
 
-fn c_string(s: &str) -> Result<CString, Error> {
+pub(crate) fn c_string(s: &str) -> Result<CString, Error> {
     CString::new(s).map_err(|_| Error::Nul(s.to_owned()))
+}
+
+/// [`Error::LengthMismatch`] unless `function` is given as many values as value references.
+pub(crate) fn check_lengths(
+    function: &'static str,
+    references: usize,
+    values: usize,
+) -> Result<(), Error> {
+    if references == values {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch {
+            function,
+            references,
+            values,
+        })
+    }
+}
+
+/// A string that `function` of the FMU returned, copied; NULL is [`Error::NullFromFmu`].
+///
+/// # Safety
+/// `p` is NULL or a NUL-terminated string, valid during the call.
+pub(crate) unsafe fn copy_string(
+    function: &'static str,
+    p: *const c_char,
+) -> Result<String, Error> {
+    if p.is_null() {
+        return Err(Error::NullFromFmu {
+            function,
+            what: "string",
+        });
+    }
+    // SAFETY: by the caller's contract.
+    Ok(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
 }
 
 impl Instance {
@@ -310,17 +369,21 @@ impl Instance {
         } else {
             Some(lock(&self.core))
         };
-        let lib = &self.direct.lib;
-        if lib.is_fatal() {
-            return Err(Error::FatalEarlier);
-        }
-        let seq = self.env.next_seq();
-        // An out-of-range status from a misbehaving FMU counts as fatal.
-        let status = f(&lib.functions, self.direct.component.as_ptr()).normalized();
-        if status == fmi2Status::fmi2Fatal {
-            lib.fatal.store(true, Ordering::SeqCst);
-        }
-        Ok((status, seq))
+        call_component(&self.direct.lib, self.direct.component, &self.env, f)
+    }
+
+    /// Calls `f` under the core's lock (whether or not states exist) and, on success, returns
+    /// the lock still held: for the functions that return strings, valid only until the next
+    /// call into the instance, which the lock keeps out while they are copied.
+    fn call_locked(
+        &self,
+        function: &'static str,
+        f: impl FnOnce(&Fmi2Functions, fmi2Component) -> fmi2Status,
+    ) -> Result<MutexGuard<'_, Core>, Error> {
+        let core = lock(&self.core);
+        let result = call_component(&core.lib, core.component, &self.env, f)?;
+        self.success(function, result)?;
+        Ok(core)
     }
 
     fn error(&self, function: &'static str, status: fmi2Status, seq: u64) -> Error {
@@ -331,6 +394,19 @@ impl Instance {
         })
     }
 
+    /// `fmi2OK` and `fmi2Warning` are success, anything else an [`FmiError`] of `function`
+    /// with what the FMU logged since `seq`.
+    fn success(
+        &self,
+        function: &'static str,
+        (status, seq): (fmi2Status, u64),
+    ) -> Result<(), Error> {
+        match status {
+            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
+            s => Err(self.error(function, s, seq)),
+        }
+    }
+
     /// Calls `f`; `fmi2OK` and `fmi2Warning` are success, anything else an [`FmiError`]. A
     /// `function` the library does not export is [`Error::NotProvided`], without a call.
     fn call(
@@ -339,11 +415,22 @@ impl Instance {
         f: impl FnOnce(&Fmi2Functions, fmi2Component) -> fmi2Status,
     ) -> Result<(), Error> {
         self.direct.lib.require(function)?;
-        let (status, seq) = self.call_raw(f)?;
-        match status {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
-            s => Err(self.error(function, s, seq)),
-        }
+        let result = self.call_raw(f)?;
+        self.success(function, result)
+    }
+
+    /// Calls `f` with room for `n` values (each `init` before the call) and returns them, as
+    /// [`call`](Self::call) does.
+    fn get_values<T: Clone>(
+        &mut self,
+        function: &'static str,
+        n: usize,
+        init: T,
+        f: impl FnOnce(&Fmi2Functions, fmi2Component, *mut T) -> fmi2Status,
+    ) -> Result<Vec<T>, Error> {
+        let mut out = vec![init; n];
+        self.call(function, |functions, c| f(functions, c, out.as_mut_ptr()))?;
+        Ok(out)
     }
 
     // --- Common functions -------------------------------------------------------------------
@@ -426,7 +513,7 @@ impl Instance {
         vrs: &[fmi2ValueReference],
         out: &mut [f64],
     ) -> Result<(), Error> {
-        Self::check_lengths("fmi2GetReal", vrs.len(), out.len())?;
+        check_lengths("fmi2GetReal", vrs.len(), out.len())?;
         self.call("fmi2GetReal", |f, c| {
             // SAFETY: `out` has room for `vrs.len()` values (checked above).
             unsafe { (f.fmi2GetReal)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
@@ -434,19 +521,16 @@ impl Instance {
     }
 
     pub fn get_integer(&mut self, vrs: &[fmi2ValueReference]) -> Result<Vec<i32>, Error> {
-        let mut out: Vec<fmi2Integer> = vec![0; vrs.len()];
-        self.call("fmi2GetInteger", |f, c| {
-            // SAFETY: `out` has room for `vrs.len()` values.
-            unsafe { (f.fmi2GetInteger)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
-        })?;
-        Ok(out)
+        // SAFETY: `out` has room for `vrs.len()` values.
+        self.get_values("fmi2GetInteger", vrs.len(), 0, |f, c, out| unsafe {
+            (f.fmi2GetInteger)(c, vrs.as_ptr(), vrs.len(), out)
+        })
     }
 
     pub fn get_boolean(&mut self, vrs: &[fmi2ValueReference]) -> Result<Vec<bool>, Error> {
-        let mut out: Vec<fmi2Boolean> = vec![fmi2False; vrs.len()];
-        self.call("fmi2GetBoolean", |f, c| {
-            // SAFETY: `out` has room for `vrs.len()` values.
-            unsafe { (f.fmi2GetBoolean)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+        // SAFETY: `out` has room for `vrs.len()` values.
+        let out = self.get_values("fmi2GetBoolean", vrs.len(), fmi2False, |f, c, out| unsafe {
+            (f.fmi2GetBoolean)(c, vrs.as_ptr(), vrs.len(), out)
         })?;
         Ok(out.into_iter().map(|b| b != fmi2False).collect())
     }
@@ -454,63 +538,20 @@ impl Instance {
     /// The strings are copied at once: the FMU's pointers are valid only until its next call.
     pub fn get_string(&mut self, vrs: &[fmi2ValueReference]) -> Result<Vec<String>, Error> {
         let mut ptrs: Vec<fmi2String> = vec![std::ptr::null(); vrs.len()];
-        let core = lock(&self.core);
-        if core.lib.is_fatal() {
-            return Err(Error::FatalEarlier);
-        }
-        let seq = self.env.next_seq();
-        // SAFETY: `ptrs` has room for `vrs.len()` pointers.
-        let status = unsafe {
-            (core.lib.functions.fmi2GetString)(
-                core.component.as_ptr(),
-                vrs.as_ptr(),
-                vrs.len(),
-                ptrs.as_mut_ptr(),
-            )
-        }
-        .normalized();
-        match status {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => {}
-            s => {
-                if s == fmi2Status::fmi2Fatal {
-                    core.lib.fatal.store(true, Ordering::SeqCst);
-                }
-                return Err(self.error("fmi2GetString", s, seq));
-            }
-        }
+        let _lock = self.call_locked("fmi2GetString", |f, c| {
+            // SAFETY: `ptrs` has room for `vrs.len()` pointers.
+            unsafe { (f.fmi2GetString)(c, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr()) }
+        })?;
         // Copy while still holding the lock: no other call can invalidate the strings.
         ptrs.iter()
-            .map(|&p| {
-                if p.is_null() {
-                    Err(Error::NullFromFmu {
-                        function: "fmi2GetString",
-                        what: "string",
-                    })
-                } else {
-                    // SAFETY: non-NULL strings returned by a successful fmi2GetString are
-                    // NUL-terminated and valid until the next call into the instance.
-                    Ok(unsafe { std::ffi::CStr::from_ptr(p) }
-                        .to_string_lossy()
-                        .into_owned())
-                }
-            })
+            // SAFETY: the strings of a successful fmi2GetString are NULL or NUL-terminated and
+            // valid until the next call into the instance.
+            .map(|&p| unsafe { copy_string("fmi2GetString", p) })
             .collect()
     }
 
-    fn check_lengths(function: &'static str, vrs: usize, values: usize) -> Result<(), Error> {
-        if vrs == values {
-            Ok(())
-        } else {
-            Err(Error::LengthMismatch {
-                function,
-                references: vrs,
-                values,
-            })
-        }
-    }
-
     pub fn set_real(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> Result<(), Error> {
-        Self::check_lengths("fmi2SetReal", vrs.len(), values.len())?;
+        check_lengths("fmi2SetReal", vrs.len(), values.len())?;
         self.call("fmi2SetReal", |f, c| {
             // SAFETY: both arrays have `vrs.len()` elements.
             unsafe { (f.fmi2SetReal)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
@@ -518,7 +559,7 @@ impl Instance {
     }
 
     pub fn set_integer(&mut self, vrs: &[fmi2ValueReference], values: &[i32]) -> Result<(), Error> {
-        Self::check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
+        check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
         self.call("fmi2SetInteger", |f, c| {
             // SAFETY: both arrays have `vrs.len()` elements.
             unsafe { (f.fmi2SetInteger)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
@@ -530,7 +571,7 @@ impl Instance {
         vrs: &[fmi2ValueReference],
         values: &[bool],
     ) -> Result<(), Error> {
-        Self::check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
+        check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
         let raw: Vec<fmi2Boolean> = values.iter().map(|&b| fmi_bool(b)).collect();
         self.call("fmi2SetBoolean", |f, c| {
             // SAFETY: both arrays have `vrs.len()` elements.
@@ -543,7 +584,7 @@ impl Instance {
         vrs: &[fmi2ValueReference],
         values: &[S],
     ) -> Result<(), Error> {
-        Self::check_lengths("fmi2SetString", vrs.len(), values.len())?;
+        check_lengths("fmi2SetString", vrs.len(), values.len())?;
         let owned = values
             .iter()
             .map(|s| c_string(s.as_ref()))
@@ -708,36 +749,13 @@ impl Instance {
     pub fn get_string_status(&mut self, kind: fmi2StatusKind) -> Result<String, Error> {
         let mut p: fmi2String = std::ptr::null();
         self.direct.lib.require("fmi2GetStringStatus")?;
-        let core = lock(&self.core);
-        if core.lib.is_fatal() {
-            return Err(Error::FatalEarlier);
-        }
-        let seq = self.env.next_seq();
-        // SAFETY: `p` is a valid out-pointer.
-        let status = unsafe {
-            (core.lib.functions.fmi2GetStringStatus)(core.component.as_ptr(), kind, &mut p)
-        }
-        .normalized();
-        match status {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => {}
-            s => {
-                if s == fmi2Status::fmi2Fatal {
-                    core.lib.fatal.store(true, Ordering::SeqCst);
-                }
-                return Err(self.error("fmi2GetStringStatus", s, seq));
-            }
-        }
-        if p.is_null() {
-            return Err(Error::NullFromFmu {
-                function: "fmi2GetStringStatus",
-                what: "string",
-            });
-        }
-        // SAFETY: a successful call returns a NUL-terminated string valid until the next call;
-        // the lock is still held.
-        Ok(unsafe { std::ffi::CStr::from_ptr(p) }
-            .to_string_lossy()
-            .into_owned())
+        let _lock = self.call_locked("fmi2GetStringStatus", |f, c| {
+            // SAFETY: `p` is a valid out-pointer.
+            unsafe { (f.fmi2GetStringStatus)(c, kind, &mut p) }
+        })?;
+        // SAFETY: a successful call returns NULL or a NUL-terminated string valid until the next
+        // call; the lock is still held.
+        unsafe { copy_string("fmi2GetStringStatus", p) }
     }
 
     /// `fmi2SetRealInputDerivatives`.
@@ -747,8 +765,8 @@ impl Instance {
         orders: &[i32],
         values: &[f64],
     ) -> Result<(), Error> {
-        Self::check_lengths("fmi2SetRealInputDerivatives", vrs.len(), orders.len())?;
-        Self::check_lengths("fmi2SetRealInputDerivatives", vrs.len(), values.len())?;
+        check_lengths("fmi2SetRealInputDerivatives", vrs.len(), orders.len())?;
+        check_lengths("fmi2SetRealInputDerivatives", vrs.len(), values.len())?;
         self.call("fmi2SetRealInputDerivatives", |f, c| {
             // SAFETY: all three arrays have `vrs.len()` elements.
             unsafe {
@@ -769,21 +787,16 @@ impl Instance {
         vrs: &[fmi2ValueReference],
         orders: &[i32],
     ) -> Result<Vec<f64>, Error> {
-        Self::check_lengths("fmi2GetRealOutputDerivatives", vrs.len(), orders.len())?;
-        let mut out = vec![0.0; vrs.len()];
-        self.call("fmi2GetRealOutputDerivatives", |f, c| {
-            // SAFETY: all three arrays have `vrs.len()` elements.
-            unsafe {
-                (f.fmi2GetRealOutputDerivatives)(
-                    c,
-                    vrs.as_ptr(),
-                    vrs.len(),
-                    orders.as_ptr(),
-                    out.as_mut_ptr(),
-                )
-            }
-        })?;
-        Ok(out)
+        check_lengths("fmi2GetRealOutputDerivatives", vrs.len(), orders.len())?;
+        // SAFETY: all three arrays have `vrs.len()` elements.
+        self.get_values(
+            "fmi2GetRealOutputDerivatives",
+            vrs.len(),
+            0.0,
+            |f, c, out| unsafe {
+                (f.fmi2GetRealOutputDerivatives)(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), out)
+            },
+        )
     }
 
     /// `fmi2GetDirectionalDerivative`: `dv_unknown = J * dv_known`.
@@ -793,23 +806,20 @@ impl Instance {
         knowns: &[fmi2ValueReference],
         dv_known: &[f64],
     ) -> Result<Vec<f64>, Error> {
-        Self::check_lengths("fmi2GetDirectionalDerivative", knowns.len(), dv_known.len())?;
-        let mut out = vec![0.0; unknowns.len()];
-        self.call("fmi2GetDirectionalDerivative", |f, c| {
-            // SAFETY: array lengths match the counts passed.
-            unsafe {
-                (f.fmi2GetDirectionalDerivative)(
-                    c,
-                    unknowns.as_ptr(),
-                    unknowns.len(),
-                    knowns.as_ptr(),
-                    knowns.len(),
-                    dv_known.as_ptr(),
-                    out.as_mut_ptr(),
-                )
-            }
-        })?;
-        Ok(out)
+        check_lengths("fmi2GetDirectionalDerivative", knowns.len(), dv_known.len())?;
+        let n = unknowns.len();
+        // SAFETY: array lengths match the counts passed (`n` values are written to `out`).
+        self.get_values("fmi2GetDirectionalDerivative", n, 0.0, |f, c, out| unsafe {
+            (f.fmi2GetDirectionalDerivative)(
+                c,
+                unknowns.as_ptr(),
+                n,
+                knowns.as_ptr(),
+                knowns.len(),
+                dv_known.as_ptr(),
+                out,
+            )
+        })
     }
 
     // --- Model Exchange ---------------------------------------------------------------------
@@ -836,11 +846,8 @@ impl Instance {
             (fmi2Type::fmi2ModelExchange, Some(me)) => me,
             _ => return Err(Error::NotModelExchange { function }),
         };
-        let (status, seq) = self.call_raw(|_, c| f(&me, c))?;
-        match status {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
-            s => Err(self.error(function, s, seq)),
-        }
+        let result = self.call_raw(|_, c| f(&me, c))?;
+        self.success(function, result)
     }
 
     /// `fmi2EnterEventMode`.
@@ -899,7 +906,7 @@ impl Instance {
 
     /// `fmi2SetContinuousStates`; `x` must have one value per continuous state.
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Error> {
-        Self::check_lengths(
+        check_lengths(
             "fmi2SetContinuousStates",
             self.number_of_continuous_states(),
             x.len(),
@@ -910,44 +917,46 @@ impl Instance {
         })
     }
 
-    /// `fmi2GetContinuousStates`, one value per continuous state.
-    pub fn get_continuous_states(&mut self) -> Result<Vec<f64>, Error> {
-        let mut out = vec![0.0; self.number_of_continuous_states()];
+    /// A Model Exchange function that fills `n` reals (`fmi2GetContinuousStates` and the like),
+    /// `function` of the table.
+    fn get_me_reals(
+        &mut self,
+        name: &'static str,
+        n: usize,
+        function: fn(&Fmi2MeFunctions) -> GetRealsFn,
+    ) -> Result<Vec<f64>, Error> {
+        let mut out = vec![0.0; n];
         // SAFETY: `out` has room for `out.len()` values.
-        self.call_me("fmi2GetContinuousStates", |f, c| unsafe {
-            (f.fmi2GetContinuousStates)(c, out.as_mut_ptr(), out.len())
+        self.call_me(name, |f, c| unsafe {
+            function(f)(c, out.as_mut_ptr(), out.len())
         })?;
         Ok(out)
+    }
+
+    /// `fmi2GetContinuousStates`, one value per continuous state.
+    pub fn get_continuous_states(&mut self) -> Result<Vec<f64>, Error> {
+        let n = self.number_of_continuous_states();
+        self.get_me_reals("fmi2GetContinuousStates", n, |f| f.fmi2GetContinuousStates)
     }
 
     /// `fmi2GetDerivatives`, one value per continuous state.
     pub fn get_derivatives(&mut self) -> Result<Vec<f64>, Error> {
-        let mut out = vec![0.0; self.number_of_continuous_states()];
-        // SAFETY: `out` has room for `out.len()` values.
-        self.call_me("fmi2GetDerivatives", |f, c| unsafe {
-            (f.fmi2GetDerivatives)(c, out.as_mut_ptr(), out.len())
-        })?;
-        Ok(out)
+        let n = self.number_of_continuous_states();
+        self.get_me_reals("fmi2GetDerivatives", n, |f| f.fmi2GetDerivatives)
     }
 
     /// `fmi2GetEventIndicators`, one value per event indicator.
     pub fn get_event_indicators(&mut self) -> Result<Vec<f64>, Error> {
-        let mut out = vec![0.0; self.number_of_event_indicators()];
-        // SAFETY: `out` has room for `out.len()` values.
-        self.call_me("fmi2GetEventIndicators", |f, c| unsafe {
-            (f.fmi2GetEventIndicators)(c, out.as_mut_ptr(), out.len())
-        })?;
-        Ok(out)
+        let n = self.number_of_event_indicators();
+        self.get_me_reals("fmi2GetEventIndicators", n, |f| f.fmi2GetEventIndicators)
     }
 
     /// `fmi2GetNominalsOfContinuousStates`, one value per continuous state.
     pub fn get_nominals_of_continuous_states(&mut self) -> Result<Vec<f64>, Error> {
-        let mut out = vec![0.0; self.number_of_continuous_states()];
-        // SAFETY: `out` has room for `out.len()` values.
-        self.call_me("fmi2GetNominalsOfContinuousStates", |f, c| unsafe {
-            (f.fmi2GetNominalsOfContinuousStates)(c, out.as_mut_ptr(), out.len())
-        })?;
-        Ok(out)
+        let n = self.number_of_continuous_states();
+        self.get_me_reals("fmi2GetNominalsOfContinuousStates", n, |f| {
+            f.fmi2GetNominalsOfContinuousStates
+        })
     }
 
     // --- FMU state --------------------------------------------------------------------------
@@ -959,16 +968,7 @@ impl Instance {
         self.call("fmi2GetFMUstate", |f, c| unsafe {
             (f.fmi2GetFMUstate)(c, &mut state)
         })?;
-        if state.is_null() {
-            return Err(Error::NullFromFmu {
-                function: "fmi2GetFMUstate",
-                what: "state",
-            });
-        }
-        Ok(FmuState {
-            core: self.core.clone(),
-            state,
-        })
+        self.new_state("fmi2GetFMUstate", state)
     }
 
     /// `fmi2GetFMUstate` into an existing state (overwritten in place by the FMU).
@@ -1028,9 +1028,14 @@ impl Instance {
                 )
             }
         })?;
+        self.new_state("fmi2DeSerializeFMUstate", state)
+    }
+
+    /// The new `state` that `function` returned, freed with this instance's component.
+    fn new_state(&self, function: &'static str, state: fmi2FMUstate) -> Result<FmuState, Error> {
         if state.is_null() {
             return Err(Error::NullFromFmu {
-                function: "fmi2DeSerializeFMUstate",
+                function,
                 what: "state",
             });
         }
