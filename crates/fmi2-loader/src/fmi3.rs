@@ -20,7 +20,7 @@ use fmi2_sys::fmi2Status;
 use fmi3_sys::*;
 
 use crate::error::{Error, FmiError, LoadError};
-use crate::fmu::{binary_path, extract, fmi3_platform_tuple, open_library, read_model_description};
+use crate::fmu::{fmi3_platform_tuple, load_binary, open_archive};
 use crate::functions::required_functions;
 use crate::instance::{StepOutcome, c_string, check_lengths, copy_string};
 use crate::logger::{CallbackEnvironment, LogMessage, log_message_fmi3};
@@ -92,11 +92,11 @@ impl Fmu3 {
     /// reads its model description and loads `binaries/<platform tuple>/<modelIdentifier>` of
     /// `<CoSimulation>`.
     pub fn open(path: impl AsRef<Path>) -> Result<Fmu3, LoadError> {
-        let path = path.as_ref();
-        let (root, dir) = extract(path)?;
-        let text = read_model_description(path, &root)?;
-        let md = ModelDescription::from_fmi3_xml(&text)?;
-        Fmu3::load_parsed(root, Some(dir), md)
+        open_archive(
+            path.as_ref(),
+            ModelDescription::from_fmi3_xml,
+            Fmu3::load_parsed,
+        )
     }
 
     pub(crate) fn load_parsed(
@@ -111,13 +111,9 @@ impl Fmu3 {
             os: std::env::consts::OS,
             arch: std::env::consts::ARCH,
         })?;
-        let binary = binary_path(&root, folder, identifier)?;
         // SAFETY: loading runs the library's initialisers (trusting the FMU's code is inherent
         // in importing it).
-        let lib = unsafe { open_library(&binary) }.map_err(|source| LoadError::Library {
-            path: binary.clone(),
-            source,
-        })?;
+        let (binary, lib) = unsafe { load_binary(&root, folder, identifier) }?;
         // SAFETY: an FMI 3.0 binary exports these names with the standard's signatures.
         let functions = unsafe { Fmi3CsFunctions::resolve(&lib, &binary) }?;
         Ok(Fmu3 {

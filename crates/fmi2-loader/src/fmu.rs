@@ -10,48 +10,43 @@ use super::error::{Error, LoadError};
 use super::functions::{Declared, Fmi2Functions, Fmi2MeFunctions};
 use super::instance::Instance;
 use super::library::Library;
-use fmi2_schema::ModelDescription;
+use fmi2_schema::{ModelDescription, ModelDescriptionError};
 use fmi2_sys::fmi2Type;
+
+/// The platforms the loader runs on (where the standard has folders for them and the logger's
+/// ABI argument, see [`logger`](super::logger), has been made): the target's OS and
+/// architecture (as `std::env::consts` names them), its FMI 2.0 platform folder and its FMI 3.0
+/// platform tuple, the folders under `binaries/`.
+const PLATFORMS: [(&str, &str, &str, &str); 5] = [
+    ("linux", "x86_64", "linux64", "x86_64-linux"),
+    ("windows", "x86_64", "win64", "x86_64-windows"),
+    // FMI 2.0 names no folder for 64-bit ARM Linux; the FMI 3 platform tuple, as our packager
+    // writes it.
+    ("linux", "aarch64", "aarch64-linux", "aarch64-linux"),
+    // FMI 2.0's darwin64 serves both architectures.
+    ("macos", "x86_64", "darwin64", "x86_64-darwin"),
+    ("macos", "aarch64", "darwin64", "aarch64-darwin"),
+];
+
+/// The row of [`PLATFORMS`] for the platform this crate is built for.
+fn this_platform() -> Option<&'static (&'static str, &'static str, &'static str, &'static str)> {
+    PLATFORMS
+        .iter()
+        .find(|(os, arch, ..)| *os == std::env::consts::OS && *arch == std::env::consts::ARCH)
+}
 
 /// The FMI 2.0 platform folder under `binaries/` for the platform this crate is built for, or
 /// `None` where the standard has none or the logger's ABI argument (see
 /// [`logger`](super::logger)) has not been made.
 pub fn platform_folder() -> Option<&'static str> {
-    if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
-        Some("linux64")
-    } else if cfg!(all(target_os = "windows", target_arch = "x86_64")) {
-        Some("win64")
-    } else if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
-        // FMI 2.0 names no folder for 64-bit ARM Linux; the FMI 3 platform tuple, as our
-        // packager writes it.
-        Some("aarch64-linux")
-    } else if cfg!(all(
-        target_os = "macos",
-        any(target_arch = "x86_64", target_arch = "aarch64")
-    )) {
-        Some("darwin64")
-    } else {
-        None
-    }
+    this_platform().map(|&(_, _, folder, _)| folder)
 }
 
 /// The FMI 3.0 platform tuple (the folder under `binaries/`) for the platform this crate is
 /// built for, or `None` where the loader's ABI argument has not been made (as for
 /// [`platform_folder`]).
 pub fn fmi3_platform_tuple() -> Option<&'static str> {
-    if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
-        Some("x86_64-linux")
-    } else if cfg!(all(target_os = "windows", target_arch = "x86_64")) {
-        Some("x86_64-windows")
-    } else if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
-        Some("aarch64-linux")
-    } else if cfg!(all(target_os = "macos", target_arch = "x86_64")) {
-        Some("x86_64-darwin")
-    } else if cfg!(all(target_os = "macos", target_arch = "aarch64")) {
-        Some("aarch64-darwin")
-    } else {
-        None
-    }
+    this_platform().map(|&(_, _, _, tuple)| tuple)
 }
 
 /// The file name of the shared library of `model_identifier` on this platform.
@@ -95,9 +90,7 @@ impl Fmu {
     /// of Model Exchange when the FMU has no Co-Simulation (then only
     /// [`Fmu::instantiate_model_exchange`] works; Co-Simulation's `fmi2DoStep` is not required).
     pub fn open(path: impl AsRef<Path>) -> Result<Fmu, LoadError> {
-        let path = path.as_ref();
-        let (root, dir) = extract(path)?;
-        Fmu::load(path, root, Some(dir))
+        open_archive(path.as_ref(), ModelDescription::from_xml, Fmu::load_parsed)
     }
 
     /// Opens an already extracted FMU directory (not removed on drop).
@@ -107,19 +100,13 @@ impl Fmu {
             path: dir.to_owned(),
             source,
         })?;
-        Fmu::load(dir, root, None)
-    }
-
-    /// Loads the FMU extracted at `root`; `origin` (the archive or directory given) names it in
-    /// errors.
-    fn load(
-        origin: &Path,
-        root: PathBuf,
-        tempdir: Option<tempfile::TempDir>,
-    ) -> Result<Fmu, LoadError> {
-        let text = read_model_description(origin, &root)?;
-        let md = ModelDescription::from_xml(&text)?;
-        Fmu::load_parsed(root, tempdir, md)
+        load_extracted(
+            dir,
+            root,
+            None,
+            ModelDescription::from_xml,
+            Fmu::load_parsed,
+        )
     }
 
     /// Loads the binary of the FMU extracted at `root`, whose FMI 2.0 model description is
@@ -141,13 +128,9 @@ impl Fmu {
             os: std::env::consts::OS,
             arch: std::env::consts::ARCH,
         })?;
-        let binary = binary_path(&root, folder, identifier)?;
         // SAFETY: loading runs the library's initialisers: trusting the FMU's native code is
         // inherent in importing an FMU (see the type's documentation).
-        let lib = unsafe { open_library(&binary) }.map_err(|source| LoadError::Library {
-            path: binary.clone(),
-            source,
-        })?;
+        let (binary, lib) = unsafe { load_binary(&root, folder, identifier) }?;
         // SAFETY: an FMI 2.0 binary exports these names with the standard's signatures.
         let declared = Declared {
             cs: md.co_simulation.as_ref(),
@@ -240,10 +223,7 @@ impl Fmu {
         if self.md.co_simulation.is_none() {
             return Err(LoadError::NotCoSimulation.into());
         }
-        Instance::new(
-            self.lib.clone(),
-            self.md.clone(),
-            &self.resource_uri(),
+        self.new_instance(
             instance_name,
             fmi2Type::fmi2CoSimulation,
             visible,
@@ -275,13 +255,30 @@ impl Fmu {
                 }
             }));
         }
+        self.new_instance(
+            instance_name,
+            fmi2Type::fmi2ModelExchange,
+            false,
+            logging_on,
+        )
+    }
+
+    /// An instance of the interface `fmu_type` (which the caller checked the FMU has), with the
+    /// resources of this FMU.
+    fn new_instance(
+        &self,
+        instance_name: &str,
+        fmu_type: fmi2Type,
+        visible: bool,
+        logging_on: bool,
+    ) -> Result<Instance, Error> {
         Instance::new(
             self.lib.clone(),
             self.md.clone(),
             &self.resource_uri(),
             instance_name,
-            fmi2Type::fmi2ModelExchange,
-            false,
+            fmu_type,
+            visible,
             logging_on,
         )
     }
@@ -298,12 +295,59 @@ unsafe fn static_c_string(s: *const c_char) -> String {
     }
 }
 
+/// Extracts the `.fmu` archive at `path` into a temporary directory (removed when what `load`
+/// returns is dropped) and loads it as [`load_extracted`] does.
+pub(crate) fn open_archive<T>(
+    path: &Path,
+    parse: impl FnOnce(&str) -> Result<ModelDescription, ModelDescriptionError>,
+    load: impl FnOnce(PathBuf, Option<tempfile::TempDir>, ModelDescription) -> Result<T, LoadError>,
+) -> Result<T, LoadError> {
+    let (root, dir) = extract(path)?;
+    load_extracted(path, root, Some(dir), parse, load)
+}
+
+/// Loads the FMU extracted at `root` (`tempdir` its guard, if any): its model description by
+/// `parse`, then its binary by `load`; `origin` (the archive or directory given) names it in
+/// errors.
+pub(crate) fn load_extracted<T>(
+    origin: &Path,
+    root: PathBuf,
+    tempdir: Option<tempfile::TempDir>,
+    parse: impl FnOnce(&str) -> Result<ModelDescription, ModelDescriptionError>,
+    load: impl FnOnce(PathBuf, Option<tempfile::TempDir>, ModelDescription) -> Result<T, LoadError>,
+) -> Result<T, LoadError> {
+    let text = read_model_description(origin, &root)?;
+    let md = parse(&text)?;
+    load(root, tempdir, md)
+}
+
+/// Loads the shared library `binaries/<folder>/<identifier>.<so|dll|dylib>` under `root`
+/// ([`binary_path`], [`open_library`]): its path and the library.
+///
+/// # Safety
+/// Runs the library's initialisation code.
+pub(crate) unsafe fn load_binary(
+    root: &Path,
+    folder: &str,
+    identifier: &str,
+) -> Result<(PathBuf, libloading::Library), LoadError> {
+    let binary = binary_path(root, folder, identifier)?;
+    // SAFETY: by the caller's contract.
+    match unsafe { open_library(&binary) } {
+        Ok(lib) => Ok((binary, lib)),
+        Err(source) => Err(LoadError::Library {
+            path: binary,
+            source,
+        }),
+    }
+}
+
 /// Loads the library so that its own undefined symbols are resolved at once (a clear error
 /// now, not a crash later) and, on Windows, its dependencies are searched in its folder.
 ///
 /// # Safety
 /// Runs the library's initialisation code.
-pub(crate) unsafe fn open_library(path: &Path) -> Result<libloading::Library, libloading::Error> {
+unsafe fn open_library(path: &Path) -> Result<libloading::Library, libloading::Error> {
     #[cfg(unix)]
     {
         use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
@@ -372,11 +416,7 @@ pub(crate) fn read_model_description(origin: &Path, root: &Path) -> Result<Strin
 
 /// `binaries/<folder>/<identifier>.<so|dll|dylib>` under `root` if it is a file, else
 /// [`LoadError::MissingBinary`] with the platform folders the FMU has.
-pub(crate) fn binary_path(
-    root: &Path,
-    folder: &str,
-    identifier: &str,
-) -> Result<PathBuf, LoadError> {
+fn binary_path(root: &Path, folder: &str, identifier: &str) -> Result<PathBuf, LoadError> {
     let relative = Path::new("binaries")
         .join(folder)
         .join(library_file_name(identifier));
