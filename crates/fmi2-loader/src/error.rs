@@ -152,6 +152,19 @@ impl fmt::Display for LogLines<'_> {
     }
 }
 
+/// What an instantiation that returned NULL logged or, when nothing, the common cause: the
+/// model description's `token` (`"a guid"`, ...) differs from the binary's.
+fn instantiate_log(log: &[LogMessage], token: &str) -> String {
+    if log.is_empty() {
+        format!(
+            " and logged nothing ({token} in modelDescription.xml that differs from the binary's \
+             is a common cause)"
+        )
+    } else {
+        LogLines(log).to_string()
+    }
+}
+
 /// Everything an instance operation can fail with.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -161,13 +174,7 @@ pub enum Error {
     Fmi(#[from] FmiError),
     #[error(
         "fmi2Instantiate returned NULL for instance \"{instance_name}\"{}",
-        if .log.is_empty() {
-            " and logged nothing (a guid in modelDescription.xml that differs from the binary's \
-             is a common cause)"
-                .to_owned()
-        } else {
-            LogLines(.log).to_string()
-        }
+        instantiate_log(.log, "a guid")
     )]
     InstantiateFailed {
         instance_name: String,
@@ -176,13 +183,7 @@ pub enum Error {
     /// `fmi3InstantiateCoSimulation` returned NULL.
     #[error(
         "fmi3InstantiateCoSimulation returned NULL for instance \"{instance_name}\"{}",
-        if .log.is_empty() {
-            " and logged nothing (an instantiationToken in modelDescription.xml that differs \
-             from the binary's is a common cause)"
-                .to_owned()
-        } else {
-            LogLines(.log).to_string()
-        }
+        instantiate_log(.log, "an instantiationToken")
     )]
     Instantiate3Failed {
         instance_name: String,
