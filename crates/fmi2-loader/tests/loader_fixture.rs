@@ -105,6 +105,11 @@ fn exported_fmi2_functions(lib: &Path) -> Vec<String> {
         .collect()
 }
 
+/// The ball's height and speed: `h` and `v`, value references 1 and 2.
+fn h_and_v(inst: &mut fmi2_loader::Instance) -> Vec<f64> {
+    inst.get_real(&[1, 2]).unwrap()
+}
+
 fn model_description_xml() -> String {
     std::fs::read_to_string(Path::new(FIXTURE).join("modelDescription.xml")).unwrap()
 }
@@ -340,7 +345,7 @@ fn simulates_the_exact_bouncing_ball() {
         assert_eq!(inst.do_step(t, 0.25, true).unwrap(), StepOutcome::Completed);
         t += 0.25;
         assert_eq!(t, te);
-        let hv = inst.get_real(&[1, 2]).unwrap();
+        let hv = h_and_v(&mut inst);
         assert_eq!((hv[0], hv[1]), (he, ve), "at t = {t}");
         assert_eq!(inst.get_real_by_name("time").unwrap(), t);
         assert_eq!(inst.get_real_by_name("integral").unwrap(), 3.0 * t);
@@ -363,11 +368,7 @@ fn simulates_the_exact_bouncing_ball() {
         inst.do_step(2.0, 0.5, true).unwrap(),
         StepOutcome::Completed
     );
-    assert_eq!(
-        inst.get_real(&[1, 2]).unwrap(),
-        [0.0, 0.5],
-        "frozen ball does not move"
-    );
+    assert_eq!(h_and_v(&mut inst), [0.0, 0.5], "frozen ball does not move");
     inst.terminate().unwrap();
     assert!(
         inst.log().is_empty(),
@@ -765,11 +766,7 @@ fn an_fmu_with_only_the_required_functions_loads_and_runs() {
             StepOutcome::Completed
         );
     }
-    assert_eq!(
-        inst.get_real(&[1, 2]).unwrap(),
-        [0.0, 1.0],
-        "the bounce at t = 1"
-    );
+    assert_eq!(h_and_v(&mut inst), [0.0, 1.0], "the bounce at t = 1");
     inst.reset().unwrap();
 
     // Each optional function answers "not provided", without calling into the FMU.
@@ -934,42 +931,41 @@ fn broken_fmus_give_clear_errors() {
         ),
         "{err}"
     );
-    let err = with_md(
-        "v1.fmu",
-        md.replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\""),
-    );
-    assert!(
-        err.to_string().contains("unsupported fmiVersion \"1.0\""),
-        "{err}"
-    );
     let err = with_md("start.fmu", md.replace("start=\"9.81\"", "start=\"nine\""));
     assert_eq!(
         err.to_string(),
         "invalid modelDescription.xml: ScalarVariable \"g\": attribute start=\"nine\" is not a number"
     );
-    let err = with_md(
-        "twotypes.fmu",
-        md.replace("<Real unit=\"m/s\"/>", "<Real unit=\"m/s\"/><Integer/>"),
-    );
-    assert!(
-        err.to_string()
-            .contains("ScalarVariable \"v\" must have exactly one type element"),
-        "{err}"
-    );
-    let err = with_md("noguid.fmu", md.replace("guid=", "gooid="));
-    assert!(
-        err.to_string()
-            .contains("fmiModelDescription lacks the required attribute guid"),
-        "{err}"
-    );
-    let err = with_md(
-        "index.fmu",
-        md.replace("<Unknown index=\"17\"/>", "<Unknown index=\"18\"/>"),
-    );
-    assert!(
-        err.to_string().contains("index 18 is not in 1..=17"),
-        "{err}"
-    );
+    // Each an FMU, the edit of its model description, and (part of) the error it makes.
+    for (name, from, to, message) in [
+        (
+            "v1.fmu",
+            "fmiVersion=\"2.0\"",
+            "fmiVersion=\"1.0\"",
+            "unsupported fmiVersion \"1.0\"",
+        ),
+        (
+            "twotypes.fmu",
+            "<Real unit=\"m/s\"/>",
+            "<Real unit=\"m/s\"/><Integer/>",
+            "ScalarVariable \"v\" must have exactly one type element",
+        ),
+        (
+            "noguid.fmu",
+            "guid=",
+            "gooid=",
+            "fmiModelDescription lacks the required attribute guid",
+        ),
+        (
+            "index.fmu",
+            "<Unknown index=\"17\"/>",
+            "<Unknown index=\"18\"/>",
+            "index 18 is not in 1..=17",
+        ),
+    ] {
+        let err = with_md(name, md.replace(from, to));
+        assert!(err.to_string().contains(message), "{name}: {err}");
+    }
     let err = with_md(
         "me.fmu",
         md.replace(
@@ -1058,7 +1054,7 @@ fn instances_run_on_other_threads() {
                 for k in 0..8 {
                     inst.do_step(f64::from(k) * 0.25, 0.25, true).unwrap();
                 }
-                (i, inst.get_real(&[1, 2]).unwrap())
+                (i, h_and_v(&mut inst))
             })
         })
         .collect();
@@ -1110,34 +1106,23 @@ fn run_with_input_csv_and_start_values() {
             "h", "v", "integral", "doubled", "bounces", "total", "falling", "status"
         ]
     );
-    // The ball: as in `simulates_the_exact_bouncing_ball`, but frozen during [1.5, 1.75].
-    assert_eq!(
-        report.real_series("h").unwrap(),
-        [1.0, 0.9375, 0.75, 0.4375, 0.0, 0.1875, 0.25, 0.25, 0.1875]
-    );
-    assert_eq!(
-        report.real_series("v").unwrap(),
-        [0.0, -0.5, -1.0, -1.5, 1.0, 0.5, 0.0, 0.0, -0.5]
-    );
-    // u held: 1 on [0, 0.5), 2 on [0.5, 1.5), 0 after.
-    assert_eq!(
-        report.real_series("integral").unwrap(),
-        [0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 2.5, 2.5]
-    );
-    // doubled = 2u of the input applied at the start of the step that ended there.
-    assert_eq!(
-        report.real_series("doubled").unwrap(),
-        [2.0, 2.0, 2.0, 4.0, 4.0, 4.0, 4.0, 0.0, 0.0]
-    );
-    // inc: 1, 1, then 0 for four steps, then 2, 2.
-    assert_eq!(
-        report.real_series("total").unwrap(),
-        [0.0, 1.0, 2.0, 2.0, 2.0, 2.0, 2.0, 4.0, 6.0]
-    );
-    assert_eq!(
-        report.real_series("bounces").unwrap(),
-        [0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]
-    );
+    for (name, expected) in [
+        // The ball: as in `simulates_the_exact_bouncing_ball`, but frozen during [1.5, 1.75].
+        (
+            "h",
+            [1.0, 0.9375, 0.75, 0.4375, 0.0, 0.1875, 0.25, 0.25, 0.1875],
+        ),
+        ("v", [0.0, -0.5, -1.0, -1.5, 1.0, 0.5, 0.0, 0.0, -0.5]),
+        // u held: 1 on [0, 0.5), 2 on [0.5, 1.5), 0 after.
+        ("integral", [0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 2.5, 2.5]),
+        // doubled = 2u of the input applied at the start of the step that ended there.
+        ("doubled", [2.0, 2.0, 2.0, 4.0, 4.0, 4.0, 4.0, 0.0, 0.0]),
+        // inc: 1, 1, then 0 for four steps, then 2, 2.
+        ("total", [0.0, 1.0, 2.0, 2.0, 2.0, 2.0, 2.0, 4.0, 6.0]),
+        ("bounces", [0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]),
+    ] {
+        assert_eq!(report.real_series(name).unwrap(), expected, "{name}");
+    }
     let falling: Vec<_> = report
         .series("falling")
         .unwrap()
@@ -1228,28 +1213,17 @@ fn run_reports_bad_options_clearly() {
         e.to_string(),
         "--set g=fast: \"fast\" is not a valid Real value for g"
     );
-    let e = run(vec![("max_bounces", "1.5")], None);
-    assert!(
-        matches!(
-            &e,
-            RunError::Set(SetError::InvalidValue {
-                expected: VariableType::Integer,
-                ..
-            })
-        ),
-        "{e}"
-    );
-    let e = run(vec![("frozen", "maybe")], None);
-    assert!(
-        matches!(
-            &e,
-            RunError::Set(SetError::InvalidValue {
-                expected: VariableType::Boolean,
-                ..
-            })
-        ),
-        "{e}"
-    );
+    // A value that is not one of its variable's type.
+    for (name, value, ty) in [
+        ("max_bounces", "1.5", VariableType::Integer),
+        ("frozen", "maybe", VariableType::Boolean),
+    ] {
+        let e = run(vec![(name, value)], None);
+        assert!(
+            matches!(&e, RunError::Set(SetError::InvalidValue { expected, .. }) if *expected == ty),
+            "{e}"
+        );
+    }
     // The FMU's own refusal comes with its log line.
     let e = run(vec![("g", "-1")], None);
     assert!(e.to_string().contains("g = -1 must be positive"), "{e}");
@@ -1285,36 +1259,32 @@ fn run_reports_bad_options_clearly() {
             .contains("in.csv:1: unknown column \"U\" (did you mean \"u\"?)"),
         "{e}"
     );
-    let e = run(vec![], Some("t,u\n0,1\n"));
-    assert!(
-        e.to_string()
-            .contains("in.csv:1: no time column: expected time or time_s"),
-        "{e}"
-    );
-    let e = run(vec![], Some("time,u\n0,1\n1,x\n"));
-    assert!(
-        e.to_string()
-            .contains("in.csv:3: \"x\" is not a valid Real value for \"u\""),
-        "{e}"
-    );
-    let e = run(vec![], Some("time_s,u\n0,1\nlater,2\n"));
-    assert!(
-        e.to_string()
-            .contains("in.csv:3: time_s is \"later\", not a number"),
-        "{e}"
-    );
-    let e = run(vec![], Some("time,u\n1,1\n0,1\n"));
-    assert!(
-        e.to_string()
-            .contains("in.csv:3: time 0 is before the previous row's 1"),
-        "{e}"
-    );
-    let e = run(vec![], Some("time,u\n0,1\n\n1,2\n"));
-    assert!(
-        e.to_string()
-            .contains("in.csv:3: blank line between data rows"),
-        "{e}"
-    );
+    // Each malformed table, and its error, which names the file and the line.
+    for (csv, message) in [
+        (
+            "t,u\n0,1\n",
+            "in.csv:1: no time column: expected time or time_s",
+        ),
+        (
+            "time,u\n0,1\n1,x\n",
+            "in.csv:3: \"x\" is not a valid Real value for \"u\"",
+        ),
+        (
+            "time_s,u\n0,1\nlater,2\n",
+            "in.csv:3: time_s is \"later\", not a number",
+        ),
+        (
+            "time,u\n1,1\n0,1\n",
+            "in.csv:3: time 0 is before the previous row's 1",
+        ),
+        (
+            "time,u\n0,1\n\n1,2\n",
+            "in.csv:3: blank line between data rows",
+        ),
+    ] {
+        let e = run(vec![], Some(csv));
+        assert!(e.to_string().contains(message), "{e}");
+    }
 }
 
 #[test]
