@@ -193,12 +193,7 @@ trait RunInstance {
     fn get_boolean(&mut self, vrs: &[u32]) -> Result<Vec<bool>, Error>;
     fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error>;
     /// Into initialization mode with the experiment (FMI 2.0: `fmi2SetupExperiment` first).
-    fn enter_initialization(
-        &mut self,
-        tolerance: Option<f64>,
-        start: f64,
-        stop: f64,
-    ) -> Result<(), Error>;
+    fn enter_initialization(&mut self, experiment: &Experiment) -> Result<(), Error>;
     fn exit_initialization_mode(&mut self) -> Result<(), Error>;
     /// One communication step from `t`: `None` when completed, `Some(time)` when the FMU ended
     /// the run at `time` (FMI 2.0 `fmi2Discard`; FMI 3.0 `fmi3Discard` or
@@ -208,33 +203,43 @@ trait RunInstance {
     fn take_log(&self) -> Vec<LogMessage>;
 }
 
+/// The [`RunInstance`] methods that call the instance type's own method: of the same name, but
+/// for the Real and Integer getters, which are named in the call (FMI 3.0 has `get_float64`
+/// and `get_int32`).
+macro_rules! delegate_to_inherent {
+    ($ty:ident, get_real: $get_real:ident, get_integer: $get_integer:ident) => {
+        fn set_value(&mut self, name: &str, value: &Value) -> Result<(), Error> {
+            $ty::set_value(self, name, value)
+        }
+        fn get_real(&mut self, vrs: &[u32]) -> Result<Vec<f64>, Error> {
+            $ty::$get_real(self, vrs)
+        }
+        fn get_integer(&mut self, vrs: &[u32]) -> Result<Vec<i32>, Error> {
+            $ty::$get_integer(self, vrs)
+        }
+        fn get_boolean(&mut self, vrs: &[u32]) -> Result<Vec<bool>, Error> {
+            $ty::get_boolean(self, vrs)
+        }
+        fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
+            $ty::get_string(self, vrs)
+        }
+        fn exit_initialization_mode(&mut self) -> Result<(), Error> {
+            $ty::exit_initialization_mode(self)
+        }
+        fn terminate(&mut self) -> Result<(), Error> {
+            $ty::terminate(self)
+        }
+        fn take_log(&self) -> Vec<LogMessage> {
+            $ty::take_log(self)
+        }
+    };
+}
+
 impl RunInstance for Instance {
-    fn set_value(&mut self, name: &str, value: &Value) -> Result<(), Error> {
-        Instance::set_value(self, name, value)
-    }
-    fn get_real(&mut self, vrs: &[u32]) -> Result<Vec<f64>, Error> {
-        Instance::get_real(self, vrs)
-    }
-    fn get_integer(&mut self, vrs: &[u32]) -> Result<Vec<i32>, Error> {
-        Instance::get_integer(self, vrs)
-    }
-    fn get_boolean(&mut self, vrs: &[u32]) -> Result<Vec<bool>, Error> {
-        Instance::get_boolean(self, vrs)
-    }
-    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
-        Instance::get_string(self, vrs)
-    }
-    fn enter_initialization(
-        &mut self,
-        tolerance: Option<f64>,
-        start: f64,
-        stop: f64,
-    ) -> Result<(), Error> {
-        self.setup_experiment(tolerance, start, Some(stop))?;
+    delegate_to_inherent!(Instance, get_real: get_real, get_integer: get_integer);
+    fn enter_initialization(&mut self, e: &Experiment) -> Result<(), Error> {
+        self.setup_experiment(e.tolerance, e.start, Some(e.stop))?;
         self.enter_initialization_mode()
-    }
-    fn exit_initialization_mode(&mut self) -> Result<(), Error> {
-        Instance::exit_initialization_mode(self)
     }
     fn step(&mut self, t: f64, dt: f64) -> Result<Option<f64>, RunError> {
         match self.do_step(t, dt, true)? {
@@ -246,40 +251,12 @@ impl RunInstance for Instance {
             StepOutcome::Pending => Err(RunError::Pending),
         }
     }
-    fn terminate(&mut self) -> Result<(), Error> {
-        Instance::terminate(self)
-    }
-    fn take_log(&self) -> Vec<LogMessage> {
-        Instance::take_log(self)
-    }
 }
 
 impl RunInstance for Instance3 {
-    fn set_value(&mut self, name: &str, value: &Value) -> Result<(), Error> {
-        Instance3::set_value(self, name, value)
-    }
-    fn get_real(&mut self, vrs: &[u32]) -> Result<Vec<f64>, Error> {
-        self.get_float64(vrs)
-    }
-    fn get_integer(&mut self, vrs: &[u32]) -> Result<Vec<i32>, Error> {
-        self.get_int32(vrs)
-    }
-    fn get_boolean(&mut self, vrs: &[u32]) -> Result<Vec<bool>, Error> {
-        Instance3::get_boolean(self, vrs)
-    }
-    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
-        Instance3::get_string(self, vrs)
-    }
-    fn enter_initialization(
-        &mut self,
-        tolerance: Option<f64>,
-        start: f64,
-        stop: f64,
-    ) -> Result<(), Error> {
-        self.enter_initialization_mode(tolerance, start, Some(stop))
-    }
-    fn exit_initialization_mode(&mut self) -> Result<(), Error> {
-        Instance3::exit_initialization_mode(self)
+    delegate_to_inherent!(Instance3, get_real: get_float64, get_integer: get_int32);
+    fn enter_initialization(&mut self, e: &Experiment) -> Result<(), Error> {
+        self.enter_initialization_mode(e.tolerance, e.start, Some(e.stop))
     }
     fn step(&mut self, t: f64, dt: f64) -> Result<Option<f64>, RunError> {
         let step = self.do_step(t, dt)?;
@@ -287,12 +264,6 @@ impl RunInstance for Instance3 {
             StepOutcome::Completed => None,
             _ => Some(step.last_successful_time),
         })
-    }
-    fn terminate(&mut self) -> Result<(), Error> {
-        Instance3::terminate(self)
-    }
-    fn take_log(&self) -> Vec<LogMessage> {
-        Instance3::take_log(self)
     }
 }
 
@@ -335,6 +306,54 @@ fn fmi_version(xml: &str) -> Option<&str> {
     Some(value[..value.find(quote)?].trim())
 }
 
+/// The experiment of a run: each time from the options, else from `DefaultExperiment`, else
+/// the default; the tolerance of `DefaultExperiment`.
+#[derive(Clone, Copy, Debug)]
+struct Experiment {
+    tolerance: Option<f64>,
+    start: f64,
+    stop: f64,
+    step: f64,
+}
+
+impl Experiment {
+    /// The experiment `opts` make of the FMU of `md`, checked: a finite span, a positive step, at
+    /// most [`MAX_STEPS`] steps.
+    fn resolve(opts: &RunOptions, md: &ModelDescription) -> Result<Experiment, RunError> {
+        let de = md.default_experiment.unwrap_or_default();
+        let start = opts.start_time.or(de.start_time).unwrap_or(0.0);
+        let stop = opts.stop_time.or(de.stop_time).unwrap_or(1.0);
+        let step = opts
+            .step_size
+            .or(de.step_size)
+            .unwrap_or((stop - start) / 500.0);
+        if !(start.is_finite() && stop.is_finite() && stop > start) {
+            return Err(RunError::InvalidExperiment(format!(
+                "stop time {stop} must be finite and after start time {start}"
+            )));
+        }
+        if !(step.is_finite() && step > 0.0) {
+            return Err(RunError::InvalidExperiment(format!(
+                "step size {step} must be positive"
+            )));
+        }
+        let points = ((stop - start) / step).ceil();
+        if points > MAX_STEPS as f64 {
+            return Err(RunError::InvalidExperiment(format!(
+                "step size {step} from {start} to {stop} makes more steps than the {MAX_STEPS} a run \
+                 takes (it keeps every communication point in memory); give a larger --step or an \
+                 earlier --stop"
+            )));
+        }
+        Ok(Experiment {
+            tolerance: de.tolerance,
+            start,
+            stop,
+            step,
+        })
+    }
+}
+
 /// The run itself, the same for both versions: `instantiate` makes the instance of the FMU
 /// whose model description is `md`.
 fn run_with<I: RunInstance>(
@@ -342,31 +361,10 @@ fn run_with<I: RunInstance>(
     md: &ModelDescription,
     instantiate: impl FnOnce(&str) -> Result<I, Error>,
 ) -> Result<RunReport, RunError> {
-    let de = md.default_experiment.unwrap_or_default();
-    let start = opts.start_time.or(de.start_time).unwrap_or(0.0);
-    let stop = opts.stop_time.or(de.stop_time).unwrap_or(1.0);
-    let step = opts
-        .step_size
-        .or(de.step_size)
-        .unwrap_or((stop - start) / 500.0);
-    if !(start.is_finite() && stop.is_finite() && stop > start) {
-        return Err(RunError::InvalidExperiment(format!(
-            "stop time {stop} must be finite and after start time {start}"
-        )));
-    }
-    if !(step.is_finite() && step > 0.0) {
-        return Err(RunError::InvalidExperiment(format!(
-            "step size {step} must be positive"
-        )));
-    }
-    let points = ((stop - start) / step).ceil();
-    if points > MAX_STEPS as f64 {
-        return Err(RunError::InvalidExperiment(format!(
-            "step size {step} from {start} to {stop} makes more steps than the {MAX_STEPS} a run \
-             takes (it keeps every communication point in memory); give a larger --step or an \
-             earlier --stop"
-        )));
-    }
+    let experiment = Experiment::resolve(opts, md)?;
+    let Experiment {
+        start, stop, step, ..
+    } = experiment;
     let can_vary_step = md
         .co_simulation
         .as_ref()
@@ -392,7 +390,7 @@ fn run_with<I: RunInstance>(
     {
         inst.set_value(&var.name, value)?;
     }
-    inst.enter_initialization(de.tolerance, start, stop)?;
+    inst.enter_initialization(&experiment)?;
     for (var, value) in start_values
         .iter()
         .filter(|(v, _)| v.causality == Causality::Input)
