@@ -20,7 +20,7 @@ use fmi2_sys::fmi2Status;
 use fmi3_sys::*;
 
 use crate::error::{Error, FmiError, LoadError};
-use crate::fmu::{fmi3_platform_tuple, load_binary, open_archive};
+use crate::fmu::{Extracted, debug_fmu, fmi3_platform_tuple, load_binary, open_archive};
 use crate::functions::required_functions;
 use crate::instance::{StepOutcome, c_string, check_lengths, copy_string};
 use crate::logger::{CallbackEnvironment, LogMessage, log_message_fmi3};
@@ -80,10 +80,7 @@ pub struct Fmu3 {
 
 impl std::fmt::Debug for Fmu3 {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Fmu3")
-            .field("model_name", &self.md.model_name)
-            .field("root", &self.root)
-            .finish()
+        debug_fmu(f, "Fmu3", &self.md, &self.root).finish()
     }
 }
 
@@ -99,11 +96,8 @@ impl Fmu3 {
         )
     }
 
-    pub(crate) fn load_parsed(
-        root: PathBuf,
-        tempdir: Option<tempfile::TempDir>,
-        md: ModelDescription,
-    ) -> Result<Fmu3, LoadError> {
+    pub(crate) fn load_parsed(dir: Extracted, md: ModelDescription) -> Result<Fmu3, LoadError> {
+        let Extracted { root, guard } = dir;
         let identifier = md
             .co_simulation_identifier()
             .ok_or(LoadError::NotFmi3CoSimulation)?;
@@ -121,7 +115,7 @@ impl Fmu3 {
                 functions,
                 fatal: AtomicBool::new(false),
                 lib: Some(lib),
-                _dir: tempdir,
+                _dir: guard,
             }),
             md: Arc::new(md),
             root,

@@ -75,9 +75,7 @@ pub struct Fmu {
 
 impl std::fmt::Debug for Fmu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Fmu")
-            .field("model_name", &self.md.model_name)
-            .field("root", &self.root)
+        debug_fmu(f, "Fmu", &self.md, &self.root)
             .field("binary", &self.binary)
             .finish()
     }
@@ -100,30 +98,15 @@ impl Fmu {
             path: dir.to_owned(),
             source,
         })?;
-        load_extracted(
-            dir,
-            root,
-            None,
-            ModelDescription::from_xml,
-            Fmu::load_parsed,
-        )
+        let extracted = Extracted { root, guard: None };
+        load_extracted(dir, extracted, ModelDescription::from_xml, Fmu::load_parsed)
     }
 
     /// Loads the binary of the FMU extracted at `root`, whose FMI 2.0 model description is
     /// `md`.
-    pub(crate) fn load_parsed(
-        root: PathBuf,
-        tempdir: Option<tempfile::TempDir>,
-        md: ModelDescription,
-    ) -> Result<Fmu, LoadError> {
-        // One binary: that of Co-Simulation, else that of Model Exchange.
-        let identifier = md
-            .co_simulation_identifier()
-            .or(md
-                .model_exchange
-                .as_ref()
-                .map(|m| m.model_identifier.as_str()))
-            .ok_or(LoadError::NotCoSimulation)?;
+    pub(crate) fn load_parsed(dir: Extracted, md: ModelDescription) -> Result<Fmu, LoadError> {
+        let Extracted { root, guard } = dir;
+        let identifier = binary_identifier(&md)?;
         let folder = platform_folder().ok_or(LoadError::UnsupportedPlatform {
             os: std::env::consts::OS,
             arch: std::env::consts::ARCH,
@@ -155,7 +138,7 @@ impl Fmu {
                 fatal: AtomicBool::new(false),
                 live_instances: AtomicUsize::new(0),
                 lib: Some(lib),
-                _dir: tempdir,
+                _dir: guard,
             }),
             md: Arc::new(md),
             root,
@@ -284,6 +267,29 @@ impl Fmu {
     }
 }
 
+/// The start of the `Debug` of an opened FMU (`name` its type): its model name and directory.
+pub(crate) fn debug_fmu<'a, 'b>(
+    f: &'a mut std::fmt::Formatter<'b>,
+    name: &str,
+    md: &ModelDescription,
+    root: &Path,
+) -> std::fmt::DebugStruct<'a, 'b> {
+    let mut d = f.debug_struct(name);
+    d.field("model_name", &md.model_name).field("root", &root);
+    d
+}
+
+/// The model identifier of the one binary the loader loads: that of Co-Simulation, else that
+/// of Model Exchange.
+fn binary_identifier(md: &ModelDescription) -> Result<&str, LoadError> {
+    md.co_simulation_identifier()
+        .or(md
+            .model_exchange
+            .as_ref()
+            .map(|m| m.model_identifier.as_str()))
+        .ok_or(LoadError::NotCoSimulation)
+}
+
 /// # Safety
 /// `s` is NULL or a NUL-terminated string valid during the call.
 unsafe fn static_c_string(s: *const c_char) -> String {
@@ -295,30 +301,34 @@ unsafe fn static_c_string(s: *const c_char) -> String {
     }
 }
 
+/// An FMU's extracted directory: its `root`, and the guard that removes it when dropped (`None`
+/// for a directory the caller gave, which is kept).
+pub(crate) struct Extracted {
+    pub(crate) root: PathBuf,
+    pub(crate) guard: Option<tempfile::TempDir>,
+}
+
 /// Extracts the `.fmu` archive at `path` into a temporary directory (removed when what `load`
 /// returns is dropped) and loads it as [`load_extracted`] does.
 pub(crate) fn open_archive<T>(
     path: &Path,
     parse: impl FnOnce(&str) -> Result<ModelDescription, ModelDescriptionError>,
-    load: impl FnOnce(PathBuf, Option<tempfile::TempDir>, ModelDescription) -> Result<T, LoadError>,
+    load: impl FnOnce(Extracted, ModelDescription) -> Result<T, LoadError>,
 ) -> Result<T, LoadError> {
-    let (root, dir) = extract(path)?;
-    load_extracted(path, root, Some(dir), parse, load)
+    load_extracted(path, extract(path)?, parse, load)
 }
 
-/// Loads the FMU extracted at `root` (`tempdir` its guard, if any): its model description by
-/// `parse`, then its binary by `load`; `origin` (the archive or directory given) names it in
-/// errors.
+/// Loads the FMU extracted to `dir`: its model description by `parse`, then its binary by
+/// `load`; `origin` (the archive or directory given) names it in errors.
 pub(crate) fn load_extracted<T>(
     origin: &Path,
-    root: PathBuf,
-    tempdir: Option<tempfile::TempDir>,
+    dir: Extracted,
     parse: impl FnOnce(&str) -> Result<ModelDescription, ModelDescriptionError>,
-    load: impl FnOnce(PathBuf, Option<tempfile::TempDir>, ModelDescription) -> Result<T, LoadError>,
+    load: impl FnOnce(Extracted, ModelDescription) -> Result<T, LoadError>,
 ) -> Result<T, LoadError> {
-    let text = read_model_description(origin, &root)?;
+    let text = read_model_description(origin, &dir.root)?;
     let md = parse(&text)?;
-    load(root, tempdir, md)
+    load(dir, md)
 }
 
 /// Loads the shared library `binaries/<folder>/<identifier>.<so|dll|dylib>` under `root`
@@ -369,8 +379,8 @@ unsafe fn open_library(path: &Path) -> Result<libloading::Library, libloading::E
 }
 
 /// Extracts the `.fmu` archive at `path` into a new temporary directory (removed when the
-/// returned guard is dropped); the directory and its guard.
-pub(crate) fn extract(path: &Path) -> Result<(PathBuf, tempfile::TempDir), LoadError> {
+/// returned guard is dropped).
+pub(crate) fn extract(path: &Path) -> Result<Extracted, LoadError> {
     let io = |source| LoadError::Io {
         path: path.to_owned(),
         source,
@@ -391,7 +401,10 @@ pub(crate) fn extract(path: &Path) -> Result<(PathBuf, tempfile::TempDir), LoadE
             path: path.to_owned(),
             source,
         })?;
-    Ok((dir.path().to_owned(), dir))
+    Ok(Extracted {
+        root: dir.path().to_owned(),
+        guard: Some(dir),
+    })
 }
 
 /// The text of `modelDescription.xml` of the FMU extracted at `root` (a leading BOM removed);

@@ -270,18 +270,18 @@ impl RunInstance for Instance3 {
 /// Runs the FMU as described by `opts` (an FMI 2.0 or FMI 3.0 Co-Simulation FMU, told apart
 /// by its model description's `fmiVersion`); writes `opts.output_csv` if given.
 pub fn run_fmu(opts: &RunOptions) -> Result<RunReport, RunError> {
-    let (root, dir) = extract(&opts.fmu)?;
-    let text = read_model_description(&opts.fmu, &root)?;
+    let dir = extract(&opts.fmu)?;
+    let text = read_model_description(&opts.fmu, &dir.root)?;
     if fmi_version(&text).is_some_and(|v| v.starts_with("3.")) {
         let md = ModelDescription::from_fmi3_xml(&text).map_err(LoadError::from)?;
-        let fmu = Fmu3::load_parsed(root, Some(dir), md)?;
+        let fmu = Fmu3::load_parsed(dir, md)?;
         return run_with(opts, fmu.model_description(), |name| {
             fmu.instantiate(name, opts.logging_on)
         });
     }
     match ModelDescription::from_xml(&text) {
         Ok(md) => {
-            let fmu = Fmu::load_parsed(root, Some(dir), md)?;
+            let fmu = Fmu::load_parsed(dir, md)?;
             run_with(opts, fmu.model_description(), |name| {
                 fmu.instantiate(name, opts.logging_on)
             })
