@@ -22,7 +22,7 @@ use fmi3_sys::*;
 use crate::error::{Error, FmiError, LoadError};
 use crate::fmu::{Extracted, debug_fmu, fmi3_platform_tuple, load_binary, open_archive};
 use crate::functions::required_functions;
-use crate::instance::{StepOutcome, c_string, check_lengths, copy_string};
+use crate::instance::{CStrings, StepOutcome, c_string, check_lengths, copy_string};
 use crate::logger::{CallbackEnvironment, LogMessage, log_message_fmi3};
 
 required_functions! {
@@ -441,12 +441,8 @@ impl Instance3 {
     ) -> Result<(), Error> {
         // Also before the conversion, so that a length mismatch is reported before a NUL byte.
         check_lengths("fmi3SetString", vrs.len(), values.len())?;
-        let owned = values
-            .iter()
-            .map(|s| c_string(s.as_ref()))
-            .collect::<Result<Vec<_>, _>>()?;
-        let ptrs: Vec<fmi3String> = owned.iter().map(|s| s.as_ptr()).collect();
-        self.set_values("fmi3SetString", |f| f.fmi3SetString, vrs, &ptrs)
+        let strings = CStrings::new(values)?;
+        self.set_values("fmi3SetString", |f| f.fmi3SetString, vrs, &strings.pointers)
     }
 
     /// The value reference of `name`, checking that it is accessed as `access` (as

@@ -204,6 +204,28 @@ pub(crate) fn c_string(s: &str) -> Result<CString, Error> {
     CString::new(s).map_err(|_| Error::Nul(s.to_owned()))
 }
 
+/// Strings as C strings, and their pointers, valid while this lives.
+pub(crate) struct CStrings {
+    _owned: Vec<CString>,
+    pub(crate) pointers: Vec<*const c_char>,
+}
+
+impl CStrings {
+    /// [`Error::Nul`] for the first string with a NUL byte.
+    pub(crate) fn new<S: AsRef<str>>(strings: &[S]) -> Result<CStrings, Error> {
+        let owned = strings
+            .iter()
+            .map(|s| c_string(s.as_ref()))
+            .collect::<Result<Vec<_>, _>>()?;
+        // A `CString`'s buffer does not move with it: the pointers stay valid in the struct.
+        let pointers = owned.iter().map(|s| s.as_ptr()).collect();
+        Ok(CStrings {
+            _owned: owned,
+            pointers,
+        })
+    }
+}
+
 /// [`Error::LengthMismatch`] unless `function` is given as many values as value references.
 pub(crate) fn check_lengths(
     function: &'static str,
@@ -441,11 +463,8 @@ impl Instance {
         logging_on: bool,
         categories: &[&str],
     ) -> Result<(), Error> {
-        let owned = categories
-            .iter()
-            .map(|c| c_string(c))
-            .collect::<Result<Vec<_>, _>>()?;
-        let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        let categories = CStrings::new(categories)?;
+        let ptrs = &categories.pointers;
         self.call("fmi2SetDebugLogging", |f, c| {
             // SAFETY: `ptrs` holds `ptrs.len()` valid C strings, alive during the call.
             unsafe { (f.fmi2SetDebugLogging)(c, fmi_bool(logging_on), ptrs.len(), ptrs.as_ptr()) }
@@ -585,11 +604,8 @@ impl Instance {
         values: &[S],
     ) -> Result<(), Error> {
         check_lengths("fmi2SetString", vrs.len(), values.len())?;
-        let owned = values
-            .iter()
-            .map(|s| c_string(s.as_ref()))
-            .collect::<Result<Vec<_>, _>>()?;
-        let ptrs: Vec<fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
+        let strings = CStrings::new(values)?;
+        let ptrs = &strings.pointers;
         self.call("fmi2SetString", |f, c| {
             // SAFETY: both arrays have `vrs.len()` elements; the strings live during the call.
             unsafe { (f.fmi2SetString)(c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) }
