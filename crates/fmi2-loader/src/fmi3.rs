@@ -9,7 +9,7 @@
 //! accepts). Model Exchange, Scheduled Execution, FMU states, clocks and arrays are not
 //! implemented.
 
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::c_void;
 use std::path::{Path, PathBuf};
 use std::ptr::NonNull;
 use std::sync::Arc;
@@ -20,62 +20,33 @@ use fmi2_sys::fmi2Status;
 use fmi3_sys::*;
 
 use crate::error::{Error, FmiError, LoadError};
-use crate::fmu::{binary_path, extract, fmi3_platform_tuple, open_library, read_model_description};
-use crate::instance::StepOutcome;
+use crate::fmu::{Extracted, debug_fmu, fmi3_platform_tuple, load_binary, open_archive};
+use crate::functions::required_functions;
+use crate::instance::{CStrings, StepOutcome, c_string, check_lengths, copy_string};
 use crate::logger::{CallbackEnvironment, LogMessage, log_message_fmi3};
 
-/// Declares [`Fmi3CsFunctions`] with one field per function and its resolver, from one list.
-macro_rules! fmi3_cs_functions {
-    ($($name:ident: $ty:ty,)*) => {
-        /// The FMI 3.0 functions a Co-Simulation run calls, resolved at load; all required.
-        #[allow(non_snake_case)]
-        #[derive(Clone, Copy)]
-        struct Fmi3CsFunctions {
-            $($name: $ty,)*
-        }
-
-        impl Fmi3CsFunctions {
-            /// All of them, or [`LoadError::MissingFmi3Symbols`] naming every missing one.
-            ///
-            /// # Safety
-            /// The library's symbols of these names must have the FMI 3.0 signatures.
-            #[allow(non_snake_case)]
-            unsafe fn resolve(lib: &libloading::Library, path: &Path) -> Result<Self, LoadError> {
-                let mut missing = Vec::new();
-                $(
-                    // SAFETY: the symbol's type is the FMI 3.0 declaration (caller's contract).
-                    let $name = unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) }
-                        .map(|sym| *sym)
-                        .map_err(|_| missing.push(stringify!($name)))
-                        .ok();
-                )*
-                match ($($name,)*) {
-                    ($(Some($name),)*) => Ok(Fmi3CsFunctions { $($name,)* }),
-                    _ => Err(LoadError::MissingFmi3Symbols {
-                        path: path.to_owned(),
-                        symbols: missing,
-                    }),
-                }
-            }
-        }
-    };
-}
-
-fmi3_cs_functions! {
-    fmi3InstantiateCoSimulation: fmi3InstantiateCoSimulationTYPE,
-    fmi3FreeInstance: fmi3FreeInstanceTYPE,
-    fmi3EnterInitializationMode: fmi3EnterInitializationModeTYPE,
-    fmi3ExitInitializationMode: fmi3ExitInitializationModeTYPE,
-    fmi3Terminate: fmi3TerminateTYPE,
-    fmi3DoStep: fmi3DoStepTYPE,
-    fmi3GetFloat64: fmi3GetFloat64TYPE,
-    fmi3SetFloat64: fmi3SetFloat64TYPE,
-    fmi3GetInt32: fmi3GetInt32TYPE,
-    fmi3SetInt32: fmi3SetInt32TYPE,
-    fmi3GetBoolean: fmi3GetBooleanTYPE,
-    fmi3SetBoolean: fmi3SetBooleanTYPE,
-    fmi3GetString: fmi3GetStringTYPE,
-    fmi3SetString: fmi3SetStringTYPE,
+required_functions! {
+    /// The FMI 3.0 functions a Co-Simulation run calls, resolved at load; all required (else
+    /// [`LoadError::MissingFmi3Symbols`] naming every missing one).
+    #[derive(Clone, Copy)]
+    struct Fmi3CsFunctions,
+    missing: |path, symbols| LoadError::MissingFmi3Symbols { path, symbols },
+    {
+        fmi3InstantiateCoSimulation: fmi3InstantiateCoSimulationTYPE,
+        fmi3FreeInstance: fmi3FreeInstanceTYPE,
+        fmi3EnterInitializationMode: fmi3EnterInitializationModeTYPE,
+        fmi3ExitInitializationMode: fmi3ExitInitializationModeTYPE,
+        fmi3Terminate: fmi3TerminateTYPE,
+        fmi3DoStep: fmi3DoStepTYPE,
+        fmi3GetFloat64: fmi3GetFloat64TYPE,
+        fmi3SetFloat64: fmi3SetFloat64TYPE,
+        fmi3GetInt32: fmi3GetInt32TYPE,
+        fmi3SetInt32: fmi3SetInt32TYPE,
+        fmi3GetBoolean: fmi3GetBooleanTYPE,
+        fmi3SetBoolean: fmi3SetBooleanTYPE,
+        fmi3GetString: fmi3GetStringTYPE,
+        fmi3SetString: fmi3SetStringTYPE,
+    }
 }
 
 /// The loaded library, shared by the [`Fmu3`] and its instances (fields drop in order: the
@@ -109,10 +80,7 @@ pub struct Fmu3 {
 
 impl std::fmt::Debug for Fmu3 {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Fmu3")
-            .field("model_name", &self.md.model_name)
-            .field("root", &self.root)
-            .finish()
+        debug_fmu(f, "Fmu3", &self.md, &self.root).finish()
     }
 }
 
@@ -121,18 +89,15 @@ impl Fmu3 {
     /// reads its model description and loads `binaries/<platform tuple>/<modelIdentifier>` of
     /// `<CoSimulation>`.
     pub fn open(path: impl AsRef<Path>) -> Result<Fmu3, LoadError> {
-        let path = path.as_ref();
-        let (root, dir) = extract(path)?;
-        let text = read_model_description(path, &root)?;
-        let md = ModelDescription::from_fmi3_xml(&text)?;
-        Fmu3::load_parsed(root, Some(dir), md)
+        open_archive(
+            path.as_ref(),
+            ModelDescription::from_fmi3_xml,
+            Fmu3::load_parsed,
+        )
     }
 
-    pub(crate) fn load_parsed(
-        root: PathBuf,
-        tempdir: Option<tempfile::TempDir>,
-        md: ModelDescription,
-    ) -> Result<Fmu3, LoadError> {
+    pub(crate) fn load_parsed(dir: Extracted, md: ModelDescription) -> Result<Fmu3, LoadError> {
+        let Extracted { root, guard } = dir;
         let identifier = md
             .co_simulation_identifier()
             .ok_or(LoadError::NotFmi3CoSimulation)?;
@@ -140,13 +105,9 @@ impl Fmu3 {
             os: std::env::consts::OS,
             arch: std::env::consts::ARCH,
         })?;
-        let binary = binary_path(&root, folder, identifier)?;
         // SAFETY: loading runs the library's initialisers (trusting the FMU's code is inherent
         // in importing it).
-        let lib = unsafe { open_library(&binary) }.map_err(|source| LoadError::Library {
-            path: binary.clone(),
-            source,
-        })?;
+        let (binary, lib) = unsafe { load_binary(&root, folder, identifier) }?;
         // SAFETY: an FMI 3.0 binary exports these names with the standard's signatures.
         let functions = unsafe { Fmi3CsFunctions::resolve(&lib, &binary) }?;
         Ok(Fmu3 {
@@ -154,7 +115,7 @@ impl Fmu3 {
                 functions,
                 fatal: AtomicBool::new(false),
                 lib: Some(lib),
-                _dir: tempdir,
+                _dir: guard,
             }),
             md: Arc::new(md),
             root,
@@ -222,9 +183,22 @@ impl Fmu3 {
     }
 }
 
-fn c_string(s: &str) -> Result<CString, Error> {
-    CString::new(s).map_err(|_| Error::Nul(s.to_owned()))
-}
+/// The type of `fmi3Get<Type>` for the values `T`.
+type Get3<T> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *mut T,
+    usize,
+) -> fmi3Status;
+/// The type of `fmi3Set<Type>` for the values `T`.
+type Set3<T> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *const T,
+    usize,
+) -> fmi3Status;
 
 /// How an `fmi3DoStep` that did not fail ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -379,28 +353,51 @@ impl Instance3 {
         }
     }
 
-    pub fn get_float64(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<f64>, Error> {
-        let mut out = vec![0.0; vrs.len()];
+    /// `function` (`fmi3Get<Type>`, of the table by `get`): one value per (scalar) reference,
+    /// each `init` before the call.
+    fn get_values<T: Clone>(
+        &mut self,
+        function: &'static str,
+        get: fn(&Fmi3CsFunctions) -> Get3<T>,
+        vrs: &[fmi3ValueReference],
+        init: T,
+    ) -> Result<Vec<T>, Error> {
+        let mut out = vec![init; vrs.len()];
         // SAFETY: one value per (scalar) reference.
-        self.call("fmi3GetFloat64", |f, i| unsafe {
-            (f.fmi3GetFloat64)(i, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len())
+        self.call(function, |f, i| unsafe {
+            get(f)(i, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len())
         })?;
         Ok(out)
     }
 
+    /// `function` (`fmi3Set<Type>`, of the table by `set`): one value per reference.
+    fn set_values<T>(
+        &mut self,
+        function: &'static str,
+        set: fn(&Fmi3CsFunctions) -> Set3<T>,
+        vrs: &[fmi3ValueReference],
+        values: &[T],
+    ) -> Result<(), Error> {
+        check_lengths(function, vrs.len(), values.len())?;
+        // SAFETY: one value per reference (pointed-to strings live during the call; the FMU
+        // copies them).
+        self.call(function, |f, i| unsafe {
+            set(f)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+        })
+    }
+
+    pub fn get_float64(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<f64>, Error> {
+        self.get_values("fmi3GetFloat64", |f| f.fmi3GetFloat64, vrs, 0.0)
+    }
+
     pub fn get_int32(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<i32>, Error> {
-        let mut out = vec![0; vrs.len()];
-        // SAFETY: as for `get_float64`.
-        self.call("fmi3GetInt32", |f, i| unsafe {
-            (f.fmi3GetInt32)(i, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len())
-        })?;
-        Ok(out)
+        self.get_values("fmi3GetInt32", |f| f.fmi3GetInt32, vrs, 0)
     }
 
     pub fn get_boolean(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<bool>, Error> {
         // Read as bytes, so that a value other than 0/1 from the FMU is not an invalid `bool`.
         let mut raw = vec![0u8; vrs.len()];
-        // SAFETY: as for `get_float64`; a C `bool` is one byte.
+        // SAFETY: one value per (scalar) reference; a C `bool` is one byte.
         self.call("fmi3GetBoolean", |f, i| unsafe {
             (f.fmi3GetBoolean)(
                 i,
@@ -414,42 +411,19 @@ impl Instance3 {
     }
 
     pub fn get_string(&mut self, vrs: &[fmi3ValueReference]) -> Result<Vec<String>, Error> {
-        let mut ptrs: Vec<fmi3String> = vec![std::ptr::null(); vrs.len()];
-        // SAFETY: as for `get_float64`.
-        self.call("fmi3GetString", |f, i| unsafe {
-            (f.fmi3GetString)(i, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr(), ptrs.len())
-        })?;
+        let ptrs = self.get_values("fmi3GetString", |f| f.fmi3GetString, vrs, std::ptr::null())?;
         ptrs.into_iter()
-            .map(|p| {
-                if p.is_null() {
-                    Err(Error::NullFromFmu {
-                        function: "fmi3GetString",
-                        what: "string",
-                    })
-                } else {
-                    // SAFETY: the FMU returned a NUL-terminated string valid until the next call.
-                    Ok(unsafe { CStr::from_ptr(p as *const c_char) }
-                        .to_string_lossy()
-                        .into_owned())
-                }
-            })
+            // SAFETY: the FMU returned NULL or NUL-terminated strings valid until the next call.
+            .map(|p| unsafe { copy_string("fmi3GetString", p) })
             .collect()
     }
 
     pub fn set_float64(&mut self, vrs: &[fmi3ValueReference], values: &[f64]) -> Result<(), Error> {
-        check_len("fmi3SetFloat64", vrs.len(), values.len())?;
-        // SAFETY: one value per reference.
-        self.call("fmi3SetFloat64", |f, i| unsafe {
-            (f.fmi3SetFloat64)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
-        })
+        self.set_values("fmi3SetFloat64", |f| f.fmi3SetFloat64, vrs, values)
     }
 
     pub fn set_int32(&mut self, vrs: &[fmi3ValueReference], values: &[i32]) -> Result<(), Error> {
-        check_len("fmi3SetInt32", vrs.len(), values.len())?;
-        // SAFETY: one value per reference.
-        self.call("fmi3SetInt32", |f, i| unsafe {
-            (f.fmi3SetInt32)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
-        })
+        self.set_values("fmi3SetInt32", |f| f.fmi3SetInt32, vrs, values)
     }
 
     pub fn set_boolean(
@@ -457,11 +431,7 @@ impl Instance3 {
         vrs: &[fmi3ValueReference],
         values: &[bool],
     ) -> Result<(), Error> {
-        check_len("fmi3SetBoolean", vrs.len(), values.len())?;
-        // SAFETY: one value per reference.
-        self.call("fmi3SetBoolean", |f, i| unsafe {
-            (f.fmi3SetBoolean)(i, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
-        })
+        self.set_values("fmi3SetBoolean", |f| f.fmi3SetBoolean, vrs, values)
     }
 
     pub fn set_string<S: AsRef<str>>(
@@ -469,16 +439,10 @@ impl Instance3 {
         vrs: &[fmi3ValueReference],
         values: &[S],
     ) -> Result<(), Error> {
-        check_len("fmi3SetString", vrs.len(), values.len())?;
-        let owned = values
-            .iter()
-            .map(|s| c_string(s.as_ref()))
-            .collect::<Result<Vec<_>, _>>()?;
-        let ptrs: Vec<fmi3String> = owned.iter().map(|s| s.as_ptr()).collect();
-        // SAFETY: the strings live during the call (the FMU copies them).
-        self.call("fmi3SetString", |f, i| unsafe {
-            (f.fmi3SetString)(i, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), ptrs.len())
-        })
+        // Also before the conversion, so that a length mismatch is reported before a NUL byte.
+        check_lengths("fmi3SetString", vrs.len(), values.len())?;
+        let strings = CStrings::new(values)?;
+        self.set_values("fmi3SetString", |f| f.fmi3SetString, vrs, &strings.pointers)
     }
 
     /// The value reference of `name`, checking that it is accessed as `access` (as
@@ -507,17 +471,5 @@ impl Instance3 {
                 self.set_string(&[vr], &[v])
             }
         }
-    }
-}
-
-fn check_len(function: &'static str, references: usize, values: usize) -> Result<(), Error> {
-    if references == values {
-        Ok(())
-    } else {
-        Err(Error::LengthMismatch {
-            function,
-            references,
-            values,
-        })
     }
 }
