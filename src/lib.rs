@@ -10,7 +10,9 @@
 //! two and nothing else.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-use fmi2_export::model::{DiscreteState, Environment, EventUpdate, Model, ModelError, Values};
+use fmi2_export::model::{
+    DiscreteState, Environment, EventUpdate, Model, ModelError, Step, Values,
+};
 use fmi2_export::table::{MeInfo, ModelInfo, Start, VarSpec, VariableType};
 use vehicle_physics::hybrid::{self, Mode};
 use vehicle_physics::{self as model, Energy, Forces, Inputs, Limits, Params, State};
@@ -316,13 +318,8 @@ impl Model for VehicleBody {
         })
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), ModelError> {
+    fn do_step(&mut self, values: &mut Values, step: Step<'_>) -> Result<(), ModelError> {
+        let Step { t, h, events } = step;
         sized(values);
         let set = setting(values);
         let was = vars::States::load(values);

@@ -18,7 +18,7 @@
 use std::path::PathBuf;
 
 use drive_cycles::{BUILTIN_NAMES, Cycle};
-use fmi2_export::glue::{Environment, Model, ModelError, Values};
+use fmi2_export::glue::{Environment, Model, ModelError, Step, Values};
 use fmi2_export::table::{ModelInfo, Start};
 
 fmi2_export::include_interface!();
@@ -127,13 +127,8 @@ impl Model for DriveCycle {
         // No inputs: nothing changes between steps.
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), ModelError> {
+    fn do_step(&mut self, values: &mut Values, step: Step<'_>) -> Result<(), ModelError> {
+        let Step { t, h, events } = step;
         let was_done = values.boolean[boolean::DONE];
         self.write_outputs(values, t + h);
         if let Some(log) = events {

@@ -15,7 +15,7 @@
 //! rest; the driver is rebuilt from the variables each step.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-use fmi2_export::glue::{Environment, Model, ModelError, Values};
+use fmi2_export::glue::{Environment, Model, ModelError, Step, Values};
 use fmi2_export::table::{ModelInfo, Start, VarSpec, VariableType};
 use vehicle_driver::{Binding, Driver as DriverLaw, DriverConfig};
 use vehicle_physics::{Limits, Params};
@@ -91,13 +91,8 @@ impl Model for Driver {
     /// The outputs are the command of the last step: nothing depends on the inputs now.
     fn update_outputs(&mut self, _values: &mut Values) {}
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), ModelError> {
+    fn do_step(&mut self, values: &mut Values, step: Step<'_>) -> Result<(), ModelError> {
+        let Step { t, h, events } = step;
         let mut d = driver(values);
         let vars::Inputs {
             v_ref: v0,
@@ -207,7 +202,12 @@ mod tests {
             vals.real[real::V_REF] = v_ref;
             vals.real[real::A_REF] = a_ref;
             vals.real[real::V] = v;
-            Driver.do_step(&mut vals, k as f64 * h, h, None).unwrap();
+            let step = Step {
+                t: k as f64 * h,
+                h,
+                events: None,
+            };
+            Driver.do_step(&mut vals, step).unwrap();
             let cmd = law.command(v_ref, v_ref + a_ref * h, h, v);
             assert_eq!(vals.real[real::F_TRACTION], cmd.f_traction);
             assert_eq!(vals.real[real::F_BRAKE], cmd.f_brake);

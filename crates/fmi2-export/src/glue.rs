@@ -14,7 +14,7 @@
 
 pub use crate::error::Error;
 // The model's side, re-exported: a binding names them through the glue.
-pub use crate::model::{DiscreteState, Environment, Model, ModelError, Values};
+pub use crate::model::{DiscreteState, Environment, Model, ModelError, Step, Values};
 use crate::state;
 pub use crate::state::{ComponentState, Phase};
 use crate::table::{Causality, VarSpec, Variability, VariableType};
@@ -785,7 +785,7 @@ impl<M: Model> Component<M> {
             return self.do_step_logged(t, h);
         }
         self.model
-            .do_step(&mut self.core.values, t, h, None)
+            .do_step(&mut self.core.values, Step { t, h, events: None })
             .map_err(Error::Model)?;
         self.stepped(t + h);
         Ok(())
@@ -800,7 +800,14 @@ impl<M: Model> Component<M> {
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
         self.model
-            .do_step(&mut self.core.values, t, h, Some(&mut sink))
+            .do_step(
+                &mut self.core.values,
+                Step {
+                    t,
+                    h,
+                    events: Some(&mut sink),
+                },
+            )
             .map_err(Error::Model)?;
         self.stepped(t + h);
         for e in events {

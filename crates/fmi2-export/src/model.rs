@@ -68,6 +68,17 @@ pub struct EventUpdate {
     pub next_time_event: Option<f64>,
 }
 
+/// One Co-Simulation step, as the glue asks [`Model::do_step`] for it.
+pub struct Step<'a> {
+    /// The time at the start of the step.
+    pub t: f64,
+    /// The step size, `h > 0`.
+    pub h: f64,
+    /// Present only when the importer enabled the `logEvents` category: receives what happened
+    /// inside the step.
+    pub events: Option<&'a mut dyn FnMut(String)>,
+}
+
 /// What a model provides to be exported. Everything it sees is safe Rust.
 ///
 /// A value of the type is the model's per-instance data (what it needs beyond [`Values`]:
@@ -114,21 +125,14 @@ pub trait Model: Sized + 'static {
     /// Recomputes the outputs from the state and the current inputs (after inputs change).
     fn update_outputs(&mut self, values: &mut Values);
 
-    /// Advances `h > 0` seconds from time `t` with the inputs held. `events`, present only when
-    /// the importer enabled the `logEvents` category, receives what happened inside the step.
+    /// Advances `step.h > 0` seconds from time `step.t` with the inputs held ([`Step`]).
     ///
     /// Reads the inputs, parameters and state, never the outputs: the glue does not recompute
     /// them before the step (they may be stale after an input changed). On `Ok` the outputs must
     /// be those of the new state, as [`Model::update_outputs`] computes them: the glue does not
     /// recompute them after the step either. All or nothing: on `Err` nothing was changed, and
     /// no step may let a non-finite value out (refuse it instead).
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), ModelError>;
+    fn do_step(&mut self, values: &mut Values, step: Step<'_>) -> Result<(), ModelError>;
 
     /// fmi2SetFMUstate is about to put `values` back (`initialized`: the state is past
     /// initialization). Rebuild the per-instance data that depends on them; on `Err` the state

@@ -3,7 +3,7 @@
 //! `extern "C"` functions in-process. These run under Miri too (`scripts/miri`): the logger is
 //! then NULL (Miri refuses the transmuted C-variadic logger), and what the log would show is
 //! checked on the instance instead.
-use crate::glue::{self, DiscreteState, Environment, Model, ModelError, Values};
+use crate::glue::{self, DiscreteState, Environment, Model, ModelError, Step, Values};
 use crate::state;
 use crate::table::*;
 use crate::types::*;
@@ -257,15 +257,9 @@ impl Model for Toy {
         Self::outputs(values);
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        _t: f64,
-        h: f64,
-        _events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), ModelError> {
+    fn do_step(&mut self, values: &mut Values, step: Step<'_>) -> Result<(), ModelError> {
         if values.boolean[boolean::ON] {
-            values.real[real::Y] += values.real[real::K] * values.real[real::U] * h;
+            values.real[real::Y] += values.real[real::K] * values.real[real::U] * step.h;
         }
         values.integer[integer::COUNT] += 1;
         values.discrete[0] = 1 - values.discrete[0];
