@@ -18,6 +18,7 @@ macro_rules! export_fmi2 {
             use super::*;
             use std::ffi::{c_char, c_int};
             use $crate::glue::{self as g, allowed};
+            use $crate::me;
             // The model's module may have these in scope already (`use super::*`).
             #[allow(unused_imports)]
             use $crate::types::*;
@@ -41,17 +42,6 @@ macro_rules! export_fmi2 {
             const _: fmi2GetVersionTYPE = fmi2GetVersion;
 
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: fmi2Component,
-                on: fmi2Boolean,
-                n: usize,
-                cats: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { g::set_debug_logging::<M>(c, on, n, cats) }
-            }
-            const _: fmi2SetDebugLoggingTYPE = fmi2SetDebugLogging;
-
-            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Instantiate(
                 name: fmi2String,
                 fmu_type: c_int,
@@ -69,427 +59,123 @@ macro_rules! export_fmi2 {
                 }
             }
 
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { g::free_instance::<M>(c) }
-            }
-            const _: fmi2FreeInstanceTYPE = fmi2FreeInstance;
+            // Each a call of its glue function with its arguments.
+            $crate::extern_calls! {
+                fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE (c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status = g::set_debug_logging::<M>;
+                fmi2FreeInstance: fmi2FreeInstanceTYPE (c: fmi2Component) = g::free_instance::<M>;
+                fmi2SetupExperiment: fmi2SetupExperimentTYPE (c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status = g::setup_experiment::<M>;
+                fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE (c: fmi2Component) -> fmi2Status = g::enter_initialization_mode::<M>;
+                fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE (c: fmi2Component) -> fmi2Status = g::exit_initialization_mode::<M>;
+                fmi2Terminate: fmi2TerminateTYPE (c: fmi2Component) -> fmi2Status = g::terminate::<M>;
+                fmi2Reset: fmi2ResetTYPE (c: fmi2Component) -> fmi2Status = g::reset::<M>;
+                fmi2GetReal: fmi2GetRealTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status = g::get_real::<M>;
+                fmi2GetInteger: fmi2GetIntegerTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status = g::get_integer::<M>;
+                fmi2GetBoolean: fmi2GetBooleanTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status = g::get_boolean::<M>;
+                fmi2GetString: fmi2GetStringTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status = g::get_string::<M>;
+                fmi2SetReal: fmi2SetRealTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status = g::set_real::<M>;
+                fmi2SetInteger: fmi2SetIntegerTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status = g::set_integer::<M>;
+                fmi2SetBoolean: fmi2SetBooleanTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status = g::set_boolean::<M>;
+                fmi2SetString: fmi2SetStringTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status = g::set_string::<M>;
+                fmi2GetFMUstate: fmi2GetFMUstateTYPE (c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status = g::get_fmu_state::<M>;
+                fmi2SetFMUstate: fmi2SetFMUstateTYPE (c: fmi2Component, s: fmi2FMUstate) -> fmi2Status = g::set_fmu_state::<M>;
+                fmi2FreeFMUstate: fmi2FreeFMUstateTYPE (c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status = g::free_fmu_state::<M>;
+                fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE (c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status = g::serialized_fmu_state_size::<M>;
+                fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE (c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status = g::serialize_fmu_state::<M>;
+                fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE (c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status = g::deserialize_fmu_state::<M>;
+                fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE (c: fmi2Component, v_unknown: *const fmi2ValueReference, n_unknown: usize, v_known: *const fmi2ValueReference, n_known: usize, dv_known: *const fmi2Real, dv_unknown: *mut fmi2Real) -> fmi2Status = g::get_directional_derivative::<M>;
+                fmi2DoStep: fmi2DoStepTYPE (c: fmi2Component, t: fmi2Real, h: fmi2Real, no_set_prior: fmi2Boolean) -> fmi2Status = g::do_step::<M>;
 
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: fmi2Component,
-                tol_defined: fmi2Boolean,
-                tol: fmi2Real,
-                start: fmi2Real,
-                stop_defined: fmi2Boolean,
-                stop: fmi2Real,
-            ) -> fmi2Status {
-                unsafe { g::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop) }
+                // Model Exchange (crate::me).
+                fmi2EnterEventMode: fmi2EnterEventModeTYPE (c: fmi2Component) -> fmi2Status = me::enter_event_mode::<M>;
+                fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE (c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status = me::new_discrete_states::<M>;
+                fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE (c: fmi2Component) -> fmi2Status = me::enter_continuous_time_mode::<M>;
+                fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE (c: fmi2Component, no_set_prior: fmi2Boolean, enter_event_mode: *mut fmi2Boolean, terminate: *mut fmi2Boolean) -> fmi2Status = me::completed_integrator_step::<M>;
+                fmi2SetTime: fmi2SetTimeTYPE (c: fmi2Component, t: fmi2Real) -> fmi2Status = me::set_time::<M>;
+                fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE (c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status = me::set_continuous_states::<M>;
+                fmi2GetDerivatives: fmi2GetDerivativesTYPE (c: fmi2Component, dx: *mut fmi2Real, nx: usize) -> fmi2Status = me::get_derivatives::<M>;
+                fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE (c: fmi2Component, z: *mut fmi2Real, ni: usize) -> fmi2Status = me::get_event_indicators::<M>;
+                fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE (c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status = me::get_continuous_states::<M>;
+                fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE (c: fmi2Component, x_nominal: *mut fmi2Real, nx: usize) -> fmi2Status = me::get_nominals_of_continuous_states::<M>;
             }
-            const _: fmi2SetupExperimentTYPE = fmi2SetupExperiment;
 
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { g::enter_initialization_mode::<M>(c) }
-            }
-            const _: fmi2EnterInitializationModeTYPE = fmi2EnterInitializationMode;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { g::exit_initialization_mode::<M>(c) }
-            }
-            const _: fmi2ExitInitializationModeTYPE = fmi2ExitInitializationMode;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { g::terminate::<M>(c) }
-            }
-            const _: fmi2TerminateTYPE = fmi2Terminate;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { g::reset::<M>(c) }
-            }
-            const _: fmi2ResetTYPE = fmi2Reset;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { g::get_real::<M>(c, vr, n, v) }
-            }
-            const _: fmi2GetRealTYPE = fmi2GetReal;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { g::get_integer::<M>(c, vr, n, v) }
-            }
-            const _: fmi2GetIntegerTYPE = fmi2GetInteger;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { g::get_boolean::<M>(c, vr, n, v) }
-            }
-            const _: fmi2GetBooleanTYPE = fmi2GetBoolean;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { g::get_string::<M>(c, vr, n, v) }
-            }
-            const _: fmi2GetStringTYPE = fmi2GetString;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { g::set_real::<M>(c, vr, n, v) }
-            }
-            const _: fmi2SetRealTYPE = fmi2SetReal;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { g::set_integer::<M>(c, vr, n, v) }
-            }
-            const _: fmi2SetIntegerTYPE = fmi2SetInteger;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { g::set_boolean::<M>(c, vr, n, v) }
-            }
-            const _: fmi2SetBooleanTYPE = fmi2SetBoolean;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { g::set_string::<M>(c, vr, n, v) }
-            }
-            const _: fmi2SetStringTYPE = fmi2SetString;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { g::get_fmu_state::<M>(c, s) }
-            }
-            const _: fmi2GetFMUstateTYPE = fmi2GetFMUstate;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { g::set_fmu_state::<M>(c, s) }
-            }
-            const _: fmi2SetFMUstateTYPE = fmi2SetFMUstate;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { g::free_fmu_state::<M>(c, s) }
-            }
-            const _: fmi2FreeFMUstateTYPE = fmi2FreeFMUstate;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                size: *mut usize,
-            ) -> fmi2Status {
-                unsafe { g::serialized_fmu_state_size::<M>(c, s, size) }
-            }
-            const _: fmi2SerializedFMUstateSizeTYPE = fmi2SerializedFMUstateSize;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                bytes: *mut fmi2Byte,
-                size: usize,
-            ) -> fmi2Status {
-                unsafe { g::serialize_fmu_state::<M>(c, s, bytes, size) }
-            }
-            const _: fmi2SerializeFMUstateTYPE = fmi2SerializeFMUstate;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: fmi2Component,
-                bytes: *const fmi2Byte,
-                size: usize,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { g::deserialize_fmu_state::<M>(c, bytes, size, s) }
-            }
-            const _: fmi2DeSerializeFMUstateTYPE = fmi2DeSerializeFMUstate;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: fmi2Component,
-                v_unknown: *const fmi2ValueReference,
-                n_unknown: usize,
-                v_known: *const fmi2ValueReference,
-                n_known: usize,
-                dv_known: *const fmi2Real,
-                dv_unknown: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    g::get_directional_derivative::<M>(
-                        c, v_unknown, n_unknown, v_known, n_known, dv_known, dv_unknown,
-                    )
+            // Refused: what this FMU does not provide.
+            $crate::extern_fns! {
+                fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE (c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _value: *const fmi2Real) -> fmi2Status {
+                    g::unsupported::<M>(c, "fmi2SetRealInputDerivatives", allowed::SET_REAL_INPUT_DERIVATIVES, "inputs are held constant over a step (canInterpolateInputs=\"false\")")
                 }
-            }
-            const _: fmi2GetDirectionalDerivativeTYPE = fmi2GetDirectionalDerivative;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _order: *const fmi2Integer,
-                _value: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    g::unsupported::<M>(
-                        c,
-                        "fmi2SetRealInputDerivatives",
-                        allowed::SET_REAL_INPUT_DERIVATIVES,
-                        "inputs are held constant over a step (canInterpolateInputs=\"false\")",
-                    )
+                fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE (c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _value: *mut fmi2Real) -> fmi2Status {
+                    g::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", allowed::GET_REAL_OUTPUT_DERIVATIVES, "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")")
                 }
-            }
-            const _: fmi2SetRealInputDerivativesTYPE = fmi2SetRealInputDerivatives;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _order: *const fmi2Integer,
-                _value: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    g::unsupported::<M>(
-                        c,
-                        "fmi2GetRealOutputDerivatives",
-                        allowed::GET_REAL_OUTPUT_DERIVATIVES,
-                        "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")",
-                    )
-                }
-            }
-            const _: fmi2GetRealOutputDerivativesTYPE = fmi2GetRealOutputDerivatives;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: fmi2Component,
-                t: fmi2Real,
-                h: fmi2Real,
-                no_set_prior: fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { g::do_step::<M>(c, t, h, no_set_prior) }
-            }
-            const _: fmi2DoStepTYPE = fmi2DoStep;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe {
-                    g::unsupported::<M>(
-                        c,
-                        "fmi2CancelStep",
-                        allowed::CANCEL_STEP,
-                        "fmi2DoStep is synchronous: there is never a step to cancel",
-                    )
-                }
-            }
-            const _: fmi2CancelStepTYPE = fmi2CancelStep;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2Status,
-            ) -> fmi2Status {
-                unsafe { g::get_status::<M, _>(c, "fmi2GetStatus", kind, value, |_, _| None) }
-            }
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    g::get_status::<M, _>(c, "fmi2GetRealStatus", kind, value, |inst, k| {
-                        (k == fmi2StatusKind::fmi2LastSuccessfulTime).then(|| inst.time())
-                    })
+                fmi2CancelStep: fmi2CancelStepTYPE (c: fmi2Component) -> fmi2Status {
+                    g::unsupported::<M>(c, "fmi2CancelStep", allowed::CANCEL_STEP, "fmi2DoStep is synchronous: there is never a step to cancel")
                 }
             }
 
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe {
-                    g::get_status::<M, _>(c, "fmi2GetIntegerStatus", kind, value, |_, _| None)
-                }
+            // The statuses ([`g::get_status`]): each the answer it has, for the kinds it has one.
+            $crate::status_getters! {
+                fmi2GetStatus: fmi2Status = |_, _| None;
+                fmi2GetRealStatus: fmi2Real =
+                    |inst, k| (k == fmi2StatusKind::fmi2LastSuccessfulTime).then(|| inst.time());
+                fmi2GetIntegerStatus: fmi2Integer = |_, _| None;
+                // The slave never asks to end the simulation early.
+                fmi2GetBooleanStatus: fmi2Boolean =
+                    |_, k| (k == fmi2StatusKind::fmi2Terminated).then_some(fmi2False);
+                fmi2GetStringStatus: fmi2String = |_, _| None;
             }
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe {
-                    g::get_status::<M, _>(c, "fmi2GetBooleanStatus", kind, value, |_, k| {
-                        // The slave never asks to end the simulation early.
-                        (k == fmi2StatusKind::fmi2Terminated).then_some(fmi2False)
-                    })
-                }
-            }
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: fmi2Component,
-                kind: c_int,
-                value: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { g::get_status::<M, _>(c, "fmi2GetStringStatus", kind, value, |_, _| None) }
-            }
-
-            // Model Exchange (crate::me).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-                unsafe { $crate::me::enter_event_mode::<M>(c) }
-            }
-            const _: fmi2EnterEventModeTYPE = fmi2EnterEventMode;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2NewDiscreteStates(
-                c: fmi2Component,
-                info: *mut fmi2EventInfo,
-            ) -> fmi2Status {
-                unsafe { $crate::me::new_discrete_states::<M>(c, info) }
-            }
-            const _: fmi2NewDiscreteStatesTYPE = fmi2NewDiscreteStates;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-                unsafe { $crate::me::enter_continuous_time_mode::<M>(c) }
-            }
-            const _: fmi2EnterContinuousTimeModeTYPE = fmi2EnterContinuousTimeMode;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
-                c: fmi2Component,
-                no_set_prior: fmi2Boolean,
-                enter_event_mode: *mut fmi2Boolean,
-                terminate: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe {
-                    $crate::me::completed_integrator_step::<M>(
-                        c,
-                        no_set_prior,
-                        enter_event_mode,
-                        terminate,
-                    )
-                }
-            }
-            const _: fmi2CompletedIntegratorStepTYPE = fmi2CompletedIntegratorStep;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, t: fmi2Real) -> fmi2Status {
-                unsafe { $crate::me::set_time::<M>(c, t) }
-            }
-            const _: fmi2SetTimeTYPE = fmi2SetTime;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetContinuousStates(
-                c: fmi2Component,
-                x: *const fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { $crate::me::set_continuous_states::<M>(c, x, nx) }
-            }
-            const _: fmi2SetContinuousStatesTYPE = fmi2SetContinuousStates;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDerivatives(
-                c: fmi2Component,
-                dx: *mut fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { $crate::me::get_derivatives::<M>(c, dx, nx) }
-            }
-            const _: fmi2GetDerivativesTYPE = fmi2GetDerivatives;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetEventIndicators(
-                c: fmi2Component,
-                z: *mut fmi2Real,
-                ni: usize,
-            ) -> fmi2Status {
-                unsafe { $crate::me::get_event_indicators::<M>(c, z, ni) }
-            }
-            const _: fmi2GetEventIndicatorsTYPE = fmi2GetEventIndicators;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetContinuousStates(
-                c: fmi2Component,
-                x: *mut fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { $crate::me::get_continuous_states::<M>(c, x, nx) }
-            }
-            const _: fmi2GetContinuousStatesTYPE = fmi2GetContinuousStates;
-
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
-                c: fmi2Component,
-                x_nominal: *mut fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { $crate::me::get_nominals_of_continuous_states::<M>(c, x_nominal, nx) }
-            }
-            const _: fmi2GetNominalsOfContinuousStatesTYPE = fmi2GetNominalsOfContinuousStates;
         }
+    };
+}
+
+/// The `extern "C"` functions of [`export_fmi2!`](crate::export_fmi2) and of fmi3-export's
+/// `export_fmi3!` that pass their arguments on to one glue function. Each entry
+/// `name: TYPE (arguments) -> status = glue;` is a `#[no_mangle] pub unsafe extern "C" fn` of
+/// the arguments that calls `glue` with them in their order, its signature checked against the
+/// standard's function type `TYPE` at compile time.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! extern_calls {
+    ($($name:ident: $ty:ident ($($arg:ident: $argty:ty),* $(,)?) $(-> $ret:ty)? = $glue:path;)*) => {
+        $(
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name($($arg: $argty),*) $(-> $ret)? {
+                unsafe { $glue($($arg),*) }
+            }
+            const _: $ty = $name;
+        )*
+    };
+}
+
+/// The other `extern "C"` functions of [`export_fmi2!`](crate::export_fmi2) and
+/// `export_fmi3!`: each entry `name: TYPE (arguments) -> status { body }` is a
+/// `#[no_mangle] pub unsafe extern "C" fn` whose body is `body` (an unsafe block), its signature
+/// checked against the standard's function type `TYPE` at compile time.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! extern_fns {
+    ($($name:ident: $ty:ident ($($arg:ident: $argty:ty),* $(,)?) -> $ret:ty { $($body:tt)* })*) => {
+        $(
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name($($arg: $argty),*) -> $ret {
+                unsafe { $($body)* }
+            }
+            const _: $ty = $name;
+        )*
+    };
+}
+
+/// The `fmi2Get*Status` functions of [`export_fmi2!`](crate::export_fmi2): each entry
+/// `name: value type = answer;` is a `#[no_mangle] pub unsafe extern "C" fn` that answers
+/// through [`crate::glue::get_status`] with `answer`. They take the `fmi2StatusKind` as `c_int`,
+/// so their signatures are not those of the standard's function types.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! status_getters {
+    ($($name:ident: $t:ty = $answer:expr;)*) => {
+        $(
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name(c: fmi2Component, kind: c_int, value: *mut $t) -> fmi2Status {
+                unsafe { g::get_status::<M, _>(c, stringify!($name), kind, value, $answer) }
+            }
+        )*
     };
 }

@@ -48,3 +48,7 @@ pub fn event_indicator_value_reference(time_vr: u32, k: usize) -> u32 {
 }
 
 pub use fmi3_sys as types;
+
+// For export_fmi3!: the macros that write its functions, shared with FMI 2.
+#[doc(hidden)]
+pub use fmi2_export::{extern_calls, extern_fns};
