@@ -300,22 +300,7 @@ pub unsafe fn get_event_indicators<M: Model>(
     z: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
-    unsafe {
-        get_me_array::<M>(
-            c,
-            "fmi2GetEventIndicators",
-            Reads::Computed,
-            z,
-            ni,
-            |me| me.n_event_indicators,
-            "ni",
-            |inst, _, out| {
-                inst.model
-                    .me_event_indicators(&inst.core.values, out)
-                    .map_err(Error::Model)
-            },
-        )
-    }
+    unsafe { get_indicators::<M>(c, "fmi2GetEventIndicators", Reads::Computed, z, ni) }
 }
 
 /// The event indicators as variables (FMI 3 declares them so): where a get is allowed, of a
@@ -329,11 +314,27 @@ pub unsafe fn get_event_indicator_variables<M: Model>(
     z: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
+    unsafe { get_indicators::<M>(c, "fmi2GetReal", Reads::Variables, z, ni) }
+}
+
+/// [`get_me_array`] of the event indicators: a Model Exchange instance's
+/// ([`Model::me_event_indicators`]), or a Co-Simulation instance's
+/// ([`Model::cs_event_indicators`]; `Reads::Computed` admits none).
+///
+/// # Safety
+/// As [`get_me_array`].
+unsafe fn get_indicators<M: Model>(
+    c: fmi2Component,
+    function: &'static str,
+    reads: Reads,
+    z: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
     unsafe {
         get_me_array::<M>(
             c,
-            "fmi2GetReal",
-            Reads::Variables,
+            function,
+            reads,
             z,
             ni,
             |me| me.n_event_indicators,
