@@ -121,8 +121,48 @@ fn attr<T: ToString>(out: &mut String, name: &str, value: Option<T>) {
     }
 }
 
+/// A `description` attribute, if there is one, as FMI 3 text ([`fmi3_text`]).
+fn description(out: &mut String, text: Option<&str>) {
+    attr(out, "description", text.map(fmi3_text));
+}
+
+/// The element `name` around what `item` writes of each of `items`; none when there are none.
+fn section<T>(out: &mut String, name: &str, items: &[T], mut item: impl FnMut(&mut String, &T)) {
+    if items.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "\n  <{name}>");
+    for i in items {
+        item(out, i);
+    }
+    let _ = writeln!(out, "  </{name}>");
+}
+
 fn flag(out: &mut String, name: &str, value: bool) {
     let _ = write!(out, " {name}=\"{value}\"");
+}
+
+/// Writes the attributes `<ModelExchange>` and `<CoSimulation>` begin with alike, from the
+/// fields of the same names in either interface of the FMI 2 model description.
+macro_rules! common_attributes {
+    ($out:expr, $interface:expr) => {{
+        let (out, i) = ($out, $interface);
+        attr(out, "modelIdentifier", Some(&i.model_identifier));
+        flag(out, "needsExecutionTool", i.needs_execution_tool);
+        flag(
+            out,
+            "canBeInstantiatedOnlyOncePerProcess",
+            i.can_be_instantiated_only_once_per_process,
+        );
+        flag(out, "canGetAndSetFMUState", i.can_get_and_set_fmu_state);
+        flag(out, "canSerializeFMUState", i.can_serialize_fmu_state);
+        flag(
+            out,
+            "providesDirectionalDerivatives",
+            i.provides_directional_derivative,
+        );
+        flag(out, "providesAdjointDerivatives", false);
+    }};
 }
 
 fn base_unit(out: &mut String, b: &BaseUnit) {
@@ -207,11 +247,7 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
     x.push_str("<fmiModelDescription\n  fmiVersion=\"3.0\"");
     attr(&mut x, "modelName", Some(&md.model_name));
     attr(&mut x, "instantiationToken", Some(&md.guid));
-    attr(
-        &mut x,
-        "description",
-        md.description.as_deref().map(fmi3_text),
-    );
+    description(&mut x, md.description.as_deref());
     attr(&mut x, "author", md.author.as_ref());
     attr(&mut x, "version", md.version.as_ref());
     attr(&mut x, "copyright", md.copyright.as_ref());
@@ -227,21 +263,7 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
     x.push_str(">\n");
     if let Some(me) = &md.model_exchange {
         x.push_str("\n  <ModelExchange");
-        attr(&mut x, "modelIdentifier", Some(&me.model_identifier));
-        flag(&mut x, "needsExecutionTool", me.needs_execution_tool);
-        flag(
-            &mut x,
-            "canBeInstantiatedOnlyOncePerProcess",
-            me.can_be_instantiated_only_once_per_process,
-        );
-        flag(&mut x, "canGetAndSetFMUState", me.can_get_and_set_fmu_state);
-        flag(&mut x, "canSerializeFMUState", me.can_serialize_fmu_state);
-        flag(
-            &mut x,
-            "providesDirectionalDerivatives",
-            me.provides_directional_derivative,
-        );
-        flag(&mut x, "providesAdjointDerivatives", false);
+        common_attributes!(&mut x, me);
         flag(
             &mut x,
             "needsCompletedIntegratorStep",
@@ -251,21 +273,7 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
         x.push_str("/>\n");
     }
     x.push_str("\n  <CoSimulation");
-    attr(&mut x, "modelIdentifier", Some(&cs.model_identifier));
-    flag(&mut x, "needsExecutionTool", cs.needs_execution_tool);
-    flag(
-        &mut x,
-        "canBeInstantiatedOnlyOncePerProcess",
-        cs.can_be_instantiated_only_once_per_process,
-    );
-    flag(&mut x, "canGetAndSetFMUState", cs.can_get_and_set_fmu_state);
-    flag(&mut x, "canSerializeFMUState", cs.can_serialize_fmu_state);
-    flag(
-        &mut x,
-        "providesDirectionalDerivatives",
-        cs.provides_directional_derivative,
-    );
-    flag(&mut x, "providesAdjointDerivatives", false);
+    common_attributes!(&mut x, cs);
     flag(
         &mut x,
         "canHandleVariableCommunicationStepSize",
@@ -281,115 +289,91 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
     flag(&mut x, "hasEventMode", false);
     x.push_str("/>\n");
 
-    if !md.unit_definitions.is_empty() {
-        x.push_str("\n  <UnitDefinitions>\n");
-        for u in &md.unit_definitions {
-            let _ = write!(x, "    <Unit name=\"{}\">", esc(&u.name));
-            if let Some(b) = &u.base_unit {
-                base_unit(&mut x, b);
-            }
-            for d in &u.display_units {
-                let _ = write!(x, "<DisplayUnit name=\"{}\"", esc(&d.name));
-                if d.factor != 1.0 {
-                    attr(&mut x, "factor", Some(num(d.factor)));
-                }
-                if d.offset != 0.0 {
-                    attr(&mut x, "offset", Some(num(d.offset)));
-                }
-                x.push_str("/>");
-            }
-            x.push_str("</Unit>\n");
+    section(&mut x, "UnitDefinitions", &md.unit_definitions, |x, u| {
+        let _ = write!(x, "    <Unit name=\"{}\">", esc(&u.name));
+        if let Some(b) = &u.base_unit {
+            base_unit(x, b);
         }
-        x.push_str("  </UnitDefinitions>\n");
-    }
+        for d in &u.display_units {
+            let _ = write!(x, "<DisplayUnit name=\"{}\"", esc(&d.name));
+            if d.factor != 1.0 {
+                attr(x, "factor", Some(num(d.factor)));
+            }
+            if d.offset != 0.0 {
+                attr(x, "offset", Some(num(d.offset)));
+            }
+            x.push_str("/>");
+        }
+        x.push_str("</Unit>\n");
+    });
 
-    if !md.type_definitions.is_empty() {
-        x.push_str("\n  <TypeDefinitions>\n");
-        for t in &md.type_definitions {
-            let name = esc(&t.name);
-            let mut head = format!("name=\"{name}\"");
-            attr(
-                &mut head,
-                "description",
-                t.description.as_deref().map(fmi3_text),
-            );
-            match &t.kind {
-                SimpleTypeKind::Real {
-                    quantity,
-                    unit,
-                    display_unit,
-                    relative_quantity,
-                    min,
-                    max,
-                    nominal,
-                    unbounded,
-                } => {
-                    let _ = write!(x, "    <Float64Type {head}");
-                    attr(&mut x, "quantity", quantity.as_ref());
-                    attr(&mut x, "unit", unit.as_ref());
-                    attr(&mut x, "displayUnit", display_unit.as_ref());
-                    if *relative_quantity {
-                        flag(&mut x, "relativeQuantity", true);
-                    }
-                    if *unbounded {
-                        flag(&mut x, "unbounded", true);
-                    }
-                    attr(&mut x, "min", min.map(num));
-                    attr(&mut x, "max", max.map(num));
-                    attr(&mut x, "nominal", nominal.map(num));
+    section(&mut x, "TypeDefinitions", &md.type_definitions, |x, t| {
+        let name = esc(&t.name);
+        let mut head = format!("name=\"{name}\"");
+        description(&mut head, t.description.as_deref());
+        match &t.kind {
+            SimpleTypeKind::Real {
+                quantity,
+                unit,
+                display_unit,
+                relative_quantity,
+                min,
+                max,
+                nominal,
+                unbounded,
+            } => {
+                let _ = write!(x, "    <Float64Type {head}");
+                attr(x, "quantity", quantity.as_ref());
+                attr(x, "unit", unit.as_ref());
+                attr(x, "displayUnit", display_unit.as_ref());
+                if *relative_quantity {
+                    flag(x, "relativeQuantity", true);
+                }
+                if *unbounded {
+                    flag(x, "unbounded", true);
+                }
+                attr(x, "min", min.map(num));
+                attr(x, "max", max.map(num));
+                attr(x, "nominal", nominal.map(num));
+                x.push_str("/>\n");
+            }
+            SimpleTypeKind::Integer { quantity, min, max } => {
+                let _ = write!(x, "    <Int32Type {head}");
+                attr(x, "quantity", quantity.as_ref());
+                attr(x, "min", *min);
+                attr(x, "max", *max);
+                x.push_str("/>\n");
+            }
+            SimpleTypeKind::Boolean => {
+                let _ = writeln!(x, "    <BooleanType {head}/>");
+            }
+            SimpleTypeKind::String => {
+                let _ = writeln!(x, "    <StringType {head}/>");
+            }
+            SimpleTypeKind::Enumeration { quantity, items } => {
+                let _ = write!(x, "    <EnumerationType {head}");
+                attr(x, "quantity", quantity.as_ref());
+                x.push_str(">\n");
+                for i in items {
+                    let _ = write!(
+                        x,
+                        "      <Item name=\"{}\" value=\"{}\"",
+                        esc(&i.name),
+                        i.value
+                    );
+                    description(x, i.description.as_deref());
                     x.push_str("/>\n");
                 }
-                SimpleTypeKind::Integer { quantity, min, max } => {
-                    let _ = write!(x, "    <Int32Type {head}");
-                    attr(&mut x, "quantity", quantity.as_ref());
-                    attr(&mut x, "min", *min);
-                    attr(&mut x, "max", *max);
-                    x.push_str("/>\n");
-                }
-                SimpleTypeKind::Boolean => {
-                    let _ = writeln!(x, "    <BooleanType {head}/>");
-                }
-                SimpleTypeKind::String => {
-                    let _ = writeln!(x, "    <StringType {head}/>");
-                }
-                SimpleTypeKind::Enumeration { quantity, items } => {
-                    let _ = write!(x, "    <EnumerationType {head}");
-                    attr(&mut x, "quantity", quantity.as_ref());
-                    x.push_str(">\n");
-                    for i in items {
-                        let _ = write!(
-                            x,
-                            "      <Item name=\"{}\" value=\"{}\"",
-                            esc(&i.name),
-                            i.value
-                        );
-                        attr(
-                            &mut x,
-                            "description",
-                            i.description.as_deref().map(fmi3_text),
-                        );
-                        x.push_str("/>\n");
-                    }
-                    x.push_str("    </EnumerationType>\n");
-                }
+                x.push_str("    </EnumerationType>\n");
             }
         }
-        x.push_str("  </TypeDefinitions>\n");
-    }
+    });
 
-    if !md.log_categories.is_empty() {
-        x.push_str("\n  <LogCategories>\n");
-        for c in &md.log_categories {
-            let _ = write!(x, "    <Category name=\"{}\"", esc(&c.name));
-            attr(
-                &mut x,
-                "description",
-                c.description.as_deref().map(fmi3_text),
-            );
-            x.push_str("/>\n");
-        }
-        x.push_str("  </LogCategories>\n");
-    }
+    section(&mut x, "LogCategories", &md.log_categories, |x, c| {
+        let _ = write!(x, "    <Category name=\"{}\"", esc(&c.name));
+        description(x, c.description.as_deref());
+        x.push_str("/>\n");
+    });
 
     if let Some(d) = &md.default_experiment {
         x.push_str("\n  <DefaultExperiment");
@@ -432,11 +416,7 @@ pub fn from_fmi2(md: &ModelDescription) -> Result<String, Fmi3XmlError> {
             esc(&v.name),
             v.value_reference
         );
-        attr(
-            &mut x,
-            "description",
-            v.description.as_deref().map(fmi3_text),
-        );
+        description(&mut x, v.description.as_deref());
         attr(&mut x, "causality", Some(v.causality.name()));
         attr(&mut x, "variability", Some(v.variability.name()));
         attr(&mut x, "initial", v.initial.map(|i| i.name()));
