@@ -11,7 +11,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use fmi2_export::model::{
-    DiscreteState, Environment, EventUpdate, Model, ModelError, Step, Values,
+    Derivatives, DiscreteState, Environment, EventUpdate, Model, ModelError, Step, Values,
 };
 use fmi2_export::table::{MeInfo, ModelInfo, Start, VarSpec, VariableType};
 use vehicle_physics::hybrid::{self, Mode};
@@ -383,13 +383,16 @@ impl Model for VehicleBody {
     /// interior of the mode ([`hybrid::jacobian`]); each state with respect to itself 1.
     fn directional_derivative(
         &self,
-        model_exchange: bool,
         values: &Values,
-        unknown: &[usize],
-        known: &[usize],
-        dv_known: &[f64],
-        dv_unknown: &mut [f64],
+        d: Derivatives<'_>,
     ) -> Result<(), ModelError> {
+        let Derivatives {
+            model_exchange,
+            unknown,
+            known,
+            dv_known,
+            dv_unknown,
+        } = d;
         let rows = output_jacobian(values, model_exchange)?;
         // Every output that is not a state has its row: one the XML gains without one here is
         // refused, not given a derivative of 0.

@@ -14,7 +14,7 @@
 
 pub use crate::error::Error;
 // The model's side, re-exported: a binding names them through the glue.
-pub use crate::model::{DiscreteState, Environment, Model, ModelError, Step, Values};
+pub use crate::model::{Derivatives, DiscreteState, Environment, Model, ModelError, Step, Values};
 use crate::state;
 pub use crate::state::{ComponentState, Phase};
 use crate::table::{Causality, VarSpec, Variability, VariableType};
@@ -1537,15 +1537,15 @@ pub unsafe fn get_directional_derivative<M: Model>(
                     None => slots(known, Causality::Input)?,
                 };
                 inst.refresh_outputs()?;
+                let request = Derivatives {
+                    model_exchange: inst.model_exchange,
+                    unknown: &us,
+                    known: &ks,
+                    dv_known: dk,
+                    dv_unknown: du,
+                };
                 inst.model
-                    .directional_derivative(
-                        inst.model_exchange,
-                        &inst.core.values,
-                        &us,
-                        &ks,
-                        dk,
-                        du,
-                    )
+                    .directional_derivative(&inst.core.values, request)
                     .map_err(Error::Model)?;
                 Ok(fmi2Status::fmi2OK)
             },

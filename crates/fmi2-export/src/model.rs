@@ -79,6 +79,19 @@ pub struct Step<'a> {
     pub events: Option<&'a mut dyn FnMut(String)>,
 }
 
+/// What fmi2GetDirectionalDerivative asks of [`Model::directional_derivative`]: the derivatives
+/// of the unknowns `unknown` with respect to the knowns `known`, `dv_unknown = J dv_known`, by
+/// Real slots.
+pub struct Derivatives<'a> {
+    /// The instance is one of Model Exchange (its knowns may be continuous states too, and its
+    /// outputs are those of its discrete states).
+    pub model_exchange: bool,
+    pub unknown: &'a [usize],
+    pub known: &'a [usize],
+    pub dv_known: &'a [f64],
+    pub dv_unknown: &'a mut [f64],
+}
+
 /// What a model provides to be exported. Everything it sees is safe Rust.
 ///
 /// A value of the type is the model's per-instance data (what it needs beyond [`Values`]:
@@ -181,19 +194,9 @@ pub trait Model: Sized + 'static {
         Err("Model Exchange is not provided by this FMU".into())
     }
 
-    /// Directional derivatives of the unknowns `unknown` with respect to the knowns `known`,
-    /// `dv_unknown = J dv_known`, by Real slots. `model_exchange`: the instance is one of Model
-    /// Exchange (its knowns may be continuous states too, and its outputs are those of its
-    /// discrete states). The default refuses.
-    fn directional_derivative(
-        &self,
-        _model_exchange: bool,
-        _values: &Values,
-        _unknown: &[usize],
-        _known: &[usize],
-        _dv_known: &[f64],
-        _dv_unknown: &mut [f64],
-    ) -> Result<(), ModelError> {
+    /// Directional derivatives, `dv_unknown = J dv_known` ([`Derivatives`]). The default
+    /// refuses.
+    fn directional_derivative(&self, _: &Values, _: Derivatives<'_>) -> Result<(), ModelError> {
         Err("directional derivatives are not provided by this FMU".into())
     }
 }
