@@ -320,6 +320,16 @@ fn get_i(c: fmi2Component, vr: u32) -> i32 {
     x
 }
 
+/// fmi2SetReal of one value.
+fn set_r(c: fmi2Component, vr: u32, x: f64) -> fmi2Status {
+    unsafe { fmi2SetReal(c, &vr, 1, &x) }
+}
+
+/// fmi2SetInteger of one value.
+fn set_i(c: fmi2Component, vr: u32, x: i32) -> fmi2Status {
+    unsafe { fmi2SetInteger(c, &vr, 1, &x) }
+}
+
 fn get_b(c: fmi2Component, vr: u32) -> bool {
     let mut x = -1;
     assert_eq!(unsafe { fmi2GetBoolean(c, &vr, 1, &mut x) }, OK);
@@ -348,7 +358,7 @@ fn start_values_of_all_four_types() {
 fn get_and_set_all_four_types() {
     let c = new_instance();
     unsafe {
-        assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [3].as_ptr()), OK);
+        assert_eq!(set_i(c, 0, 3), OK);
         assert_eq!(
             fmi2SetString(c, [0].as_ptr(), 1, [c"été".as_ptr()].as_ptr()),
             OK
@@ -365,8 +375,8 @@ fn get_and_set_all_four_types() {
             Some(3),
             "the model saw n at initialization"
         );
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.5].as_ptr()), OK);
-        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [2].as_ptr()), OK);
+        assert_eq!(set_r(c, 0, 0.5), OK);
+        assert_eq!(set_i(c, 2, 2), OK);
         assert_eq!(fmi2SetBoolean(c, [0].as_ptr(), 1, [1].as_ptr()), OK);
         assert_eq!(fmi2DoStep(c, 0.0, 1.0, 1), OK);
         assert_eq!(get_r(c, 2), 1.0);
@@ -393,17 +403,13 @@ fn integer_and_string_checks_refuse_and_change_nothing() {
     unsafe {
         // Out of [1, 3], an output, no such reference, a fixed parameter once initialized.
         for bad in [0, 4, i32::MIN, i32::MAX] {
-            assert_eq!(
-                fmi2SetInteger(c, [0].as_ptr(), 1, [bad].as_ptr()),
-                ERROR,
-                "n = {bad}"
-            );
+            assert_eq!(set_i(c, 0, bad), ERROR, "n = {bad}");
         }
         assert_eq!(
             fmi2SetInteger(c, [0, 1].as_ptr(), 2, [2, 5].as_ptr()),
             ERROR
         );
-        assert_eq!(fmi2SetInteger(c, [7].as_ptr(), 1, [1].as_ptr()), ERROR);
+        assert_eq!(set_i(c, 7, 1), ERROR);
         assert_eq!(
             fmi2SetString(c, [1].as_ptr(), 1, [c"x".as_ptr()].as_ptr()),
             ERROR
@@ -428,16 +434,12 @@ fn integer_and_string_checks_refuse_and_change_nothing() {
         assert_eq!(get_s(c, 0), "toy", "label unchanged by the refused calls");
         // The parameters together: n = 2 with k > 10 is refused at exit, which stays in
         // initialization mode.
-        assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [2].as_ptr()), OK);
-        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [11.0].as_ptr()), OK);
+        assert_eq!(set_i(c, 0, 2), OK);
+        assert_eq!(set_r(c, 1, 11.0), OK);
         assert_eq!(fmi2ExitInitializationMode(c), ERROR);
-        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [10.0].as_ptr()), OK);
+        assert_eq!(set_r(c, 1, 10.0), OK);
         assert_eq!(fmi2ExitInitializationMode(c), OK);
-        assert_eq!(
-            fmi2SetInteger(c, [0].as_ptr(), 1, [3].as_ptr()),
-            ERROR,
-            "fixed"
-        );
+        assert_eq!(set_i(c, 0, 3), ERROR, "fixed");
         // A tunable String parameter stays settable.
         assert_eq!(
             fmi2SetString(c, [0].as_ptr(), 1, [c"b".as_ptr()].as_ptr()),
@@ -458,7 +460,7 @@ fn get_string_pointers_stay_valid_until_the_next_get_string() {
         assert_eq!(fmi2GetString(c, [0, 1, 0].as_ptr(), 3, p.as_mut_ptr()), OK);
         // Other calls in between leave them valid (FMI requires at least until the next call).
         assert_eq!(get_r(c, 1), 2.0);
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.25].as_ptr()), OK);
+        assert_eq!(set_r(c, 0, 0.25), OK);
         let texts: Vec<&str> = p
             .iter()
             .map(|s| CStr::from_ptr(*s).to_str().unwrap())
@@ -518,8 +520,8 @@ fn format2(v3: &[u8]) -> Vec<u8> {
 fn fmu_states_keep_all_four_types() {
     let c = initialized();
     unsafe {
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [1.0].as_ptr()), OK);
-        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [1].as_ptr()), OK);
+        assert_eq!(set_r(c, 0, 1.0), OK);
+        assert_eq!(set_i(c, 2, 1), OK);
         assert_eq!(
             fmi2SetString(c, [0].as_ptr(), 1, [c"saved".as_ptr()].as_ptr()),
             OK
@@ -540,7 +542,7 @@ fn fmu_states_keep_all_four_types() {
         assert_eq!(decoded.values.discrete, [1]);
         assert_eq!(decoded.values.string, ["saved", "saved:1:1"]);
         // Change everything, then restore: through the pointer and through the bytes.
-        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [2].as_ptr()), OK);
+        assert_eq!(set_i(c, 2, 2), OK);
         assert_eq!(
             fmi2SetString(c, [0].as_ptr(), 1, [c"later".as_ptr()].as_ptr()),
             OK
@@ -617,23 +619,19 @@ fn inputs_outside_their_range_are_clipped_and_reported_once_per_run() {
     let c = initialized();
     unsafe {
         // Real input u in [-1, 1], Integer input mode in [0, 2].
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [5.0].as_ptr()), WARNING);
+        assert_eq!(set_r(c, 0, 5.0), WARNING);
         assert_eq!(get_r(c, 0), 1.0);
-        assert_eq!(
-            fmi2SetReal(c, [0].as_ptr(), 1, [-5.0].as_ptr()),
-            OK,
-            "reported already"
-        );
+        assert_eq!(set_r(c, 0, -5.0), OK, "reported already");
         assert_eq!(get_r(c, 0), -1.0);
-        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [9].as_ptr()), WARNING);
+        assert_eq!(set_i(c, 2, 9), WARNING);
         assert_eq!(get_i(c, 2), 2);
-        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [i32::MIN].as_ptr()), OK);
+        assert_eq!(set_i(c, 2, i32::MIN), OK);
         assert_eq!(get_i(c, 2), 0);
         // Inside the range: stored exactly, no report.
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.75].as_ptr()), OK);
+        assert_eq!(set_r(c, 0, 0.75), OK);
         assert_eq!(get_r(c, 0), 0.75);
         // The state is consistent: the step uses the clipped value.
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [3.0].as_ptr()), OK);
+        assert_eq!(set_r(c, 0, 3.0), OK);
         assert_eq!(fmi2DoStep(c, 0.0, 0.5, 1), OK);
         assert_eq!(get_r(c, 2), 2.0 * 1.0 * 0.5);
         // Non-finite: refused, nothing set (also not the clipped value before it).
@@ -642,11 +640,11 @@ fn inputs_outside_their_range_are_clipped_and_reported_once_per_run() {
         assert_eq!(get_r(c, 0), 1.0);
         // A new run reports again.
         assert_eq!(fmi2Reset(c), OK);
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [2.0].as_ptr()), WARNING);
-        assert_eq!(fmi2SetInteger(c, [2].as_ptr(), 1, [-1].as_ptr()), WARNING);
+        assert_eq!(set_r(c, 0, 2.0), WARNING);
+        assert_eq!(set_i(c, 2, -1), WARNING);
         // Parameters are refused, not clipped (n in [1, 3], k >= 0).
-        assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [4].as_ptr()), ERROR);
-        assert_eq!(fmi2SetReal(c, [1].as_ptr(), 1, [-1.0].as_ptr()), ERROR);
+        assert_eq!(set_i(c, 0, 4), ERROR);
+        assert_eq!(set_r(c, 1, -1.0), ERROR);
         assert_eq!(fmi2EnterInitializationMode(c), OK);
         assert_eq!((get_i(c, 0), get_r(c, 1)), (1, 2.0));
         // Long calls (more than the short path's 8) follow the same rule.
@@ -696,7 +694,7 @@ fn the_state_machine_allows_what_the_standard_allows() {
         assert_eq!(fmi2Terminate(c), OK);
         // Terminated: gets, no sets, no steps; reset goes back to instantiated.
         assert_eq!(get_i(c, 1), 1);
-        assert_eq!(fmi2SetReal(c, [0].as_ptr(), 1, [0.5].as_ptr()), ERROR);
+        assert_eq!(set_r(c, 0, 0.5), ERROR);
         assert_eq!(fmi2DoStep(c, 1.0, 1.0, 1), ERROR);
         assert_eq!(fmi2Reset(c), OK);
         assert_eq!(fmi2GetInteger(c, [1].as_ptr(), 1, [0].as_mut_ptr()), ERROR);
@@ -758,7 +756,7 @@ mod logged {
     fn refusals_are_logged_as_errors() {
         let c = logged_instance(c"toy");
         unsafe {
-            assert_eq!(fmi2SetInteger(c, [0].as_ptr(), 1, [4].as_ptr()), ERROR);
+            assert_eq!(set_i(c, 0, 4), ERROR);
             let log = take();
             assert_eq!(log.len(), 1, "{log:?}");
             assert_eq!(log[0].status, ERROR);
@@ -773,7 +771,7 @@ mod logged {
             assert_eq!(fmi2ExitInitializationMode(c), OK);
             take();
             for _ in 0..3 {
-                fmi2SetReal(c, [0].as_ptr(), 1, [-1.5].as_ptr());
+                set_r(c, 0, -1.5);
             }
             let log = take();
             assert_eq!(log.len(), 1, "{log:?}");
