@@ -141,15 +141,10 @@ fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
-/// `*const T` with `n` elements as a slice; NULL is only allowed for `n == 0`.
-///
-/// # Safety
-/// A non-null `p` must point to `n` readable elements.
-unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&'a [T], Error> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
+/// A non-empty array of `n` elements, at a pointer that `is_null` or not, may be taken as a
+/// slice: it is not NULL and not longer than [`MAX_NVR`].
+fn check_array(is_null: bool, n: usize, what: &'static str) -> Result<(), Error> {
+    if is_null {
         return Err(Error::NullArray { what, n });
     }
     if n > MAX_NVR {
@@ -159,6 +154,18 @@ unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&
             max: MAX_NVR,
         });
     }
+    Ok(())
+}
+
+/// `*const T` with `n` elements as a slice; NULL is only allowed for `n == 0`.
+///
+/// # Safety
+/// A non-null `p` must point to `n` readable elements.
+unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&'a [T], Error> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    check_array(p.is_null(), n, what)?;
     // SAFETY: p is non-null and the caller guarantees n elements.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
@@ -171,16 +178,7 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &'static str) -> Result<&'
     if n == 0 {
         return Ok(&mut []);
     }
-    if p.is_null() {
-        return Err(Error::NullArray { what, n });
-    }
-    if n > MAX_NVR {
-        return Err(Error::TooManyElements {
-            what,
-            n,
-            max: MAX_NVR,
-        });
-    }
+    check_array(p.is_null(), n, what)?;
     // SAFETY: p is non-null and the caller guarantees n writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
