@@ -10,7 +10,9 @@
 //! two and nothing else.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-use fmi2_export::model::{DiscreteState, Environment, EventUpdate, Model, ModelError, Values};
+use fmi2_export::model::{
+    Derivatives, DiscreteState, Environment, EventUpdate, Model, ModelError, Step, Values,
+};
 use fmi2_export::table::{MeInfo, ModelInfo, Start, VarSpec, VariableType};
 use vehicle_physics::hybrid::{self, Mode};
 use vehicle_physics::{self as model, Energy, Forces, Inputs, Limits, Params, State};
@@ -316,13 +318,8 @@ impl Model for VehicleBody {
         })
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        events: Option<&mut dyn FnMut(String)>,
-    ) -> Result<(), ModelError> {
+    fn do_step(&mut self, values: &mut Values, step: Step<'_>) -> Result<(), ModelError> {
+        let Step { t, h, events } = step;
         sized(values);
         let set = setting(values);
         let was = vars::States::load(values);
@@ -386,13 +383,16 @@ impl Model for VehicleBody {
     /// interior of the mode ([`hybrid::jacobian`]); each state with respect to itself 1.
     fn directional_derivative(
         &self,
-        model_exchange: bool,
         values: &Values,
-        unknown: &[usize],
-        known: &[usize],
-        dv_known: &[f64],
-        dv_unknown: &mut [f64],
+        d: Derivatives<'_>,
     ) -> Result<(), ModelError> {
+        let Derivatives {
+            model_exchange,
+            unknown,
+            known,
+            dv_known,
+            dv_unknown,
+        } = d;
         let rows = output_jacobian(values, model_exchange)?;
         // Every output that is not a state has its row: one the XML gains without one here is
         // refused, not given a derivative of 0.

@@ -14,7 +14,7 @@
 
 pub use crate::error::Error;
 // The model's side, re-exported: a binding names them through the glue.
-pub use crate::model::{DiscreteState, Environment, Model, ModelError, Values};
+pub use crate::model::{Derivatives, DiscreteState, Environment, Model, ModelError, Step, Values};
 use crate::state;
 pub use crate::state::{ComponentState, Phase};
 use crate::table::{Causality, VarSpec, Variability, VariableType};
@@ -141,15 +141,10 @@ fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
-/// `*const T` with `n` elements as a slice; NULL is only allowed for `n == 0`.
-///
-/// # Safety
-/// A non-null `p` must point to `n` readable elements.
-unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&'a [T], Error> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
+/// A non-empty array of `n` elements, at a pointer that `is_null` or not, may be taken as a
+/// slice: it is not NULL and not longer than [`MAX_NVR`].
+fn check_array(is_null: bool, n: usize, what: &'static str) -> Result<(), Error> {
+    if is_null {
         return Err(Error::NullArray { what, n });
     }
     if n > MAX_NVR {
@@ -159,6 +154,18 @@ unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&
             max: MAX_NVR,
         });
     }
+    Ok(())
+}
+
+/// `*const T` with `n` elements as a slice; NULL is only allowed for `n == 0`.
+///
+/// # Safety
+/// A non-null `p` must point to `n` readable elements.
+unsafe fn slice_in<'a, T>(p: *const T, n: usize, what: &'static str) -> Result<&'a [T], Error> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    check_array(p.is_null(), n, what)?;
     // SAFETY: p is non-null and the caller guarantees n elements.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
@@ -171,16 +178,7 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize, what: &'static str) -> Result<&'
     if n == 0 {
         return Ok(&mut []);
     }
-    if p.is_null() {
-        return Err(Error::NullArray { what, n });
-    }
-    if n > MAX_NVR {
-        return Err(Error::TooManyElements {
-            what,
-            n,
-            max: MAX_NVR,
-        });
-    }
+    check_array(p.is_null(), n, what)?;
     // SAFETY: p is non-null and the caller guarantees n writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
@@ -785,7 +783,7 @@ impl<M: Model> Component<M> {
             return self.do_step_logged(t, h);
         }
         self.model
-            .do_step(&mut self.core.values, t, h, None)
+            .do_step(&mut self.core.values, Step { t, h, events: None })
             .map_err(Error::Model)?;
         self.stepped(t + h);
         Ok(())
@@ -800,7 +798,14 @@ impl<M: Model> Component<M> {
         let mut events = Vec::new();
         let mut sink = |e: String| events.push(e);
         self.model
-            .do_step(&mut self.core.values, t, h, Some(&mut sink))
+            .do_step(
+                &mut self.core.values,
+                Step {
+                    t,
+                    h,
+                    events: Some(&mut sink),
+                },
+            )
             .map_err(Error::Model)?;
         self.stepped(t + h);
         for e in events {
@@ -1530,15 +1535,15 @@ pub unsafe fn get_directional_derivative<M: Model>(
                     None => slots(known, Causality::Input)?,
                 };
                 inst.refresh_outputs()?;
+                let request = Derivatives {
+                    model_exchange: inst.model_exchange,
+                    unknown: &us,
+                    known: &ks,
+                    dv_known: dk,
+                    dv_unknown: du,
+                };
                 inst.model
-                    .directional_derivative(
-                        inst.model_exchange,
-                        &inst.core.values,
-                        &us,
-                        &ks,
-                        dk,
-                        du,
-                    )
+                    .directional_derivative(&inst.core.values, request)
                     .map_err(Error::Model)?;
                 Ok(fmi2Status::fmi2OK)
             },
