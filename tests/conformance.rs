@@ -35,6 +35,8 @@ use vehicle_body::{MODEL_INFO, VehicleBody};
 use vehicle_physics::{self as model, Inputs, Params, State};
 use vehicle_verify::demand;
 
+use common::{H as UDDS_H, SUBSTEPS as UDDS_SUBSTEPS};
+
 // ------------------------------------------------------------------------------------------
 // Harness
 // ------------------------------------------------------------------------------------------
@@ -1051,9 +1053,6 @@ fn udds_forces() -> Vec<(f64, f64)> {
         .collect()
 }
 
-const UDDS_SUBSTEPS: usize = 10;
-const UDDS_H: f64 = 0.1;
-
 /// Runs the UDDS trace (forces held per 1 s, stepped at 0.1 s) on a fresh instance with mass
 /// `m`; returns the bits of every Real output after every step.
 fn run_udds(fmu: &Fmu, forces: &[(f64, f64)], m: f64) -> Vec<u64> {
@@ -1062,19 +1061,9 @@ fn run_udds(fmu: &Fmu, forces: &[(f64, f64)], m: f64) -> Vec<u64> {
     inst.enter_initialization_mode().unwrap();
     inst.set_real_by_name("m", m).unwrap();
     inst.exit_initialization_mode().unwrap();
-    let (ft, fb) = (vr(&inst, "F_traction"), vr(&inst, "F_brake"));
+    let inputs = [vr(&inst, "F_traction"), vr(&inst, "F_brake")];
     let outs = output_vrs(&inst);
-    let mut out = Vec::with_capacity(forces.len() * UDDS_SUBSTEPS * outs.len());
-    let mut t = 0.0;
-    for &(traction, brake) in forces {
-        inst.set_real(&[ft, fb], &[traction, brake]).unwrap();
-        for _ in 0..UDDS_SUBSTEPS {
-            inst.do_step(t, UDDS_H, true).unwrap();
-            t += UDDS_H;
-            out.extend(bits(&inst.get_real(&outs).unwrap()));
-        }
-    }
-    out
+    common::step_forces(&mut inst, inputs, &outs, forces, 0.0)
 }
 
 /// The same trace with the physics called directly: v and x after every step.

@@ -20,6 +20,8 @@ use fmi2_loader::{self as loader, Fmu, VariableKind};
 use vehicle_physics::Params;
 use vehicle_verify::demand;
 
+use common::{H, SUBSTEPS};
+
 /// The UDDS force demand per 1 s interval (the demand of the sample ending it), flat road.
 fn udds_forces() -> Vec<(f64, f64)> {
     let cycle = Cycle::builtin("udds").unwrap();
@@ -29,8 +31,6 @@ fn udds_forces() -> Vec<(f64, f64)> {
         .collect()
 }
 
-const SUBSTEPS: usize = 10;
-const H: f64 = 0.1;
 const MASS: f64 = 1450.0;
 
 fn names_to_vrs(md: &loader::ModelDescription, names: &[&str]) -> Vec<u32> {
@@ -56,9 +56,8 @@ fn n_outputs() -> usize {
     output_names(Fmu::open(common::fmu()).unwrap().model_description()).len()
 }
 
-/// The trace through our loader: bits of every Real output after every step.
-fn run_ours(fmu: &Fmu, forces: &[(f64, f64)]) -> Vec<u64> {
-    let md = fmu.model_description();
+/// Our loader's value references of the Real outputs and of the inputs `F_traction`, `F_brake`.
+fn our_vrs(md: &loader::ModelDescription) -> (Vec<u32>, [u32; 2]) {
     let outs = names_to_vrs(
         md,
         &output_names(md)
@@ -66,25 +65,26 @@ fn run_ours(fmu: &Fmu, forces: &[(f64, f64)]) -> Vec<u64> {
             .map(|s| s.as_str())
             .collect::<Vec<_>>(),
     );
-    let [ft, fb, m] = names_to_vrs(md, &["F_traction", "F_brake", "m"])[..] else {
-        unreachable!()
-    };
-    let mut inst = fmu.instantiate("ours", false).unwrap();
+    let inputs = names_to_vrs(md, &["F_traction", "F_brake"]);
+    (outs, inputs.try_into().unwrap())
+}
+
+/// An instance through our loader initialized with mass [`MASS`].
+fn our_instance(fmu: &Fmu, name: &str) -> loader::Instance {
+    let m = names_to_vrs(fmu.model_description(), &["m"]);
+    let mut inst = fmu.instantiate(name, false).unwrap();
     inst.setup_experiment(None, 0.0, None).unwrap();
     inst.enter_initialization_mode().unwrap();
-    inst.set_real(&[m], &[MASS]).unwrap();
+    inst.set_real(&m, &[MASS]).unwrap();
     inst.exit_initialization_mode().unwrap();
-    let mut out = Vec::new();
-    let mut t = 0.0;
-    for &(traction, brake) in forces {
-        inst.set_real(&[ft, fb], &[traction, brake]).unwrap();
-        for _ in 0..SUBSTEPS {
-            inst.do_step(t, H, true).unwrap();
-            t += H;
-            out.extend(inst.get_real(&outs).unwrap().iter().map(|x| x.to_bits()));
-        }
-    }
-    out
+    inst
+}
+
+/// The trace through our loader: bits of every Real output after every step.
+fn run_ours(fmu: &Fmu, forces: &[(f64, f64)]) -> Vec<u64> {
+    let (outs, inputs) = our_vrs(fmu.model_description());
+    let mut inst = our_instance(fmu, "ours");
+    common::step_forces(&mut inst, inputs, &outs, forces, 0.0)
 }
 
 /// A rust-fmi instance initialized with mass [`MASS`], and the value references it uses (from
@@ -193,35 +193,15 @@ fn fmu_states_cross_between_the_importers() {
     let mut b = fmu.instantiate("second-half", false).unwrap();
     let restored = b.deserialize_fmu_state(&bytes).unwrap();
     b.set_fmu_state(&restored).unwrap();
-    let md = fmu.model_description();
-    let out_vrs = names_to_vrs(
-        md,
-        &output_names(md)
-            .iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>(),
-    );
-    let in_vrs = names_to_vrs(md, &["F_traction", "F_brake"]);
-    let mut t = b
+    let (out_vrs, in_vrs) = our_vrs(fmu.model_description());
+    let t = b
         .get_real_status(fmi2_sys::fmi2StatusKind::fmi2LastSuccessfulTime)
         .unwrap();
-    let mut resumed = Vec::new();
-    for &(traction, brake) in &forces[half..] {
-        b.set_real(&in_vrs, &[traction, brake]).unwrap();
-        for _ in 0..SUBSTEPS {
-            b.do_step(t, H, true).unwrap();
-            t += H;
-            resumed.extend(b.get_real(&out_vrs).unwrap().iter().map(|x| x.to_bits()));
-        }
-    }
+    let resumed = common::step_forces(&mut b, in_vrs, &out_vrs, &forces[half..], t);
     assert!(resumed == tail, "our loader resuming rust-fmi's state");
 
     // Our loader serializes at half time; rust-fmi resumes in a fresh instance.
-    let mut c = fmu.instantiate("ours-half", false).unwrap();
-    c.setup_experiment(None, 0.0, None).unwrap();
-    c.enter_initialization_mode().unwrap();
-    c.set_real(&names_to_vrs(md, &["m"]), &[MASS]).unwrap();
-    c.exit_initialization_mode().unwrap();
+    let mut c = our_instance(&fmu, "ours-half");
     let mut t = 0.0;
     for &(traction, brake) in &forces[..half] {
         c.set_real(&in_vrs, &[traction, brake]).unwrap();

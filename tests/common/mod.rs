@@ -66,3 +66,30 @@ pub fn fmu3() -> &'static Path {
         out
     })
 }
+
+/// A force trace (UDDS's demand, ...) holds each (traction, brake) pair for 1 s: [`SUBSTEPS`]
+/// steps of [`H`].
+pub const SUBSTEPS: usize = 10;
+pub const H: f64 = 0.1;
+
+/// Steps `inst` from time `t` over `forces`, each pair set through the Reals `inputs` and held
+/// for [`SUBSTEPS`] steps of [`H`] (`t` accumulated step by step); returns the bits of the Reals
+/// `outs` after every step.
+pub fn step_forces(
+    inst: &mut fmi2_loader::Instance,
+    inputs: [u32; 2],
+    outs: &[u32],
+    forces: &[(f64, f64)],
+    mut t: f64,
+) -> Vec<u64> {
+    let mut out = Vec::with_capacity(forces.len() * SUBSTEPS * outs.len());
+    for &(traction, brake) in forces {
+        inst.set_real(&inputs, &[traction, brake]).unwrap();
+        for _ in 0..SUBSTEPS {
+            inst.do_step(t, H, true).unwrap();
+            t += H;
+            out.extend(inst.get_real(outs).unwrap().iter().map(|x| x.to_bits()));
+        }
+    }
+    out
+}
