@@ -117,6 +117,14 @@ fn assert_close(what: &str, got: f64, expected: f64, rel: f64, floor: f64) {
     );
 }
 
+/// Every energy against its closed form `expected` (in [`E_NAMES`]' order) after a run in steps
+/// of `h`, to 1e-9 relative (an expected 0 exactly).
+fn assert_energies(e: &[f64; 5], expected: [f64; 5], h: f64) {
+    for ((name, got), want) in E_NAMES.iter().zip(e).zip(expected) {
+        assert_close(&format!("{name} at h = {h}"), *got, want, 1e-9, 0.0);
+    }
+}
+
 /// Balance error relative to the energy flows: `|ΔKE - net| / Σ|E|`, less the rounding of
 /// `1/2 m (v² - v0²)` itself (v is stored to 1/2 ulp).
 fn balance_error(m: f64, v0: f64, v: f64, e: &[f64; 5]) -> f64 {
@@ -129,42 +137,70 @@ fn balance_error(m: f64, v0: f64, v: f64, e: &[f64; 5]) -> f64 {
     if excess == 0.0 { 0.0 } else { excess / scale }
 }
 
+/// A random drive's start speed: at rest half the time, else uniform in `[-5, 40)` m/s.
+fn random_v0(rng: &mut Rng) -> f64 {
+    if rng.chance(0.5) {
+        0.0
+    } else {
+        rng.range(-5.0, 40.0)
+    }
+}
+
+/// 40 random drives of 150 [`random_step`]s each (`windy`: with wind), drawn from seed `seed`:
+/// `start` draws a drive's instance, the mass of its kinetic energy and its `v0`; after every
+/// step `terms` reads the five terms of the balance (asserting what else it must) and says them
+/// for a failure's message; the balance must hold to 1e-9 relative. Returns the number of steps,
+/// of stops, and the worst balance error.
+fn random_drives(
+    seed: u64,
+    windy: bool,
+    start: impl Fn(&mut Rng) -> (Instance, f64, f64),
+    mut terms: impl FnMut(&mut Instance) -> ([f64; 5], String),
+) -> (usize, usize, f64) {
+    let mut rng = Rng(seed);
+    let (mut steps, mut stops, mut worst) = (0, 0, 0.0_f64);
+    for case in 0..40 {
+        let (mut inst, m, v0) = start(&mut rng);
+        let mut t = 0.0;
+        for _ in 0..150 {
+            let (v, stopped) = random_step(&mut inst, &mut rng, &mut t, windy);
+            stops += stopped as usize;
+            let (e, shown) = terms(&mut inst);
+            let err = balance_error(m, v0, v, &e);
+            assert!(
+                err < 1e-9,
+                "case {case}, t = {t}: {shown}, v0 {v0}, v {v}: {err:e}"
+            );
+            worst = worst.max(err);
+            steps += 1;
+        }
+    }
+    (steps, stops, worst)
+}
+
 #[test]
 fn energy_balance_holds_after_every_step_at_any_step_size() {
     let fmu = open();
-    let mut rng = Rng(13);
-    let (mut steps, mut stops, mut worst) = (0, 0, 0.0_f64);
-    for case in 0..40 {
+    let start = |rng: &mut Rng| {
         let m = rng.range(800.0, 3000.0);
-        let v0 = if rng.chance(0.5) {
-            0.0
-        } else {
-            rng.range(-5.0, 40.0)
-        };
+        let v0 = random_v0(rng);
         let clip = rng.chance(0.3);
         let mut inst = init(
             &fmu,
             &[("m", m), ("v0", v0), ("x0", rng.range(-50.0, 50.0))],
         );
         inst.set_boolean_by_name("clip_to_limits", clip).unwrap();
-        let mut t = 0.0;
-        for _ in 0..150 {
-            let (v, stopped) = random_step(&mut inst, &mut rng, &mut t, false);
-            stops += stopped as usize;
-            let e = energies(&mut inst);
-            assert!(
-                e[1] >= 0.0 && e[2] >= 0.0 && e[3] >= 0.0,
-                "losses >= 0: {e:?}"
-            );
-            let err = balance_error(m, v0, v, &e);
-            assert!(
-                err < 1e-9,
-                "case {case}, t = {t}: {e:?}, v0 {v0}, v {v}: {err:e}"
-            );
-            worst = worst.max(err);
-            steps += 1;
-        }
-    }
+        (inst, m, v0)
+    };
+    let terms = |inst: &mut Instance| {
+        let e = energies(inst);
+        assert!(
+            e[1] >= 0.0 && e[2] >= 0.0 && e[3] >= 0.0,
+            "losses >= 0: {e:?}"
+        );
+        (e, format!("{e:?}"))
+    };
+    let (steps, stops, worst) = random_drives(13, false, start, terms);
     assert!(stops > 100, "the drives must stop often: {stops}");
     println!("energy balance: {steps} steps, {stops} stops, worst {worst:.1e} relative");
 }
@@ -182,12 +218,10 @@ fn constant_forces_without_drag_are_force_times_distance() {
         let a = (f - 150.0 - M * G * theta.sin() - CR * M * G * theta.cos()) / M;
         let x = 0.5 * a * t_end * t_end;
         let e = energies(&mut inst);
-        let what = |i: usize| format!("{} at h = {h}", E_NAMES[i]);
-        assert_close(&what(0), e[0], f * x, 1e-9, 0.0);
-        assert_close(&what(1), e[1], 150.0 * x, 1e-9, 0.0);
-        assert_eq!(e[2], 0.0, "no drag, no aero loss");
-        assert_close(&what(3), e[3], CR * M * G * theta.cos() * x, 1e-9, 0.0);
-        assert_close(&what(4), e[4], M * G * theta.sin() * x, 1e-9, 0.0);
+        // No drag, no aero loss.
+        let roll = CR * M * G * theta.cos() * x;
+        let slope = M * G * theta.sin() * x;
+        assert_energies(&e, [f * x, 150.0 * x, 0.0, roll, slope], h);
     }
 }
 
@@ -217,16 +251,7 @@ fn traction_from_rest_matches_the_tanh_closed_form() {
             1e-9,
             0.0,
         );
-        assert_close(&format!("E_traction at h = {h}"), e[0], ft * x, 1e-9, 0.0);
-        assert_close(
-            &format!("E_roll at h = {h}"),
-            e[3],
-            CR * M * G * x,
-            1e-9,
-            0.0,
-        );
-        assert_close(&format!("E_aero at h = {h}"), e[2], aero, 1e-9, 0.0);
-        assert_eq!((e[1], e[4]), (0.0, 0.0));
+        assert_energies(&e, [ft * x, 0.0, aero, CR * M * G * x, 0.0], h);
     }
 }
 
@@ -252,15 +277,7 @@ fn braked_stop_matches_the_tan_closed_form() {
         run_in_steps(&mut inst, 20.0, h);
         assert_eq!(inst.get_real_by_name("v").unwrap(), 0.0);
         let e = energies(&mut inst);
-        assert_close(&format!("E_brake at h = {h}"), e[1], fb * x_stop, 1e-9, 0.0);
-        assert_close(
-            &format!("E_roll at h = {h}"),
-            e[3],
-            CR * M * G * x_stop,
-            1e-9,
-            0.0,
-        );
-        assert_close(&format!("E_aero at h = {h}"), e[2], aero, 1e-9, 0.0);
+        assert_energies(&e, [0.0, fb * x_stop, aero, CR * M * G * x_stop, 0.0], h);
         assert_close(
             &format!("losses at h = {h}"),
             e[1] + e[2] + e[3],
@@ -268,7 +285,6 @@ fn braked_stop_matches_the_tan_closed_form() {
             1e-9,
             0.0,
         );
-        assert_eq!((e[0], e[4]), (0.0, 0.0));
     }
 }
 
@@ -424,40 +440,28 @@ fn energies_do_not_depend_on_the_inputs_at_the_same_instant() {
 #[test]
 fn energy_balance_holds_with_rotating_mass_f1_and_wind() {
     let fmu = open();
-    let mut rng = Rng(151);
-    let (mut steps, mut stops, mut pushed, mut worst) = (0, 0, 0, 0.0_f64);
-    for case in 0..40 {
+    let start = |rng: &mut Rng| {
         let m = rng.range(800.0, 3000.0);
         let m_rot = rng.or_zero(0.8, 200.0);
         let f1 = rng.or_zero(0.8, 30.0);
-        let v0 = if rng.chance(0.5) {
-            0.0
-        } else {
-            rng.range(-5.0, 40.0)
-        };
-        let mut inst = init(&fmu, &[("m", m), ("m_rot", m_rot), ("F1", f1), ("v0", v0)]);
-        let mut t = 0.0;
-        for _ in 0..150 {
-            let (v, stopped) = random_step(&mut inst, &mut rng, &mut t, true);
-            stops += stopped as usize;
-            let e5 = energies(&mut inst);
-            let e_f1 = inst.get_real_by_name("E_F1").unwrap();
-            assert!(e5[1] >= 0.0 && e5[3] >= 0.0 && e_f1 >= 0.0, "losses >= 0");
-            if e5[2] < 0.0 {
-                pushed += 1;
-            }
-            // E_F1 joins the losses: the balance with six terms (summed with E_aero first, which
-            // can only shrink the scale balance_error divides by: the stricter bound).
-            let e = [e5[0], e5[1], e5[2] + e_f1, e5[3], e5[4]];
-            let err = balance_error(m + m_rot, v0, v, &e);
-            assert!(
-                err < 1e-9,
-                "case {case}, t = {t}: {e5:?} E_F1 {e_f1}, v0 {v0}, v {v}: {err:e}"
-            );
-            worst = worst.max(err);
-            steps += 1;
+        let v0 = random_v0(rng);
+        let inst = init(&fmu, &[("m", m), ("m_rot", m_rot), ("F1", f1), ("v0", v0)]);
+        (inst, m + m_rot, v0)
+    };
+    let mut pushed = 0;
+    let terms = |inst: &mut Instance| {
+        let e5 = energies(inst);
+        let e_f1 = inst.get_real_by_name("E_F1").unwrap();
+        assert!(e5[1] >= 0.0 && e5[3] >= 0.0 && e_f1 >= 0.0, "losses >= 0");
+        if e5[2] < 0.0 {
+            pushed += 1;
         }
-    }
+        // E_F1 joins the losses: the balance with six terms (summed with E_aero first, which
+        // can only shrink the scale balance_error divides by: the stricter bound).
+        let e = [e5[0], e5[1], e5[2] + e_f1, e5[3], e5[4]];
+        (e, format!("{e5:?} E_F1 {e_f1}"))
+    };
+    let (steps, stops, worst) = random_drives(151, true, start, terms);
     assert!(stops > 50, "the drives must stop often: {stops}");
     assert!(pushed > 0, "some drives must be pushed by a tailwind");
     println!(
