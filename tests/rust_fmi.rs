@@ -51,6 +51,11 @@ fn output_names(md: &loader::ModelDescription) -> Vec<String> {
         .collect()
 }
 
+/// The names of `items`, as `name` reads them.
+fn names<'a, T>(items: &'a [T], name: impl Fn(&'a T) -> &'a str) -> Vec<&'a str> {
+    items.iter().map(name).collect()
+}
+
 /// How many Real outputs the packaged FMU has (the trace's row width), from its own XML.
 fn n_outputs() -> usize {
     output_names(Fmu::open(common::fmu()).unwrap().model_description()).len()
@@ -378,14 +383,9 @@ fn fmi_schema_parses_our_model_description() {
     }
     assert_eq!(cs.max_output_derivative_order, Some(0));
 
-    let cats: Vec<&str> = theirs
-        .log_categories
-        .as_ref()
-        .unwrap()
-        .categories
-        .iter()
-        .map(|c| c.name.as_str())
-        .collect();
+    let cats = names(&theirs.log_categories.as_ref().unwrap().categories, |c| {
+        c.name.as_str()
+    });
     assert_eq!(
         cats,
         [
@@ -396,32 +396,17 @@ fn fmi_schema_parses_our_model_description() {
             "logCalls"
         ]
     );
-    assert_eq!(
-        cats,
-        ours.log_categories
-            .iter()
-            .map(|c| c.name.as_str())
-            .collect::<Vec<_>>()
-    );
+    assert_eq!(cats, names(&ours.log_categories, |c| c.name.as_str()));
     let de = theirs.default_experiment.as_ref().unwrap();
     assert_eq!(
         (de.start_time, de.stop_time, de.step_size),
         (Some(0.0), Some(60.0), Some(0.01))
     );
-    let units: Vec<&str> = theirs
-        .unit_definitions
-        .as_ref()
-        .unwrap()
-        .units
-        .iter()
-        .map(|u| u.name.as_str())
-        .collect();
     assert_eq!(
-        units,
-        ours.unit_definitions
-            .iter()
-            .map(|u| u.name.as_str())
-            .collect::<Vec<_>>()
+        names(&theirs.unit_definitions.as_ref().unwrap().units, |u| {
+            u.name.as_str()
+        }),
+        names(&ours.unit_definitions, |u| u.name.as_str())
     );
 
     // Variables: same names, value references, causality, variability, initial, type, start.
@@ -502,14 +487,11 @@ fn fmi_schema_parses_our_model_description() {
             .map(|u| (u.index, u.dependencies.clone()))
             .collect()
     };
+    let ours_deps = |l: &[fmi2_schema::Unknown]| l.iter().map(deps).collect::<Vec<_>>();
     let ms = &theirs.model_structure;
     assert_eq!(
         theirs_deps(&ms.outputs.unknowns),
-        ours.model_structure
-            .outputs
-            .iter()
-            .map(deps)
-            .collect::<Vec<_>>()
+        ours_deps(&ours.model_structure.outputs)
     );
     assert_eq!(
         ms.outputs.unknowns.len(),
@@ -532,19 +514,11 @@ fn fmi_schema_parses_our_model_description() {
     assert_eq!(ms.derivatives.unknowns.len(), 8);
     assert_eq!(
         theirs_deps(&ms.derivatives.unknowns),
-        ours.model_structure
-            .derivatives
-            .iter()
-            .map(deps)
-            .collect::<Vec<_>>()
+        ours_deps(&ours.model_structure.derivatives)
     );
     assert_eq!(
         theirs_deps(&ms.initial_unknowns.unknowns),
-        ours.model_structure
-            .initial_unknowns
-            .iter()
-            .map(deps)
-            .collect::<Vec<_>>()
+        ours_deps(&ours.model_structure.initial_unknowns)
     );
     // Every output is listed under <Outputs>, by its 1-based index.
     for (i, v) in vars.iter().enumerate() {
