@@ -43,17 +43,31 @@ fn vrs(inst: &Instance, names: &[&str]) -> Vec<u32> {
         .collect()
 }
 
+/// The road load with its extensions: a rotating mass and a linear term.
+fn extended() -> Params {
+    Params {
+        m_rot: 80.0,
+        f1: 15.0,
+        ..Params::default()
+    }
+}
+
+/// The FMU's directional derivatives of the Reals `outs` along input `col` of [`INPUTS`].
+fn derivatives_along(inst: &mut Instance, outs: &[u32], col: usize) -> Vec<f64> {
+    let in_vr = vrs(inst, &INPUTS);
+    let mut seed = [0.0; 4];
+    seed[col] = 1.0;
+    inst.get_directional_derivative(outs, &in_vr, &seed)
+        .unwrap()
+}
+
 /// For each input (all cases keep both neighbours of a central difference inside the inputs'
 /// ranges: forces > 0), the FMU's directional derivative of every output against the central finite
 /// difference of the same outputs, read back from the FMU after setting the perturbed input.
 #[test]
 fn directional_derivatives_match_finite_differences() {
     let fmu = Fmu::open(common::fmu()).unwrap();
-    let extended = Params {
-        m_rot: 80.0,
-        f1: 15.0,
-        ..Params::default()
-    };
+    let extended = extended();
     let paper = Params::default();
     let cases = [
         (&paper, 20.0, [800.0, 50.0, 0.0, 0.0], false),
@@ -76,13 +90,8 @@ fn directional_derivatives_match_finite_differences() {
     for (p, v0, u, clip) in cases {
         let mut inst = instance_with(&fmu, p, v0, u, clip);
         let out_vr = vrs(&inst, &OUTPUTS);
-        let in_vr = vrs(&inst, &INPUTS);
         for col in 0..INPUTS.len() {
-            let mut seed = [0.0; 4];
-            seed[col] = 1.0;
-            let dd = inst
-                .get_directional_derivative(&out_vr, &in_vr, &seed)
-                .unwrap();
+            let dd = derivatives_along(&mut inst, &out_vr, col);
             let h = match col {
                 2 => 1e-7,
                 3 => 1e-5,
@@ -148,11 +157,7 @@ fn directional_derivative_is_refused_where_not_differentiable() {
 #[test]
 fn state_space_agrees_with_the_fmu() {
     let fmu = Fmu::open(common::fmu()).unwrap();
-    let extended = Params {
-        m_rot: 80.0,
-        f1: 15.0,
-        ..Params::default()
-    };
+    let extended = extended();
     for (p, v, theta, w) in [
         (Params::default(), 5.0, 0.0, 0.0),
         (Params::default(), 20.0, 0.0, 0.0),
@@ -168,13 +173,8 @@ fn state_space_agrees_with_the_fmu() {
         // At the trim point the car neither accelerates nor decelerates.
         assert!(inst.get_real_by_name("a").unwrap().abs() < 1e-12);
         let a_vr = vrs(&inst, &["a"]);
-        let in_vr = vrs(&inst, &INPUTS);
         for col in 0..INPUTS.len() {
-            let mut seed = [0.0; 4];
-            seed[col] = 1.0;
-            let dd = inst
-                .get_directional_derivative(&a_vr, &in_vr, &seed)
-                .unwrap()[0];
+            let dd = derivatives_along(&mut inst, &a_vr, col)[0];
             assert!((l.b[(1, col)] - dd).abs() <= 1e-12 * dd.abs().max(1e-12));
             assert!((l.d[(2, col)] - dd).abs() <= 1e-12 * dd.abs().max(1e-12));
         }
