@@ -120,6 +120,14 @@ fn may_reverse(p: &Params, u: &Inputs, v: f64) -> bool {
     (v > 0.0 && -d > r) || (v < 0.0 && d > r)
 }
 
+/// Sets `u` unless it is `last`, the inputs set before (as a master sets only what changed).
+fn set_changed_inputs(f: &Fmu, last: &mut Option<Inputs>, u: Inputs) {
+    if *last != Some(u) {
+        set_inputs(f, &u);
+        *last = Some(u);
+    }
+}
+
 /// What one scenario checked.
 #[derive(Debug, Default)]
 struct Report {
@@ -137,10 +145,7 @@ fn run(p: &Params, v0: f64, h: f64, steps: u64, inputs: impl Fn(u64) -> Inputs) 
     let mut last = None;
     for k in 0..steps {
         let u = inputs(k);
-        if last != Some(u) {
-            set_inputs(&f, &u);
-            last = Some(u);
-        }
+        set_changed_inputs(&f, &mut last, u);
         let got = unsafe { fmu::fmi2DoStep(f.c, t, h, fmi2True) };
         assert_eq!(
             got,
@@ -160,22 +165,15 @@ fn run(p: &Params, v0: f64, h: f64, steps: u64, inputs: impl Fn(u64) -> Inputs) 
         ledger.add(&e);
         let out = all_outputs(&f);
         let ctx = || format!("step {k}, h = {h:e}, {u:?}, {p:?}, from {before:?}");
-        assert_eq!(
-            out[VR_V as usize].to_bits(),
-            s.v.to_bits(),
-            "v: {} vs {} at {}",
-            out[VR_V as usize],
-            s.v,
-            ctx()
-        );
-        assert_eq!(
-            out[VR_X as usize].to_bits(),
-            s.x.to_bits(),
-            "x: {} vs {} at {}",
-            out[VR_X as usize],
-            s.x,
-            ctx()
-        );
+        for (name, vr, want) in [("v", VR_V, s.v), ("x", VR_X, s.x)] {
+            let got = out[vr as usize];
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "{name}: {got} vs {want} at {}",
+                ctx()
+            );
+        }
         for (vr, x) in out.iter().enumerate() {
             assert!(x.is_finite(), "{} = {x} at {}", REALS[vr].name, ctx());
         }
@@ -383,11 +381,7 @@ fn million_steps_in_one_run() {
     let mut out = [0.0; 2];
     let t0 = Instant::now();
     for k in 0..n {
-        let u = drive(k);
-        if last != Some(u) {
-            set_inputs(&f, &u);
-            last = Some(u);
-        }
+        set_changed_inputs(&f, &mut last, drive(k));
         let s = unsafe { fmu::fmi2DoStep(f.c, t, h, fmi2True) };
         let g = unsafe { fmu::fmi2GetReal(f.c, vr.as_ptr(), 2, out.as_mut_ptr()) };
         if s != fmi2OK || g != fmi2OK {
