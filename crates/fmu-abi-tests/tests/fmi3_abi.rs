@@ -124,47 +124,35 @@ impl Fmu {
 
     /// Brought to `state` the standard way, moving at 10 m/s once initialized.
     fn in_state(state: State) -> Fmu {
-        let f = Fmu::new(false);
-        assert_eq!(f.set(real::V0 as u32, 10.0), OK);
-        unsafe {
-            if state != State::Instantiated {
-                assert_eq!(
-                    fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, true, 1000.0),
-                    OK
-                );
-            }
-            if matches!(state, State::StepMode | State::Terminated) {
-                assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
-            }
-            if state == State::Terminated {
-                assert_eq!(fmi3Terminate(f.inst), OK);
-            }
-        }
-        assert_eq!(f.state(), state);
-        f.take_logs();
-        f
+        Fmu::brought_to(false, state)
     }
 
     /// A Model Exchange instance brought to `state` the standard way, moving at 10 m/s once
     /// initialized.
     fn me_in_state(state: State) -> Fmu {
-        let f = Fmu::model_exchange(false);
+        Fmu::brought_to(true, state)
+    }
+
+    /// A Co-Simulation or (`me`) a Model Exchange instance brought to `state` the standard way,
+    /// moving at 10 m/s once initialized.
+    fn brought_to(me: bool, state: State) -> Fmu {
+        let f = Fmu::instantiate(me, MODEL_INFO.guid, false).expect("instantiated");
         assert_eq!(f.set(real::V0 as u32, 10.0), OK);
         unsafe {
-            if state != State::Instantiated {
+            if state != Instantiated {
                 assert_eq!(
                     fmi3EnterInitializationMode(f.inst, false, 0.0, 0.0, true, 1000.0),
                     OK
                 );
             }
-            if matches!(state, EventMode | ContinuousTimeMode | Terminated) {
+            if !matches!(state, Instantiated | InitializationMode) {
                 assert_eq!(fmi3ExitInitializationMode(f.inst), OK);
-                assert_eq!(f.state(), EventMode);
+                assert_eq!(f.state(), if me { EventMode } else { StepMode });
             }
             if state == ContinuousTimeMode {
                 assert_eq!(fmi3EnterContinuousTimeMode(f.inst), OK);
             }
-            if state == State::Terminated {
+            if state == Terminated {
                 assert_eq!(fmi3Terminate(f.inst), OK);
             }
         }
@@ -193,11 +181,38 @@ const NONE: &[State] = &[];
 
 type Call = fn(fmi3Instance) -> fmi3Status;
 
+/// Rows of [`calls`] for the types this FMU has no variables of: each function `f` called as
+/// `f(i, args…)`, allowed in `states`.
+macro_rules! no_variables {
+    ($states:expr, $args:tt: $($f:ident)+) => {
+        [$(no_variables!(@row $states, $args, $f)),+]
+    };
+    (@row $states:expr, ($($arg:expr),*), $f:ident) => {
+        (stringify!($f), $states, (|i| unsafe { $f(i, $($arg),*) }) as Call)
+    };
+}
+
+/// `use_state` on an FMU state of `i` taken just before (fmi3GetFMUState) and freed after
+/// (fmi3FreeFMUState); its status.
+///
+/// # Safety
+/// `i` is an instance of this FMU (or a pointer the FMU must refuse).
+unsafe fn on_a_state(
+    i: fmi3Instance,
+    use_state: impl FnOnce(fmi3FMUState) -> fmi3Status,
+) -> fmi3Status {
+    let mut s = null_mut();
+    unsafe { fmi3GetFMUState(i, &mut s) };
+    let st = use_state(s);
+    unsafe { fmi3FreeFMUState(i, &mut s) };
+    st
+}
+
 /// Every function of `fmi3Functions.h` that takes an instance (the three instantiate functions,
 /// fmi3FreeInstance and fmi3GetVersion aside), with arguments valid in any state, and the
 /// states in which the FMI 3 state machine and this FMU's capabilities allow it.
 fn calls() -> Vec<(&'static str, &'static [State], Call)> {
-    vec![
+    let mut calls: Vec<(&'static str, &'static [State], Call)> = vec![
         ("fmi3SetDebugLogging", ALL, |i| unsafe {
             fmi3SetDebugLogging(i, true, 0, null())
         }),
@@ -216,36 +231,9 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             fmi3Terminate(i)
         }),
         ("fmi3Reset", ALL, |i| unsafe { fmi3Reset(i) }),
-        ("fmi3GetFloat32", GET, |i| unsafe {
-            fmi3GetFloat32(i, null(), 0, null_mut(), 0)
-        }),
         ("fmi3GetFloat64", GET, |i| unsafe {
             let mut x = [0.0; 2];
             fmi3GetFloat64(i, [vr::V, vr::A].as_ptr(), 2, x.as_mut_ptr(), 2)
-        }),
-        ("fmi3GetInt8", GET, |i| unsafe {
-            fmi3GetInt8(i, null(), 0, null_mut(), 0)
-        }),
-        ("fmi3GetUInt8", GET, |i| unsafe {
-            fmi3GetUInt8(i, null(), 0, null_mut(), 0)
-        }),
-        ("fmi3GetInt16", GET, |i| unsafe {
-            fmi3GetInt16(i, null(), 0, null_mut(), 0)
-        }),
-        ("fmi3GetUInt16", GET, |i| unsafe {
-            fmi3GetUInt16(i, null(), 0, null_mut(), 0)
-        }),
-        ("fmi3GetInt32", GET, |i| unsafe {
-            fmi3GetInt32(i, null(), 0, null_mut(), 0)
-        }),
-        ("fmi3GetUInt32", GET, |i| unsafe {
-            fmi3GetUInt32(i, null(), 0, null_mut(), 0)
-        }),
-        ("fmi3GetInt64", GET, |i| unsafe {
-            fmi3GetInt64(i, null(), 0, null_mut(), 0)
-        }),
-        ("fmi3GetUInt64", GET, |i| unsafe {
-            fmi3GetUInt64(i, null(), 0, null_mut(), 0)
         }),
         ("fmi3GetBoolean", GET, |i| unsafe {
             let mut b = [true; 2];
@@ -257,17 +245,11 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
                 2,
             )
         }),
-        ("fmi3GetString", GET, |i| unsafe {
-            fmi3GetString(i, null(), 0, null_mut(), 0)
-        }),
         ("fmi3GetBinary", GET, |i| unsafe {
             fmi3GetBinary(i, null(), 0, null_mut(), null_mut(), 0)
         }),
         ("fmi3GetClock", GET, |i| unsafe {
             fmi3GetClock(i, null(), 0, null_mut())
-        }),
-        ("fmi3SetFloat32", SET, |i| unsafe {
-            fmi3SetFloat32(i, null(), 0, null(), 0)
         }),
         ("fmi3SetFloat64", SET, |i| unsafe {
             fmi3SetFloat64(
@@ -278,35 +260,8 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
                 2,
             )
         }),
-        ("fmi3SetInt8", SET, |i| unsafe {
-            fmi3SetInt8(i, null(), 0, null(), 0)
-        }),
-        ("fmi3SetUInt8", SET, |i| unsafe {
-            fmi3SetUInt8(i, null(), 0, null(), 0)
-        }),
-        ("fmi3SetInt16", SET, |i| unsafe {
-            fmi3SetInt16(i, null(), 0, null(), 0)
-        }),
-        ("fmi3SetUInt16", SET, |i| unsafe {
-            fmi3SetUInt16(i, null(), 0, null(), 0)
-        }),
-        ("fmi3SetInt32", SET, |i| unsafe {
-            fmi3SetInt32(i, null(), 0, null(), 0)
-        }),
-        ("fmi3SetUInt32", SET, |i| unsafe {
-            fmi3SetUInt32(i, null(), 0, null(), 0)
-        }),
-        ("fmi3SetInt64", SET, |i| unsafe {
-            fmi3SetInt64(i, null(), 0, null(), 0)
-        }),
-        ("fmi3SetUInt64", SET, |i| unsafe {
-            fmi3SetUInt64(i, null(), 0, null(), 0)
-        }),
         ("fmi3SetBoolean", SET, |i| unsafe {
             fmi3SetBoolean(i, [vr::CLIP_TO_LIMITS].as_ptr(), 1, [true].as_ptr(), 1)
-        }),
-        ("fmi3SetString", SET, |i| unsafe {
-            fmi3SetString(i, null(), 0, null(), 0)
         }),
         ("fmi3SetBinary", SET, |i| unsafe {
             fmi3SetBinary(i, null(), 0, null(), null(), 0)
@@ -328,11 +283,7 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             st
         }),
         ("fmi3SetFMUState", ALL, |i| unsafe {
-            let mut s = null_mut();
-            fmi3GetFMUState(i, &mut s);
-            let st = fmi3SetFMUState(i, s);
-            fmi3FreeFMUState(i, &mut s);
-            st
+            on_a_state(i, |s| fmi3SetFMUState(i, s))
         }),
         ("fmi3FreeFMUState", ALL, |i| unsafe {
             let mut s = null_mut();
@@ -340,61 +291,34 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
             fmi3FreeFMUState(i, &mut s)
         }),
         ("fmi3SerializedFMUStateSize", ALL, |i| unsafe {
-            let mut s = null_mut();
-            fmi3GetFMUState(i, &mut s);
-            let mut n = 0;
-            let st = fmi3SerializedFMUStateSize(i, s, &mut n);
-            fmi3FreeFMUState(i, &mut s);
-            st
+            on_a_state(i, |s| {
+                let mut n = 0;
+                fmi3SerializedFMUStateSize(i, s, &mut n)
+            })
         }),
         ("fmi3SerializeFMUState", ALL, |i| unsafe {
-            let mut s = null_mut();
-            fmi3GetFMUState(i, &mut s);
-            let mut buf = vec![0u8; 4096];
-            let st = fmi3SerializeFMUState(i, s, buf.as_mut_ptr(), buf.len());
-            fmi3FreeFMUState(i, &mut s);
-            st
+            on_a_state(i, |s| {
+                let mut buf = vec![0u8; 4096];
+                fmi3SerializeFMUState(i, s, buf.as_mut_ptr(), buf.len())
+            })
         }),
         ("fmi3DeserializeFMUState", ALL, |i| unsafe {
-            let mut s = null_mut();
-            fmi3GetFMUState(i, &mut s);
-            let mut n = 0;
-            fmi3SerializedFMUStateSize(i, s, &mut n);
-            let mut buf = vec![0u8; n];
-            fmi3SerializeFMUState(i, s, buf.as_mut_ptr(), n);
-            let mut t = null_mut();
-            let st = fmi3DeserializeFMUState(i, buf.as_ptr(), n, &mut t);
-            fmi3FreeFMUState(i, &mut s);
-            fmi3FreeFMUState(i, &mut t);
-            st
+            on_a_state(i, |s| {
+                let mut n = 0;
+                fmi3SerializedFMUStateSize(i, s, &mut n);
+                let mut buf = vec![0u8; n];
+                fmi3SerializeFMUState(i, s, buf.as_mut_ptr(), n);
+                let mut t = null_mut();
+                let st = fmi3DeserializeFMUState(i, buf.as_ptr(), n, &mut t);
+                fmi3FreeFMUState(i, &mut t);
+                st
+            })
         }),
         ("fmi3GetDirectionalDerivative", GET, |i| unsafe {
-            let mut d = 0.0;
-            fmi3GetDirectionalDerivative(
-                i,
-                [vr::A].as_ptr(),
-                1,
-                [vr::F_TRACTION].as_ptr(),
-                1,
-                [1.0].as_ptr(),
-                1,
-                &mut d,
-                1,
-            )
+            da_df_traction(fmi3GetDirectionalDerivative, i)
         }),
         ("fmi3GetAdjointDerivative", NONE, |i| unsafe {
-            let mut d = 0.0;
-            fmi3GetAdjointDerivative(
-                i,
-                [vr::A].as_ptr(),
-                1,
-                [vr::F_TRACTION].as_ptr(),
-                1,
-                [1.0].as_ptr(),
-                1,
-                &mut d,
-                1,
-            )
+            da_df_traction(fmi3GetAdjointDerivative, i)
         }),
         ("fmi3EnterConfigurationMode", NONE, |i| unsafe {
             fmi3EnterConfigurationMode(i)
@@ -490,7 +414,15 @@ fn calls() -> Vec<(&'static str, &'static [State], Call)> {
         ("fmi3ActivateModelPartition", NONE, |i| unsafe {
             fmi3ActivateModelPartition(i, 0, 0.0)
         }),
-    ]
+    ];
+    // The types this FMU has no variables of: called with none (NULL arrays, count 0).
+    calls.extend(no_variables!(GET, (null(), 0, null_mut(), 0):
+        fmi3GetFloat32 fmi3GetInt8 fmi3GetUInt8 fmi3GetInt16 fmi3GetUInt16
+        fmi3GetInt32 fmi3GetUInt32 fmi3GetInt64 fmi3GetUInt64 fmi3GetString));
+    calls.extend(no_variables!(SET, (null(), 0, null(), 0):
+        fmi3SetFloat32 fmi3SetInt8 fmi3SetUInt8 fmi3SetInt16 fmi3SetUInt16
+        fmi3SetInt32 fmi3SetUInt32 fmi3SetInt64 fmi3SetUInt64 fmi3SetString));
+    calls
 }
 
 /// The states of a Model Exchange instance, in the order it passes through them.
@@ -824,14 +756,7 @@ fn steps_are_bit_identical_to_fmi2() {
             );
             t += h;
             assert_eq!(last.to_bits(), (t).to_bits());
-            f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
-            fmi3GetFloat64(
-                f3.inst,
-                outs.as_ptr(),
-                outs.len(),
-                y3.as_mut_ptr(),
-                outs.len(),
-            );
+            get_both(c2, &f3, &outs, &mut y2, &mut y3);
         }
         for (a, b) in y2.iter().zip(&y3) {
             assert_eq!(a.to_bits(), b.to_bits(), "step {k}");
@@ -944,21 +869,16 @@ fn directional_derivatives_equal_fmi2s() {
                 assert!(d3.iter().any(|d| *d != 0.0));
             }
             // A seed of the wrong length is refused.
-            let mut d = 0.0;
-            assert_eq!(
-                fmi3GetDirectionalDerivative(
-                    f3.inst,
-                    outs.as_ptr(),
-                    1,
-                    ins.as_ptr(),
-                    2,
-                    [1.0].as_ptr(),
-                    1,
-                    &mut d,
-                    1
-                ),
-                ERROR
+            let (unknowns, knowns) = (&outs[..1], &ins[..2]);
+            let st = derivative(
+                fmi3GetDirectionalDerivative,
+                f3.inst,
+                unknowns,
+                knowns,
+                &[1.0],
+                &mut [0.0],
             );
+            assert_eq!(st, ERROR);
             f2::fmi2FreeInstance(c2);
         }
     }
@@ -1258,14 +1178,7 @@ fn model_exchange_is_fmi2s_bit_for_bit() {
             assert_eq!(fmi3GetFloat64(f3.inst, &z_vr, 1, zv.as_mut_ptr(), 1), OK);
             assert_eq!(f2::fmi2GetContinuousStates(c2, x2.as_mut_ptr(), NX), OK2);
             assert_eq!(fmi3GetContinuousStates(f3.inst, x3.as_mut_ptr(), NX), OK);
-            f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
-            fmi3GetFloat64(
-                f3.inst,
-                outs.as_ptr(),
-                outs.len(),
-                y3.as_mut_ptr(),
-                outs.len(),
-            );
+            get_both(c2, &f3, &outs, &mut y2, &mut y3);
             let (mut enter, mut term) = (true, true);
             assert_eq!(
                 fmi3CompletedIntegratorStep(f3.inst, true, &mut enter, &mut term),
@@ -1447,6 +1360,66 @@ fn model_exchange_directional_derivatives_with_the_states_equal_fmi2s() {
     }
 }
 
+/// `fmi3GetDirectionalDerivative`, or `fmi3GetAdjointDerivative` (the same signature), through
+/// `f` on `i`, each array's length that of its slice.
+///
+/// # Safety
+/// `i` is an instance of this FMU (or a pointer the FMU must refuse).
+unsafe fn derivative(
+    f: fmi3GetDirectionalDerivativeTYPE,
+    i: fmi3Instance,
+    unknowns: &[fmi3ValueReference],
+    knowns: &[fmi3ValueReference],
+    seed: &[f64],
+    sensitivity: &mut [f64],
+) -> fmi3Status {
+    unsafe {
+        f(
+            i,
+            unknowns.as_ptr(),
+            unknowns.len(),
+            knowns.as_ptr(),
+            knowns.len(),
+            seed.as_ptr(),
+            seed.len(),
+            sensitivity.as_mut_ptr(),
+            sensitivity.len(),
+        )
+    }
+}
+
+/// [`derivative`] of `a` with respect to `F_traction`, seed 1.
+///
+/// # Safety
+/// As [`derivative`].
+unsafe fn da_df_traction(f: fmi3GetDirectionalDerivativeTYPE, i: fmi3Instance) -> fmi3Status {
+    unsafe { derivative(f, i, &[vr::A], &[vr::F_TRACTION], &[1.0], &mut [0.0]) }
+}
+
+/// The Reals `outs` through `fmi2GetReal` on `c2` into `y2` and through `fmi3GetFloat64` on
+/// `f3` into `y3`.
+///
+/// # Safety
+/// `c2` is an FMI 2 instance of this FMU.
+unsafe fn get_both(
+    c2: fmi2_export::types::fmi2Component,
+    f3: &Fmu,
+    outs: &[u32],
+    y2: &mut [f64],
+    y3: &mut [f64],
+) {
+    unsafe {
+        f2::fmi2GetReal(c2, outs.as_ptr(), outs.len(), y2.as_mut_ptr());
+        fmi3GetFloat64(
+            f3.inst,
+            outs.as_ptr(),
+            outs.len(),
+            y3.as_mut_ptr(),
+            outs.len(),
+        );
+    }
+}
+
 /// `fmi2GetDirectionalDerivative` on `c2` and `fmi3GetDirectionalDerivative` on `f3` of the
 /// unknowns `outs` with respect to `knowns` for `seed`, both OK.
 fn both_directional_derivatives(
@@ -1457,28 +1430,24 @@ fn both_directional_derivatives(
     seed: &[f64],
 ) -> (Vec<f64>, Vec<f64>) {
     let (mut d2, mut d3) = (vec![f64::NAN; outs.len()], vec![f64::NAN; outs.len()]);
-    let n = knowns.len();
     unsafe {
         let s2 = f2::fmi2GetDirectionalDerivative(
             c2,
             outs.as_ptr(),
             outs.len(),
             knowns.as_ptr(),
-            n,
+            knowns.len(),
             seed.as_ptr(),
             d2.as_mut_ptr(),
         );
         assert_eq!(s2, fmi2_export::types::fmi2Status::fmi2OK);
-        let s3 = fmi3GetDirectionalDerivative(
+        let s3 = derivative(
+            fmi3GetDirectionalDerivative,
             f3.inst,
-            outs.as_ptr(),
-            outs.len(),
-            knowns.as_ptr(),
-            n,
-            seed.as_ptr(),
-            n,
-            d3.as_mut_ptr(),
-            outs.len(),
+            outs,
+            knowns,
+            seed,
+            &mut d3,
         );
         assert_eq!(s3, OK);
     }
