@@ -363,6 +363,13 @@ fn indicator(c: fmi2Component) -> f64 {
     z[0]
 }
 
+/// An instance in continuous-time mode, braking as [`me_in`] left it, with the parameters and
+/// inputs to compute the physics with.
+fn braking() -> (Params, Inputs, fmi2Component) {
+    let u = Inputs::still_air(0.0, 3000.0, 0.0);
+    (Params::default(), u, me_in(Phase::ContinuousTimeMode))
+}
+
 /// Sets x and v, the energies as they are.
 fn set_states(c: fmi2Component, x: f64, v: f64) {
     let mut all = states(c);
@@ -375,9 +382,7 @@ fn set_states(c: fmi2Component, x: f64, v: f64) {
 /// rolls it back at the next event.
 #[test]
 fn rhs_indicator_and_event_update_are_the_physics() {
-    let p = Params::default();
-    let u = Inputs::still_air(0.0, 3000.0, 0.0);
-    let c = me_in(Phase::ContinuousTimeMode);
+    let (p, u, c) = braking();
     unsafe {
         for v in [20.0, 7.5, 1e-3] {
             set_states(c, 10.0, v);
@@ -442,9 +447,7 @@ fn rhs_indicator_and_event_update_are_the_physics() {
 /// outputs are those derivatives; the states E_* are what the solver sets.
 #[test]
 fn energy_derivatives_are_the_powers_in_the_mode() {
-    let p = Params::default();
-    let u = Inputs::still_air(0.0, 3000.0, 0.0);
-    let c = me_in(Phase::ContinuousTimeMode);
+    let (p, u, c) = braking();
     let powers = |m: Mode, v: f64| {
         let e = hybrid::powers(&p, &u, m, v);
         [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear].map(f64::to_bits)
@@ -576,9 +579,7 @@ fn event(c: fmi2Component) -> ([i32; 2], Vec<u64>) {
 /// mode, with the brake pushing the car forward.
 #[test]
 fn the_mode_between_a_zero_crossing_and_its_event_is_saved_and_restored() {
-    let p = Params::default();
-    let u = Inputs::still_air(0.0, 3000.0, 0.0);
-    let c = me_in(Phase::ContinuousTimeMode);
+    let (p, u, c) = braking();
     unsafe {
         assert_eq!(fmi2SetTime(c, 4.0), OK);
         set_states(c, 50.0, PAST_STOP);
@@ -635,10 +636,8 @@ fn the_mode_between_a_zero_crossing_and_its_event_is_saved_and_restored() {
 /// forces_jacobian, through fmi2GetDirectionalDerivative with the states as knowns.
 #[test]
 fn directional_derivatives_of_the_derivatives() {
-    let p = Params::default();
-    let c = me_in(Phase::ContinuousTimeMode);
+    let (p, u, c) = braking();
     set_states(c, 3.0, 15.0);
-    let u = Inputs::still_air(0.0, 3000.0, 0.0);
     let j = vehicle_physics::forces_jacobian(&p, &u, 15.0).unwrap();
     let dd = |unknown: u32, known: u32| {
         let mut d = f64::NAN;
