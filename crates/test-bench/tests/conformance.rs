@@ -249,6 +249,16 @@ fn time_of(s: St) -> f64 {
     if matches!(s, Done | Term) { T0 + H } else { T0 }
 }
 
+/// A fresh instance driven into `s` given to `refuse`, whose calls the FMU must all refuse: after
+/// them the instance is unchanged (its [`snapshot`]) and goes on from `s` ([`go_on`]).
+fn refusals(fmu: &Fmu, s: St, context: &str, refuse: impl FnOnce(&mut Instance)) {
+    let mut inst = drive(fmu, s);
+    let before = snapshot(&mut inst);
+    refuse(&mut inst);
+    assert_eq!(snapshot(&mut inst), before, "{context}: changed");
+    go_on(&mut inst, s, context);
+}
+
 /// From `s`, the rest of a normal life; every call must succeed.
 fn go_on(inst: &mut Instance, s: St, context: &str) {
     let mut s = s;
@@ -564,73 +574,71 @@ fn null_and_empty_arrays() {
     each(|name, fmu| {
         for s in [Init, Done, Term] {
             let context = format!("{name} in {s:?}");
-            let mut inst = drive(fmu, s);
-            let before = snapshot(&mut inst);
-            let r = all_of(&inst, VariableType::Real)[0];
-            let st = inst.with_raw(|f, c| {
-                let mut x = 0.0;
-                let mut i = 0;
-                let mut p: fmi2_sys::fmi2String = null();
-                // SAFETY: every non-NULL pointer is valid for one element; the FMU must refuse
-                // a NULL array with a count > 0 before reading it.
-                unsafe {
-                    [
-                        // Empty: allowed (count 0, NULL arrays).
-                        ((f.fmi2GetReal)(c, null(), 0, null_mut()), OK),
-                        ((f.fmi2GetInteger)(c, null(), 0, null_mut()), OK),
-                        ((f.fmi2GetBoolean)(c, null(), 0, null_mut()), OK),
-                        ((f.fmi2GetString)(c, null(), 0, null_mut()), OK),
-                        // NULL with a count: refused.
-                        ((f.fmi2GetReal)(c, null(), 1, &mut x), ERROR),
-                        ((f.fmi2GetReal)(c, &r, 1, null_mut()), ERROR),
-                        ((f.fmi2GetInteger)(c, null(), 1, &mut i), ERROR),
-                        ((f.fmi2GetBoolean)(c, null(), 1, &mut i), ERROR),
-                        ((f.fmi2GetString)(c, null(), 1, &mut p), ERROR),
-                        ((f.fmi2SetReal)(c, null(), 1, &x), ERROR),
-                        ((f.fmi2SetReal)(c, &r, 1, null()), ERROR),
-                        ((f.fmi2SetInteger)(c, null(), 1, &i), ERROR),
-                        ((f.fmi2SetBoolean)(c, null(), 1, &i), ERROR),
-                        ((f.fmi2SetString)(c, null(), 1, &p), ERROR),
-                        ((f.fmi2SetDebugLogging)(c, 1, 1, null()), ERROR),
-                        ((f.fmi2GetFMUstate)(c, null_mut()), ERROR),
-                        (
-                            (f.fmi2SerializedFMUstateSize)(c, null_mut(), null_mut()),
-                            ERROR,
-                        ),
-                        ((f.fmi2DeSerializeFMUstate)(c, null(), 4, null_mut()), ERROR),
-                        (
-                            (f.fmi2GetRealStatus)(
-                                c,
-                                fmi2StatusKind::fmi2LastSuccessfulTime,
-                                null_mut(),
+            refusals(fmu, s, &context, |inst| {
+                let r = all_of(inst, VariableType::Real)[0];
+                let st = inst.with_raw(|f, c| {
+                    let mut x = 0.0;
+                    let mut i = 0;
+                    let mut p: fmi2_sys::fmi2String = null();
+                    // SAFETY: every non-NULL pointer is valid for one element; the FMU must refuse
+                    // a NULL array with a count > 0 before reading it.
+                    unsafe {
+                        [
+                            // Empty: allowed (count 0, NULL arrays).
+                            ((f.fmi2GetReal)(c, null(), 0, null_mut()), OK),
+                            ((f.fmi2GetInteger)(c, null(), 0, null_mut()), OK),
+                            ((f.fmi2GetBoolean)(c, null(), 0, null_mut()), OK),
+                            ((f.fmi2GetString)(c, null(), 0, null_mut()), OK),
+                            // NULL with a count: refused.
+                            ((f.fmi2GetReal)(c, null(), 1, &mut x), ERROR),
+                            ((f.fmi2GetReal)(c, &r, 1, null_mut()), ERROR),
+                            ((f.fmi2GetInteger)(c, null(), 1, &mut i), ERROR),
+                            ((f.fmi2GetBoolean)(c, null(), 1, &mut i), ERROR),
+                            ((f.fmi2GetString)(c, null(), 1, &mut p), ERROR),
+                            ((f.fmi2SetReal)(c, null(), 1, &x), ERROR),
+                            ((f.fmi2SetReal)(c, &r, 1, null()), ERROR),
+                            ((f.fmi2SetInteger)(c, null(), 1, &i), ERROR),
+                            ((f.fmi2SetBoolean)(c, null(), 1, &i), ERROR),
+                            ((f.fmi2SetString)(c, null(), 1, &p), ERROR),
+                            ((f.fmi2SetDebugLogging)(c, 1, 1, null()), ERROR),
+                            ((f.fmi2GetFMUstate)(c, null_mut()), ERROR),
+                            (
+                                (f.fmi2SerializedFMUstateSize)(c, null_mut(), null_mut()),
+                                ERROR,
                             ),
-                            ERROR,
-                        ),
-                        // A NULL component, for every function that takes one.
-                        ((f.fmi2GetReal)(null_mut(), &r, 1, &mut x), ERROR),
-                        ((f.fmi2SetReal)(null_mut(), &r, 1, &x), ERROR),
-                        ((f.fmi2DoStep)(null_mut(), 0.0, 0.1, 1), ERROR),
-                        ((f.fmi2Terminate)(null_mut()), ERROR),
-                        ((f.fmi2Reset)(null_mut()), ERROR),
-                        (
-                            (f.fmi2SetupExperiment)(null_mut(), 0, 0.0, 0.0, 0, 0.0),
-                            ERROR,
-                        ),
-                        ((f.fmi2EnterInitializationMode)(null_mut()), ERROR),
-                        ((f.fmi2ExitInitializationMode)(null_mut()), ERROR),
-                        ((f.fmi2SetDebugLogging)(null_mut(), 0, 0, null()), ERROR),
-                    ]
+                            ((f.fmi2DeSerializeFMUstate)(c, null(), 4, null_mut()), ERROR),
+                            (
+                                (f.fmi2GetRealStatus)(
+                                    c,
+                                    fmi2StatusKind::fmi2LastSuccessfulTime,
+                                    null_mut(),
+                                ),
+                                ERROR,
+                            ),
+                            // A NULL component, for every function that takes one.
+                            ((f.fmi2GetReal)(null_mut(), &r, 1, &mut x), ERROR),
+                            ((f.fmi2SetReal)(null_mut(), &r, 1, &x), ERROR),
+                            ((f.fmi2DoStep)(null_mut(), 0.0, 0.1, 1), ERROR),
+                            ((f.fmi2Terminate)(null_mut()), ERROR),
+                            ((f.fmi2Reset)(null_mut()), ERROR),
+                            (
+                                (f.fmi2SetupExperiment)(null_mut(), 0, 0.0, 0.0, 0, 0.0),
+                                ERROR,
+                            ),
+                            ((f.fmi2EnterInitializationMode)(null_mut()), ERROR),
+                            ((f.fmi2ExitInitializationMode)(null_mut()), ERROR),
+                            ((f.fmi2SetDebugLogging)(null_mut(), 0, 0, null()), ERROR),
+                        ]
+                    }
+                    .into_iter()
+                    .map(|(got, want)| (got.normalized(), want))
+                    .collect::<Vec<_>>()
+                });
+                for (k, (got, want)) in st.iter().enumerate() {
+                    // In terminated, empty gets are allowed too (the table), so the same.
+                    assert_eq!(got, want, "{context}: case {k}");
                 }
-                .into_iter()
-                .map(|(got, want)| (got.normalized(), want))
-                .collect::<Vec<_>>()
             });
-            for (k, (got, want)) in st.iter().enumerate() {
-                // In terminated, empty gets are allowed too (the table), so the same.
-                assert_eq!(got, want, "{context}: case {k}");
-            }
-            assert_eq!(snapshot(&mut inst), before, "{context}: changed");
-            go_on(&mut inst, s, &context);
         }
     });
 }
@@ -638,56 +646,43 @@ fn null_and_empty_arrays() {
 #[test]
 fn unknown_value_references_and_wrong_types_are_refused() {
     each(|name, fmu| {
-        let mut inst = drive(fmu, Done);
-        let before = snapshot(&mut inst);
-        let mut n = 0;
-        for ty in [
-            VariableType::Real,
-            VariableType::Integer,
-            VariableType::Boolean,
-            VariableType::String,
-        ] {
-            let max = inst
-                .model_description()
-                .model_variables
-                .iter()
-                .map(|v| v.value_reference)
-                .max()
-                .unwrap();
-            for bad in [not_of(&inst, ty), max + 1, u32::MAX] {
-                let context = format!("{name}: {ty:?} with value reference {bad}");
-                let (get, set) = match ty {
-                    VariableType::Real => (
-                        status(inst.get_real(&[bad])),
-                        status(inst.set_real(&[bad], &[0.0])),
-                    ),
-                    VariableType::Integer => (
-                        status(inst.get_integer(&[bad])),
-                        status(inst.set_integer(&[bad], &[0])),
-                    ),
-                    VariableType::Boolean => (
-                        status(inst.get_boolean(&[bad])),
-                        status(inst.set_boolean(&[bad], &[false])),
-                    ),
-                    _ => (
-                        status(inst.get_string(&[bad])),
-                        status(inst.set_string(&[bad], &["x"])),
-                    ),
-                };
-                assert_eq!((get, set), (ERROR, ERROR), "{context}");
-                n += 2;
+        refusals(fmu, Done, name, |inst| {
+            let mut n = 0;
+            for (ty, value) in [
+                (VariableType::Real, Value::Real(0.0)),
+                (VariableType::Integer, Value::Integer(0)),
+                (VariableType::Boolean, Value::Boolean(false)),
+                (VariableType::String, Value::String("x".into())),
+            ] {
+                let max = inst
+                    .model_description()
+                    .model_variables
+                    .iter()
+                    .map(|v| v.value_reference)
+                    .max()
+                    .unwrap();
+                for bad in [not_of(inst, ty), max + 1, u32::MAX] {
+                    let context = format!("{name}: {ty:?} with value reference {bad}");
+                    let get = match ty {
+                        VariableType::Real => status(inst.get_real(&[bad])),
+                        VariableType::Integer => status(inst.get_integer(&[bad])),
+                        VariableType::Boolean => status(inst.get_boolean(&[bad])),
+                        _ => status(inst.get_string(&[bad])),
+                    };
+                    let set = set_values(inst, &[(bad, value.clone())]);
+                    assert_eq!((get, set), (ERROR, ERROR), "{context}");
+                    n += 2;
+                }
+                // A good reference beside a bad one: the whole call is refused, nothing is set.
+                if let Some((r, Value::Real(x))) =
+                    settable(inst, VariableType::Real, Done).first().cloned()
+                {
+                    let bad = not_of(inst, VariableType::Real);
+                    assert_eq!(status(inst.set_real(&[r, bad], &[x, 0.0])), ERROR);
+                }
             }
-            // A good reference beside a bad one: the whole call is refused, nothing is set.
-            if let Some((r, Value::Real(x))) =
-                settable(&inst, VariableType::Real, Done).first().cloned()
-            {
-                let bad = not_of(&inst, VariableType::Real);
-                assert_eq!(status(inst.set_real(&[r, bad], &[x, 0.0])), ERROR);
-            }
-        }
-        assert_eq!(snapshot(&mut inst), before, "{name}: changed");
-        assert!(n >= 24);
-        go_on(&mut inst, Done, name);
+            assert!(n >= 24);
+        });
     });
 }
 
@@ -735,42 +730,39 @@ fn each_variable_is_settable_exactly_where_the_standard_says() {
 fn non_finite_reals_are_refused_everywhere() {
     each(|name, fmu| {
         for s in [Inst, Init, Done] {
-            let mut inst = drive(fmu, s);
-            let before = snapshot(&mut inst);
-            for (r, _) in settable(&inst, VariableType::Real, s) {
-                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            refusals(fmu, s, &format!("{name} in {s:?}"), |inst| {
+                for (r, _) in settable(inst, VariableType::Real, s) {
+                    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                        assert_eq!(
+                            status(inst.set_real(&[r], &[bad])),
+                            ERROR,
+                            "{name}: vr {r} = {bad} in {s:?}"
+                        );
+                    }
+                }
+                assert!(
+                    s == Inst
+                        || logged_error(inst)
+                        || settable(inst, VariableType::Real, s).is_empty()
+                );
+            });
+            // A step of NaN or infinite size, or at a wrong time.
+            refusals(fmu, Done, &format!("{name}: steps"), |inst| {
+                for (t, h) in [
+                    (H, f64::NAN),
+                    (H, f64::INFINITY),
+                    (f64::NAN, 0.1),
+                    (H + 1.0, 0.1),
+                    (H, -0.1),
+                    (H, 0.0),
+                ] {
                     assert_eq!(
-                        status(inst.set_real(&[r], &[bad])),
+                        status(inst.do_step(t, h, true)),
                         ERROR,
-                        "{name}: vr {r} = {bad} in {s:?}"
+                        "{name}: step ({t}, {h})"
                     );
                 }
-            }
-            assert_eq!(snapshot(&mut inst), before, "{name} in {s:?}: changed");
-            assert!(
-                s == Inst
-                    || logged_error(&inst)
-                    || settable(&inst, VariableType::Real, s).is_empty()
-            );
-            go_on(&mut inst, s, name);
-            // A step of NaN or infinite size, or at a wrong time.
-            let mut inst = drive(fmu, Done);
-            let before = snapshot(&mut inst);
-            for (t, h) in [
-                (H, f64::NAN),
-                (H, f64::INFINITY),
-                (f64::NAN, 0.1),
-                (H + 1.0, 0.1),
-                (H, -0.1),
-                (H, 0.0),
-            ] {
-                assert_eq!(
-                    status(inst.do_step(t, h, true)),
-                    ERROR,
-                    "{name}: step ({t}, {h})"
-                );
-            }
-            assert_eq!(snapshot(&mut inst), before);
+            });
         }
     });
 }
@@ -882,28 +874,19 @@ fn fmu_states_continue_bit_identically_in_this_and_another_instance() {
         let saved = inst.get_fmu_state().unwrap();
         let bytes = inst.serialize_fmu_state(&saved).unwrap();
         let first = run(&mut inst, t, 30, 2);
+        let continues_the_same = |inst: &mut Instance, what: &str| {
+            assert_eq!(run(inst, t, 30, 2), first, "{name}: {what}");
+        };
         inst.set_fmu_state(&saved).unwrap();
-        assert_eq!(
-            run(&mut inst, t, 30, 2),
-            first,
-            "{name}: after fmi2SetFMUstate"
-        );
+        continues_the_same(&mut inst, "after fmi2SetFMUstate");
         let restored = inst.deserialize_fmu_state(&bytes).unwrap();
         inst.set_fmu_state(&restored).unwrap();
-        assert_eq!(
-            run(&mut inst, t, 30, 2),
-            first,
-            "{name}: after deserialization"
-        );
+        continues_the_same(&mut inst, "after deserialization");
         // Into another instance, in another state (instantiated): it continues the same.
         let mut other = drive(fmu, Inst);
         let s = other.deserialize_fmu_state(&bytes).unwrap();
         other.set_fmu_state(&s).unwrap();
-        assert_eq!(
-            run(&mut other, t, 30, 2),
-            first,
-            "{name}: in another instance"
-        );
+        continues_the_same(&mut other, "in another instance");
         // Updating a state in place.
         let mut s = inst.get_fmu_state().unwrap();
         let after = snapshot(&mut inst);
@@ -1104,8 +1087,9 @@ fn instances_on_many_threads_compute_what_one_thread_does() {
 }
 
 /// The last refusal was logged, in a message a person can read (numbers like 1e300 in short
-/// form, not 301 digits).
-fn readable_refusal(inst: &Instance, name: &str) {
+/// form, not 301 digits), and changed nothing: the [`snapshot`] is still `before` (else the
+/// failure says `what`).
+fn refused_cleanly(inst: &mut Instance, name: &str, before: &[u8], what: &str) {
     let log = inst.take_log();
     let m = log
         .iter()
@@ -1118,6 +1102,7 @@ fn readable_refusal(inst: &Instance, name: &str) {
         m.message.len(),
         m.message
     );
+    assert_eq!(snapshot(inst), before, "{name}: {what}");
 }
 
 /// Extreme but finite inputs and step sizes: every call either succeeds with finite outputs,
@@ -1150,12 +1135,8 @@ fn extreme_inputs_and_steps_give_finite_outputs_or_a_refusal() {
                     let before = snapshot(&mut inst);
                     let st = status_with_warning(&mut inst, *r, x);
                     if st == ERROR {
-                        readable_refusal(&inst, name);
-                        assert_eq!(
-                            snapshot(&mut inst),
-                            before,
-                            "{name}: vr {r} = {x} refused, yet changed"
-                        );
+                        let what = format!("vr {r} = {x} refused, yet changed");
+                        refused_cleanly(&mut inst, name, &before, &what);
                         refused += 1;
                     } else {
                         assert!(st == OK || st == WARNING, "{name}: vr {r} = {x}: {st:?}");
@@ -1165,12 +1146,7 @@ fn extreme_inputs_and_steps_give_finite_outputs_or_a_refusal() {
                 match status(inst.do_step(t, h, true)) {
                     OK => t += h,
                     ERROR => {
-                        readable_refusal(&inst, name);
-                        assert_eq!(
-                            snapshot(&mut inst),
-                            before,
-                            "{name}: refused step changed it"
-                        );
+                        refused_cleanly(&mut inst, name, &before, "refused step changed it");
                         refused += 1;
                     }
                     st => panic!("{name}: step {h} at {t}: {st:?}"),
