@@ -1056,11 +1056,7 @@ fn udds_forces() -> Vec<(f64, f64)> {
 /// Runs the UDDS trace (forces held per 1 s, stepped at 0.1 s) on a fresh instance with mass
 /// `m`; returns the bits of every Real output after every step.
 fn run_udds(fmu: &Fmu, forces: &[(f64, f64)], m: f64) -> Vec<u64> {
-    let mut inst = fmu.instantiate("udds", false).unwrap();
-    inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
-    inst.set_real_by_name("m", m).unwrap();
-    inst.exit_initialization_mode().unwrap();
+    let mut inst = common::initialized(fmu, "udds", &[("m", m)]);
     let inputs = [vr(&inst, "F_traction"), vr(&inst, "F_brake")];
     let outs = output_vrs(&inst);
     common::step_forces(&mut inst, inputs, &outs, forces, 0.0)
@@ -1397,11 +1393,7 @@ fn reset_restores_every_start_value() {
 #[test]
 fn fmu_state_round_trips_and_resumes_bit_exactly() {
     let fmu = open();
-    let mut inst = fmu.instantiate("state", false).unwrap();
-    inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
-    inst.set_real_by_name("v0", 12.0).unwrap();
-    inst.exit_initialization_mode().unwrap();
+    let mut inst = common::initialized(&fmu, "state", &[("v0", 12.0)]);
     let _prefix = scenario(&mut inst, 21, 150);
     let saved = inst.get_fmu_state().unwrap();
     let bytes = inst.serialize_fmu_state(&saved).unwrap();
@@ -1548,10 +1540,7 @@ fn assert_refused(inst: &mut Instance, bytes: &[u8], what: &str) {
 #[test]
 fn corrupted_or_truncated_serialized_states_are_refused() {
     let fmu = open();
-    let mut inst = fmu.instantiate("corrupt", false).unwrap();
-    inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
-    inst.exit_initialization_mode().unwrap();
+    let mut inst = common::initialized(&fmu, "corrupt", &[]);
     let _ = scenario(&mut inst, 5, 40);
     let state = inst.get_fmu_state().unwrap();
     let good = inst.serialize_fmu_state(&state).unwrap();
@@ -1623,6 +1612,23 @@ fn layout(bytes: &[u8]) -> Layout {
     }
 }
 
+/// The state of an instance in stepComplete forged by `forge` (from the good bytes and their
+/// [`Layout`]) into named variants: each, re-sealed with a correct checksum, is refused, and the
+/// instance is unchanged and goes on.
+fn refuses_sealed(
+    fmu: &Fmu,
+    what: &str,
+    forge: impl FnOnce(&[u8], &Layout) -> Vec<(String, Vec<u8>)>,
+) {
+    let mut inst = drive(fmu, Reach::StepComplete);
+    let good = snapshot(&mut inst);
+    for (case, bytes) in forge(&good, &layout(&good)) {
+        assert_refused(&mut inst, &reseal(bytes), &case);
+    }
+    assert_eq!(snapshot(&mut inst), good);
+    go_on(&mut inst, &format!("after {what}"));
+}
+
 /// Re-seals `bytes` with a correct checksum, to test the checks behind the checksum.
 fn reseal(mut bytes: Vec<u8>) -> Vec<u8> {
     let n = bytes.len() - 8;
@@ -1637,37 +1643,33 @@ fn reseal(mut bytes: Vec<u8>) -> Vec<u8> {
 #[test]
 fn sealed_but_inconsistent_states_are_refused() {
     let fmu = open();
-    let mut inst = drive(&fmu, Reach::StepComplete);
-    let good = snapshot(&mut inst);
-    let l = layout(&good);
-    assert_eq!(&good[..8], b"FMI2CORE");
-    assert_eq!(
-        reseal(good.clone()),
-        good,
-        "the checksum is FNV-1a as documented"
-    );
-    let mut cases: Vec<(String, Vec<u8>)> = Vec::new();
-    let mut g = good.clone();
-    g[l.guid + 1] ^= 0x01;
-    cases.push(("another GUID".into(), g));
-    let mut v = good.clone();
-    v[8..12].copy_from_slice(&(state::FORMAT_VERSION + 1).to_le_bytes());
-    cases.push(("the next format version".into(), v));
-    let mut n = good.clone();
-    n[l.n_real] -= 1;
-    cases.push(("one Real fewer announced".into(), n));
-    for p in [0u8, 3, 5, 255] {
-        let mut b = good.clone();
-        b[l.phase] = p;
-        cases.push((format!("phase byte {p}"), b));
-    }
-    let mut f = good.clone();
-    f[l.phase + 1 + 8 + 8] = 2; // stop-time flag
-    cases.push(("stop-time flag 2".into(), f));
-    for (what, bytes) in cases {
-        assert_refused(&mut inst, &reseal(bytes), &what);
-    }
-    assert_eq!(snapshot(&mut inst), good);
+    refuses_sealed(&fmu, "inconsistent states", |good, l| {
+        assert_eq!(&good[..8], b"FMI2CORE");
+        assert_eq!(
+            reseal(good.to_vec()),
+            good,
+            "the checksum is FNV-1a as documented"
+        );
+        let mut cases: Vec<(String, Vec<u8>)> = Vec::new();
+        let mut g = good.to_vec();
+        g[l.guid + 1] ^= 0x01;
+        cases.push(("another GUID".into(), g));
+        let mut v = good.to_vec();
+        v[8..12].copy_from_slice(&(state::FORMAT_VERSION + 1).to_le_bytes());
+        cases.push(("the next format version".into(), v));
+        let mut n = good.to_vec();
+        n[l.n_real] -= 1;
+        cases.push(("one Real fewer announced".into(), n));
+        for p in [0u8, 3, 5, 255] {
+            let mut b = good.to_vec();
+            b[l.phase] = p;
+            cases.push((format!("phase byte {p}"), b));
+        }
+        let mut f = good.to_vec();
+        f[l.phase + 1 + 8 + 8] = 2; // stop-time flag
+        cases.push(("stop-time flag 2".into(), f));
+        cases
+    });
 }
 
 // ------------------------------------------------------------------------------------------
@@ -1701,15 +1703,9 @@ fn random_extended_params(rng: &mut Rng) -> Params {
 
 /// A fresh instance initialized with `p`, `v0`, `x0`.
 fn init_with(fmu: &Fmu, p: &Params, v0: f64, x0: f64) -> Instance {
-    let mut inst = fmu.instantiate("exact", false).unwrap();
-    inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
     let named = Params::NAMES.into_iter().zip(p.to_array());
-    for (name, value) in named.chain([("v0", v0), ("x0", x0)]) {
-        inst.set_real_by_name(name, value).unwrap();
-    }
-    inst.exit_initialization_mode().unwrap();
-    inst
+    let sets: Vec<_> = named.chain([("v0", v0), ("x0", x0)]).collect();
+    common::initialized(fmu, "exact", &sets)
 }
 
 /// Random piecewise-constant traction, brake and slope, each piece held over 1 to 5 random
@@ -2372,21 +2368,20 @@ fn every_bad_input_is_refused_and_changes_nothing() {
 #[test]
 fn sealed_states_with_phases_the_fmu_never_enters_are_refused() {
     let fmu = open();
-    let mut inst = drive(&fmu, Reach::StepComplete);
-    let good = snapshot(&mut inst);
-    let l = layout(&good);
-    for p in [
-        Phase::StepInProgress,
-        Phase::StepFailed,
-        Phase::StepCanceled,
-        Phase::Error,
-    ] {
-        let mut b = good.clone();
-        b[l.phase] = p as u8;
-        assert_refused(&mut inst, &reseal(b), &format!("phase {}", p.name()));
-    }
-    assert_eq!(snapshot(&mut inst), good);
-    go_on(&mut inst, "after forged phases");
+    refuses_sealed(&fmu, "forged phases", |good, l| {
+        let phases = [
+            Phase::StepInProgress,
+            Phase::StepFailed,
+            Phase::StepCanceled,
+            Phase::Error,
+        ];
+        let forged = |p: Phase| {
+            let mut b = good.to_vec();
+            b[l.phase] = p as u8;
+            (format!("phase {}", p.name()), b)
+        };
+        phases.map(forged).into()
+    });
 }
 
 /// A sealed state (correct checksum) holding values `fmi2SetReal` would refuse is refused too:
@@ -2394,35 +2389,34 @@ fn sealed_states_with_phases_the_fmu_never_enters_are_refused() {
 #[test]
 fn sealed_states_with_values_the_fmu_would_refuse_are_refused() {
     let fmu = open();
-    let mut inst = drive(&fmu, Reach::StepComplete);
-    let good = snapshot(&mut inst);
-    let l = layout(&good);
     let md = fmu.model_description();
-    let reals = l.n_real + 4;
-    let slot = |name: &str| {
-        // Real slots are in model-description order of the Real variables.
-        md.model_variables
-            .iter()
-            .filter(|v| v.variable_type() == fmi2_loader::VariableType::Real)
-            .position(|v| v.name == name)
-            .unwrap()
-    };
-    for (name, value) in [
-        ("m", 0.0),
-        ("m", -1524.0),
-        ("m", f64::NAN),
-        ("F_brake", -1.0),
-        ("F_traction", f64::INFINITY),
-        ("theta", 2.0),
-        ("Cr", f64::NAN),
-    ] {
-        let mut b = good.clone();
-        let at = reals + 8 * slot(name);
-        b[at..at + 8].copy_from_slice(&value.to_le_bytes());
-        assert_refused(&mut inst, &reseal(b), &format!("{name} = {value}"));
-    }
-    assert_eq!(snapshot(&mut inst), good);
-    go_on(&mut inst, "after forged values");
+    refuses_sealed(&fmu, "forged values", |good, l| {
+        let reals = l.n_real + 4;
+        let slot = |name: &str| {
+            // Real slots are in model-description order of the Real variables.
+            md.model_variables
+                .iter()
+                .filter(|v| v.variable_type() == fmi2_loader::VariableType::Real)
+                .position(|v| v.name == name)
+                .unwrap()
+        };
+        let values = [
+            ("m", 0.0),
+            ("m", -1524.0),
+            ("m", f64::NAN),
+            ("F_brake", -1.0),
+            ("F_traction", f64::INFINITY),
+            ("theta", 2.0),
+            ("Cr", f64::NAN),
+        ];
+        let forged = |(name, value): (&str, f64)| {
+            let mut b = good.to_vec();
+            let at = reals + 8 * slot(name);
+            b[at..at + 8].copy_from_slice(&value.to_le_bytes());
+            (format!("{name} = {value}"), b)
+        };
+        values.map(forged).into()
+    });
 }
 
 /// PyFMI terminates twice. The second fmi2Terminate is refused (the standard allows it only

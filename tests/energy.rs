@@ -56,14 +56,7 @@ impl Rng {
 
 /// An initialized instance with the given start values.
 fn init(fmu: &Fmu, sets: &[(&str, f64)]) -> Instance {
-    let mut inst = fmu.instantiate("energy", false).expect("instantiate");
-    inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
-    for (name, value) in sets {
-        inst.set_real_by_name(name, *value).unwrap();
-    }
-    inst.exit_initialization_mode().unwrap();
-    inst
+    common::initialized(fmu, "energy", sets)
 }
 
 fn energies(inst: &mut Instance) -> [f64; 5] {

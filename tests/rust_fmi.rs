@@ -76,13 +76,7 @@ fn our_vrs(md: &loader::ModelDescription) -> (Vec<u32>, [u32; 2]) {
 
 /// An instance through our loader initialized with mass [`MASS`].
 fn our_instance(fmu: &Fmu, name: &str) -> loader::Instance {
-    let m = names_to_vrs(fmu.model_description(), &["m"]);
-    let mut inst = fmu.instantiate(name, false).unwrap();
-    inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
-    inst.set_real(&m, &[MASS]).unwrap();
-    inst.exit_initialization_mode().unwrap();
-    inst
+    common::initialized(fmu, name, &[("m", MASS)])
 }
 
 /// The trace through our loader: bits of every Real output after every step.

@@ -67,6 +67,23 @@ pub fn fmu3() -> &'static Path {
     })
 }
 
+/// A fresh instance `name` of `fmu`, initialized (from time 0, no stop time) with the Real start
+/// values `sets`.
+pub fn initialized(
+    fmu: &fmi2_loader::Fmu,
+    name: &str,
+    sets: &[(&str, f64)],
+) -> fmi2_loader::Instance {
+    let mut inst = fmu.instantiate(name, false).expect("instantiate");
+    inst.setup_experiment(None, 0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    for (name, value) in sets {
+        inst.set_real_by_name(name, *value).unwrap();
+    }
+    inst.exit_initialization_mode().unwrap();
+    inst
+}
+
 /// A force trace (UDDS's demand, ...) holds each (traction, brake) pair for 1 s: [`SUBSTEPS`]
 /// steps of [`H`].
 pub const SUBSTEPS: usize = 10;
