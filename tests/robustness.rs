@@ -16,9 +16,8 @@ use fmi2_export::glue::Phase;
 use fmi2_export::table::VariableType;
 use fmi2_sys::*;
 use robust::*;
-use std::cell::RefCell;
 use std::ffi::{CString, c_char};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use vehicle_body::fmi2_exports as fmu;
 
 fn seed() -> u64 {
@@ -44,15 +43,10 @@ fn random_call_sequences(shard: u64) {
     start_watchdog(Duration::from_secs(60));
     let (cases, max_len) = if long() { (10_000, 300) } else { (2_000, 120) };
     let seed = seed().wrapping_add(shard);
-    let mut runner = seeded_runner(cases, seed);
-    let total = RefCell::new(Stats::default());
-    let t0 = Instant::now();
-    let result = runner.run(&any_sequence(max_len), |(logging_on, ops)| {
-        let s = run_sequence(logging_on, &ops);
-        total.borrow_mut().add(&s);
-        Ok(())
-    });
-    let s = total.into_inner();
+    let (s, took, result) =
+        run_sequences(cases, seed, &any_sequence(max_len), |(logging_on, ops)| {
+            run_sequence(logging_on, &ops)
+        });
     let names = [
         "instantiated",
         "initializationMode",
@@ -74,7 +68,7 @@ fn random_call_sequences(shard: u64) {
         s.warning,
         s.instances,
         s.log_records,
-        t0.elapsed(),
+        took,
         s.max_call
     );
     println!("  calls by state: {}", counts_line(&names, &s.by_phase));
@@ -95,20 +89,16 @@ fn random_call_sequences(shard: u64) {
         s.nonfinite_outputs, 0,
         "a step produced a non-finite output"
     );
-    if let Err(e) = result {
-        let saved = match &e {
-            proptest::test_runner::TestError::Fail(_, (logging_on, ops)) => save_failure(
-                &format!("{SUITE}/shard_{shard}"),
-                seed,
-                (*logging_on, ops.clone()),
-            ),
-            proptest::test_runner::TestError::Abort(_) => String::new(),
-        };
-        panic!(
-            "shard {shard}, seed {seed} (VB_FUZZ_SEED={}): {e}\n{saved}",
+    panic_on_failure(
+        result,
+        &format!("{SUITE}/shard_{shard}"),
+        seed,
+        |(logging_on, ops)| (*logging_on, ops.clone()),
+        &format!(
+            "shard {shard}, seed {seed} (VB_FUZZ_SEED={})",
             seed.wrapping_sub(shard)
-        );
-    }
+        ),
+    );
     // The sequences must reach every state the FMU enters (instantiated, initialization mode,
     // step complete, terminated), and never one it does not: fmi2DoStep is synchronous and a
     // refused call changes nothing, and forged states in the other phases are refused.

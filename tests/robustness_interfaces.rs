@@ -41,8 +41,8 @@ use proptest::prelude::*;
 use robust::{
     Damage, Kind, N_REAL, Ptrs, REALS, RefState, Slot, TimeArg, VR_CLIP, VR_F_BRAKE, VR_F_TRACTION,
     VR_LIMIT_EXCEEDED, VR_THETA, VR_V, VR_V0, VR_X, VR_X0, any_damage, any_real, any_slot,
-    any_step, any_time_arg, any_vr, array_ok, arrays, clipped, kind_of, params_ok, set_refusal,
-    tol, vr_of,
+    any_step, any_time_arg, any_vr, array_ok, arrays, clipped, is_boolean, kind_of, params_ok,
+    set_refusal, tol, vr_of,
 };
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -1249,10 +1249,7 @@ impl Harness {
                 let ok = self.ok(F::Get)
                     && self.refresh_ok()
                     && array_ok(n, vp, xp)
-                    && vrs
-                        .iter()
-                        .take(n)
-                        .all(|vr| *vr == VR_CLIP || *vr == VR_LIMIT_EXCEEDED);
+                    && vrs.iter().take(n).all(|vr| is_boolean(*vr));
                 yes(ok)
             }
             Op::DoStep { t, h, .. } => {
@@ -2348,15 +2345,10 @@ fn random_sequences(iface: Iface, offset: u64) {
         (300, 100)
     };
     let seed = seed().wrapping_add(offset);
-    let mut runner = robust::seeded_runner(cases, seed);
-    let total = RefCell::new(Stats::default());
-    let t0 = Instant::now();
-    let result = runner.run(&any_sequence(iface, max_len), |(logging_on, ops)| {
-        let s = run_sequence(iface, logging_on, &ops, seed);
-        total.borrow_mut().add(&s);
-        Ok(())
+    let strategy = any_sequence(iface, max_len);
+    let (s, took, result) = robust::run_sequences(cases, seed, &strategy, |(logging_on, ops)| {
+        run_sequence(iface, logging_on, &ops, seed)
     });
-    let s = total.into_inner();
     let names = [
         "instantiated",
         "initialization",
@@ -2381,27 +2373,23 @@ fn random_sequences(iface: Iface, offset: u64) {
         s.steps_ok,
         s.events,
         s.states_restored,
-        t0.elapsed(),
+        took,
         s.max_call
     );
     println!(
         "  calls by state: {}",
         robust::counts_line(&names, &s.by_phase)
     );
-    if let Err(e) = result {
-        let saved = match &e {
-            proptest::test_runner::TestError::Fail(_, (logging_on, ops)) => robust::save_failure(
-                &format!("{SUITE}/{iface:?}/shard_{}", offset % 100),
-                seed,
-                (iface, *logging_on, ops.clone()),
-            ),
-            proptest::test_runner::TestError::Abort(_) => String::new(),
-        };
-        panic!(
-            "{iface:?}, seed {seed} (VB_FUZZ_SEED={}): {e}\n{saved}",
+    robust::panic_on_failure(
+        result,
+        &format!("{SUITE}/{iface:?}/shard_{}", offset % 100),
+        seed,
+        |(logging_on, ops)| (iface, *logging_on, ops.clone()),
+        &format!(
+            "{iface:?}, seed {seed} (VB_FUZZ_SEED={})",
             seed.wrapping_sub(offset)
-        );
-    }
+        ),
+    );
     for (k, n) in names.iter().enumerate() {
         let entered = match k {
             2 => !iface.me(),

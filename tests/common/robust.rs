@@ -379,6 +379,11 @@ pub const VR_V: u32 = vr::V;
 pub const VR_X: u32 = vr::X;
 pub const VR_CLIP: u32 = vr::CLIP_TO_LIMITS;
 pub const VR_LIMIT_EXCEEDED: u32 = vr::LIMIT_EXCEEDED;
+
+/// Whether `vr` is a Boolean variable's: clip_to_limits or limit_exceeded.
+pub fn is_boolean(vr: u32) -> bool {
+    vr == VR_CLIP || vr == VR_LIMIT_EXCEEDED
+}
 /// Indices into the reference's value arrays (by value reference).
 const V: usize = VR_V as usize;
 const X: usize = VR_X as usize;
@@ -1274,6 +1279,48 @@ pub fn seeded_runner(cases: u32, seed: u64) -> proptest::test_runner::TestRunner
 }
 
 /// `name count, name count, ...` of the calls made in each state.
+/// `cases` sequences of `strategy` from `seed` ([`seeded_runner`]), each run by `run`: their
+/// [`Stats`] summed, the time they took, and the runner's result.
+pub fn run_sequences<V: std::fmt::Debug>(
+    cases: u32,
+    seed: u64,
+    strategy: &impl Strategy<Value = V>,
+    run: impl Fn(V) -> Stats,
+) -> (
+    Stats,
+    Duration,
+    Result<(), proptest::test_runner::TestError<V>>,
+) {
+    let mut runner = seeded_runner(cases, seed);
+    let total = RefCell::new(Stats::default());
+    let t0 = Instant::now();
+    let result = runner.run(strategy, |case| {
+        total.borrow_mut().add(&run(case));
+        Ok(())
+    });
+    (total.into_inner(), t0.elapsed(), result)
+}
+
+/// Panics if `result` is a failure, saying `what` and the error, after saving the failing case
+/// as `saved(case)` under `test` and `seed` ([`save_failure`]).
+pub fn panic_on_failure<V: std::fmt::Debug, T: Serialize>(
+    result: Result<(), proptest::test_runner::TestError<V>>,
+    test: &str,
+    seed: u64,
+    saved: impl FnOnce(&V) -> T,
+    what: &str,
+) {
+    if let Err(e) = result {
+        let file = match &e {
+            proptest::test_runner::TestError::Fail(_, case) => {
+                save_failure(test, seed, saved(case))
+            }
+            proptest::test_runner::TestError::Abort(_) => String::new(),
+        };
+        panic!("{what}: {e}\n{file}");
+    }
+}
+
 pub fn counts_line(names: &[&str], counts: &[u64]) -> String {
     names
         .iter()
@@ -1787,10 +1834,7 @@ impl Harness {
                 let ok = self.allowed(mask::GET)
                     && self.refresh_ok()
                     && array_ok(n, vp, op_)
-                    && vrs
-                        .iter()
-                        .take(n)
-                        .all(|vr| *vr == VR_CLIP || *vr == VR_LIMIT_EXCEEDED);
+                    && vrs.iter().take(n).all(|vr| is_boolean(*vr));
                 self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
                 self.logs(got, mask::GET, false);
                 if ok && n > 0 {
