@@ -1393,64 +1393,55 @@ pub fn damaged(orig: &[u8], damage: &Damage) -> (Vec<u8>, usize, bool) {
 // The executor
 // ------------------------------------------------------------------------------------------
 
-/// Figures of a run.
-#[derive(Clone, Debug, Default)]
-pub struct Stats {
-    pub sequences: u64,
-    /// FMI calls made (every extern "C" call, including probes and the final checks).
-    pub calls: u64,
-    pub ok: u64,
-    pub error: u64,
-    pub discard: u64,
-    /// fmi2Warning: an input clipped to its range, the first time in its run.
-    pub warning: u64,
-    pub instances: u64,
-    pub log_records: u64,
-    /// Calls made in each state (by `Ph::index`).
-    pub by_phase: [u64; 8],
-    pub steps_ok: u64,
-    pub states_restored: u64,
-    pub deserialized_ok: u64,
-    pub deserialized_refused: u64,
-    pub forged_refused: u64,
-    pub nonfinite_outputs: u64,
-    pub nonfinite_refused: u64,
-    pub derivatives_ok: u64,
-    pub max_call: Duration,
-    /// Refused calls checked to have changed nothing (robustness_interfaces.rs).
-    pub refusals_checked: u64,
-    /// Sequences whose accepted calls, replayed alone, gave the same instance.
-    pub replayed: u64,
-    /// Model Exchange event updates.
-    pub events: u64,
+/// [`Stats`] with the counters listed once: each a field, and summed by [`Stats::add`].
+macro_rules! stats {
+    ($($(#[$doc:meta])* $counter:ident,)*) => {
+        /// Figures of a run.
+        #[derive(Clone, Debug, Default)]
+        pub struct Stats {
+            $($(#[$doc])* pub $counter: u64,)*
+            /// Calls made in each state (by `Ph::index`).
+            pub by_phase: [u64; 8],
+            pub max_call: Duration,
+        }
+
+        impl Stats {
+            pub fn add(&mut self, o: &Stats) {
+                $(self.$counter += o.$counter;)*
+                for i in 0..8 {
+                    self.by_phase[i] += o.by_phase[i];
+                }
+                self.max_call = self.max_call.max(o.max_call);
+            }
+        }
+    };
 }
 
-impl Stats {
-    pub fn add(&mut self, o: &Stats) {
-        self.sequences += o.sequences;
-        self.calls += o.calls;
-        self.ok += o.ok;
-        self.error += o.error;
-        self.discard += o.discard;
-        self.warning += o.warning;
-        self.instances += o.instances;
-        self.log_records += o.log_records;
-        for i in 0..8 {
-            self.by_phase[i] += o.by_phase[i];
-        }
-        self.steps_ok += o.steps_ok;
-        self.states_restored += o.states_restored;
-        self.deserialized_ok += o.deserialized_ok;
-        self.deserialized_refused += o.deserialized_refused;
-        self.forged_refused += o.forged_refused;
-        self.nonfinite_outputs += o.nonfinite_outputs;
-        self.nonfinite_refused += o.nonfinite_refused;
-        self.derivatives_ok += o.derivatives_ok;
-        self.max_call = self.max_call.max(o.max_call);
-        self.refusals_checked += o.refusals_checked;
-        self.replayed += o.replayed;
-        self.events += o.events;
-    }
+stats! {
+    sequences,
+    /// FMI calls made (every extern "C" call, including probes and the final checks).
+    calls,
+    ok,
+    error,
+    discard,
+    /// fmi2Warning: an input clipped to its range, the first time in its run.
+    warning,
+    instances,
+    log_records,
+    steps_ok,
+    states_restored,
+    deserialized_ok,
+    deserialized_refused,
+    forged_refused,
+    nonfinite_outputs,
+    nonfinite_refused,
+    derivatives_ok,
+    /// Refused calls checked to have changed nothing (robustness_interfaces.rs).
+    refusals_checked,
+    /// Sequences whose accepted calls, replayed alone, gave the same instance.
+    replayed,
+    /// Model Exchange event updates.
+    events,
 }
 
 /// Incremented on every FMI call: the watchdog's sign of life.
