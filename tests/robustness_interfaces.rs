@@ -572,6 +572,25 @@ unsafe extern "C" fn capture3(
     }
 }
 
+/// Methods of [`Inst`] calling the function of its version, FMI 3 or FMI 2, with the arguments
+/// after the instance each takes; the status as a number.
+macro_rules! either_version {
+    ($(
+        $name:ident($($arg:ident: $ty:ty),*) =
+            $f3:ident($($a3:expr),*) | $f2:ident($($a2:expr),*);
+    )*) => {$(
+        unsafe fn $name(&self, $($arg: $ty),*) -> i32 {
+            unsafe {
+                if self.iface.fmi3() {
+                    f3::$f3(self.p, $($a3),*).0
+                } else {
+                    f2::$f2(self.p, $($a2),*).0
+                }
+            }
+        }
+    )*};
+}
+
 /// An instance of one interface and its log.
 struct Inst {
     iface: Iface,
@@ -658,78 +677,22 @@ impl Inst {
         }
     }
 
-    // The FMU state functions of either version, with the status as a number.
-    unsafe fn get_state(&self, s: *mut *mut c_void) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3GetFMUState(self.p, s).0
-            } else {
-                f2::fmi2GetFMUstate(self.p, s).0
-            }
-        }
-    }
-    unsafe fn set_state(&self, s: *mut c_void) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3SetFMUState(self.p, s).0
-            } else {
-                f2::fmi2SetFMUstate(self.p, s).0
-            }
-        }
-    }
-    unsafe fn free_state(&self, s: *mut *mut c_void) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3FreeFMUState(self.p, s).0
-            } else {
-                f2::fmi2FreeFMUstate(self.p, s).0
-            }
-        }
-    }
-    unsafe fn state_size(&self, s: *mut c_void, n: *mut usize) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3SerializedFMUStateSize(self.p, s, n).0
-            } else {
-                f2::fmi2SerializedFMUstateSize(self.p, s, n).0
-            }
-        }
-    }
-    unsafe fn serialize(&self, s: *mut c_void, buf: *mut u8, n: usize) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3SerializeFMUState(self.p, s, buf, n).0
-            } else {
-                f2::fmi2SerializeFMUstate(self.p, s, buf as *mut c_char, n).0
-            }
-        }
-    }
-    unsafe fn deserialize(&self, buf: *const u8, n: usize, s: *mut *mut c_void) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3DeserializeFMUState(self.p, buf, n, s).0
-            } else {
-                f2::fmi2DeSerializeFMUstate(self.p, buf as *const c_char, n, s).0
-            }
-        }
-    }
-    unsafe fn get_real(&self, vr: *const u32, n: usize, out: *mut f64, nv: usize) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3GetFloat64(self.p, vr, n, out, nv).0
-            } else {
-                f2::fmi2GetReal(self.p, vr, n, out).0
-            }
-        }
-    }
-    unsafe fn set_real(&self, vr: *const u32, n: usize, x: *const f64, nv: usize) -> i32 {
-        unsafe {
-            if self.iface.fmi3() {
-                f3::fmi3SetFloat64(self.p, vr, n, x, nv).0
-            } else {
-                f2::fmi2SetReal(self.p, vr, n, x).0
-            }
-        }
+    // The FMU state functions and the Real gets and sets of either version.
+    either_version! {
+        get_state(s: *mut *mut c_void) = fmi3GetFMUState(s) | fmi2GetFMUstate(s);
+        set_state(s: *mut c_void) = fmi3SetFMUState(s) | fmi2SetFMUstate(s);
+        free_state(s: *mut *mut c_void) = fmi3FreeFMUState(s) | fmi2FreeFMUstate(s);
+        state_size(s: *mut c_void, n: *mut usize) =
+            fmi3SerializedFMUStateSize(s, n) | fmi2SerializedFMUstateSize(s, n);
+        serialize(s: *mut c_void, buf: *mut u8, n: usize) =
+            fmi3SerializeFMUState(s, buf, n) | fmi2SerializeFMUstate(s, buf as *mut c_char, n);
+        deserialize(buf: *const u8, n: usize, s: *mut *mut c_void) =
+            fmi3DeserializeFMUState(buf, n, s)
+                | fmi2DeSerializeFMUstate(buf as *const c_char, n, s);
+        get_real(vr: *const u32, n: usize, out: *mut f64, nv: usize) =
+            fmi3GetFloat64(vr, n, out, nv) | fmi2GetReal(vr, n, out);
+        set_real(vr: *const u32, n: usize, x: *const f64, nv: usize) =
+            fmi3SetFloat64(vr, n, x, nv) | fmi2SetReal(vr, n, x);
     }
     /// `which`: 0 states, 1 derivatives, 2 event indicators, 3 nominals.
     unsafe fn get_me(&self, which: u8, out: *mut f64, n: usize) -> i32 {
@@ -917,6 +880,20 @@ impl Harness {
             m: self.m.clone(),
             xs: self.xs.clone(),
         }
+    }
+
+    /// Holds the state `p` the FMU returned for the pointer `p0` it was passed, standing for
+    /// `saved` now: for NULL a new state (never NULL itself), else the same pointer.
+    fn hold(&mut self, p0: usize, p: usize, saved: Saved) {
+        if p0 == 0 {
+            if p == 0 {
+                self.fail("OK and a NULL state".into());
+            }
+            self.held.push(p);
+        } else if p != p0 {
+            self.fail("the state pointer changed".into());
+        }
+        self.states.insert(p, saved);
     }
 
     fn restore(&mut self, s: Saved) {
@@ -1583,25 +1560,9 @@ impl Harness {
                         f2::fmi2SetDebugLogging(p, *on as i32, names.len(), names.as_ptr()).0
                     }
                 }
-                Op::GetState(slot) => match self.resolve(*slot) {
-                    None => f.get_state(null_mut()),
-                    Some(s0) => {
-                        let mut s = s0;
-                        let st = f.get_state(&mut s);
-                        (o.p0, o.p) = (s0 as usize, s as usize);
-                        st
-                    }
-                },
+                Op::GetState(slot) => self.with_slot(*slot, &mut o, |s| f.get_state(s)),
                 Op::SetState(slot) => f.set_state(self.resolve(*slot).unwrap_or(null_mut())),
-                Op::FreeState(slot) => match self.resolve(*slot) {
-                    None => f.free_state(null_mut()),
-                    Some(s0) => {
-                        let mut s = s0;
-                        let st = f.free_state(&mut s);
-                        (o.p0, o.p) = (s0 as usize, s as usize);
-                        st
-                    }
-                },
+                Op::FreeState(slot) => self.with_slot(*slot, &mut o, |s| f.free_state(s)),
                 Op::Serialize { slot, delta } => {
                     let s = self.resolve(*slot).unwrap_or(null_mut());
                     o.p0 = s as usize;
@@ -1799,15 +1760,24 @@ impl Harness {
 
     /// fmi*DeSerializeFMUstate of `size` bytes at `bp` into the state `into` names.
     unsafe fn deserialize_into(&self, into: Slot, bp: *const u8, size: usize, o: &mut Out) -> i32 {
-        unsafe {
-            match self.resolve(into) {
-                None => self.f.deserialize(bp, size, null_mut()),
-                Some(s0) => {
-                    let mut s = s0;
-                    let st = self.f.deserialize(bp, size, &mut s);
-                    (o.p0, o.p) = (s0 as usize, s as usize);
-                    st
-                }
+        self.with_slot(into, o, |s| unsafe { self.f.deserialize(bp, size, s) })
+    }
+
+    /// `call` with a pointer to the FMU state `slot` names (NULL for none); the state pointer
+    /// before and after the call noted in `o`.
+    fn with_slot(
+        &self,
+        slot: Slot,
+        o: &mut Out,
+        call: impl FnOnce(*mut *mut c_void) -> i32,
+    ) -> i32 {
+        match self.resolve(slot) {
+            None => call(null_mut()),
+            Some(s0) => {
+                let mut s = s0;
+                let st = call(&mut s);
+                (o.p0, o.p) = (s0 as usize, s as usize);
+                st
             }
         }
     }
@@ -1877,17 +1847,7 @@ impl Harness {
             {
                 self.fail(format!("fmi3DoStep's outputs {:?} {}", o.flags, o.time));
             }
-            Op::GetState(_) => {
-                if o.p0 == 0 {
-                    if o.p == 0 {
-                        self.fail("OK and a NULL state".into());
-                    }
-                    self.held.push(o.p);
-                } else if o.p != o.p0 {
-                    self.fail("the state pointer changed".into());
-                }
-                self.states.insert(o.p, self.saved());
-            }
+            Op::GetState(_) => self.hold(o.p0, o.p, self.saved()),
             Op::SetState(slot) => {
                 let s = self.resolve(*slot).unwrap() as usize;
                 self.restore(self.states[&s].clone());
@@ -1913,15 +1873,7 @@ impl Harness {
                 let Some(saved) = o.saved else {
                     self.fail("accepted a state in a phase this interface never enters".into());
                 };
-                if o.p0 == 0 {
-                    if o.p == 0 {
-                        self.fail("OK and a NULL state".into());
-                    }
-                    self.held.push(o.p);
-                } else if o.p != o.p0 {
-                    self.fail("the state pointer changed".into());
-                }
-                self.states.insert(o.p, saved);
+                self.hold(o.p0, o.p, saved);
             }
             Op::NewDiscreteStates { .. } => {
                 self.stats.events += 1;
