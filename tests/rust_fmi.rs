@@ -20,6 +20,8 @@ use fmi2_loader::{self as loader, Fmu, VariableKind};
 use vehicle_physics::Params;
 use vehicle_verify::demand;
 
+use common::{H, SUBSTEPS};
+
 /// The UDDS force demand per 1 s interval (the demand of the sample ending it), flat road.
 fn udds_forces() -> Vec<(f64, f64)> {
     let cycle = Cycle::builtin("udds").unwrap();
@@ -29,8 +31,6 @@ fn udds_forces() -> Vec<(f64, f64)> {
         .collect()
 }
 
-const SUBSTEPS: usize = 10;
-const H: f64 = 0.1;
 const MASS: f64 = 1450.0;
 
 fn names_to_vrs(md: &loader::ModelDescription, names: &[&str]) -> Vec<u32> {
@@ -51,14 +51,18 @@ fn output_names(md: &loader::ModelDescription) -> Vec<String> {
         .collect()
 }
 
+/// The names of `items`, as `name` reads them.
+fn names<'a, T>(items: &'a [T], name: impl Fn(&'a T) -> &'a str) -> Vec<&'a str> {
+    items.iter().map(name).collect()
+}
+
 /// How many Real outputs the packaged FMU has (the trace's row width), from its own XML.
 fn n_outputs() -> usize {
     output_names(Fmu::open(common::fmu()).unwrap().model_description()).len()
 }
 
-/// The trace through our loader: bits of every Real output after every step.
-fn run_ours(fmu: &Fmu, forces: &[(f64, f64)]) -> Vec<u64> {
-    let md = fmu.model_description();
+/// Our loader's value references of the Real outputs and of the inputs `F_traction`, `F_brake`.
+fn our_vrs(md: &loader::ModelDescription) -> (Vec<u32>, [u32; 2]) {
     let outs = names_to_vrs(
         md,
         &output_names(md)
@@ -66,25 +70,20 @@ fn run_ours(fmu: &Fmu, forces: &[(f64, f64)]) -> Vec<u64> {
             .map(|s| s.as_str())
             .collect::<Vec<_>>(),
     );
-    let [ft, fb, m] = names_to_vrs(md, &["F_traction", "F_brake", "m"])[..] else {
-        unreachable!()
-    };
-    let mut inst = fmu.instantiate("ours", false).unwrap();
-    inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
-    inst.set_real(&[m], &[MASS]).unwrap();
-    inst.exit_initialization_mode().unwrap();
-    let mut out = Vec::new();
-    let mut t = 0.0;
-    for &(traction, brake) in forces {
-        inst.set_real(&[ft, fb], &[traction, brake]).unwrap();
-        for _ in 0..SUBSTEPS {
-            inst.do_step(t, H, true).unwrap();
-            t += H;
-            out.extend(inst.get_real(&outs).unwrap().iter().map(|x| x.to_bits()));
-        }
-    }
-    out
+    let inputs = names_to_vrs(md, &["F_traction", "F_brake"]);
+    (outs, inputs.try_into().unwrap())
+}
+
+/// An instance through our loader initialized with mass [`MASS`].
+fn our_instance(fmu: &Fmu, name: &str) -> loader::Instance {
+    common::initialized(fmu, name, &[("m", MASS)])
+}
+
+/// The trace through our loader: bits of every Real output after every step.
+fn run_ours(fmu: &Fmu, forces: &[(f64, f64)]) -> Vec<u64> {
+    let (outs, inputs) = our_vrs(fmu.model_description());
+    let mut inst = our_instance(fmu, "ours");
+    common::step_forces(&mut inst, inputs, &outs, forces, 0.0)
 }
 
 /// A rust-fmi instance initialized with mass [`MASS`], and the value references it uses (from
@@ -193,35 +192,15 @@ fn fmu_states_cross_between_the_importers() {
     let mut b = fmu.instantiate("second-half", false).unwrap();
     let restored = b.deserialize_fmu_state(&bytes).unwrap();
     b.set_fmu_state(&restored).unwrap();
-    let md = fmu.model_description();
-    let out_vrs = names_to_vrs(
-        md,
-        &output_names(md)
-            .iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>(),
-    );
-    let in_vrs = names_to_vrs(md, &["F_traction", "F_brake"]);
-    let mut t = b
+    let (out_vrs, in_vrs) = our_vrs(fmu.model_description());
+    let t = b
         .get_real_status(fmi2_sys::fmi2StatusKind::fmi2LastSuccessfulTime)
         .unwrap();
-    let mut resumed = Vec::new();
-    for &(traction, brake) in &forces[half..] {
-        b.set_real(&in_vrs, &[traction, brake]).unwrap();
-        for _ in 0..SUBSTEPS {
-            b.do_step(t, H, true).unwrap();
-            t += H;
-            resumed.extend(b.get_real(&out_vrs).unwrap().iter().map(|x| x.to_bits()));
-        }
-    }
+    let resumed = common::step_forces(&mut b, in_vrs, &out_vrs, &forces[half..], t);
     assert!(resumed == tail, "our loader resuming rust-fmi's state");
 
     // Our loader serializes at half time; rust-fmi resumes in a fresh instance.
-    let mut c = fmu.instantiate("ours-half", false).unwrap();
-    c.setup_experiment(None, 0.0, None).unwrap();
-    c.enter_initialization_mode().unwrap();
-    c.set_real(&names_to_vrs(md, &["m"]), &[MASS]).unwrap();
-    c.exit_initialization_mode().unwrap();
+    let mut c = our_instance(&fmu, "ours-half");
     let mut t = 0.0;
     for &(traction, brake) in &forces[..half] {
         c.set_real(&in_vrs, &[traction, brake]).unwrap();
@@ -398,14 +377,9 @@ fn fmi_schema_parses_our_model_description() {
     }
     assert_eq!(cs.max_output_derivative_order, Some(0));
 
-    let cats: Vec<&str> = theirs
-        .log_categories
-        .as_ref()
-        .unwrap()
-        .categories
-        .iter()
-        .map(|c| c.name.as_str())
-        .collect();
+    let cats = names(&theirs.log_categories.as_ref().unwrap().categories, |c| {
+        c.name.as_str()
+    });
     assert_eq!(
         cats,
         [
@@ -416,32 +390,17 @@ fn fmi_schema_parses_our_model_description() {
             "logCalls"
         ]
     );
-    assert_eq!(
-        cats,
-        ours.log_categories
-            .iter()
-            .map(|c| c.name.as_str())
-            .collect::<Vec<_>>()
-    );
+    assert_eq!(cats, names(&ours.log_categories, |c| c.name.as_str()));
     let de = theirs.default_experiment.as_ref().unwrap();
     assert_eq!(
         (de.start_time, de.stop_time, de.step_size),
         (Some(0.0), Some(60.0), Some(0.01))
     );
-    let units: Vec<&str> = theirs
-        .unit_definitions
-        .as_ref()
-        .unwrap()
-        .units
-        .iter()
-        .map(|u| u.name.as_str())
-        .collect();
     assert_eq!(
-        units,
-        ours.unit_definitions
-            .iter()
-            .map(|u| u.name.as_str())
-            .collect::<Vec<_>>()
+        names(&theirs.unit_definitions.as_ref().unwrap().units, |u| {
+            u.name.as_str()
+        }),
+        names(&ours.unit_definitions, |u| u.name.as_str())
     );
 
     // Variables: same names, value references, causality, variability, initial, type, start.
@@ -522,14 +481,11 @@ fn fmi_schema_parses_our_model_description() {
             .map(|u| (u.index, u.dependencies.clone()))
             .collect()
     };
+    let ours_deps = |l: &[fmi2_schema::Unknown]| l.iter().map(deps).collect::<Vec<_>>();
     let ms = &theirs.model_structure;
     assert_eq!(
         theirs_deps(&ms.outputs.unknowns),
-        ours.model_structure
-            .outputs
-            .iter()
-            .map(deps)
-            .collect::<Vec<_>>()
+        ours_deps(&ours.model_structure.outputs)
     );
     assert_eq!(
         ms.outputs.unknowns.len(),
@@ -552,19 +508,11 @@ fn fmi_schema_parses_our_model_description() {
     assert_eq!(ms.derivatives.unknowns.len(), 8);
     assert_eq!(
         theirs_deps(&ms.derivatives.unknowns),
-        ours.model_structure
-            .derivatives
-            .iter()
-            .map(deps)
-            .collect::<Vec<_>>()
+        ours_deps(&ours.model_structure.derivatives)
     );
     assert_eq!(
         theirs_deps(&ms.initial_unknowns.unknowns),
-        ours.model_structure
-            .initial_unknowns
-            .iter()
-            .map(deps)
-            .collect::<Vec<_>>()
+        ours_deps(&ours.model_structure.initial_unknowns)
     );
     // Every output is listed under <Outputs>, by its 1-based index.
     for (i, v) in vars.iter().enumerate() {

@@ -379,6 +379,11 @@ pub const VR_V: u32 = vr::V;
 pub const VR_X: u32 = vr::X;
 pub const VR_CLIP: u32 = vr::CLIP_TO_LIMITS;
 pub const VR_LIMIT_EXCEEDED: u32 = vr::LIMIT_EXCEEDED;
+
+/// Whether `vr` is a Boolean variable's: clip_to_limits or limit_exceeded.
+pub fn is_boolean(vr: u32) -> bool {
+    vr == VR_CLIP || vr == VR_LIMIT_EXCEEDED
+}
 /// Indices into the reference's value arrays (by value reference).
 const V: usize = VR_V as usize;
 const X: usize = VR_X as usize;
@@ -1274,6 +1279,48 @@ pub fn seeded_runner(cases: u32, seed: u64) -> proptest::test_runner::TestRunner
 }
 
 /// `name count, name count, ...` of the calls made in each state.
+/// `cases` sequences of `strategy` from `seed` ([`seeded_runner`]), each run by `run`: their
+/// [`Stats`] summed, the time they took, and the runner's result.
+pub fn run_sequences<V: std::fmt::Debug>(
+    cases: u32,
+    seed: u64,
+    strategy: &impl Strategy<Value = V>,
+    run: impl Fn(V) -> Stats,
+) -> (
+    Stats,
+    Duration,
+    Result<(), proptest::test_runner::TestError<V>>,
+) {
+    let mut runner = seeded_runner(cases, seed);
+    let total = RefCell::new(Stats::default());
+    let t0 = Instant::now();
+    let result = runner.run(strategy, |case| {
+        total.borrow_mut().add(&run(case));
+        Ok(())
+    });
+    (total.into_inner(), t0.elapsed(), result)
+}
+
+/// Panics if `result` is a failure, saying `what` and the error, after saving the failing case
+/// as `saved(case)` under `test` and `seed` ([`save_failure`]).
+pub fn panic_on_failure<V: std::fmt::Debug, T: Serialize>(
+    result: Result<(), proptest::test_runner::TestError<V>>,
+    test: &str,
+    seed: u64,
+    saved: impl FnOnce(&V) -> T,
+    what: &str,
+) {
+    if let Err(e) = result {
+        let file = match &e {
+            proptest::test_runner::TestError::Fail(_, case) => {
+                save_failure(test, seed, saved(case))
+            }
+            proptest::test_runner::TestError::Abort(_) => String::new(),
+        };
+        panic!("{what}: {e}\n{file}");
+    }
+}
+
 pub fn counts_line(names: &[&str], counts: &[u64]) -> String {
     names
         .iter()
@@ -1346,64 +1393,55 @@ pub fn damaged(orig: &[u8], damage: &Damage) -> (Vec<u8>, usize, bool) {
 // The executor
 // ------------------------------------------------------------------------------------------
 
-/// Figures of a run.
-#[derive(Clone, Debug, Default)]
-pub struct Stats {
-    pub sequences: u64,
-    /// FMI calls made (every extern "C" call, including probes and the final checks).
-    pub calls: u64,
-    pub ok: u64,
-    pub error: u64,
-    pub discard: u64,
-    /// fmi2Warning: an input clipped to its range, the first time in its run.
-    pub warning: u64,
-    pub instances: u64,
-    pub log_records: u64,
-    /// Calls made in each state (by `Ph::index`).
-    pub by_phase: [u64; 8],
-    pub steps_ok: u64,
-    pub states_restored: u64,
-    pub deserialized_ok: u64,
-    pub deserialized_refused: u64,
-    pub forged_refused: u64,
-    pub nonfinite_outputs: u64,
-    pub nonfinite_refused: u64,
-    pub derivatives_ok: u64,
-    pub max_call: Duration,
-    /// Refused calls checked to have changed nothing (robustness_interfaces.rs).
-    pub refusals_checked: u64,
-    /// Sequences whose accepted calls, replayed alone, gave the same instance.
-    pub replayed: u64,
-    /// Model Exchange event updates.
-    pub events: u64,
+/// [`Stats`] with the counters listed once: each a field, and summed by [`Stats::add`].
+macro_rules! stats {
+    ($($(#[$doc:meta])* $counter:ident,)*) => {
+        /// Figures of a run.
+        #[derive(Clone, Debug, Default)]
+        pub struct Stats {
+            $($(#[$doc])* pub $counter: u64,)*
+            /// Calls made in each state (by `Ph::index`).
+            pub by_phase: [u64; 8],
+            pub max_call: Duration,
+        }
+
+        impl Stats {
+            pub fn add(&mut self, o: &Stats) {
+                $(self.$counter += o.$counter;)*
+                for i in 0..8 {
+                    self.by_phase[i] += o.by_phase[i];
+                }
+                self.max_call = self.max_call.max(o.max_call);
+            }
+        }
+    };
 }
 
-impl Stats {
-    pub fn add(&mut self, o: &Stats) {
-        self.sequences += o.sequences;
-        self.calls += o.calls;
-        self.ok += o.ok;
-        self.error += o.error;
-        self.discard += o.discard;
-        self.warning += o.warning;
-        self.instances += o.instances;
-        self.log_records += o.log_records;
-        for i in 0..8 {
-            self.by_phase[i] += o.by_phase[i];
-        }
-        self.steps_ok += o.steps_ok;
-        self.states_restored += o.states_restored;
-        self.deserialized_ok += o.deserialized_ok;
-        self.deserialized_refused += o.deserialized_refused;
-        self.forged_refused += o.forged_refused;
-        self.nonfinite_outputs += o.nonfinite_outputs;
-        self.nonfinite_refused += o.nonfinite_refused;
-        self.derivatives_ok += o.derivatives_ok;
-        self.max_call = self.max_call.max(o.max_call);
-        self.refusals_checked += o.refusals_checked;
-        self.replayed += o.replayed;
-        self.events += o.events;
-    }
+stats! {
+    sequences,
+    /// FMI calls made (every extern "C" call, including probes and the final checks).
+    calls,
+    ok,
+    error,
+    discard,
+    /// fmi2Warning: an input clipped to its range, the first time in its run.
+    warning,
+    instances,
+    log_records,
+    steps_ok,
+    states_restored,
+    deserialized_ok,
+    deserialized_refused,
+    forged_refused,
+    nonfinite_outputs,
+    nonfinite_refused,
+    derivatives_ok,
+    /// Refused calls checked to have changed nothing (robustness_interfaces.rs).
+    refusals_checked,
+    /// Sequences whose accepted calls, replayed alone, gave the same instance.
+    replayed,
+    /// Model Exchange event updates.
+    events,
 }
 
 /// Incremented on every FMI call: the watchdog's sign of life.
@@ -1787,10 +1825,7 @@ impl Harness {
                 let ok = self.allowed(mask::GET)
                     && self.refresh_ok()
                     && array_ok(n, vp, op_)
-                    && vrs
-                        .iter()
-                        .take(n)
-                        .all(|vr| *vr == VR_CLIP || *vr == VR_LIMIT_EXCEEDED);
+                    && vrs.iter().take(n).all(|vr| is_boolean(*vr));
                 self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
                 self.logs(got, mask::GET, false);
                 if ok && n > 0 {
