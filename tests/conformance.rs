@@ -35,7 +35,7 @@ use vehicle_body::{MODEL_INFO, VehicleBody};
 use vehicle_physics::{self as model, Inputs, Params, State};
 use vehicle_verify::demand;
 
-use common::{H as UDDS_H, SUBSTEPS as UDDS_SUBSTEPS};
+use common::{H as UDDS_H, Rng, SUBSTEPS as UDDS_SUBSTEPS};
 
 // ------------------------------------------------------------------------------------------
 // Harness
@@ -43,34 +43,6 @@ use common::{H as UDDS_H, SUBSTEPS as UDDS_SUBSTEPS};
 
 fn open() -> Fmu {
     Fmu::open(common::fmu()).expect("open the packaged FMU")
-}
-
-/// A small deterministic generator (SplitMix64): reproducible cases without extra crates.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-    fn log_uniform(&mut self, a: f64, b: f64) -> f64 {
-        (a.ln() + (b.ln() - a.ln()) * self.uniform()).exp()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.uniform() < p
-    }
 }
 
 fn vr(inst: &Instance, name: &str) -> fmi2ValueReference {
@@ -96,11 +68,7 @@ fn all_vrs(inst: &Instance) -> (Vec<u32>, Vec<u32>) {
 /// The Real outputs, in model-description order.
 fn output_vrs(inst: &Instance) -> Vec<u32> {
     inst.model_description()
-        .model_variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output && v.variable_type() == VariableType::Real)
-        .map(|v| v.value_reference)
-        .collect()
+        .value_references(Causality::Output, VariableType::Real)
 }
 
 /// The energy outputs, in the order of the physics' energy flows (traction, brake, aero, roll,
@@ -1097,7 +1065,7 @@ fn two_instances_with_different_parameters_step_independently() {
         inst.set_real_by_name("C_d", cd).unwrap();
         inst.exit_initialization_mode().unwrap();
     }
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let mut ta = 0.0;
     let mut tb = 0.0;
     let (mut sa, mut sb) = (State::default(), State::default());
@@ -1256,7 +1224,7 @@ fn make_used(inst: &mut Instance, rng: &mut Rng) {
 
 /// A fixed scenario from initialization on: the bits of every output after every step.
 fn scenario(inst: &mut Instance, seed: u64, steps: usize) -> Vec<u64> {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let outs = output_vrs(inst);
     let mut t = inst
         .get_real_status(fmi2StatusKind::fmi2LastSuccessfulTime)
@@ -1341,7 +1309,7 @@ fn reset_restores_every_start_value() {
     assert!(with_start >= 15, "the paper's 15 and the extensions");
 
     for from in REACHABLE {
-        let mut rng = Rng(3);
+        let mut rng = Rng::new(3);
         let mut inst = fmu.instantiate("reset", false).unwrap();
         make_used(&mut inst, &mut rng);
         match from {
@@ -1558,7 +1526,7 @@ fn corrupted_or_truncated_serialized_states_are_refused() {
             attempts += 1;
         }
     }
-    let mut rng = Rng(99);
+    let mut rng = Rng::new(99);
     for k in 0..3000 {
         let mut bad = good.clone();
         for _ in 0..2 + rng.below(30) {
@@ -1715,7 +1683,7 @@ fn init_with(fmu: &Fmu, p: &Params, v0: f64, x0: f64) -> Instance {
 #[test]
 fn random_sequences_match_the_physics_bit_exactly() {
     let fmu = open();
-    let mut rng = Rng(2024);
+    let mut rng = Rng::new(2024);
     let mut steps = 0;
     let mut stops = 0;
     let mut rollbacks = 0;
@@ -1902,7 +1870,7 @@ fn close(got: f64, expected: f64, floor: f64) -> bool {
 #[test]
 fn analytic_segments_from_rest_and_coast_downs_match_to_1e_minus_9() {
     let fmu = open();
-    let mut rng = Rng(77);
+    let mut rng = Rng::new(77);
     let mut checks = 0;
     let mut held = 0;
     let mut stopped = 0;

@@ -12,6 +12,7 @@
 //!    them.
 mod common;
 
+use common::Rng;
 use fmi2_loader::{Fmu, Instance};
 
 /// The five energy outputs, in this order everywhere below.
@@ -25,33 +26,6 @@ const K: f64 = 0.5 * 1.202 * 0.31 * 2.26;
 
 fn open() -> Fmu {
     Fmu::open(common::fmu()).expect("open the packaged FMU")
-}
-
-/// A small deterministic generator (SplitMix64).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.uniform() < p
-    }
-    /// With probability `p` uniform in `[0, max)`, else 0: inputs that are often exactly off.
-    fn or_zero(&mut self, p: f64, max: f64) -> f64 {
-        if self.chance(p) {
-            self.range(0.0, max)
-        } else {
-            0.0
-        }
-    }
 }
 
 /// An initialized instance with the given start values.
@@ -150,7 +124,7 @@ fn random_drives(
     start: impl Fn(&mut Rng) -> (Instance, f64, f64),
     mut terms: impl FnMut(&mut Instance) -> ([f64; 5], String),
 ) -> (usize, usize, f64) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let (mut steps, mut stops, mut worst) = (0, 0, 0.0_f64);
     for case in 0..40 {
         let (mut inst, m, v0) = start(&mut rng);
@@ -290,7 +264,7 @@ fn braked_stop_matches_the_tan_closed_form() {
 #[test]
 fn energies_equal_a_quadrature_of_force_times_speed() {
     let fmu = open();
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let mut coarse = init(&fmu, &[]);
     let mut fine = init(&fmu, &[]);
     let names = [

@@ -5,6 +5,7 @@
 use fmu_package::{FmuSource, Platform};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+use vehicle_sweep::spec::SplitMix64;
 
 /// The platform of the test build.
 pub fn platform() -> Platform {
@@ -109,4 +110,41 @@ pub fn step_forces(
         }
     }
     out
+}
+
+/// The tests' reproducible random cases: the sweep's SplitMix64 (the one generator of the tree),
+/// with the draws the tests take from it.
+pub struct Rng(SplitMix64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(SplitMix64(seed))
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0.next_u64()
+    }
+    /// Uniform on `[0, 1)`.
+    pub fn uniform(&mut self) -> f64 {
+        self.0.uniform()
+    }
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.uniform()
+    }
+    pub fn log_uniform(&mut self, a: f64, b: f64) -> f64 {
+        (a.ln() + (b.ln() - a.ln()) * self.uniform()).exp()
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.uniform() < p
+    }
+    /// With probability `p` uniform in `[0, max)`, else 0: inputs that are often exactly off.
+    pub fn or_zero(&mut self, p: f64, max: f64) -> f64 {
+        if self.chance(p) {
+            self.range(0.0, max)
+        } else {
+            0.0
+        }
+    }
 }

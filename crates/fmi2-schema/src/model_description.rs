@@ -455,6 +455,15 @@ impl ModelDescription {
             .filter(move |v| v.causality == causality)
     }
 
+    /// The value references of the variables with the given causality and type, in document
+    /// order.
+    pub fn value_references(&self, causality: Causality, ty: VariableType) -> Vec<u32> {
+        self.variables_with_causality(causality)
+            .filter(|v| v.variable_type() == ty)
+            .map(|v| v.value_reference)
+            .collect()
+    }
+
     /// The variable an [`Unknown`] refers to.
     pub fn unknown_variable(&self, unknown: &Unknown) -> &ScalarVariable {
         &self.model_variables[unknown.index - 1]

@@ -367,11 +367,7 @@ fn call(inst: &mut Instance, s: St, function: &str) -> fmi2Status {
 
 fn outputs(inst: &Instance) -> Vec<u32> {
     inst.model_description()
-        .model_variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output && v.variable_type() == VariableType::Real)
-        .map(|v| v.value_reference)
-        .collect()
+        .value_references(Causality::Output, VariableType::Real)
 }
 
 /// A set of no variables of type `ty`, through the raw function (NULL arrays, count 0).
