@@ -418,6 +418,16 @@ impl Cycle {
         })
     }
 
+    /// [`Cycle::new`] without phases, from `(time s, speed m/s)` points: a schedule written by
+    /// hand, each sample's time beside its speed.
+    pub fn from_points(
+        name: impl Into<String>,
+        points: &[(f64, f64)],
+    ) -> Result<Cycle, CycleError> {
+        let (time_s, speed_mps) = points.iter().copied().unzip();
+        Cycle::new(name, time_s, speed_mps, None)
+    }
+
     /// The same cycle on a graded road given per sample as slopes, rad (one per sample: the
     /// slope from that sample's distance to the next one's). Panics on a wrong length or a slope
     /// not within ±π/2.

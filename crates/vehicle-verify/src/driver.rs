@@ -432,11 +432,16 @@ mod tests {
 
     #[test]
     fn tracks_a_trapezoid_on_the_model_within_a_hair() {
-        let c = Cycle::new(
+        let c = Cycle::from_points(
             "trap",
-            vec![0.0, 2.0, 14.0, 30.0, 40.0, 45.0],
-            vec![0.0, 0.0, 15.0, 15.0, 0.0, 0.0],
-            None,
+            &[
+                (0.0, 0.0),
+                (2.0, 0.0),
+                (14.0, 15.0),
+                (30.0, 15.0),
+                (40.0, 0.0),
+                (45.0, 0.0),
+            ],
         )
         .unwrap();
         for h in [0.01, 0.1, 1.0] {
@@ -452,11 +457,9 @@ mod tests {
     #[test]
     fn limits_bind_and_anti_windup_avoids_overshoot() {
         // 0 → 30 m/s in 5 s needs ~9 kN: the 2500 N traction limit binds for a long time.
-        let c = Cycle::new(
+        let c = Cycle::from_points(
             "hard",
-            vec![0.0, 5.0, 60.0, 80.0],
-            vec![0.0, 30.0, 30.0, 0.0],
-            None,
+            &[(0.0, 0.0), (5.0, 30.0), (60.0, 30.0), (80.0, 0.0)],
         )
         .unwrap();
         // A 40 kW power limit binds above 16 m/s (40 kW / 2500 N).
@@ -487,11 +490,9 @@ mod tests {
     #[test]
     fn brake_limit_binds() {
         // 30 → 0 m/s in 1 s needs ~46 kN of braking; the brake limit is 7460 N.
-        let c = Cycle::new(
+        let c = Cycle::from_points(
             "stop",
-            vec![0.0, 40.0, 41.0, 60.0],
-            vec![30.0, 30.0, 0.0, 0.0],
-            None,
+            &[(0.0, 30.0), (40.0, 30.0), (41.0, 0.0), (60.0, 0.0)],
         )
         .unwrap();
         let mut plant = ModelPlant::new(Params::default(), 0.0);

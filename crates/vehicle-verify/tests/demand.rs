@@ -215,11 +215,9 @@ fn series_is_consistent_sample_by_sample() {
 #[test]
 fn a_ramp_has_its_closed_form_peaks() {
     let p = Params::default();
-    let c = Cycle::new(
+    let c = Cycle::from_points(
         "ramp",
-        vec![0.0, 10.0, 20.0, 25.0],
-        vec![0.0, 20.0, 0.0, 0.0],
-        None,
+        &[(0.0, 0.0), (10.0, 20.0), (20.0, 0.0), (25.0, 0.0)],
     )
     .unwrap();
     let s = demand::summarize(&c, &p, 0.0);
