@@ -482,6 +482,29 @@ fn shade_phases(
     Ok(())
 }
 
+/// A polyline through `points`, `width` px wide.
+fn line(
+    chart: &mut Chart,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    color: RGBColor,
+    width: u32,
+) -> Result<(), Box<dyn std::error::Error>> {
+    chart.draw_series(LineSeries::new(points, color.stroke_width(width)))?;
+    Ok(())
+}
+
+/// The EPA band of `(t, lo, hi)` points, filled.
+fn fill_band(
+    chart: &mut Chart,
+    band: &[(f64, f64, f64)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    chart.draw_series(std::iter::once(Polygon::new(
+        band_polygon(band),
+        BAND.filled(),
+    )))?;
+    Ok(())
+}
+
 /// A tick label: [`sig`]'s digits, to 3 significant digits, and `0` for a tick within 1e-9 of
 /// the axis's span of zero (plotters' ticks are sums of steps, so its zero is `3e-20`).
 fn tick(x: f64, span: f64) -> String {
@@ -567,18 +590,9 @@ fn draw_into(
         .build_cartesian_2d(t0..t1, vmin..vmax)?;
     shade_phases(&mut chart, &fig.phases, (vmin, vmax), true)?;
     mesh(&mut chart, "speed (km/h)", None)?;
-    chart.draw_series(std::iter::once(Polygon::new(
-        band_polygon(&fig.band),
-        BAND.filled(),
-    )))?;
-    chart.draw_series(LineSeries::new(
-        fig.v_cycle.iter().copied(),
-        BLUE.stroke_width(2),
-    ))?;
-    chart.draw_series(LineSeries::new(
-        fig.v_fmu.iter().copied(),
-        ORANGE.stroke_width(2),
-    ))?;
+    fill_band(&mut chart, &fig.band)?;
+    line(&mut chart, fig.v_cycle.iter().copied(), BLUE, 2)?;
+    line(&mut chart, fig.v_fmu.iter().copied(), ORANGE, 2)?;
     // Where a limit bound: a bar under the curves, coloured by the limit.
     let bar = (vmin, vmin + 0.025 * (vmax - vmin));
     for &(a, b, limit) in &fig.markers {
@@ -628,10 +642,7 @@ fn draw_into(
             .label_style((FAMILY, 19).into_font().color(&GRADE))
             .axis_desc_style((FAMILY, 21).into_font().color(&GRADE))
             .draw()?;
-        grade.draw_series(LineSeries::new(
-            fig.grade.iter().copied(),
-            GRADE.stroke_width(2),
-        ))?;
+        line(&mut grade, fig.grade.iter().copied(), GRADE, 2)?;
         entries.push((
             "grade along the schedule (right axis)".into(),
             GRADE,
@@ -674,19 +685,10 @@ fn draw_into(
             .iter()
             .map(|&(t, lo, hi)| (t, lo.clamp(elo, ehi), hi.clamp(elo, ehi)))
             .collect();
-        chart.draw_series(std::iter::once(Polygon::new(
-            band_polygon(&clipped),
-            BAND.filled(),
-        )))?;
+        fill_band(&mut chart, &clipped)?;
     }
-    chart.draw_series(LineSeries::new(
-        vec![(t0, 0.0), (t1, 0.0)],
-        GREY.stroke_width(1),
-    ))?;
-    chart.draw_series(LineSeries::new(
-        fig.error.iter().copied(),
-        ORANGE.stroke_width(2),
-    ))?;
+    line(&mut chart, vec![(t0, 0.0), (t1, 0.0)], GREY, 1)?;
+    line(&mut chart, fig.error.iter().copied(), ORANGE, 2)?;
     let cl = &r.closed_loop;
     let n_viol = cl.epa.violations.len();
     legend_row(
@@ -734,18 +736,9 @@ fn draw_into(
         .build_cartesian_2d(t0..t1, ax.lo..ax.hi)?;
     shade_phases(&mut chart, &fig.phases, (ax.lo, ax.hi), false)?;
     mesh(&mut chart, "force at the wheels (N)", Some("time (s)"))?;
-    chart.draw_series(LineSeries::new(
-        vec![(t0, 0.0), (t1, 0.0)],
-        GREY.stroke_width(1),
-    ))?;
-    chart.draw_series(LineSeries::new(
-        fig.demand.iter().copied(),
-        BLUE.stroke_width(2),
-    ))?;
-    chart.draw_series(LineSeries::new(
-        fig.applied.iter().copied(),
-        ORANGE.stroke_width(1),
-    ))?;
+    line(&mut chart, vec![(t0, 0.0), (t1, 0.0)], GREY, 1)?;
+    line(&mut chart, fig.demand.iter().copied(), BLUE, 2)?;
+    line(&mut chart, fig.applied.iter().copied(), ORANGE, 1)?;
     for (y, _) in &ax.shown {
         chart.draw_series(DashedLineSeries::new(
             vec![(t0, *y), (t1, *y)],
