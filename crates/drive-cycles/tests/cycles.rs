@@ -267,14 +267,15 @@ fn phase_of_an_interval_is_that_of_its_end_sample() {
 
 // ---------------------------------------------------------------- malformed files
 
-/// The error's full message for a text given to `from_csv_str` as `cycles/x.csv`.
-fn refuse(text: &str) -> (String, Problem) {
+/// The problem of a text given to `from_csv_str` as `cycles/x.csv`, which must be refused with
+/// the full message `says`.
+fn refused(text: &str, says: &str) -> Problem {
     match Cycle::from_csv_str("cycles/x.csv", text) {
         Ok(c) => panic!("accepted: {c:?}"),
-        Err(e) => (
-            e.to_string(),
-            e.problem().cloned().expect("a parse problem"),
-        ),
+        Err(e) => {
+            assert_eq!(e.to_string(), says, "{text:?}");
+            e.problem().cloned().expect("a parse problem")
+        }
     }
 }
 
@@ -287,8 +288,10 @@ fn non_numeric_speed_names_file_line_and_value() {
         "{msg}"
     );
     assert_eq!(e.line(), Some(17));
-    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n1,abc\n");
-    assert_eq!(msg, "cycles/x.csv:3: speed_kmh is \"abc\", not a number");
+    let p = refused(
+        "time_s,speed_kmh\n0,0\n1,abc\n",
+        "cycles/x.csv:3: speed_kmh is \"abc\", not a number",
+    );
     assert!(matches!(
         p,
         Problem::Table(TableProblem::NotANumber { column, .. }) if column == "speed_kmh"
@@ -297,44 +300,52 @@ fn non_numeric_speed_names_file_line_and_value() {
 
 #[test]
 fn non_numeric_and_non_finite_time() {
-    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n1s,3\n");
-    assert_eq!(msg, "cycles/x.csv:3: time_s is \"1s\", not a number");
-    let (msg, p) = refuse("time_s,speed_kmh\n0,0\ninf,3\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:3: time_s is \"inf\", not a finite number"
+    refused(
+        "time_s,speed_kmh\n0,0\n1s,3\n",
+        "cycles/x.csv:3: time_s is \"1s\", not a number",
+    );
+    let p = refused(
+        "time_s,speed_kmh\n0,0\ninf,3\n",
+        "cycles/x.csv:3: time_s is \"inf\", not a finite number",
     );
     assert!(matches!(
         p,
         Problem::Table(TableProblem::NotFinite { column, .. }) if column == "time_s"
     ));
-    let (msg, _) = refuse("time_s,speed_mps\n0,0\n1,NaN\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:3: speed_mps is \"NaN\", not a finite number"
+    refused(
+        "time_s,speed_mps\n0,0\n1,NaN\n",
+        "cycles/x.csv:3: speed_mps is \"NaN\", not a finite number",
     );
 }
 
 #[test]
 fn missing_values() {
-    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n1,\n");
-    assert_eq!(msg, "cycles/x.csv:3: speed_kmh is missing (empty field)");
+    let p = refused(
+        "time_s,speed_kmh\n0,0\n1,\n",
+        "cycles/x.csv:3: speed_kmh is missing (empty field)",
+    );
     assert_eq!(
         p,
         Problem::Table(TableProblem::Missing {
             column: "speed_kmh".into()
         })
     );
-    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n ,1\n");
-    assert_eq!(msg, "cycles/x.csv:3: time_s is missing (empty field)");
-    let (msg, _) = refuse("time_s,speed_kmh,phase\n0,0,low\n1,1,\n");
-    assert_eq!(msg, "cycles/x.csv:3: phase is missing (empty field)");
+    refused(
+        "time_s,speed_kmh\n0,0\n ,1\n",
+        "cycles/x.csv:3: time_s is missing (empty field)",
+    );
+    refused(
+        "time_s,speed_kmh,phase\n0,0,low\n1,1,\n",
+        "cycles/x.csv:3: phase is missing (empty field)",
+    );
 }
 
 #[test]
 fn negative_speed() {
-    let (msg, p) = refuse("time_s,speed_mph\n0,0\n1,2\n2,-0.5\n");
-    assert_eq!(msg, "cycles/x.csv:4: speed_mph is -0.5, a negative speed");
+    let p = refused(
+        "time_s,speed_mph\n0,0\n1,2\n2,-0.5\n",
+        "cycles/x.csv:4: speed_mph is -0.5, a negative speed",
+    );
     assert!(matches!(p, Problem::NegativeSpeed { .. }));
     // -0 is zero, not negative.
     let c = Cycle::from_csv_str("z", "time_s,speed_kmh\n0,-0\n1,0\n").unwrap();
@@ -351,10 +362,9 @@ fn time_must_strictly_increase() {
         ),
         "{msg}"
     );
-    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n2,1\n1.5,0\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:4: time_s is 1.5, not after the previous sample's 2 (time must strictly increase)"
+    let p = refused(
+        "time_s,speed_kmh\n0,0\n2,1\n1.5,0\n",
+        "cycles/x.csv:4: time_s is 1.5, not after the previous sample's 2 (time must strictly increase)",
     );
     assert_eq!(
         p,
@@ -367,10 +377,9 @@ fn time_must_strictly_increase() {
 
 #[test]
 fn ragged_rows() {
-    let (msg, p) = refuse("time_s,speed_kmh,speed_mph\n0,0,0\n1,1.609344\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:3: 2 fields, but the header has 3 columns"
+    let p = refused(
+        "time_s,speed_kmh,speed_mph\n0,0,0\n1,1.609344\n",
+        "cycles/x.csv:3: 2 fields, but the header has 3 columns",
     );
     assert_eq!(
         p,
@@ -379,48 +388,45 @@ fn ragged_rows() {
             got: 2
         })
     );
-    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n1,1,\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:3: 3 fields, but the header has 2 columns"
+    refused(
+        "time_s,speed_kmh\n0,0\n1,1,\n",
+        "cycles/x.csv:3: 3 fields, but the header has 2 columns",
     );
     // A wrong field count is reported as such, even if a field is also bad.
-    let (msg, _) = refuse("time_s,speed_kmh\n0,0\nabc\n");
-    assert_eq!(msg, "cycles/x.csv:3: 1 field, but the header has 2 columns");
+    refused(
+        "time_s,speed_kmh\n0,0\nabc\n",
+        "cycles/x.csv:3: 1 field, but the header has 2 columns",
+    );
 }
 
 #[test]
 fn unknown_columns_say_what_exists_and_what_is_accepted() {
-    let (msg, p) = refuse("time_s,speed_kmhh\n0,0\n1,1\n");
-    assert_eq!(
-        msg,
+    let p = refused(
+        "time_s,speed_kmhh\n0,0\n1,1\n",
         "cycles/x.csv:1: unknown column \"speed_kmhh\" (did you mean \"speed_kmh\"?) (columns \
          found: time_s, speed_kmhh; accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase, grade_pct, grade, \
-         elevation_m)"
+         elevation_m)",
     );
     assert!(matches!(
         p,
         Problem::Table(TableProblem::UnknownColumns { .. })
     ));
-    let (msg, _) = refuse("x,y,phase\n0,0,a\n");
-    assert_eq!(
-        msg,
+    refused(
+        "x,y,phase\n0,0,a\n",
         "cycles/x.csv:1: unknown columns \"x\", \"y\" (columns found: x, y, phase; \
          accepted: time, time_s, speed_kmh, speed_mps, speed_mph, phase, grade_pct, grade, \
-         elevation_m)"
+         elevation_m)",
     );
     // A quantity without its unit is named, with what to write.
-    let (msg, p) = refuse("time_s,v\n0,0\n1,1\n");
-    assert_eq!(
-        msg,
+    let p = refused(
+        "time_s,v\n0,0\n1,1\n",
         "cycles/x.csv:1: column \"v\" gives no unit: write it in the name (speed_kmh, \
-         speed_mph, speed_mps), or in the header as `v [km/h]`"
+         speed_mph, speed_mps), or in the header as `v [km/h]`",
     );
     assert!(matches!(p, Problem::NoUnit { .. }));
-    let (msg, _) = refuse("time_s,speed (ft/s)\n0,0\n1,1\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:1: column \"speed (ft/s)\": unit \"ft/s\" is not one of km/h, mph, m/s"
+    refused(
+        "time_s,speed (ft/s)\n0,0\n1,1\n",
+        "cycles/x.csv:1: column \"speed (ft/s)\": unit \"ft/s\" is not one of km/h, mph, m/s",
     );
 }
 
@@ -453,15 +459,16 @@ fn epa_text_schedule_reads_as_the_builtin() {
     let kmh = "EPA Highway Fuel Economy Test\nTest Time, secs\tTarget, km/h\n0\t0\n1\t3.6\n";
     let c = Cycle::from_csv_str("h", kmh).unwrap();
     assert_eq!(c.speed_mps(), [0.0, 1.0]);
-    let (msg, _) = refuse("Title\nTest Time, secs\tTarget, mph\n0\t0\n1\tx\n");
-    assert_eq!(msg, "cycles/x.csv:4: Target, mph is \"x\", not a number");
+    refused(
+        "Title\nTest Time, secs\tTarget, mph\n0\t0\n1\tx\n",
+        "cycles/x.csv:4: Target, mph is \"x\", not a number",
+    );
     // A title over a header that is not one: both said.
-    let (msg, p) = refuse("Some schedule\nTest Time, secs\tTarget\n0\t0\n");
-    assert_eq!(
-        msg,
+    let p = refused(
+        "Some schedule\nTest Time, secs\tTarget\n0\t0\n",
         "cycles/x.csv:2: column \"Target\" gives no unit: write it in the name (speed_kmh, \
          speed_mph, speed_mps), or in the header as `Target [km/h]` (line 1, \"Some \
-         schedule\", was taken as a title line)"
+         schedule\", was taken as a title line)",
     );
     assert!(matches!(p, Problem::AfterTitle { .. }));
 }
@@ -494,11 +501,10 @@ fn tab_and_semicolon_separators_units_in_the_header_any_case() {
     );
     assert!(e.unwrap().road().is_some());
     // Another separator: said, with what to do.
-    let (msg, p) = refuse("time_s speed_kmh\n0 0\n1 1\n");
-    assert_eq!(
-        msg,
+    let p = refused(
+        "time_s speed_kmh\n0 0\n1 1\n",
         "cycles/x.csv:1: the header is one field, \"time_s speed_kmh\": its columns seem to be \
-         separated by spaces; the reader takes commas, tabs or semicolons: replace the separator"
+         separated by spaces; the reader takes commas, tabs or semicolons: replace the separator",
     );
     assert!(matches!(p, Problem::Separator { .. }));
 }
@@ -518,28 +524,24 @@ fn a_run_reads_v_and_ignores_other_columns() {
 
 #[test]
 fn missing_columns() {
-    let (msg, _) = refuse("speed_kmh,phase\n0,a\n1,a\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:1: no time column: expected time or time_s (columns found: speed_kmh, phase)"
+    refused(
+        "speed_kmh,phase\n0,a\n1,a\n",
+        "cycles/x.csv:1: no time column: expected time or time_s (columns found: speed_kmh, phase)",
     );
-    let (msg, p) = refuse("time_s,phase\n0,a\n1,a\n");
-    assert_eq!(
-        msg,
+    let p = refused(
+        "time_s,phase\n0,a\n1,a\n",
         "cycles/x.csv:1: no speed column (columns found: time_s, phase; \
-         accepted speed columns: speed_kmh, speed_mps, speed_mph)"
+         accepted speed columns: speed_kmh, speed_mps, speed_mph)",
     );
     assert!(matches!(p, Problem::NoSpeedColumn { .. }));
-    let (msg, _) = refuse("time_s,speed_kmh,time_s\n0,0,0\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:1: column \"time_s\" appears more than once"
+    refused(
+        "time_s,speed_kmh,time_s\n0,0,0\n",
+        "cycles/x.csv:1: column \"time_s\" appears more than once",
     );
     // Two names for the time column are one column twice.
-    let (msg, _) = refuse("time,speed_kmh,time_s\n0,0,0\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:1: column \"time_s\" appears more than once"
+    refused(
+        "time,speed_kmh,time_s\n0,0,0\n",
+        "cycles/x.csv:1: column \"time_s\" appears more than once",
     );
 }
 
@@ -551,49 +553,51 @@ fn time_may_be_named_time_and_fields_may_be_quoted() {
     assert_eq!(a.time_s(), b.time_s());
     assert_eq!(a.speed_mps(), b.speed_mps());
     assert_eq!(a.phase().unwrap()[0], "low, urban");
-    let (msg, _) = refuse("time,speed_kmh\n0,0\n1,x\n");
-    assert_eq!(msg, "cycles/x.csv:3: speed_kmh is \"x\", not a number");
-    let (msg, _) = refuse("time,speed_kmh\n0,0\nnope,1\n");
-    assert_eq!(msg, "cycles/x.csv:3: time is \"nope\", not a number");
+    refused(
+        "time,speed_kmh\n0,0\n1,x\n",
+        "cycles/x.csv:3: speed_kmh is \"x\", not a number",
+    );
+    refused(
+        "time,speed_kmh\n0,0\nnope,1\n",
+        "cycles/x.csv:3: time is \"nope\", not a number",
+    );
 }
 
 #[test]
 fn empty_files_and_too_few_rows() {
     for text in ["", "\n\n", "   \r\n"] {
-        let (msg, p) = refuse(text);
-        assert_eq!(
-            msg,
-            "cycles/x.csv:1: the file is empty; expected a header line such as `time_s,speed_kmh`"
+        let p = refused(
+            text,
+            "cycles/x.csv:1: the file is empty; expected a header line such as `time_s,speed_kmh`",
         );
         assert_eq!(p, Problem::Table(TableProblem::Empty));
     }
-    let (msg, _) = refuse("time_s,speed_kmh\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:1: the header is not followed by any data row"
+    refused(
+        "time_s,speed_kmh\n",
+        "cycles/x.csv:1: the header is not followed by any data row",
     );
-    let (msg, _) = refuse("time_s,speed_kmh\n0,0\n\n");
-    assert_eq!(
-        msg,
-        "cycles/x.csv:2: only one sample; a cycle needs at least two"
+    refused(
+        "time_s,speed_kmh\n0,0\n\n",
+        "cycles/x.csv:2: only one sample; a cycle needs at least two",
     );
 }
 
 #[test]
 fn blank_line_between_rows() {
-    let (msg, p) = refuse("time_s,speed_kmh\n0,0\n\n1,0\n");
-    assert_eq!(msg, "cycles/x.csv:3: blank line between data rows");
+    let p = refused(
+        "time_s,speed_kmh\n0,0\n\n1,0\n",
+        "cycles/x.csv:3: blank line between data rows",
+    );
     assert_eq!(p, Problem::Table(TableProblem::BlankLine));
 }
 
 #[test]
 fn contradicting_speed_columns() {
     // km/h labelled as mph: 50 "mph" next to 50 km/h.
-    let (msg, p) = refuse("time_s,speed_kmh,speed_mph\n0,0,0\n1,50,50\n");
-    assert_eq!(
-        msg,
+    let p = refused(
+        "time_s,speed_kmh,speed_mph\n0,0,0\n1,50,50\n",
         "cycles/x.csv:3: speed_kmh is 50 but speed_mph is 50 (= 80.467 km/h); \
-         the speed columns must agree within 0.2 km/h"
+         the speed columns must agree within 0.2 km/h",
     );
     assert!(matches!(p, Problem::SpeedsDisagree { .. }));
     // Independent rounding to 0.1 of both columns is accepted: 31.2 mph = 50.211 km/h.
