@@ -3,14 +3,10 @@
 
 mod common;
 
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn linearize(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .args(["linearize", "--v", "20", "--json"])
-        .args(args)
-        .output()
-        .expect("run vehicle-body")
+    common::cli([&["linearize", "--v", "20", "--json"][..], args].concat())
 }
 
 fn trim_force(o: &Output) -> f64 {

@@ -3,21 +3,23 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-use common::text;
+use common::{cli, text};
 
 fn sweep(spec: &Path, out: &Path, threads: &str) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .arg("sweep")
-        .arg(spec)
-        .arg("--fmu")
-        .arg(common::fmu())
-        .arg("--out")
-        .arg(out)
-        .args(["--threads", threads])
-        .output()
-        .expect("run vehicle-body")
+    let (spec, out) = (spec.to_str().unwrap(), out.to_str().unwrap());
+    let fmu = common::fmu().to_str().unwrap();
+    cli([
+        "sweep",
+        spec,
+        "--fmu",
+        fmu,
+        "--out",
+        out,
+        "--threads",
+        threads,
+    ])
 }
 
 /// A spec on the first 120 s of UDDS in `dir`.
@@ -108,13 +110,6 @@ fn a_value_the_fmu_refuses_stops_the_sweep_before_it_starts() {
     assert!(!out.exists(), "no rows written for a spec that cannot run");
 }
 
-fn cli(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .args(args)
-        .output()
-        .expect("run vehicle-body")
-}
-
 /// `--runs` shares put together are the whole sweep's file byte for byte (what the Dask sweep
 /// does); `--plan` says how many runs and which cycles; a share outside the sweep is refused.
 #[test]
@@ -125,7 +120,7 @@ fn shares_of_the_runs_make_the_whole_file() {
     let s = spec.to_str().unwrap();
     let whole = dir.path().join("whole.csv");
     assert!(sweep(&spec, &whole, "2").status.success());
-    let o = cli(&["sweep", s, "--fmu", fmu, "--plan"]);
+    let o = cli(["sweep", s, "--fmu", fmu, "--plan"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(plan["runs"], 4);
@@ -134,7 +129,7 @@ fn shares_of_the_runs_make_the_whole_file() {
     let mut joined = String::new();
     for (i, r) in ["0..1", "1..3", "3..3", "3..4"].iter().enumerate() {
         let out = dir.path().join(format!("part{i}.csv"));
-        let o = cli(&[
+        let o = cli([
             "sweep",
             s,
             "--fmu",
@@ -154,7 +149,7 @@ fn shares_of_the_runs_make_the_whole_file() {
         joined += rows;
     }
     assert_eq!(joined, std::fs::read_to_string(&whole).unwrap());
-    let o = cli(&["sweep", s, "--fmu", fmu, "--runs", "2..9"]);
+    let o = cli(["sweep", s, "--fmu", fmu, "--runs", "2..9"]);
     common::assert_exit_saying(&o, 2, "--runs 2..9: the spec has runs 0..4");
 }
 

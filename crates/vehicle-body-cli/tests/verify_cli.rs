@@ -2,20 +2,13 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-use common::text;
+use common::{cli, text};
 
 fn verify(out: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .arg("verify")
-        .arg("--fmu")
-        .arg(common::fmu())
-        .arg("--out")
-        .arg(out)
-        .args(args)
-        .output()
-        .expect("run vehicle-body")
+    let (fmu, out) = (common::fmu().to_str().unwrap(), out.to_str().unwrap());
+    cli([&["verify", "--fmu", fmu, "--out", out][..], args].concat())
 }
 
 fn summary(out: &Path) -> serde_json::Value {
@@ -299,22 +292,14 @@ fn bad_options_get_clear_errors_and_exit_2() {
     assert!(run(&["--step", "0"]).contains("--step 0: the communication step must be"));
     assert!(run(&["--no-such-flag"]).contains("unexpected argument"));
     let missing = dir.path().join("missing.fmu");
-    let o = Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .args(["verify", "--cycle", "hwfet", "--fmu"])
-        .arg(&missing)
-        .arg("--out")
-        .arg(dir.path())
-        .output()
-        .unwrap();
+    let (missing, out) = (missing.to_str().unwrap(), dir.path().to_str().unwrap());
+    let o = cli(["verify", "--cycle", "hwfet", "--fmu", missing, "--out", out]);
     assert_eq!(o.status.code(), Some(2), "an FMU that cannot be loaded");
 }
 
 #[test]
 fn help_states_the_exit_status() {
-    let o = Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .args(["verify", "--help"])
-        .output()
-        .unwrap();
+    let o = cli(["verify", "--help"]);
     let help = text(&o.stdout);
     assert!(help.contains("Exit status: 0 every verdict passes; 1 a verdict fails; 2 bad input"));
     assert!(help.contains("--strict"));
@@ -527,18 +512,8 @@ fn another_fmu_and_a_misspelt_cycle_are_named() {
         );
         return;
     }
-    let o = Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .args([
-            "verify",
-            "--fmu",
-            driver.to_str().unwrap(),
-            "--cycle",
-            "udds",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
+    let (driver, out) = (driver.to_str().unwrap(), dir.path().to_str().unwrap());
+    let o = cli(["verify", "--fmu", driver, "--cycle", "udds", "--out", out]);
     common::assert_exit_saying(&o, 2, "this is not a VehicleBody FMU (model \"Driver\")");
 }
 

@@ -3,8 +3,9 @@
 //! that the tests never touch `fmus/`.
 #![allow(dead_code)]
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
-use std::process::Output;
+use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 /// The packaged FMU, once per test binary.
@@ -37,6 +38,14 @@ fn package<E: std::fmt::Debug>(
         .join(name);
     write(&src, &out, &[(host, lib)]).expect("package the FMU");
     out
+}
+
+/// Runs the `vehicle-body` binary with `args` to its end.
+pub fn cli<S: AsRef<OsStr>>(args: impl IntoIterator<Item = S>) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
+        .args(args)
+        .output()
+        .expect("run vehicle-body")
 }
 
 /// A process's output as text.
