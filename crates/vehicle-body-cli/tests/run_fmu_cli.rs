@@ -4,16 +4,12 @@ mod common;
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use common::text;
 
 fn run_fmu(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vehicle-body"))
-        .arg("run-fmu")
-        .args(args)
-        .output()
-        .expect("run vehicle-body")
+    common::cli([&["run-fmu"][..], args].concat())
 }
 
 /// The entries of an FMU archive.
@@ -41,23 +37,6 @@ fn write_entries(dir: &Path, name: &str, entries: &[(String, Vec<u8>)]) -> PathB
     }
     zip.finish().unwrap();
     path
-}
-
-/// A copy of the FMU with its entries changed by `edit`.
-fn broken(dir: &Path, name: &str, edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> PathBuf {
-    broken_of(common::fmu(), dir, name, edit)
-}
-
-/// A copy of the archive `fmu` with its entries changed by `edit`.
-fn broken_of(
-    fmu: &Path,
-    dir: &Path,
-    name: &str,
-    edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>),
-) -> PathBuf {
-    let mut e = entries_of(fmu);
-    edit(&mut e);
-    write_entries(dir, name, &e)
 }
 
 /// Replaces `from` by `to` in the model description.
@@ -101,46 +80,108 @@ fn not_a_zip() {
     );
 }
 
-#[test]
-fn no_model_description() {
+/// A copy of the archive `fmu` with its entries changed by `edit`, run: its one-line error
+/// ([`refused`]).
+fn refused_when(fmu: &Path, name: &str, edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> String {
     let dir = tempfile::tempdir().unwrap();
-    let path = broken(dir.path(), "nomd.fmu", |e| {
-        e.retain(|(n, _)| n != "modelDescription.xml")
-    });
-    let err = refused(&path);
+    let mut e = entries_of(fmu);
+    edit(&mut e);
+    refused(&write_entries(dir.path(), name, &e))
+}
+
+type Edit = Box<dyn FnOnce(&mut Vec<(String, Vec<u8>)>)>;
+
+/// Each broken archive, FMI 2.0 or 3.0, is refused saying why.
+#[test]
+fn broken_archives_are_refused_saying_why() {
+    let cases: [(&Path, &str, Edit, &str); 6] = [
+        (
+            common::fmu(),
+            "nomd.fmu",
+            Box::new(|e| e.retain(|(n, _)| n != "modelDescription.xml")),
+            "nomd.fmu is not an FMU: it has no modelDescription.xml at its top level",
+        ),
+        (
+            common::fmu(),
+            "fmi4.fmu",
+            Box::new(edit_xml("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\"")),
+            "unsupported fmiVersion \"4.0\": this importer reads FMI 2.0 and FMI 3.0",
+        ),
+        // An FMI 2.0 model description that claims FMI 3.0 is read as FMI 3.0, and refused for
+        // what FMI 3.0 does not have.
+        (
+            common::fmu(),
+            "fmi3.fmu",
+            Box::new(edit_xml("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")),
+            "invalid modelDescription.xml",
+        ),
+        // The FMU declares <ModelExchange> too: without its <CoSimulation> it is an ME-only FMU.
+        (
+            common::fmu(),
+            "me.fmu",
+            Box::new(edit_xml("<CoSimulation", "<CoSimulationX")),
+            "does not implement FMI 2.0 Co-Simulation (no <CoSimulation> element)",
+        ),
+        // The FMI 3.0 archive without <CoSimulation> (Model Exchange only) is refused, saying so.
+        (
+            common::fmu3(),
+            "me3.fmu",
+            Box::new(edit_xml("<CoSimulation", "<CoSimulationX")),
+            "does not implement FMI 3.0 Co-Simulation (no <CoSimulation> element)",
+        ),
+        (
+            common::fmu(),
+            "nobin.fmu",
+            Box::new(|e| e.retain(|(n, _)| !n.starts_with("binaries/linux64/"))),
+            "the FMU has no binary for this platform: binaries/linux64/VehicleBody.so is missing",
+        ),
+    ];
+    for (fmu, name, edit, says) in cases {
+        let err = refused_when(fmu, name, edit);
+        assert!(err.contains(says), "{name}: {err}");
+    }
+}
+
+/// A wrong instantiationToken in the FMI 3.0 archive: refused by the FMU at instantiation, in
+/// FMI 3.0's words (its message used to say FMI 2.0's "fmuGUID").
+#[test]
+fn fmi3_wrong_instantiation_token() {
+    let err = refused_when(
+        common::fmu3(),
+        "token3.fmu",
+        edit_xml(
+            "instantiationToken=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"",
+            "instantiationToken=\"{00000000-0000-0000-0000-000000000000}\"",
+        ),
+    );
     assert!(
-        err.contains("nomd.fmu is not an FMU: it has no modelDescription.xml at its top level"),
+        err.contains("fmi3InstantiateCoSimulation returned NULL"),
         "{err}"
     );
+    assert!(err.contains("[fmi3Error]"), "{err}");
+    assert!(
+        err.contains("instantiationToken {00000000-0000-0000-0000-000000000000}"),
+        "{err}"
+    );
+    assert!(!err.contains("fmi2") && !err.contains("GUID"), "{err}");
 }
 
 #[test]
-fn wrong_fmi_version() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = broken(
-        dir.path(),
-        "fmi4.fmu",
-        edit_xml("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\""),
+fn wrong_guid() {
+    let err = refused_when(
+        common::fmu(),
+        "guid.fmu",
+        edit_xml(
+            "guid=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"",
+            "guid=\"{00000000-0000-0000-0000-000000000000}\"",
+        ),
     );
-    let err = refused(&path);
+    assert!(err.contains("fmi2Instantiate returned NULL"), "{err}");
+    assert!(err.to_lowercase().contains("guid"), "{err}");
     assert!(
-        err.contains("unsupported fmiVersion \"4.0\": this importer reads FMI 2.0 and FMI 3.0"),
+        err.contains("{00000000-0000-0000-0000-000000000000}"),
         "{err}"
     );
-}
-
-/// An FMI 2.0 model description that claims FMI 3.0 is read as FMI 3.0, and refused for what
-/// FMI 3.0 does not have.
-#[test]
-fn fmi2_xml_claiming_fmi3() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = broken(
-        dir.path(),
-        "fmi3.fmu",
-        edit_xml("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\""),
-    );
-    let err = refused(&path);
-    assert!(err.contains("invalid modelDescription.xml"), "{err}");
 }
 
 /// The FMI 3.0 archive runs with the same command and options, and gives the FMI 2.0
@@ -170,101 +211,6 @@ fn runs_the_fmi3_archive_like_the_fmi2_one() {
     assert_eq!(csv3.lines().count(), 1 + 17);
     assert_eq!(err3, err2);
     assert_eq!(err3.trim(), "VehicleBody: 16 steps of 0.25 s from 0 to 4");
-}
-
-/// A wrong instantiationToken in the FMI 3.0 archive: refused by the FMU at instantiation, in
-/// FMI 3.0's words (its message used to say FMI 2.0's "fmuGUID").
-#[test]
-fn fmi3_wrong_instantiation_token() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = broken_of(
-        common::fmu3(),
-        dir.path(),
-        "token3.fmu",
-        edit_xml(
-            "instantiationToken=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"",
-            "instantiationToken=\"{00000000-0000-0000-0000-000000000000}\"",
-        ),
-    );
-    let err = refused(&path);
-    assert!(
-        err.contains("fmi3InstantiateCoSimulation returned NULL"),
-        "{err}"
-    );
-    assert!(err.contains("[fmi3Error]"), "{err}");
-    assert!(
-        err.contains("instantiationToken {00000000-0000-0000-0000-000000000000}"),
-        "{err}"
-    );
-    assert!(!err.contains("fmi2") && !err.contains("GUID"), "{err}");
-}
-
-/// The FMI 3.0 archive without <CoSimulation> (Model Exchange only) is refused, saying so.
-#[test]
-fn fmi3_without_co_simulation() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = broken_of(
-        common::fmu3(),
-        dir.path(),
-        "me3.fmu",
-        edit_xml("<CoSimulation", "<CoSimulationX"),
-    );
-    let err = refused(&path);
-    assert!(
-        err.contains("does not implement FMI 3.0 Co-Simulation (no <CoSimulation> element)"),
-        "{err}"
-    );
-}
-
-#[test]
-fn no_co_simulation() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = broken(
-        dir.path(),
-        "me.fmu",
-        // The FMU declares <ModelExchange> too: without its <CoSimulation> it is an ME-only FMU.
-        edit_xml("<CoSimulation", "<CoSimulationX"),
-    );
-    let err = refused(&path);
-    assert!(
-        err.contains("does not implement FMI 2.0 Co-Simulation (no <CoSimulation> element)"),
-        "{err}"
-    );
-}
-
-#[test]
-fn no_binary_for_this_platform() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = broken(dir.path(), "nobin.fmu", |e| {
-        e.retain(|(n, _)| !n.starts_with("binaries/linux64/"))
-    });
-    let err = refused(&path);
-    assert!(
-        err.contains(
-            "the FMU has no binary for this platform: binaries/linux64/VehicleBody.so is missing"
-        ),
-        "{err}"
-    );
-}
-
-#[test]
-fn wrong_guid() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = broken(
-        dir.path(),
-        "guid.fmu",
-        edit_xml(
-            "guid=\"{8c4e810f-3df3-4a00-8276-176fa3c9f001}\"",
-            "guid=\"{00000000-0000-0000-0000-000000000000}\"",
-        ),
-    );
-    let err = refused(&path);
-    assert!(err.contains("fmi2Instantiate returned NULL"), "{err}");
-    assert!(err.to_lowercase().contains("guid"), "{err}");
-    assert!(
-        err.contains("{00000000-0000-0000-0000-000000000000}"),
-        "{err}"
-    );
 }
 
 #[test]
