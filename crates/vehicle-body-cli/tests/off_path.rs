@@ -172,23 +172,21 @@ fn check(r: &Ran, ok_codes: &[i32], names: &[&str]) -> Result<(), TestCaseError>
 
 /// A value from the edges: 0, tiny, huge, 1e308, negative, NaN, inf, and plain ones.
 fn value() -> impl Strategy<Value = String> {
+    const EDGES: [&str; 13] = [
+        "0", "-0", "5e-324", "1e-300", "1e-9", "1e9", "1e200", "1e308", "-1e308", "-1", "NaN",
+        "inf", "-inf",
+    ];
+    // Each edge as likely as each range.
     prop_oneof![
-        Just("0".to_string()),
-        Just("-0".to_string()),
-        Just("5e-324".to_string()),
-        Just("1e-300".to_string()),
-        Just("1e-9".to_string()),
-        Just("1e9".to_string()),
-        Just("1e200".to_string()),
-        Just("1e308".to_string()),
-        Just("-1e308".to_string()),
-        Just("-1".to_string()),
-        Just("NaN".to_string()),
-        Just("inf".to_string()),
-        Just("-inf".to_string()),
-        (-1e4f64..1e4).prop_map(|x| format!("{x}")),
-        (0.0f64..3.0).prop_map(|x| format!("{x}")),
+        13 => one_of(&EDGES),
+        1 => (-1e4f64..1e4).prop_map(|x| format!("{x}")),
+        1 => (0.0f64..3.0).prop_map(|x| format!("{x}")),
     ]
+}
+
+/// One of `xs`, each as likely.
+fn one_of(xs: &'static [&'static str]) -> impl Strategy<Value = String> {
+    prop::sample::select(xs).prop_map(String::from)
 }
 
 /// The FMU's parameters, and `theta`.
@@ -287,13 +285,21 @@ fn cycle_file() -> impl Strategy<Value = CycleFile> {
         })
 }
 
-fn runner(cases: u32) -> TestRunner {
+/// Runs `test` on `cases` values of `strategy`, each in the same fresh directory.
+fn property<S: Strategy>(
+    cases: u32,
+    strategy: &S,
+    test: impl Fn(&Path, S::Value) -> Result<(), TestCaseError>,
+) {
+    let dir = tempfile::tempdir().unwrap();
     TestRunner::new(Config {
         cases,
         failure_persistence: None,
         max_shrink_iters: 20,
         ..Config::default()
     })
+    .run(strategy, |value| test(dir.path(), value))
+    .unwrap();
 }
 
 fn fmu() -> String {
@@ -307,7 +313,6 @@ fn s(x: &str) -> String {
 #[test]
 fn verify_on_any_parameter_option_and_cycle() {
     let fmu = fmu();
-    let dir = tempfile::tempdir().unwrap();
     let strategy = (
         cycle_file(),
         prop::sample::select(PARAMETERS.to_vec()),
@@ -315,9 +320,11 @@ fn verify_on_any_parameter_option_and_cycle() {
         prop_oneof![Just(s("0.1")), Just(s("1")), value()],
         prop_oneof![Just(s("samples")), Just(s("all")), value()],
     );
-    runner(cases(20, 400))
-        .run(&strategy, |(cycle, name, x, step, csv_step)| {
-            let path: PathBuf = dir.path().join(&cycle.name);
+    property(
+        cases(20, 400),
+        &strategy,
+        |dir, (cycle, name, x, step, csv_step)| {
+            let path: PathBuf = dir.join(&cycle.name);
             std::fs::write(&path, &cycle.text).unwrap();
             let args = [
                 "verify",
@@ -332,15 +339,15 @@ fn verify_on_any_parameter_option_and_cycle() {
                 &format!("--step={}", step),
                 &format!("--csv-step={}", csv_step),
             ];
-            let r = run(dir.path(), &args)?;
+            let r = run(dir, &args)?;
             check(
                 &r,
                 &[0, 1],
                 &[name, "--step", "--csv-step", &cycle.name, "step", "--set"],
             )?;
             if r.code != 2 {
-                let csv = std::fs::read_to_string(dir.path().join("out").join(&cycle.name))
-                    .unwrap_or_default();
+                let csv =
+                    std::fs::read_to_string(dir.join("out").join(&cycle.name)).unwrap_or_default();
                 prop_assert!(
                     bad_numbers(&csv).iter().all(|b| !b.starts_with("-0")),
                     "-0 in the CSV of {}",
@@ -348,48 +355,44 @@ fn verify_on_any_parameter_option_and_cycle() {
                 );
             }
             Ok(())
-        })
-        .unwrap();
+        },
+    );
 }
 
 #[test]
 fn sweep_on_any_parameter_and_cycle() {
     let fmu = fmu();
-    let dir = tempfile::tempdir().unwrap();
     let strategy = (
         cycle_file(),
         prop::sample::select(PARAMETERS.to_vec()),
         value(),
     );
-    runner(cases(10, 200))
-        .run(&strategy, |(cycle, name, x)| {
-            std::fs::write(dir.path().join(&cycle.name), &cycle.text).unwrap();
-            // JSON has no NaN or inf: those are refused by the spec's parser, naming the line.
-            let spec = format!(
-                r#"{{"step_s": 0.5, "cycles": ["{}", "udds"], "parameters": {{"{name}": {x}}}}}"#,
-                cycle.name
-            );
-            std::fs::write(dir.path().join("spec.json"), spec).unwrap();
-            let args = [
-                "sweep",
-                "spec.json",
-                "--fmu",
-                &fmu,
-                "--threads",
-                "1",
-                "--out",
-                "rows.csv",
-            ];
-            let r = run(dir.path(), &args)?;
-            check(&r, &[0], &[name, &cycle.name, "spec.json", "step"])?;
-            Ok(())
-        })
-        .unwrap();
+    property(cases(10, 200), &strategy, |dir, (cycle, name, x)| {
+        std::fs::write(dir.join(&cycle.name), &cycle.text).unwrap();
+        // JSON has no NaN or inf: those are refused by the spec's parser, naming the line.
+        let spec = format!(
+            r#"{{"step_s": 0.5, "cycles": ["{}", "udds"], "parameters": {{"{name}": {x}}}}}"#,
+            cycle.name
+        );
+        std::fs::write(dir.join("spec.json"), spec).unwrap();
+        let args = [
+            "sweep",
+            "spec.json",
+            "--fmu",
+            &fmu,
+            "--threads",
+            "1",
+            "--out",
+            "rows.csv",
+        ];
+        let r = run(dir, &args)?;
+        check(&r, &[0], &[name, &cycle.name, "spec.json", "step"])?;
+        Ok(())
+    });
 }
 
 #[test]
 fn linearize_roadload_coastdown_on_any_value() {
-    let dir = tempfile::tempdir().unwrap();
     let strategy = (
         value(),
         value(),
@@ -413,97 +416,74 @@ fn linearize_roadload_coastdown_on_any_value() {
         value(),
         cycle_file(),
     );
-    runner(cases(30, 1000))
-        .run(&strategy, |(v, theta, wind, name, x, cycle)| {
+    property(
+        cases(30, 1000),
+        &strategy,
+        |dir, (v, theta, wind, name, x, cycle)| {
             let set = format!("{name}={x}");
-            let lin = [
-                "linearize",
-                &format!("--v={}", v),
-                &format!("--theta={}", theta),
-                &format!("--v-wind={}", wind),
-                "--set",
-                &set,
+            // The three values as each command's three options, and what its error may name.
+            let commands: [(&str, [&str; 3], &[&str]); 2] = [
+                (
+                    "linearize",
+                    ["--v", "--theta", "--v-wind"],
+                    &["V", "theta", "v-wind", "v_wind", name, "--v", "linearize"],
+                ),
+                (
+                    "roadload",
+                    ["--a", "--b", "--c"],
+                    &[
+                        "A =", "B =", "C =", name, "--a", "--b", "--c", "m", "g", "rho_a",
+                    ],
+                ),
             ];
-            let r = run(dir.path(), &lin)?;
-            check(
-                &r,
-                &[0],
-                &["V", "theta", "v-wind", "v_wind", name, "--v", "linearize"],
-            )?;
-            let rl = [
-                "roadload",
-                &format!("--a={}", v),
-                &format!("--b={}", theta),
-                &format!("--c={}", wind),
-                "--set",
-                &set,
-            ];
-            let r = run(dir.path(), &rl)?;
-            check(
-                &r,
-                &[0],
-                &[
-                    "A =", "B =", "C =", name, "--a", "--b", "--c", "m", "g", "rho_a",
-                ],
-            )?;
-            std::fs::write(dir.path().join(&cycle.name), &cycle.text).unwrap();
+            for (command, options, names) in commands {
+                let mut args = vec![command.to_string()];
+                for (option, value) in options.iter().zip([&v, &theta, &wind]) {
+                    args.push(format!("{option}={value}"));
+                }
+                args.extend(["--set".to_string(), set.clone()]);
+                let r = run(dir, &args)?;
+                check(&r, &[0], names)?;
+            }
+            std::fs::write(dir.join(&cycle.name), &cycle.text).unwrap();
             let cd = ["coastdown", &cycle.name, "--set", &set];
-            let r = run(dir.path(), &cd)?;
+            let r = run(dir, &cd)?;
             check(&r, &[0], &[&cycle.name, name, "coastdown"])?;
             Ok(())
-        })
-        .unwrap();
+        },
+    );
 }
 
 #[test]
 fn run_fmu_on_any_time_and_value() {
     let fmu = fmu();
-    let dir = tempfile::tempdir().unwrap();
     // At most 1e4 steps: run-fmu keeps every row in memory and has no bound on the number of
     // steps yet (`--step 5e-324` or `--stop 1e308` runs out of memory; the loader's to bound).
     let strategy = (
-        prop_oneof![
-            Just(s("10")),
-            Just(s("0")),
-            Just(s("-1")),
-            Just(s("1e-9")),
-            Just(s("NaN")),
-            Just(s("inf")),
-            Just(s("-inf"))
-        ],
-        prop_oneof![
-            Just(s("0.1")),
-            Just(s("1e-3")),
-            Just(s("1e308")),
-            Just(s("0")),
-            Just(s("-1")),
-            Just(s("NaN")),
-            Just(s("inf"))
-        ],
+        one_of(&["10", "0", "-1", "1e-9", "NaN", "inf", "-inf"]),
+        one_of(&["0.1", "1e-3", "1e308", "0", "-1", "NaN", "inf"]),
         prop::sample::select(PARAMETERS.to_vec()),
         value(),
     );
-    runner(cases(15, 400))
-        .run(&strategy, |(stop, step, name, x)| {
-            let args = [
-                "run-fmu",
-                &fmu,
-                &format!("--stop={}", stop),
-                &format!("--step={}", step),
-                "--set",
-                &format!("{name}={x}"),
-                "--out",
-                "run.csv",
-            ];
-            let r = run(dir.path(), &args)?;
-            check(
-                &r,
-                &[0],
-                &[name, "--stop", "--step", "stop", "step", "fmi2"],
-            )?;
-            Ok(())
-        })
-        .unwrap();
+    property(cases(15, 400), &strategy, |dir, (stop, step, name, x)| {
+        let args = [
+            "run-fmu",
+            &fmu,
+            &format!("--stop={}", stop),
+            &format!("--step={}", step),
+            "--set",
+            &format!("{name}={x}"),
+            "--out",
+            "run.csv",
+        ];
+        let r = run(dir, &args)?;
+        check(
+            &r,
+            &[0],
+            &[name, "--stop", "--step", "stop", "step", "fmi2"],
+        )?;
+        Ok(())
+    });
 }
 
 #[test]
