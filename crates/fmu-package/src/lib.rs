@@ -709,11 +709,8 @@ pub enum PackageError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("writing {path}: {source}")]
-    Zip {
-        path: PathBuf,
-        source: zip::result::ZipError,
-    },
+    #[error("writing {}: {}", .0.path.display(), .0.cause)]
+    Archive(#[from] ArchiveError),
 }
 
 /// The root of the cargo workspace the current directory is in, as `cargo locate-project
@@ -1012,28 +1009,9 @@ impl FmuSource {
         binaries: &[(Platform, PathBuf)],
     ) -> Result<(), PackageError> {
         let id = model_identifier(md, self)?;
-        let io = |source| PackageError::Io {
-            path: out.to_path_buf(),
-            source,
-        };
-        let zerr = |source| PackageError::Zip {
-            path: out.to_path_buf(),
-            source,
-        };
-        if let Some(dir) = out.parent() {
-            std::fs::create_dir_all(dir).map_err(io)?;
-        }
-        // Write next to the target and rename, so a reader never sees a half-written FMU.
-        let tmp = out.with_extension("fmu.partial");
-        let file = std::fs::File::create(&tmp).map_err(io)?;
-        let mut zip = zip::ZipWriter::new(file);
-        let options = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .last_modified_time(zip::DateTime::default())
-            .unix_permissions(0o644);
-        zip.start_file("modelDescription.xml", options)
-            .map_err(zerr)?;
-        zip.write_all(xml.as_bytes()).map_err(io)?;
+        let mut zip = ArchiveWriter::create(out, "fmu.partial")?;
+        let options = zip.options;
+        zip.add("modelDescription.xml", options, xml.as_bytes())?;
         // One entry per platform folder: FMI 2's darwin64 holds both macOS slices, joined into
         // one universal file.
         let mut entries: Vec<(String, Vec<&Path>)> = Vec::new();
@@ -1057,24 +1035,16 @@ impl FmuSource {
                 path: lib.clone(),
                 source,
             })?;
-            zip.start_file(entry, options.unix_permissions(0o755))
-                .map_err(zerr)?;
-            zip.write_all(&bytes).map_err(io)?;
+            zip.add(entry, options.unix_permissions(0o755), &bytes)?;
         }
         for (name, path) in self.resources()? {
             let bytes =
                 std::fs::read(&path).map_err(|source| PackageError::Read { path, source })?;
-            zip.start_file(format!("resources/{name}"), options)
-                .map_err(zerr)?;
-            zip.write_all(&bytes).map_err(io)?;
+            zip.add(format!("resources/{name}"), options, &bytes)?;
         }
-        zip.start_file("documentation/index.html", options)
-            .map_err(zerr)?;
-        zip.write_all(documentation_page(md, version).as_bytes())
-            .map_err(io)?;
-        zip.finish().map_err(zerr)?;
-        std::fs::rename(&tmp, out).map_err(io)?;
-        Ok(())
+        let page = documentation_page(md, version);
+        zip.add("documentation/index.html", options, page.as_bytes())?;
+        Ok(zip.finish()?)
     }
 
     /// The files of [`FmuSource::resources_dir`] (not recursive), sorted by name.
@@ -1095,6 +1065,88 @@ impl FmuSource {
         }
         files.sort();
         Ok(files)
+    }
+}
+
+/// A zip archive written next to its destination and renamed onto it by
+/// [`ArchiveWriter::finish`], so that a reader never sees a half-written one.
+pub struct ArchiveWriter {
+    zip: zip::ZipWriter<std::fs::File>,
+    tmp: PathBuf,
+    out: PathBuf,
+    /// The entries' usual options: deflated, dated 1980-01-01, mode 0644.
+    pub options: zip::write::SimpleFileOptions,
+}
+
+/// What an [`ArchiveWriter`] could not do: a file operation or the zip's.
+#[derive(Debug, thiserror::Error)]
+pub enum ArchiveCause {
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    #[error(transparent)]
+    Zip(#[from] zip::result::ZipError),
+}
+
+/// An [`ArchiveWriter`]'s failure on the archive `path`.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {cause}", .path.display())]
+pub struct ArchiveError {
+    pub path: PathBuf,
+    #[source]
+    pub cause: ArchiveCause,
+}
+
+impl ArchiveError {
+    fn at(path: &Path, cause: impl Into<ArchiveCause>) -> ArchiveError {
+        ArchiveError {
+            path: path.to_path_buf(),
+            cause: cause.into(),
+        }
+    }
+}
+
+impl ArchiveWriter {
+    /// Starts the archive `out` as `out` with the extension `partial` (its folder created).
+    pub fn create(out: &Path, partial: &str) -> Result<ArchiveWriter, ArchiveError> {
+        let failed = |e: std::io::Error| ArchiveError::at(out, e);
+        if let Some(dir) = out.parent() {
+            std::fs::create_dir_all(dir).map_err(failed)?;
+        }
+        let tmp = out.with_extension(partial);
+        let file = std::fs::File::create(&tmp).map_err(failed)?;
+        Ok(ArchiveWriter {
+            zip: zip::ZipWriter::new(file),
+            tmp,
+            out: out.to_path_buf(),
+            options: zip::write::SimpleFileOptions::default()
+                .compression_method(zip::CompressionMethod::Deflated)
+                .last_modified_time(zip::DateTime::default())
+                .unix_permissions(0o644),
+        })
+    }
+
+    /// Adds the entry `name` holding `bytes`.
+    pub fn add(
+        &mut self,
+        name: impl ToString,
+        options: zip::write::SimpleFileOptions,
+        bytes: &[u8],
+    ) -> Result<(), ArchiveError> {
+        let add = || -> Result<(), ArchiveCause> {
+            self.zip.start_file(name, options)?;
+            Ok(self.zip.write_all(bytes)?)
+        };
+        add().map_err(|e| ArchiveError::at(&self.out, e))
+    }
+
+    /// Ends the archive and renames it onto its destination.
+    pub fn finish(self) -> Result<(), ArchiveError> {
+        let ArchiveWriter { zip, tmp, out, .. } = self;
+        let finish = || -> Result<(), ArchiveCause> {
+            zip.finish()?;
+            Ok(std::fs::rename(&tmp, &out)?)
+        };
+        finish().map_err(|e| ArchiveError::at(&out, e))
     }
 }
 

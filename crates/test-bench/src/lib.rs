@@ -22,12 +22,11 @@
 
 pub mod ssd;
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use fmi2_schema::{Causality, ModelDescription, Value};
 use fmu_package::registry::{self, Archive};
-use fmu_package::{FmiVersion, FmuSource, PackageError, Platform};
+use fmu_package::{ArchiveError, ArchiveWriter, FmiVersion, FmuSource, PackageError, Platform};
 use thiserror::Error;
 
 use ssd::{Component, Connection, Connector, Kind, System};
@@ -57,11 +56,8 @@ pub enum BenchError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("cannot write {path}: {source}")]
-    Zip {
-        path: PathBuf,
-        source: zip::result::ZipError,
-    },
+    #[error("cannot write {}: {}", .0.path.display(), .0.cause)]
+    Archive(#[from] ArchiveError),
 }
 
 /// One FMU of the bench: where it is built from, its instance name, which of its variables get
@@ -247,29 +243,11 @@ pub fn write_ssp(
     ssv: &[(String, String)],
     fmus: &[(String, PathBuf)],
 ) -> Result<(), BenchError> {
-    let io = |source| BenchError::Io {
-        path: out.to_path_buf(),
-        source,
-    };
-    let zerr = |source| BenchError::Zip {
-        path: out.to_path_buf(),
-        source,
-    };
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let tmp = out.with_extension("ssp.partial");
-    let mut zip = zip::ZipWriter::new(std::fs::File::create(&tmp).map_err(io)?);
-    let options = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .last_modified_time(zip::DateTime::default())
-        .unix_permissions(0o644);
-    zip.start_file("SystemStructure.ssd", options)
-        .map_err(zerr)?;
-    zip.write_all(ssd::ssd_xml(sys).as_bytes()).map_err(io)?;
+    let mut zip = ArchiveWriter::create(out, "ssp.partial")?;
+    let options = zip.options;
+    zip.add("SystemStructure.ssd", options, ssd::ssd_xml(sys).as_bytes())?;
     for (path, text) in ssv {
-        zip.start_file(path.as_str(), options).map_err(zerr)?;
-        zip.write_all(text.as_bytes()).map_err(io)?;
+        zip.add(path, options, text.as_bytes())?;
     }
     for (name, path) in fmus {
         let bytes = std::fs::read(path).map_err(|source| BenchError::Io {
@@ -277,16 +255,10 @@ pub fn write_ssp(
             source,
         })?;
         // Already compressed: stored as is.
-        zip.start_file(
-            format!("resources/{name}"),
-            options.compression_method(zip::CompressionMethod::Stored),
-        )
-        .map_err(zerr)?;
-        zip.write_all(&bytes).map_err(io)?;
+        let stored = options.compression_method(zip::CompressionMethod::Stored);
+        zip.add(format!("resources/{name}"), stored, &bytes)?;
     }
-    zip.finish().map_err(zerr)?;
-    std::fs::rename(&tmp, out).map_err(io)?;
-    Ok(())
+    Ok(zip.finish()?)
 }
 
 /// What [`package`] wrote.
