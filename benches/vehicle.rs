@@ -45,6 +45,11 @@ const STEADY: Inputs = Inputs {
     theta: 0.0,
     v_wind: 0.0,
 };
+/// Where the scenario starts: at 20 m/s.
+const STEADY_START: State = State {
+    x: 0.0,
+    v: STEADY_V0,
+};
 
 fn udds() -> Cycle {
     Cycle::builtin("udds").expect("built-in cycle")
@@ -74,10 +79,7 @@ fn physics<M: Measurement>(c: &mut Criterion<M>) {
         .measurement_time(Duration::from_secs(2));
     g.throughput(Throughput::Elements(1));
     g.bench_function("advance/steady_10ms", |b| {
-        let mut s = State {
-            x: 0.0,
-            v: STEADY_V0,
-        };
+        let mut s = STEADY_START;
         b.iter(|| {
             s = model::advance(black_box(&p), black_box(&STEADY), s, black_box(H));
             s
@@ -85,10 +87,7 @@ fn physics<M: Measurement>(c: &mut Criterion<M>) {
     });
     g.bench_function("advance+forces/steady_10ms", |b| {
         // What the FMU's physics computes per step: the step and the output forces after it.
-        let mut s = State {
-            x: 0.0,
-            v: STEADY_V0,
-        };
+        let mut s = STEADY_START;
         b.iter(|| {
             s = model::advance(black_box(&p), black_box(&STEADY), s, black_box(H));
             model::forces(black_box(&p), black_box(&STEADY), s.v)
@@ -96,10 +95,7 @@ fn physics<M: Measurement>(c: &mut Criterion<M>) {
     });
     g.bench_function("advance_with_energy/steady_10ms", |b| {
         // The step with its closed-form energy flows: what the FMU's E_* outputs cost.
-        let mut s = State {
-            x: 0.0,
-            v: STEADY_V0,
-        };
+        let mut s = STEADY_START;
         b.iter(|| {
             let (s1, e) =
                 model::advance_with_energy(black_box(&p), black_box(&STEADY), s, black_box(H));
@@ -330,10 +326,7 @@ fn callgrind(workload: &str) {
     let mut started = Instant::now();
     match workload {
         "advance" => {
-            let mut s = State {
-                x: 0.0,
-                v: STEADY_V0,
-            };
+            let mut s = STEADY_START;
             started = Instant::now();
             for _ in 0..n {
                 s = model::advance(black_box(&p), black_box(&STEADY), s, black_box(H));
@@ -341,10 +334,7 @@ fn callgrind(workload: &str) {
             sink += s.v;
         }
         "advance_with_energy" => {
-            let mut s = State {
-                x: 0.0,
-                v: STEADY_V0,
-            };
+            let mut s = STEADY_START;
             started = Instant::now();
             for _ in 0..n {
                 let (s1, e) =
