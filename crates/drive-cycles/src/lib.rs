@@ -52,7 +52,7 @@
 use std::path::Path;
 
 use thiserror::Error;
-use timeseries_csv::{ParseError, Table};
+use timeseries_csv::{ParseError, ReadError, Table};
 pub use timeseries_csv::{Problem as TableProblem, SpeedUnit, TIME_COLUMNS};
 
 /// The time column's name in the messages about a [`Cycle::new`] sample.
@@ -221,14 +221,8 @@ pub enum Problem {
 #[derive(Debug, Error)]
 pub enum CycleError {
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        /// The path, as given.
-        file: String,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] ReadError),
     /// The text is not a valid cycle: where and why.
     #[error("{file}:{line}: {problem}")]
     Parse {
@@ -488,11 +482,7 @@ impl Cycle {
         reading: Reading,
     ) -> Result<Cycle, CycleError> {
         let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| CycleError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let (file, text) = timeseries_csv::read_text(path)?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())

@@ -607,7 +607,7 @@ fn contradicting_speed_columns() {
 #[test]
 fn unreadable_file() {
     let e = Cycle::from_csv_path("tests/data/no_such_file.csv").unwrap_err();
-    assert!(matches!(e, CycleError::Io { .. }));
+    assert!(matches!(e, CycleError::Io(_)));
     assert!(
         e.to_string()
             .starts_with("tests/data/no_such_file.csv: cannot read: "),

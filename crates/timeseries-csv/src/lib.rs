@@ -190,18 +190,32 @@ pub struct ParseError {
     pub problem: Problem,
 }
 
+/// A file could not be read.
+#[derive(Debug, Error)]
+#[error("{file}: cannot read: {source}")]
+pub struct ReadError {
+    /// The path, as given.
+    pub file: String,
+    /// The cause.
+    #[source]
+    pub source: io::Error,
+}
+
+/// The path as given (what the errors of the text's reader name) and the text of the file.
+pub fn read_text(path: &Path) -> Result<(String, String), ReadError> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((file, text)),
+        Err(source) => Err(ReadError { file, source }),
+    }
+}
+
 /// Reading a table failed.
 #[derive(Debug, Error)]
 pub enum TableError {
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        /// The path, as given.
-        file: String,
-        /// The cause.
-        #[source]
-        source: io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] ReadError),
     /// The text is not a valid table.
     #[error(transparent)]
     Parse(#[from] ParseError),
@@ -308,12 +322,7 @@ pub fn delimiter_name(d: u8) -> String {
 impl Table {
     /// Reads a file; errors name the path as given.
     pub fn read(path: impl AsRef<Path>) -> Result<Table, TableError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| TableError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let (file, text) = read_text(path.as_ref())?;
         Ok(Table::parse(&file, &text)?)
     }
 
