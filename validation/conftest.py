@@ -32,39 +32,30 @@ def _extracted(path: str, tmp_path_factory) -> str:
     return str(extract(path, tmp_path_factory.mktemp(Path(path).name)))
 
 
-@pytest.fixture(scope="session")
-def fmu_path() -> str:
-    return _packaged("VEHICLE_BODY_FMU", "VehicleBody.fmu")
+def _archive_fixtures(env: str, relative: str):
+    """The session fixtures of one packaged archive: its path (`_packaged`), its model
+    description, and its directory extracted once (`_extracted`)."""
+
+    @pytest.fixture(scope="session")
+    def path() -> str:
+        return _packaged(env, relative)
+
+    @pytest.fixture(scope="session")
+    def description():
+        from fmpy import read_model_description
+
+        return read_model_description(_packaged(env, relative))
+
+    @pytest.fixture(scope="session")
+    def extracted(tmp_path_factory) -> str:
+        return _extracted(_packaged(env, relative), tmp_path_factory)
+
+    return path, description, extracted
 
 
-@pytest.fixture(scope="session")
-def model_description(fmu_path):
-    from fmpy import read_model_description
-
-    return read_model_description(fmu_path)
-
-
-@pytest.fixture(scope="session")
-def fmu_dir(fmu_path, tmp_path_factory) -> str:
-    return _extracted(fmu_path, tmp_path_factory)
-
-
-@pytest.fixture(scope="session")
-def fmu3_path() -> str:
-    """The FMI 3.0 archive (issue #17), the same binary as the FMI 2.0 one."""
-    return _packaged("VEHICLE_BODY_FMU3", "fmi3/VehicleBody.fmu")
-
-
-@pytest.fixture(scope="session")
-def md3(fmu3_path):
-    from fmpy import read_model_description
-
-    return read_model_description(fmu3_path)
-
-
-@pytest.fixture(scope="session")
-def fmu3_dir(fmu3_path, tmp_path_factory) -> str:
-    return _extracted(fmu3_path, tmp_path_factory)
+fmu_path, model_description, fmu_dir = _archive_fixtures("VEHICLE_BODY_FMU", "VehicleBody.fmu")
+# The FMI 3.0 archive (issue #17), the same binary as the FMI 2.0 one.
+fmu3_path, md3, fmu3_dir = _archive_fixtures("VEHICLE_BODY_FMU3", "fmi3/VehicleBody.fmu")
 
 
 @pytest.fixture(scope="session")
@@ -99,7 +90,7 @@ def repo_file():
 
 
 # A built-in cycle that is not there (a copy of the suite without cycles/) skips, with the reason,
-# wherever the test or its fixture reads it.
+# wherever the test or its fixture reads it: the same wrapper around the set-up and the call.
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_setup(item):
     try:
@@ -108,12 +99,7 @@ def pytest_runtest_setup(item):
         pytest.skip(str(e))
 
 
-@pytest.hookimpl(wrapper=True)
-def pytest_runtest_call(item):
-    try:
-        return (yield)
-    except V.CycleNotFound as e:
-        pytest.skip(str(e))
+pytest_runtest_call = pytest_runtest_setup
 
 
 @pytest.fixture(scope="session")
