@@ -482,6 +482,44 @@ fn shade_phases(
     Ok(())
 }
 
+/// The figure's three panels, top to bottom.
+#[derive(Clone, Copy, PartialEq)]
+enum Panel {
+    Speed,
+    Error,
+    Force,
+}
+
+/// A panel over the times `t` and the values `y`, `right` px from the figure's right edge:
+/// the phases shaded (labelled in the top panel) and the mesh, the time axis described under
+/// the bottom panel.
+fn panel<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    which: Panel,
+    fig: &Figure,
+    right: i32,
+    t: (f64, f64),
+    y: (f64, f64),
+) -> Result<Chart<'a, 'b>, Box<dyn std::error::Error>> {
+    let (top, bottom, x_labels, y_desc) = match which {
+        Panel::Speed => (6, 0, 30, "speed (km/h)"),
+        Panel::Error => (8, 0, 30, "error (km/h)"),
+        Panel::Force => (6, 8, 50, "force at the wheels (N)"),
+    };
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(18)
+        .margin_right(right)
+        .margin_top(top)
+        .margin_bottom(bottom)
+        .x_label_area_size(x_labels)
+        .y_label_area_size(90)
+        .build_cartesian_2d(t.0..t.1, y.0..y.1)?;
+    shade_phases(&mut chart, &fig.phases, y, which == Panel::Speed)?;
+    let x_desc = (which == Panel::Force).then_some("time (s)");
+    mesh(&mut chart, y_desc, x_desc)?;
+    Ok(chart)
+}
+
 /// A polyline through `points`, `width` px wide.
 fn line(
     chart: &mut Chart,
@@ -581,15 +619,14 @@ fn draw_into(
         .fold(0.0, f64::min)
         * 1.08;
     let (vmin, vmax) = axis_range(vmin, vmax);
-    let mut chart = ChartBuilder::on(&speed_area)
-        .margin_left(18)
-        .margin_right(right)
-        .margin_top(6)
-        .x_label_area_size(30)
-        .y_label_area_size(90)
-        .build_cartesian_2d(t0..t1, vmin..vmax)?;
-    shade_phases(&mut chart, &fig.phases, (vmin, vmax), true)?;
-    mesh(&mut chart, "speed (km/h)", None)?;
+    let mut chart = panel(
+        &speed_area,
+        Panel::Speed,
+        fig,
+        right,
+        (t0, t1),
+        (vmin, vmax),
+    )?;
     fill_band(&mut chart, &fig.band)?;
     line(&mut chart, fig.v_cycle.iter().copied(), BLUE, 2)?;
     line(&mut chart, fig.v_fmu.iter().copied(), ORANGE, 2)?;
@@ -670,15 +707,7 @@ fn draw_into(
     let band_fits = emax >= 0.25 * band_half;
     let e = if band_fits { emax.max(band_half) } else { emax } * 1.1;
     let (elo, ehi) = axis_range(-e, e);
-    let mut chart = ChartBuilder::on(&error_area)
-        .margin_left(18)
-        .margin_right(right)
-        .margin_top(8)
-        .x_label_area_size(30)
-        .y_label_area_size(90)
-        .build_cartesian_2d(t0..t1, elo..ehi)?;
-    shade_phases(&mut chart, &fig.phases, (elo, ehi), false)?;
-    mesh(&mut chart, "error (km/h)", None)?;
+    let mut chart = panel(&error_area, Panel::Error, fig, right, (t0, t1), (elo, ehi))?;
     if band_fits {
         let clipped: Vec<(f64, f64, f64)> = fig
             .band_rel
@@ -726,16 +755,14 @@ fn draw_into(
 
     // Force, N: positive traction, negative brake.
     let ax = &fig.axis;
-    let mut chart = ChartBuilder::on(&force_area)
-        .margin_left(18)
-        .margin_right(right)
-        .margin_top(6)
-        .margin_bottom(8)
-        .x_label_area_size(50)
-        .y_label_area_size(90)
-        .build_cartesian_2d(t0..t1, ax.lo..ax.hi)?;
-    shade_phases(&mut chart, &fig.phases, (ax.lo, ax.hi), false)?;
-    mesh(&mut chart, "force at the wheels (N)", Some("time (s)"))?;
+    let mut chart = panel(
+        &force_area,
+        Panel::Force,
+        fig,
+        right,
+        (t0, t1),
+        (ax.lo, ax.hi),
+    )?;
     line(&mut chart, vec![(t0, 0.0), (t1, 0.0)], GREY, 1)?;
     line(&mut chart, fig.demand.iter().copied(), BLUE, 2)?;
     line(&mut chart, fig.applied.iter().copied(), ORANGE, 1)?;
