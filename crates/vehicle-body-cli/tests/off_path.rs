@@ -207,6 +207,11 @@ const PARAMETERS: [&str; 14] = [
     "theta",
 ];
 
+/// One `--set NAME=VALUE`: any of the parameters, at any value.
+fn set() -> impl Strategy<Value = (&'static str, String)> {
+    (prop::sample::select(PARAMETERS.to_vec()), value())
+}
+
 /// A cycle file: its text and whether it is well formed.
 #[derive(Clone, Debug)]
 struct CycleFile {
@@ -315,15 +320,14 @@ fn verify_on_any_parameter_option_and_cycle() {
     let fmu = fmu();
     let strategy = (
         cycle_file(),
-        prop::sample::select(PARAMETERS.to_vec()),
-        value(),
+        set(),
         prop_oneof![Just(s("0.1")), Just(s("1")), value()],
         prop_oneof![Just(s("samples")), Just(s("all")), value()],
     );
     property(
         cases(20, 400),
         &strategy,
-        |dir, (cycle, name, x, step, csv_step)| {
+        |dir, (cycle, (name, x), step, csv_step)| {
             let path: PathBuf = dir.join(&cycle.name);
             std::fs::write(&path, &cycle.text).unwrap();
             let args = [
@@ -362,12 +366,8 @@ fn verify_on_any_parameter_option_and_cycle() {
 #[test]
 fn sweep_on_any_parameter_and_cycle() {
     let fmu = fmu();
-    let strategy = (
-        cycle_file(),
-        prop::sample::select(PARAMETERS.to_vec()),
-        value(),
-    );
-    property(cases(10, 200), &strategy, |dir, (cycle, name, x)| {
+    let strategy = (cycle_file(), set());
+    property(cases(10, 200), &strategy, |dir, (cycle, (name, x))| {
         std::fs::write(dir.join(&cycle.name), &cycle.text).unwrap();
         // JSON has no NaN or inf: those are refused by the spec's parser, naming the line.
         let spec = format!(
@@ -462,10 +462,9 @@ fn run_fmu_on_any_time_and_value() {
     let strategy = (
         one_of(&["10", "0", "-1", "1e-9", "NaN", "inf", "-inf"]),
         one_of(&["0.1", "1e-3", "1e308", "0", "-1", "NaN", "inf"]),
-        prop::sample::select(PARAMETERS.to_vec()),
-        value(),
+        set(),
     );
-    property(cases(15, 400), &strategy, |dir, (stop, step, name, x)| {
+    property(cases(15, 400), &strategy, |dir, (stop, step, (name, x))| {
         let args = [
             "run-fmu",
             &fmu,
