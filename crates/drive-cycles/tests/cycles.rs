@@ -279,6 +279,11 @@ fn refused(text: &str, says: &str) -> Problem {
     }
 }
 
+/// [`refused`], and the problem must be `problem`.
+fn refused_with(text: &str, says: &str, problem: Problem) {
+    assert_eq!(refused(text, says), problem, "{text:?}");
+}
+
 #[test]
 fn non_numeric_speed_names_file_line_and_value() {
     let e = Cycle::from_csv_path(manifest("tests/data/bad_speed.csv")).unwrap_err();
@@ -320,15 +325,12 @@ fn non_numeric_and_non_finite_time() {
 
 #[test]
 fn missing_values() {
-    let p = refused(
+    refused_with(
         "time_s,speed_kmh\n0,0\n1,\n",
         "cycles/x.csv:3: speed_kmh is missing (empty field)",
-    );
-    assert_eq!(
-        p,
         Problem::Table(TableProblem::Missing {
-            column: "speed_kmh".into()
-        })
+            column: "speed_kmh".into(),
+        }),
     );
     refused(
         "time_s,speed_kmh\n0,0\n ,1\n",
@@ -362,31 +364,25 @@ fn time_must_strictly_increase() {
         ),
         "{msg}"
     );
-    let p = refused(
+    refused_with(
         "time_s,speed_kmh\n0,0\n2,1\n1.5,0\n",
         "cycles/x.csv:4: time_s is 1.5, not after the previous sample's 2 (time must strictly increase)",
-    );
-    assert_eq!(
-        p,
         Problem::TimeNotIncreasing {
             value: 1.5,
-            previous: 2.0
-        }
+            previous: 2.0,
+        },
     );
 }
 
 #[test]
 fn ragged_rows() {
-    let p = refused(
+    refused_with(
         "time_s,speed_kmh,speed_mph\n0,0,0\n1,1.609344\n",
         "cycles/x.csv:3: 2 fields, but the header has 3 columns",
-    );
-    assert_eq!(
-        p,
         Problem::Table(TableProblem::Ragged {
             expected: 3,
-            got: 2
-        })
+            got: 2,
+        }),
     );
     refused(
         "time_s,speed_kmh\n0,0\n1,1,\n",
@@ -584,11 +580,11 @@ fn empty_files_and_too_few_rows() {
 
 #[test]
 fn blank_line_between_rows() {
-    let p = refused(
+    refused_with(
         "time_s,speed_kmh\n0,0\n\n1,0\n",
         "cycles/x.csv:3: blank line between data rows",
+        Problem::Table(TableProblem::BlankLine),
     );
-    assert_eq!(p, Problem::Table(TableProblem::BlankLine));
 }
 
 #[test]
