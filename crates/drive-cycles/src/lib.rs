@@ -412,14 +412,11 @@ impl Cycle {
         })
     }
 
-    /// [`Cycle::new`] without phases, from `(time s, speed m/s)` points: a schedule written by
-    /// hand, each sample's time beside its speed.
-    pub fn from_points(
-        name: impl Into<String>,
-        points: &[(f64, f64)],
-    ) -> Result<Cycle, CycleError> {
+    /// A schedule written by hand, each sample's `(time s, speed m/s)` together: [`Cycle::new`]
+    /// without phases. Panics where `Cycle::new` refuses the points.
+    pub fn from_points(name: impl Into<String>, points: &[(f64, f64)]) -> Cycle {
         let (time_s, speed_mps) = points.iter().copied().unzip();
-        Cycle::new(name, time_s, speed_mps, None)
+        Cycle::new(name, time_s, speed_mps, None).unwrap_or_else(|e| panic!("{e}"))
     }
 
     /// The same cycle on a graded road given per sample as slopes, rad (one per sample: the

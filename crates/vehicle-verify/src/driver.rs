@@ -353,8 +353,10 @@ mod tests {
     use super::*;
     use vehicle_physics::Limits;
 
+    /// The closed loop on the model, the car starting at the cycle's first speed.
     fn drive(cycle: &Cycle, params: Params, limits: Limits, h: f64) -> Trace {
         let mut plant = ModelPlant::new(params, 0.0);
+        plant.state.v = cycle.speed_mps()[0];
         let mut driver = Driver::new(DriverConfig::for_mass(params.m), params, 0.0, limits);
         let mut trace = Trace::default();
         run(&mut plant, &mut driver, cycle, h, &mut trace).unwrap();
@@ -383,11 +385,7 @@ mod tests {
             f_traction_max: 900.0,
             ..Limits::default()
         };
-        let mut plant = ModelPlant::new(p, 0.0);
-        plant.state.v = 20.0;
-        let mut driver = Driver::new(DriverConfig::for_mass(p.m), p, 0.0, weak);
-        let mut tr = Trace::default();
-        run(&mut plant, &mut driver, &cycle, 0.5, &mut tr).unwrap();
+        let tr = drive(&cycle, p, weak, 0.5);
         let mut behind = 0;
         for (k, o) in tr.out.iter().enumerate().take(tr.len() - 1) {
             let theta = road.theta_at(o.x);
@@ -442,8 +440,7 @@ mod tests {
                 (40.0, 0.0),
                 (45.0, 0.0),
             ],
-        )
-        .unwrap();
+        );
         for h in [0.01, 0.1, 1.0] {
             let tr = drive(&c, Params::default(), Limits::default(), h);
             assert_eq!(tr.len(), grid_len(0.0, 45.0, h) + 1);
@@ -460,8 +457,7 @@ mod tests {
         let c = Cycle::from_points(
             "hard",
             &[(0.0, 0.0), (5.0, 30.0), (60.0, 30.0), (80.0, 0.0)],
-        )
-        .unwrap();
+        );
         // A 40 kW power limit binds above 16 m/s (40 kW / 2500 N).
         let limits = Limits {
             p_traction_max: 40_000.0,
@@ -493,14 +489,8 @@ mod tests {
         let c = Cycle::from_points(
             "stop",
             &[(0.0, 30.0), (40.0, 30.0), (41.0, 0.0), (60.0, 0.0)],
-        )
-        .unwrap();
-        let mut plant = ModelPlant::new(Params::default(), 0.0);
-        plant.state.v = 30.0;
-        let p = Params::default();
-        let mut driver = Driver::new(DriverConfig::for_mass(p.m), p, 0.0, Limits::default());
-        let mut tr = Trace::default();
-        run(&mut plant, &mut driver, &c, 0.01, &mut tr).unwrap();
+        );
+        let tr = drive(&c, Params::default(), Limits::default(), 0.01);
         assert!(tr.cmd.iter().any(|c| c.binding == Binding::Brake));
         assert!(tr.out.iter().all(|o| o.f_brake_applied <= 7460.0));
         assert_eq!(tr.out.last().unwrap().v, 0.0);

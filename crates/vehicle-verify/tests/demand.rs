@@ -218,8 +218,7 @@ fn a_ramp_has_its_closed_form_peaks() {
     let c = Cycle::from_points(
         "ramp",
         &[(0.0, 0.0), (10.0, 20.0), (20.0, 0.0), (25.0, 0.0)],
-    )
-    .unwrap();
+    );
     let s = demand::summarize(&c, &p, 0.0);
     let roll = p.cr * p.m * p.g;
     let k = 0.5 * p.rho_a * p.c_d * p.a_f;
