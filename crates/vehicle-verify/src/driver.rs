@@ -22,70 +22,49 @@ pub use vehicle_driver::{Binding, Command, Driver, DriverConfig};
 use drive_cycles::Cycle;
 use vehicle_physics::{self as model, Inputs, Params, State};
 
-/// What a plant reports at a communication point, with the inputs last set. Forces as the FMU
-/// outputs them: the resistive forces of Eq. 2 to 4 are positive when they oppose forward motion.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct PlantOutputs {
-    /// Speed, m/s.
-    pub v: f64,
-    /// Position, m.
-    pub x: f64,
-    /// Acceleration with the current inputs, m/s².
-    pub a: f64,
-    /// Aerodynamic drag, N.
-    pub f_aero: f64,
-    /// Rolling resistance, N.
-    pub f_roll: f64,
-    /// Slope force, N.
-    pub f_slope: f64,
-    /// Traction force applied (the FMU's `F_traction_applied`: the input after any clipping), N.
-    pub f_traction_applied: f64,
-    /// Brake force applied (magnitude, `F_brake_applied`), N.
-    pub f_brake_applied: f64,
-    /// Traction power `F_traction · v`, W.
-    pub p_traction: f64,
+/// Declares [`PlantOutputs`] from one list, each field with the FMU output it is: the struct,
+/// [`PlantOutputs::NAMES`] and [`PlantOutputs::from_array`] in the same order by construction.
+macro_rules! plant_outputs {
+    ($($(#[doc = $doc:literal])* $field:ident: $name:literal,)*) => {
+        /// What a plant reports at a communication point, with the inputs last set. Forces as the
+        /// FMU outputs them: the resistive forces of Eq. 2 to 4 are positive when they oppose
+        /// forward motion.
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+        pub struct PlantOutputs {
+            $($(#[doc = $doc])* pub $field: f64,)*
+        }
+
+        impl PlantOutputs {
+            /// The FMU output each field is, in field order: what a plant reads at every step.
+            pub const NAMES: [&'static str; 9] = [$($name),*];
+
+            /// The outputs from values in the order of [`PlantOutputs::NAMES`].
+            pub fn from_array([$($field),*]: [f64; 9]) -> PlantOutputs {
+                PlantOutputs { $($field),* }
+            }
+        }
+    };
 }
 
-impl PlantOutputs {
-    /// The FMU output each field is, in field order: what a plant reads at every step.
-    pub const NAMES: [&'static str; 9] = [
-        "v",
-        "x",
-        "a",
-        "F_aero",
-        "F_roll",
-        "F_slope",
-        "F_traction_applied",
-        "F_brake_applied",
-        "P_traction",
-    ];
-
-    /// The outputs from values in the order of [`PlantOutputs::NAMES`].
-    pub fn from_array(
-        [
-            v,
-            x,
-            a,
-            f_aero,
-            f_roll,
-            f_slope,
-            f_traction_applied,
-            f_brake_applied,
-            p_traction,
-        ]: [f64; 9],
-    ) -> PlantOutputs {
-        PlantOutputs {
-            v,
-            x,
-            a,
-            f_aero,
-            f_roll,
-            f_slope,
-            f_traction_applied,
-            f_brake_applied,
-            p_traction,
-        }
-    }
+plant_outputs! {
+    /// Speed, m/s.
+    v: "v",
+    /// Position, m.
+    x: "x",
+    /// Acceleration with the current inputs, m/s².
+    a: "a",
+    /// Aerodynamic drag, N.
+    f_aero: "F_aero",
+    /// Rolling resistance, N.
+    f_roll: "F_roll",
+    /// Slope force, N.
+    f_slope: "F_slope",
+    /// Traction force applied (the FMU's `F_traction_applied`: the input after any clipping), N.
+    f_traction_applied: "F_traction_applied",
+    /// Brake force applied (magnitude, `F_brake_applied`), N.
+    f_brake_applied: "F_brake_applied",
+    /// Traction power `F_traction · v`, W.
+    p_traction: "P_traction",
 }
 
 /// A longitudinal vehicle the driver can drive: forces in, motion out, inputs held over a step.
