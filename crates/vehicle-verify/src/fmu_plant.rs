@@ -209,10 +209,10 @@ pub fn resolve(fmu: &Fmu, sets: &[(String, String)]) -> Result<Resolved, VerifyE
 pub struct FmuPlant {
     inst: Instance,
     input_vrs: [fmi2ValueReference; 2],
-    v_vr: [fmi2ValueReference; 1],
+    v_vr: fmi2ValueReference,
     /// `x` and `theta`, for a road graded along the route.
-    x_vr: [fmi2ValueReference; 1],
-    theta_vr: [fmi2ValueReference; 1],
+    x_vr: fmi2ValueReference,
+    theta_vr: fmi2ValueReference,
     output_vrs: [fmi2ValueReference; 9],
     buf: [f64; 9],
 }
@@ -227,9 +227,9 @@ impl FmuPlant {
         }
         Ok(FmuPlant {
             input_vrs: [vr("F_traction")?, vr("F_brake")?],
-            v_vr: [vr("v")?],
-            x_vr: [vr("x")?],
-            theta_vr: [vr("theta")?],
+            v_vr: vr("v")?,
+            x_vr: vr("x")?,
+            theta_vr: vr("theta")?,
             output_vrs,
             buf: [0.0; 9],
             inst,
@@ -240,15 +240,20 @@ impl FmuPlant {
     pub fn instance(&mut self) -> &mut Instance {
         &mut self.inst
     }
+
+    /// The value of the one Real `vr`.
+    fn real(&mut self, vr: fmi2ValueReference) -> Result<f64, Error> {
+        let mut value = [0.0];
+        self.inst.get_real_into(&[vr], &mut value)?;
+        Ok(value[0])
+    }
 }
 
 impl Plant for FmuPlant {
     type Error = Error;
 
     fn speed(&mut self) -> Result<f64, Error> {
-        let mut v = [0.0];
-        self.inst.get_real_into(&self.v_vr, &mut v)?;
-        Ok(v[0])
+        self.real(self.v_vr)
     }
 
     fn set_inputs(&mut self, f_traction: f64, f_brake: f64) -> Result<(), Error> {
@@ -256,13 +261,11 @@ impl Plant for FmuPlant {
     }
 
     fn position(&mut self) -> Result<f64, Error> {
-        let mut x = [0.0];
-        self.inst.get_real_into(&self.x_vr, &mut x)?;
-        Ok(x[0])
+        self.real(self.x_vr)
     }
 
     fn set_slope(&mut self, theta: f64) -> Result<(), Error> {
-        self.inst.set_real(&self.theta_vr, &[theta])
+        self.inst.set_real(&[self.theta_vr], &[theta])
     }
 
     fn outputs(&mut self) -> Result<PlantOutputs, Error> {
