@@ -22,70 +22,49 @@ pub use vehicle_driver::{Binding, Command, Driver, DriverConfig};
 use drive_cycles::Cycle;
 use vehicle_physics::{self as model, Inputs, Params, State};
 
-/// What a plant reports at a communication point, with the inputs last set. Forces as the FMU
-/// outputs them: the resistive forces of Eq. 2 to 4 are positive when they oppose forward motion.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct PlantOutputs {
-    /// Speed, m/s.
-    pub v: f64,
-    /// Position, m.
-    pub x: f64,
-    /// Acceleration with the current inputs, m/s².
-    pub a: f64,
-    /// Aerodynamic drag, N.
-    pub f_aero: f64,
-    /// Rolling resistance, N.
-    pub f_roll: f64,
-    /// Slope force, N.
-    pub f_slope: f64,
-    /// Traction force applied (the FMU's `F_traction_applied`: the input after any clipping), N.
-    pub f_traction_applied: f64,
-    /// Brake force applied (magnitude, `F_brake_applied`), N.
-    pub f_brake_applied: f64,
-    /// Traction power `F_traction · v`, W.
-    pub p_traction: f64,
+/// Declares [`PlantOutputs`] from one list, each field with the FMU output it is: the struct,
+/// [`PlantOutputs::NAMES`] and [`PlantOutputs::from_array`] in the same order by construction.
+macro_rules! plant_outputs {
+    ($($(#[doc = $doc:literal])* $field:ident: $name:literal,)*) => {
+        /// What a plant reports at a communication point, with the inputs last set. Forces as the
+        /// FMU outputs them: the resistive forces of Eq. 2 to 4 are positive when they oppose
+        /// forward motion.
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+        pub struct PlantOutputs {
+            $($(#[doc = $doc])* pub $field: f64,)*
+        }
+
+        impl PlantOutputs {
+            /// The FMU output each field is, in field order: what a plant reads at every step.
+            pub const NAMES: [&'static str; 9] = [$($name),*];
+
+            /// The outputs from values in the order of [`PlantOutputs::NAMES`].
+            pub fn from_array([$($field),*]: [f64; 9]) -> PlantOutputs {
+                PlantOutputs { $($field),* }
+            }
+        }
+    };
 }
 
-impl PlantOutputs {
-    /// The FMU output each field is, in field order: what a plant reads at every step.
-    pub const NAMES: [&'static str; 9] = [
-        "v",
-        "x",
-        "a",
-        "F_aero",
-        "F_roll",
-        "F_slope",
-        "F_traction_applied",
-        "F_brake_applied",
-        "P_traction",
-    ];
-
-    /// The outputs from values in the order of [`PlantOutputs::NAMES`].
-    pub fn from_array(
-        [
-            v,
-            x,
-            a,
-            f_aero,
-            f_roll,
-            f_slope,
-            f_traction_applied,
-            f_brake_applied,
-            p_traction,
-        ]: [f64; 9],
-    ) -> PlantOutputs {
-        PlantOutputs {
-            v,
-            x,
-            a,
-            f_aero,
-            f_roll,
-            f_slope,
-            f_traction_applied,
-            f_brake_applied,
-            p_traction,
-        }
-    }
+plant_outputs! {
+    /// Speed, m/s.
+    v: "v",
+    /// Position, m.
+    x: "x",
+    /// Acceleration with the current inputs, m/s².
+    a: "a",
+    /// Aerodynamic drag, N.
+    f_aero: "F_aero",
+    /// Rolling resistance, N.
+    f_roll: "F_roll",
+    /// Slope force, N.
+    f_slope: "F_slope",
+    /// Traction force applied (the FMU's `F_traction_applied`: the input after any clipping), N.
+    f_traction_applied: "F_traction_applied",
+    /// Brake force applied (magnitude, `F_brake_applied`), N.
+    f_brake_applied: "F_brake_applied",
+    /// Traction power `F_traction · v`, W.
+    p_traction: "P_traction",
 }
 
 /// A longitudinal vehicle the driver can drive: forces in, motion out, inputs held over a step.
@@ -353,8 +332,10 @@ mod tests {
     use super::*;
     use vehicle_physics::Limits;
 
+    /// The closed loop on the model, the car starting at the cycle's first speed.
     fn drive(cycle: &Cycle, params: Params, limits: Limits, h: f64) -> Trace {
         let mut plant = ModelPlant::new(params, 0.0);
+        plant.state.v = cycle.speed_mps()[0];
         let mut driver = Driver::new(DriverConfig::for_mass(params.m), params, 0.0, limits);
         let mut trace = Trace::default();
         run(&mut plant, &mut driver, cycle, h, &mut trace).unwrap();
@@ -383,11 +364,7 @@ mod tests {
             f_traction_max: 900.0,
             ..Limits::default()
         };
-        let mut plant = ModelPlant::new(p, 0.0);
-        plant.state.v = 20.0;
-        let mut driver = Driver::new(DriverConfig::for_mass(p.m), p, 0.0, weak);
-        let mut tr = Trace::default();
-        run(&mut plant, &mut driver, &cycle, 0.5, &mut tr).unwrap();
+        let tr = drive(&cycle, p, weak, 0.5);
         let mut behind = 0;
         for (k, o) in tr.out.iter().enumerate().take(tr.len() - 1) {
             let theta = road.theta_at(o.x);
@@ -432,13 +409,17 @@ mod tests {
 
     #[test]
     fn tracks_a_trapezoid_on_the_model_within_a_hair() {
-        let c = Cycle::new(
+        let c = Cycle::from_points(
             "trap",
-            vec![0.0, 2.0, 14.0, 30.0, 40.0, 45.0],
-            vec![0.0, 0.0, 15.0, 15.0, 0.0, 0.0],
-            None,
-        )
-        .unwrap();
+            &[
+                (0.0, 0.0),
+                (2.0, 0.0),
+                (14.0, 15.0),
+                (30.0, 15.0),
+                (40.0, 0.0),
+                (45.0, 0.0),
+            ],
+        );
         for h in [0.01, 0.1, 1.0] {
             let tr = drive(&c, Params::default(), Limits::default(), h);
             assert_eq!(tr.len(), grid_len(0.0, 45.0, h) + 1);
@@ -452,13 +433,10 @@ mod tests {
     #[test]
     fn limits_bind_and_anti_windup_avoids_overshoot() {
         // 0 → 30 m/s in 5 s needs ~9 kN: the 2500 N traction limit binds for a long time.
-        let c = Cycle::new(
+        let c = Cycle::from_points(
             "hard",
-            vec![0.0, 5.0, 60.0, 80.0],
-            vec![0.0, 30.0, 30.0, 0.0],
-            None,
-        )
-        .unwrap();
+            &[(0.0, 0.0), (5.0, 30.0), (60.0, 30.0), (80.0, 0.0)],
+        );
         // A 40 kW power limit binds above 16 m/s (40 kW / 2500 N).
         let limits = Limits {
             p_traction_max: 40_000.0,
@@ -487,19 +465,11 @@ mod tests {
     #[test]
     fn brake_limit_binds() {
         // 30 → 0 m/s in 1 s needs ~46 kN of braking; the brake limit is 7460 N.
-        let c = Cycle::new(
+        let c = Cycle::from_points(
             "stop",
-            vec![0.0, 40.0, 41.0, 60.0],
-            vec![30.0, 30.0, 0.0, 0.0],
-            None,
-        )
-        .unwrap();
-        let mut plant = ModelPlant::new(Params::default(), 0.0);
-        plant.state.v = 30.0;
-        let p = Params::default();
-        let mut driver = Driver::new(DriverConfig::for_mass(p.m), p, 0.0, Limits::default());
-        let mut tr = Trace::default();
-        run(&mut plant, &mut driver, &c, 0.01, &mut tr).unwrap();
+            &[(0.0, 30.0), (40.0, 30.0), (41.0, 0.0), (60.0, 0.0)],
+        );
+        let tr = drive(&c, Params::default(), Limits::default(), 0.01);
         assert!(tr.cmd.iter().any(|c| c.binding == Binding::Brake));
         assert!(tr.out.iter().all(|o| o.f_brake_applied <= 7460.0));
         assert_eq!(tr.out.last().unwrap().v, 0.0);
