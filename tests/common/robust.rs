@@ -1278,7 +1278,6 @@ pub fn seeded_runner(cases: u32, seed: u64) -> proptest::test_runner::TestRunner
     )
 }
 
-/// `name count, name count, ...` of the calls made in each state.
 /// `cases` sequences of `strategy` from `seed` ([`seeded_runner`]), each run by `run`: their
 /// [`Stats`] summed, the time they took, and the runner's result.
 pub fn run_sequences<V: std::fmt::Debug>(
@@ -1321,6 +1320,7 @@ pub fn panic_on_failure<V: std::fmt::Debug, T: Serialize>(
     }
 }
 
+/// `name count, name count, ...` of the calls made in each state.
 pub fn counts_line(names: &[&str], counts: &[u64]) -> String {
     names
         .iter()
