@@ -19,6 +19,7 @@ use robust::*;
 use std::ffi::{CString, c_char};
 use std::time::Duration;
 use vehicle_body::fmi2_exports as fmu;
+use vehicle_body::vr;
 
 fn seed() -> u64 {
     robust::seed(0x5eed_f4d1_2024)
@@ -322,7 +323,7 @@ fn null_arrays_are_allowed_only_when_empty() {
     let c = f.c;
     let null_vr: *const u32 = std::ptr::null();
     let vr = [0u32];
-    let bvr = [VR_CLIP];
+    let bvr = [vr::CLIP_TO_LIMITS];
     let mut r = [0.0];
     let mut b = [0];
     unsafe {
@@ -483,7 +484,7 @@ fn callbacks_null_and_logger_null() {
         assert_eq!(fmu::fmi2GetStatus(c, 0, &mut s), fmi2Discard);
         let mut v = [0.0];
         assert_eq!(
-            fmu::fmi2GetReal(c, [VR_V].as_ptr(), 1, v.as_mut_ptr()),
+            fmu::fmi2GetReal(c, [vr::V].as_ptr(), 1, v.as_mut_ptr()),
             fmi2OK
         );
         assert!(v[0] > 0.0);
@@ -543,7 +544,7 @@ fn wrong_type_value_references_and_duplicates() {
     let f = initialized("types");
     let c = f.c;
     unsafe {
-        let real_vr = [VR_F_TRACTION];
+        let real_vr = [vr::F_TRACTION];
         let mut s: [fmi2String; 1] = [std::ptr::null()];
         let mut i = [0];
         let mut r = [7.0];
@@ -597,7 +598,7 @@ fn wrong_type_value_references_and_duplicates() {
             }
         );
         assert_eq!(
-            fmu::fmi2GetReal(c, [VR_CLIP].as_ptr(), 1, r.as_mut_ptr()),
+            fmu::fmi2GetReal(c, [vr::CLIP_TO_LIMITS].as_ptr(), 1, r.as_mut_ptr()),
             fmi2Error
         );
         assert_refused!(
@@ -622,19 +623,19 @@ fn wrong_type_value_references_and_duplicates() {
             assert_refused!(&f, "fmi2GetReal", Error::NoSuchVariable { vr, .. } if *vr == bad);
         }
         // Duplicates: the last value wins; one bad element refuses the whole call.
-        let vr = [VR_F_TRACTION, VR_F_TRACTION];
+        let vr = [vr::F_TRACTION, vr::F_TRACTION];
         assert_eq!(
             fmu::fmi2SetReal(c, vr.as_ptr(), 2, [10.0, 20.0].as_ptr()),
             fmi2OK
         );
-        let vr3 = [VR_F_TRACTION, VR_F_BRAKE, 999];
+        let vr3 = [vr::F_TRACTION, vr::F_BRAKE, 999];
         assert_eq!(
             fmu::fmi2SetReal(c, vr3.as_ptr(), 3, [30.0, 40.0, 1.0].as_ptr()),
             fmi2Error
         );
         assert_refused!(&f, "fmi2SetReal", Error::NoSuchVariable { vr: 999, .. });
         let mut out = [0.0; 3];
-        let get = [VR_F_TRACTION, VR_F_BRAKE, VR_F_TRACTION];
+        let get = [vr::F_TRACTION, vr::F_BRAKE, vr::F_TRACTION];
         assert_eq!(
             fmu::fmi2GetReal(c, get.as_ptr(), 3, out.as_mut_ptr()),
             fmi2OK
@@ -643,19 +644,19 @@ fn wrong_type_value_references_and_duplicates() {
         // A refused get writes nothing, even for the good elements before the bad one.
         let mut out = [-1.0; 2];
         assert_eq!(
-            fmu::fmi2GetReal(c, [VR_F_TRACTION, 500].as_ptr(), 2, out.as_mut_ptr()),
+            fmu::fmi2GetReal(c, [vr::F_TRACTION, 500].as_ptr(), 2, out.as_mut_ptr()),
             fmi2Error
         );
         assert_eq!(out, [-1.0, -1.0]);
         f.take_logs();
         // Outputs are never settable; fixed parameters not after initialization.
         assert_eq!(
-            fmu::fmi2SetReal(c, [VR_V].as_ptr(), 1, [1.0].as_ptr()),
+            fmu::fmi2SetReal(c, [vr::V].as_ptr(), 1, [1.0].as_ptr()),
             fmi2Error
         );
         assert_refused!(&f, "fmi2SetReal", Error::NotSettable { name: "v", .. });
         assert_eq!(
-            fmu::fmi2SetBoolean(c, [VR_LIMIT_EXCEEDED].as_ptr(), 1, [1].as_ptr()),
+            fmu::fmi2SetBoolean(c, [vr::LIMIT_EXCEEDED].as_ptr(), 1, [1].as_ptr()),
             fmi2Error
         );
         assert_refused!(
@@ -667,7 +668,7 @@ fn wrong_type_value_references_and_duplicates() {
             }
         );
         assert_eq!(
-            fmu::fmi2SetReal(c, [VR_M].as_ptr(), 1, [1000.0].as_ptr()),
+            fmu::fmi2SetReal(c, [vr::M].as_ptr(), 1, [1000.0].as_ptr()),
             fmi2Error
         );
         assert_refused!(&f, "fmi2SetReal", Error::NotSettable { name: "m", .. });
@@ -859,18 +860,18 @@ fn forged_states_are_refused() {
     k.stop = Some(-1.0);
     bad.push((4, k, "stop"));
     let mut k = base.clone();
-    k.r[VR_M as usize] = -1.0;
+    k.r[vr::M as usize] = -1.0;
     bad.push((1, k, "m"));
     let mut k = base.clone();
-    k.r[VR_THETA as usize] = 3.0;
+    k.r[vr::THETA as usize] = 3.0;
     bad.push((4, k, "theta"));
     let mut k = base.clone();
     k.r[vehicle_body::vr::G as usize] = 1e300;
-    k.r[VR_M as usize] = 1e300;
+    k.r[vr::M as usize] = 1e300;
     bad.push((4, k, "m*g"));
     let mut k = base.clone();
     k.r[vehicle_body::vr::G as usize] = 1e300;
-    k.r[VR_M as usize] = 1e300;
+    k.r[vr::M as usize] = 1e300;
     for (phase, core, what) in bad {
         let bytes = forge(phase, &core, false);
         let mut t = std::ptr::null_mut();

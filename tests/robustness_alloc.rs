@@ -16,6 +16,7 @@ use std::cell::Cell;
 use std::ffi::{CString, c_char};
 use std::time::Instant;
 use vehicle_body::fmi2_exports as fmu;
+use vehicle_body::vr;
 
 struct Counting;
 
@@ -170,11 +171,11 @@ fn error_calls() -> Vec<ErrorCall> {
         ),
         (
             "SetReal negative mass",
-            Box::new(|c| unsafe { fmu::fmi2SetReal(c, [VR_M].as_ptr(), 1, [-1.0].as_ptr()) }),
+            Box::new(|c| unsafe { fmu::fmi2SetReal(c, [vr::M].as_ptr(), 1, [-1.0].as_ptr()) }),
         ),
         (
             "SetReal output",
-            Box::new(|c| unsafe { fmu::fmi2SetReal(c, [VR_V].as_ptr(), 1, [1.0].as_ptr()) }),
+            Box::new(|c| unsafe { fmu::fmi2SetReal(c, [vr::V].as_ptr(), 1, [1.0].as_ptr()) }),
         ),
         (
             "SetReal NULL",
@@ -199,7 +200,7 @@ fn error_calls() -> Vec<ErrorCall> {
         (
             "SetBoolean output",
             Box::new(|c| unsafe {
-                fmu::fmi2SetBoolean(c, [VR_LIMIT_EXCEEDED].as_ptr(), 1, [1].as_ptr())
+                fmu::fmi2SetBoolean(c, [vr::LIMIT_EXCEEDED].as_ptr(), 1, [1].as_ptr())
             }),
         ),
         (

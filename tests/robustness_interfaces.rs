@@ -39,8 +39,7 @@ use fmi2_sys::*;
 use fmi3_export::types::*;
 use proptest::prelude::*;
 use robust::{
-    Damage, Kind, N_REAL, Ptrs, REALS, RefState, Slot, TimeArg, VR_CLIP, VR_F_BRAKE, VR_F_TRACTION,
-    VR_LIMIT_EXCEEDED, VR_THETA, VR_V, VR_V0, VR_X, VR_X0, any_damage, any_real, any_slot,
+    Damage, Kind, N_REAL, Ptrs, REALS, RefState, Slot, TimeArg, any_damage, any_real, any_slot,
     any_step, any_time_arg, any_vr, array_ok, arrays, clipped, is_boolean, kind_of, params_ok,
     set_refusal, tol, vr_of,
 };
@@ -52,7 +51,7 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 use vehicle_body::fmi2_exports as f2;
 use vehicle_body::fmi3_exports as f3;
-use vehicle_body::{MODEL_INFO, VehicleBody};
+use vehicle_body::{MODEL_INFO, VehicleBody, vr};
 
 fn seed() -> u64 {
     robust::seed(0x5eed_4e1f_2026)
@@ -480,7 +479,7 @@ fn any_op(iface: Iface) -> impl Strategy<Value = Op> {
             ))
             .prop_map(|(vrs, vals, ptrs)| Op::SetBoolean { vrs, vals, ptrs }),
         1 => (
-            prop::collection::vec(prop_oneof![Just(VR_CLIP), Just(VR_LIMIT_EXCEEDED), any_vr()], 0..3),
+            prop::collection::vec(prop_oneof![Just(vr::CLIP_TO_LIMITS), Just(vr::LIMIT_EXCEEDED), any_vr()], 0..3),
             robust::any_ptrs()
         )
             .prop_map(|(vrs, ptrs)| Op::GetBoolean { vrs, ptrs }),
@@ -800,7 +799,7 @@ fn shadow_of(core: &ComponentState) -> RefState {
     for vr in 0..N_REAL as u32 {
         m.r[vr as usize] = core.values.real[robust::real_slot(vr)];
     }
-    m.clip = core.values.boolean[robust::boolean_slot(VR_CLIP)];
+    m.clip = core.values.boolean[robust::boolean_slot(vr::CLIP_TO_LIMITS)];
     m.time = core.time;
     m.start = core.start_time;
     m.stop = core.stop_time;
@@ -814,7 +813,7 @@ impl Harness {
         let mut s = null_mut();
         let blob;
         unsafe {
-            assert_eq!(other.set_real(&VR_F_TRACTION, 1, &5.0, 1), OK);
+            assert_eq!(other.set_real(&vr::F_TRACTION, 1, &5.0, 1), OK);
             assert_eq!(other.get_state(&mut s), OK);
             let mut n = 0;
             assert_eq!(other.state_size(s, &mut n), OK);
@@ -823,7 +822,7 @@ impl Harness {
             blob = buf;
         }
         let mut other_m = RefState::fresh();
-        other_m.r[VR_F_TRACTION as usize] = 5.0;
+        other_m.r[vr::F_TRACTION as usize] = 5.0;
         f.take_logs();
         Harness {
             iface,
@@ -918,7 +917,7 @@ impl Harness {
                 c.start_time.to_bits(),
                 c.stop_time.map(f64::to_bits),
                 non_output,
-                c.values.boolean[robust::boolean_slot(VR_CLIP)],
+                c.values.boolean[robust::boolean_slot(vr::CLIP_TO_LIMITS)],
             )
         });
         let mut gets = Vec::new();
@@ -960,7 +959,7 @@ impl Harness {
     }
 
     fn get_booleans(&self) -> [bool; 2] {
-        let vrs = [VR_CLIP, VR_LIMIT_EXCEEDED];
+        let vrs = [vr::CLIP_TO_LIMITS, vr::LIMIT_EXCEEDED];
         unsafe {
             if self.iface.fmi3() {
                 let mut b = [false; 2];
@@ -1126,8 +1125,8 @@ impl Harness {
                 let ok = self.ok(F::ExitInit) && params_ok(&self.m.r);
                 if ok && apply {
                     self.st = if iface.me() { St::Event } else { St::Step };
-                    self.m.r[VR_V as usize] = self.m.r[VR_V0 as usize];
-                    self.m.r[VR_X as usize] = self.m.r[VR_X0 as usize];
+                    self.m.r[vr::V as usize] = self.m.r[vr::V0 as usize];
+                    self.m.r[vr::X as usize] = self.m.r[vr::X0 as usize];
                     for k in robust::ENERGY {
                         self.m.r[k] = 0.0;
                     }
@@ -1208,7 +1207,7 @@ impl Harness {
                     && vrs
                         .iter()
                         .take(n)
-                        .all(|vr| *vr == VR_CLIP && settable(Kind::Tunable, self.st));
+                        .all(|vr| *vr == vr::CLIP_TO_LIMITS && settable(Kind::Tunable, self.st));
                 if ok && apply {
                     for b in vals.iter().take(n) {
                         self.m.clip = *b;
@@ -1589,8 +1588,8 @@ impl Harness {
                         // wherever the importer's refused calls made the FMU compute.
                         for var in REALS.iter().filter(|v| v.kind == Kind::Output) {
                             let x = match var.vr {
-                                VR_V => core.values.real[robust::real_slot(VR_V0)],
-                                VR_X => core.values.real[robust::real_slot(VR_X0)],
+                                vr::V => core.values.real[robust::real_slot(vr::V0)],
+                                vr::X => core.values.real[robust::real_slot(vr::X0)],
                                 _ => 0.0,
                             };
                             core.values.real[robust::real_slot(var.vr)] = x;
@@ -1830,7 +1829,7 @@ impl Harness {
                     if !fmi3 && !matches!(o.ints[k], 0 | 1) {
                         self.fail(format!("fmi2GetBoolean wrote {}", o.ints[k]));
                     }
-                    let want = if *vr == VR_CLIP {
+                    let want = if *vr == vr::CLIP_TO_LIMITS {
                         self.m.clip
                     } else if self.iface.me() {
                         continue;
@@ -2037,7 +2036,7 @@ impl Harness {
             self.fail(format!("nominals {:?}", me[3]));
         }
         if self.fresh_states {
-            for (s, start) in [(VR_V, VR_V0), (VR_X, VR_X0)] {
+            for (s, start) in [(vr::V, vr::V0), (vr::X, vr::X0)] {
                 if let Some(k) = self.d.states.iter().position(|x| *x == s) {
                     self.same(s, me[0][k], self.m.r[start as usize]);
                 }
@@ -2173,7 +2172,7 @@ fn standard_run(f: &Inst) -> Vec<u64> {
             assert_eq!(f2::fmi2SetupExperiment(p, 0, 0.0, 0.0, 1, 10.0).0, OK);
             assert_eq!(f2::fmi2EnterInitializationMode(p).0, OK);
         }
-        set(&[VR_F_TRACTION, VR_THETA, VR_V0], &[1500.0, 0.02, 3.0]);
+        set(&[vr::F_TRACTION, vr::THETA, vr::V0], &[1500.0, 0.02, 3.0]);
         if fmi3 {
             assert_eq!(f3::fmi3ExitInitializationMode(p).0, OK);
         } else {
@@ -2222,7 +2221,7 @@ fn standard_run(f: &Inst) -> Vec<u64> {
             for k in 0..20 {
                 if k == 12 {
                     mode(true);
-                    set(&[VR_F_TRACTION, VR_F_BRAKE], &[0.0, 6000.0]);
+                    set(&[vr::F_TRACTION, vr::F_BRAKE], &[0.0, 6000.0]);
                     event_iteration();
                     mode(false);
                     assert_eq!(f.get_me(0, x.as_mut_ptr(), nx), OK);
@@ -2255,7 +2254,7 @@ fn standard_run(f: &Inst) -> Vec<u64> {
             let mut t = 0.0;
             for k in 0..20 {
                 if k == 12 {
-                    set(&[VR_F_TRACTION, VR_F_BRAKE], &[0.0, 6000.0]);
+                    set(&[vr::F_TRACTION, vr::F_BRAKE], &[0.0, 6000.0]);
                 }
                 let (mut a, mut b, mut c, mut l) = (false, false, false, 0.0);
                 assert_eq!(
@@ -2493,7 +2492,7 @@ fn a_state_restored_in_initialization_mode_has_its_own_event_indicators() {
         let mut s = null_mut();
         assert_eq!(f2::fmi2GetFMUstate(c, &mut s), ok);
         // Downhill steep enough to roll off: initialized moving.
-        assert_eq!(f2::fmi2SetReal(c, &VR_THETA, 1, &-0.0165), ok);
+        assert_eq!(f2::fmi2SetReal(c, &vr::THETA, 1, &-0.0165), ok);
         assert_eq!(f2::fmi2ExitInitializationMode(c), ok);
         assert_ne!(me_values(c, 2), held, "the slope makes the car roll");
         assert_eq!(f2::fmi2SetFMUstate(c, s), ok);
@@ -2528,7 +2527,7 @@ fn a_restored_state_computes_its_derivatives_in_the_mode_restored() {
         let k = d
             .states
             .iter()
-            .position(|s| *s == VR_V)
+            .position(|s| *s == vr::V)
             .expect("v is a state");
         x[k] = 10.0;
         assert_eq!(f2::fmi2SetContinuousStates(c, x.as_ptr(), nx), ok);

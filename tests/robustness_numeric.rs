@@ -14,6 +14,7 @@ use robust::*;
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
 use vehicle_body::fmi2_exports as fmu;
+use vehicle_body::vr;
 use vehicle_physics::{self as model, Energy, Inputs, Params, State};
 
 fn long() -> bool {
@@ -88,7 +89,7 @@ fn start(p: &Params, v0: f64) -> Fmu {
     unsafe {
         assert_eq!(fmu::fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
         assert_eq!(fmu::fmi2EnterInitializationMode(f.c), fmi2OK);
-        let vr = [3, 4, 5, 6, 7, 8, VR_V0];
+        let vr = [3, 4, 5, 6, 7, 8, vr::V0];
         let val = [p.m, p.g, p.cr, p.rho_a, p.a_f, p.c_d, v0];
         assert_eq!(fmu::fmi2SetReal(f.c, vr.as_ptr(), 7, val.as_ptr()), fmi2OK);
         assert_eq!(fmu::fmi2ExitInitializationMode(f.c), fmi2OK);
@@ -97,7 +98,7 @@ fn start(p: &Params, v0: f64) -> Fmu {
 }
 
 fn set_inputs(f: &Fmu, u: &Inputs) {
-    let vr = [VR_F_TRACTION, VR_F_BRAKE, VR_THETA];
+    let vr = [vr::F_TRACTION, vr::F_BRAKE, vr::THETA];
     let val = [u.f_traction, u.f_brake, u.theta];
     let got = unsafe { fmu::fmi2SetReal(f.c, vr.as_ptr(), 3, val.as_ptr()) };
     assert_eq!(got, fmi2OK, "inputs {u:?} refused: {:?}", f.take_logs());
@@ -165,7 +166,7 @@ fn run(p: &Params, v0: f64, h: f64, steps: u64, inputs: impl Fn(u64) -> Inputs) 
         ledger.add(&e);
         let out = all_outputs(&f);
         let ctx = || format!("step {k}, h = {h:e}, {u:?}, {p:?}, from {before:?}");
-        for (name, vr, want) in [("v", VR_V, s.v), ("x", VR_X, s.x)] {
+        for (name, vr, want) in [("v", vr::V, s.v), ("x", vr::X, s.x)] {
             let got = out[vr as usize];
             assert_eq!(
                 got.to_bits(),
@@ -327,7 +328,8 @@ fn overflowing_inputs_are_refused_never_nan() {
                     REALS[vr].name
                 );
                 assert!(
-                    x.is_finite() || (got != fmi2OK && vr != VR_V as usize && vr != VR_X as usize),
+                    x.is_finite()
+                        || (got != fmi2OK && vr != vr::V as usize && vr != vr::X as usize),
                     "{} = {x} after F = {ft:e}, h = {h:e}",
                     REALS[vr].name
                 );
@@ -335,8 +337,8 @@ fn overflowing_inputs_are_refused_never_nan() {
             if got != fmi2OK {
                 assert_eq!(got, fmi2Error);
                 assert_eq!(
-                    (out[VR_V as usize], out[VR_X as usize]),
-                    (before[VR_V as usize], before[VR_X as usize]),
+                    (out[vr::V as usize], out[vr::X as usize]),
+                    (before[vr::V as usize], before[vr::X as usize]),
                     "a refused step moved"
                 );
                 refused += 1;
@@ -377,7 +379,7 @@ fn million_steps_in_one_run() {
     let mut t = 0.0;
     let mut last = None;
     let mut nonfinite = 0u64;
-    let vr = [VR_V, VR_X];
+    let vr = [vr::V, vr::X];
     let mut out = [0.0; 2];
     let t0 = Instant::now();
     for k in 0..n {

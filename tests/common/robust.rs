@@ -366,29 +366,15 @@ pub fn energy_terms(e: &model::Energy) -> [f64; 6] {
     [e.traction, e.brake, e.aero, e.roll, e.potential, e.linear]
 }
 
-pub const VR_V_WIND: u32 = vr::V_WIND;
-pub const VR_M_ROT: u32 = vr::M_ROT;
-pub const VR_F1: u32 = vr::F1;
-pub const VR_F_TRACTION: u32 = vr::F_TRACTION;
-pub const VR_F_BRAKE: u32 = vr::F_BRAKE;
-pub const VR_THETA: u32 = vr::THETA;
-pub const VR_M: u32 = vr::M;
-pub const VR_V0: u32 = vr::V0;
-pub const VR_X0: u32 = vr::X0;
-pub const VR_V: u32 = vr::V;
-pub const VR_X: u32 = vr::X;
-pub const VR_CLIP: u32 = vr::CLIP_TO_LIMITS;
-pub const VR_LIMIT_EXCEEDED: u32 = vr::LIMIT_EXCEEDED;
-
 /// Whether `vr` is a Boolean variable's: clip_to_limits or limit_exceeded.
 pub fn is_boolean(vr: u32) -> bool {
-    vr == VR_CLIP || vr == VR_LIMIT_EXCEEDED
+    vr == vr::CLIP_TO_LIMITS || vr == vr::LIMIT_EXCEEDED
 }
 /// Indices into the reference's value arrays (by value reference).
-const V: usize = VR_V as usize;
-const X: usize = VR_X as usize;
-const V0: usize = VR_V0 as usize;
-const X0: usize = VR_X0 as usize;
+const V: usize = vr::V as usize;
+const X: usize = vr::X as usize;
+const V0: usize = vr::V0 as usize;
+const X0: usize = vr::X0 as usize;
 
 /// The start values of the XML (NaN for the calculated outputs, which have none).
 pub fn real_starts() -> [f64; N_REAL] {
@@ -425,7 +411,7 @@ pub fn value_refusal(var: &RVar, x: f64) -> Option<&'static str> {
         Some("below min")
     } else if x > var.max {
         Some("above max")
-    } else if var.vr == VR_M && x <= 0.0 {
+    } else if var.vr == vr::M && x <= 0.0 {
         Some("m <= 0")
     } else {
         None
@@ -652,8 +638,8 @@ pub fn forge(phase: u8, core: &RefState, limit_exceeded: bool) -> Vec<u8> {
         reals[real_slot(vr)] = core.r[vr as usize];
     }
     let mut bools = [0u8; 2];
-    bools[boolean_slot(VR_CLIP)] = core.clip as u8;
-    bools[boolean_slot(VR_LIMIT_EXCEEDED)] = limit_exceeded as u8;
+    bools[boolean_slot(vr::CLIP_TO_LIMITS)] = core.clip as u8;
+    bools[boolean_slot(vr::LIMIT_EXCEEDED)] = limit_exceeded as u8;
     let mut payload = vec![phase];
     payload.extend_from_slice(&core.time.to_le_bytes());
     payload.extend_from_slice(&core.start.to_le_bytes());
@@ -908,8 +894,8 @@ pub fn settable_vr() -> impl Strategy<Value = u32> + Clone {
 pub fn any_vr() -> impl Strategy<Value = u32> {
     prop_oneof![
         8 => 0u32..N_REAL as u32,
-        1 => Just(VR_CLIP),
-        1 => Just(VR_LIMIT_EXCEEDED),
+        1 => Just(vr::CLIP_TO_LIMITS),
+        1 => Just(vr::LIMIT_EXCEEDED),
         1 => N_REAL as u32..200,
         1 => any::<u32>(),
     ]
@@ -1002,8 +988,8 @@ fn vr_list() -> impl Strategy<Value = Vec<u32>> {
 /// A Boolean value reference: mostly clip_to_limits, the one settable, sometimes any.
 pub fn boolean_vr() -> impl Strategy<Value = u32> {
     prop_oneof![
-        3 => Just(VR_CLIP),
-        1 => Just(VR_LIMIT_EXCEEDED),
+        3 => Just(vr::CLIP_TO_LIMITS),
+        1 => Just(vr::LIMIT_EXCEEDED),
         1 => any_vr()
     ]
 }
@@ -1013,11 +999,11 @@ pub fn boolean_vr() -> impl Strategy<Value = u32> {
 pub fn boot_values() -> impl Strategy<Value = Vec<(u32, f64)>> {
     prop::collection::vec(
         prop_oneof![
-            (Just(VR_F_TRACTION), 0.0..5000.0f64),
-            (Just(VR_F_BRAKE), 0.0..8000.0f64),
-            (Just(VR_THETA), -0.3..0.3f64),
-            (Just(VR_V0), -5.0..40.0f64),
-            (Just(VR_M), 500.0..3000.0f64),
+            (Just(vr::F_TRACTION), 0.0..5000.0f64),
+            (Just(vr::F_BRAKE), 0.0..8000.0f64),
+            (Just(vr::THETA), -0.3..0.3f64),
+            (Just(vr::V0), -5.0..40.0f64),
+            (Just(vr::M), 500.0..3000.0f64),
             (settable_vr(), any_real()),
         ],
         0..4,
@@ -1067,7 +1053,7 @@ pub fn any_op() -> impl Strategy<Value = Op> {
             .prop_map(|(vrs, vals, ptrs)| Op::SetBoolean { vrs, vals, ptrs }),
         2 => (
             prop::collection::vec(
-                prop_oneof![Just(VR_CLIP), Just(VR_LIMIT_EXCEEDED), any_vr()],
+                prop_oneof![Just(vr::CLIP_TO_LIMITS), Just(vr::LIMIT_EXCEEDED), any_vr()],
                 0..3
             ),
             any_ptrs()
@@ -1503,12 +1489,12 @@ impl Harness {
         let other = Fmu::new("other", false);
         // The other instance: F_traction = 5 set, in the instantiated state.
         let mut other_core = RefState::fresh();
-        other_core.r[VR_F_TRACTION as usize] = 5.0;
+        other_core.r[vr::F_TRACTION as usize] = 5.0;
         let mut other_state: fmi2FMUstate = std::ptr::null_mut();
         let mut blob = vec![0u8; serialized_len()];
         unsafe {
             assert_eq!(
-                fmu::fmi2SetReal(other.c, &VR_F_TRACTION, 1, &5.0),
+                fmu::fmi2SetReal(other.c, &vr::F_TRACTION, 1, &5.0),
                 fmi2Status::fmi2OK
             );
             assert_eq!(
@@ -1807,7 +1793,7 @@ impl Harness {
                 let got = unsafe { fmu::fmi2SetBoolean(c, vp, n, xp) };
                 let ok = self.allowed(mask::SET)
                     && array_ok(n, vp, xp)
-                    && vrs.iter().take(n).all(|vr| *vr == VR_CLIP);
+                    && vrs.iter().take(n).all(|vr| *vr == vr::CLIP_TO_LIMITS);
                 self.status(got, if ok { fmi2OK } else { fmi2Error }, t0);
                 self.logs(got, mask::SET, false);
                 if ok {
@@ -1831,7 +1817,7 @@ impl Harness {
                 if ok && n > 0 {
                     let (_, exceeded) = self.m.visible();
                     for (vr, b) in vrs.iter().zip(&out) {
-                        let want = if *vr == VR_CLIP {
+                        let want = if *vr == vr::CLIP_TO_LIMITS {
                             self.m.clip
                         } else {
                             exceeded
@@ -2185,7 +2171,8 @@ impl Harness {
                     // v, x and the energies are states: they do not depend on the inputs at the
                     // same instant.
                     for (vr, d) in unknown.iter().zip(&du) {
-                        let state = *vr == VR_V || *vr == VR_X || ENERGY.contains(&(*vr as usize));
+                        let state =
+                            *vr == vr::V || *vr == vr::X || ENERGY.contains(&(*vr as usize));
                         if state && *d != 0.0 {
                             self.fail(format!("d{vr}/d(inputs) = {d}, not 0"));
                         }
@@ -2387,7 +2374,7 @@ impl Harness {
                 self.same(vr, out[vr as usize], vis[vr as usize]);
             }
             self.at = "fmi2GetBoolean (probe: all)".into();
-            let bvr = [VR_CLIP, VR_LIMIT_EXCEEDED];
+            let bvr = [vr::CLIP_TO_LIMITS, vr::LIMIT_EXCEEDED];
             let mut b = [-1i32; 2];
             let t0 = Instant::now();
             let got = unsafe { fmu::fmi2GetBoolean(self.fmu.c, bvr.as_ptr(), 2, b.as_mut_ptr()) };
@@ -2452,7 +2439,7 @@ pub fn standard_run(f: &Fmu, stats: &mut Stats) -> (u64, u64) {
     unsafe {
         assert_eq!(fmu::fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 10.0), fmi2OK);
         assert_eq!(fmu::fmi2EnterInitializationMode(c), fmi2OK);
-        let vr = [VR_F_TRACTION, VR_THETA, VR_V0];
+        let vr = [vr::F_TRACTION, vr::THETA, vr::V0];
         assert_eq!(
             fmu::fmi2SetReal(c, vr.as_ptr(), 3, [1500.0, 0.02, 3.0].as_ptr()),
             fmi2OK
@@ -2462,7 +2449,7 @@ pub fn standard_run(f: &Fmu, stats: &mut Stats) -> (u64, u64) {
         let mut t = 0.0;
         for k in 0..20 {
             if k == 12 {
-                let vr = [VR_F_TRACTION, VR_F_BRAKE];
+                let vr = [vr::F_TRACTION, vr::F_BRAKE];
                 assert_eq!(
                     fmu::fmi2SetReal(c, vr.as_ptr(), 2, [0.0, 6000.0].as_ptr()),
                     fmi2OK
@@ -2475,7 +2462,7 @@ pub fn standard_run(f: &Fmu, stats: &mut Stats) -> (u64, u64) {
         }
         let mut out = [0.0; 2];
         assert_eq!(
-            fmu::fmi2GetReal(c, [VR_V, VR_X].as_ptr(), 2, out.as_mut_ptr()),
+            fmu::fmi2GetReal(c, [vr::V, vr::X].as_ptr(), 2, out.as_mut_ptr()),
             fmi2OK
         );
         stats.calls += 1;

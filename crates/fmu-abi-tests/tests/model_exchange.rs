@@ -11,7 +11,7 @@ use fmi2_export::types::*;
 use fmu_abi_tests::serialize;
 use std::ptr::{null, null_mut};
 use vehicle_body::fmi2_exports::*;
-use vehicle_body::{MODEL_INFO, VehicleBody};
+use vehicle_body::{MODEL_INFO, VehicleBody, vr};
 use vehicle_physics::hybrid::{self, Mode};
 use vehicle_physics::{Inputs, Params, State};
 
@@ -20,15 +20,6 @@ const OK: fmi2Status = fmi2Status::fmi2OK;
 const PAST_STOP: f64 = -1e-9;
 const ERROR: fmi2Status = fmi2Status::fmi2Error;
 
-/// Value references of the model description, generated from it.
-const VR_F_BRAKE: u32 = vehicle_body::vr::F_BRAKE;
-const VR_THETA: u32 = vehicle_body::vr::THETA;
-const VR_CR: u32 = vehicle_body::vr::CR;
-const VR_V0: u32 = vehicle_body::vr::V0;
-const VR_F_TRACTION_MAX: u32 = vehicle_body::vr::F_TRACTION_MAX;
-const VR_V: u32 = vehicle_body::vr::V;
-const VR_X: u32 = vehicle_body::vr::X;
-const VR_A: u32 = vehicle_body::vr::A;
 /// The inputs, in the order of the XML.
 const INPUT_VRS: [u32; 4] = vehicle_body::vars::Inputs::REAL_VRS;
 
@@ -72,7 +63,12 @@ fn me_in(target: Phase) -> fmi2Component {
     unsafe {
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
         assert_eq!(
-            fmi2SetReal(c, [VR_V0, VR_F_BRAKE].as_ptr(), 2, [20.0, 3000.0].as_ptr()),
+            fmi2SetReal(
+                c,
+                [vr::V0, vr::F_BRAKE].as_ptr(),
+                2,
+                [20.0, 3000.0].as_ptr()
+            ),
             OK
         );
         if k >= 1 {
@@ -184,12 +180,12 @@ fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
         ),
         (
             "fmi2GetReal",
-            |c| unsafe { fmi2GetReal(c, [VR_V].as_ptr(), 1, [0.0].as_mut_ptr()) },
+            |c| unsafe { fmi2GetReal(c, [vr::V].as_ptr(), 1, [0.0].as_mut_ptr()) },
             GETS,
         ),
         (
             "fmi2SetReal (continuous input)",
-            |c| unsafe { fmi2SetReal(c, [VR_THETA].as_ptr(), 1, [0.01].as_ptr()) },
+            |c| unsafe { fmi2SetReal(c, [vr::THETA].as_ptr(), 1, [0.01].as_ptr()) },
             &[
                 Instantiated,
                 InitializationMode,
@@ -199,12 +195,12 @@ fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
         ),
         (
             "fmi2SetReal (tunable parameter)",
-            |c| unsafe { fmi2SetReal(c, [VR_F_TRACTION_MAX].as_ptr(), 1, [2400.0].as_ptr()) },
+            |c| unsafe { fmi2SetReal(c, [vr::F_TRACTION_MAX].as_ptr(), 1, [2400.0].as_ptr()) },
             &[Instantiated, InitializationMode, EventMode],
         ),
         (
             "fmi2SetReal (fixed parameter)",
-            |c| unsafe { fmi2SetReal(c, [VR_CR].as_ptr(), 1, [0.02].as_ptr()) },
+            |c| unsafe { fmi2SetReal(c, [vr::CR].as_ptr(), 1, [0.02].as_ptr()) },
             &[Instantiated, InitializationMode],
         ),
         ("fmi2DoStep", |c| unsafe { fmi2DoStep(c, 0.0, 0.1, 0) }, &[]),
@@ -327,7 +323,7 @@ fn bad_arguments_are_refused_and_change_nothing() {
         assert_eq!(fmi2EnterEventMode(c), OK);
         assert_eq!(fmi2NewDiscreteStates(c, null_mut()), ERROR);
         // Outputs, parameters and locals are not continuous states' business.
-        assert_eq!(fmi2SetReal(c, [VR_V].as_ptr(), 1, [3.0].as_ptr()), ERROR);
+        assert_eq!(fmi2SetReal(c, [vr::V].as_ptr(), 1, [3.0].as_ptr()), ERROR);
         assert_eq!(phase(c), Phase::EventMode);
         assert_eq!(states(c), x0);
         fmi2FreeInstance(c);
@@ -398,7 +394,7 @@ fn rhs_indicator_and_event_update_are_the_physics() {
             );
             // The output a is the derivative.
             let mut a = 0.0;
-            assert_eq!(fmi2GetReal(c, [VR_A].as_ptr(), 1, &mut a), OK);
+            assert_eq!(fmi2GetReal(c, [vr::A].as_ptr(), 1, &mut a), OK);
             assert_eq!(a.to_bits(), dv.to_bits());
         }
         // Past the stop (the solver's overshoot): the brake still acts backward, the indicator
@@ -426,7 +422,7 @@ fn rhs_indicator_and_event_update_are_the_physics() {
         // Brake released on a 10 % slope, at an event: the car rolls back.
         assert_eq!(fmi2EnterEventMode(c), OK);
         assert_eq!(
-            fmi2SetReal(c, [VR_F_BRAKE, VR_THETA].as_ptr(), 2, [0.0, 0.1].as_ptr()),
+            fmi2SetReal(c, [vr::F_BRAKE, vr::THETA].as_ptr(), 2, [0.0, 0.1].as_ptr()),
             OK
         );
         assert!(indicator(c) < 0.0);
@@ -646,15 +642,15 @@ fn directional_derivatives_of_the_derivatives() {
         };
         (s, d)
     };
-    assert_eq!(dd(VR_A, VR_V), (OK, j.da_dv));
-    assert_eq!(dd(VR_A, VR_X), (OK, 0.0));
-    assert_eq!(dd(VR_V, VR_V), (OK, 1.0));
-    assert_eq!(dd(VR_V, VR_X), (OK, 0.0));
-    assert_eq!(dd(VR_X, VR_X), (OK, 1.0));
-    assert_eq!(dd(VR_A, VR_F_BRAKE), (OK, j.a[1]));
+    assert_eq!(dd(vr::A, vr::V), (OK, j.da_dv));
+    assert_eq!(dd(vr::A, vr::X), (OK, 0.0));
+    assert_eq!(dd(vr::V, vr::V), (OK, 1.0));
+    assert_eq!(dd(vr::V, vr::X), (OK, 0.0));
+    assert_eq!(dd(vr::X, vr::X), (OK, 1.0));
+    assert_eq!(dd(vr::A, vr::F_BRAKE), (OK, j.a[1]));
     // The other outputs with respect to the states too: F_aero on the speed.
-    assert_eq!(dd(vehicle_body::vr::F_AERO, VR_V), (OK, -j.f_aero[3]));
-    assert_eq!(dd(vehicle_body::vr::F_AERO, VR_X), (OK, 0.0));
+    assert_eq!(dd(vehicle_body::vr::F_AERO, vr::V), (OK, -j.f_aero[3]));
+    assert_eq!(dd(vehicle_body::vr::F_AERO, vr::X), (OK, 0.0));
     // A Co-Simulation instance takes inputs only as knowns.
     let cs = instantiate(1);
     unsafe {
@@ -662,7 +658,7 @@ fn directional_derivatives_of_the_derivatives() {
         assert_eq!(fmi2ExitInitializationMode(cs), OK);
         let mut d = 0.0;
         assert_eq!(
-            fmi2GetDirectionalDerivative(cs, &VR_A, 1, &VR_V, 1, [1.0].as_ptr(), &mut d),
+            fmi2GetDirectionalDerivative(cs, &vr::A, 1, &vr::V, 1, [1.0].as_ptr(), &mut d),
             ERROR
         );
         fmi2FreeInstance(cs);
@@ -678,7 +674,7 @@ fn me_moving(v0: f64, u: [f64; 4]) -> fmi2Component {
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
         let (m_rot, f1) = (vehicle_body::vr::M_ROT, vehicle_body::vr::F1);
         assert_eq!(
-            fmi2SetReal(c, [VR_V0, m_rot, f1].as_ptr(), 3, [v0, 35.0, 4.0].as_ptr()),
+            fmi2SetReal(c, [vr::V0, m_rot, f1].as_ptr(), 3, [v0, 35.0, 4.0].as_ptr()),
             OK
         );
         assert_eq!(fmi2SetReal(c, INPUT_VRS.as_ptr(), 4, u.as_ptr()), OK);
